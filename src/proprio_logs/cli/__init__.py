@@ -1,0 +1,27 @@
+"""The ``proprio-logs`` command line: thin commands that parse, call the stages and print.
+
+Each command group lives in its own module with a ``register(app)`` function; heavy libraries
+(rerun, onnxruntime, torch, mujoco) are imported inside the commands, so ``--help`` is fast.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from proprio_logs.cli import analyze, fuse, info, learn, profile, simulate, view
+
+app = typer.Typer(
+    name="proprio-logs",
+    help="What a robot's body actually did, from its own recorded sensors.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+for _module in (info, profile, simulate, fuse, learn, analyze, view):
+    _module.register(app)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

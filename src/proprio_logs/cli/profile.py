@@ -1,0 +1,9 @@
+"""CLI: profile (filled in by its stage's issue)."""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add this module's commands to app."""

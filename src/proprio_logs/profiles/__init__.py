@@ -1,0 +1,39 @@
+"""Robot profiles: what a robot's recording means.
+
+A profile (TOML) names the topics and fields that make each sensor, the joint order, the scaling
+ranges, the IMU preprocessing, the annotation topic, the class list and the grid rate. Shipped:
+``pepper`` (the reference method's 50 attributes) and ``nao`` (65). ``load_profile`` validates
+on load and raises `ProfileError` with the offending key.
+"""
+
+from proprio_logs.profiles.model import (
+    AnnotationSpec,
+    FieldsSensor,
+    ImuOutput,
+    ImuSensor,
+    JointStateSensor,
+    Profile,
+    Sensor,
+)
+from proprio_logs.profiles.loader import (
+    available_profiles,
+    load_profile,
+    match_profile,
+    parse_profile,
+    profile_path,
+)
+
+__all__ = [
+    "AnnotationSpec",
+    "FieldsSensor",
+    "ImuOutput",
+    "ImuSensor",
+    "JointStateSensor",
+    "Profile",
+    "Sensor",
+    "available_profiles",
+    "load_profile",
+    "match_profile",
+    "parse_profile",
+    "profile_path",
+]

@@ -1,0 +1,235 @@
+"""Load and validate robot profiles from TOML.
+
+Every problem is reported as a `ProfileError` naming the file, the key and what was expected,
+so a user editing their own profile can fix it without reading this code.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from proprio_logs.errors import ProfileError
+from proprio_logs.profiles.model import (
+    AnnotationSpec,
+    FieldsSensor,
+    ImuOutput,
+    ImuSensor,
+    JointStateSensor,
+    Profile,
+    Sensor,
+)
+
+SHIPPED_DIR = Path(__file__).parent
+_IMU_FIELDS = ("angular_velocity", "linear_acceleration", "orientation")
+_TRANSFORMS = ("raw", "low", "high", "euler")
+
+
+def available_profiles() -> list[str]:
+    """Names of the shipped profiles."""
+    return sorted(p.stem for p in SHIPPED_DIR.glob("*.toml"))
+
+
+def profile_path(name_or_path: str | Path) -> Path:
+    """A shipped profile's file by name, or the given path to a user's TOML file."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ProfileError(f"Profile file {p} does not exist.")
+        return p
+    shipped = SHIPPED_DIR / f"{name_or_path}.toml"
+    if not shipped.is_file():
+        raise ProfileError(
+            f"No profile named {str(name_or_path)!r}. Shipped profiles: "
+            f"{', '.join(available_profiles())}; or give the path of a .toml profile."
+        )
+    return shipped
+
+
+def load_profile(name_or_path: str | Path) -> Profile:
+    """Load a shipped profile by name (``"pepper"``) or a profile file by path, validated."""
+    path = profile_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ProfileError(f"Profile {path} is not valid TOML: {err}.") from err
+    return parse_profile(data, source=str(path))
+
+
+class _Ctx:
+    """Reads typed keys out of a TOML table, failing with the key's full path."""
+
+    def __init__(self, table: Mapping[str, Any], where: str, source: str) -> None:
+        if not isinstance(table, Mapping):
+            raise ProfileError(f"Profile {source}: {where} must be a table, got {table!r}.")
+        self.t, self.where, self.source = table, where, source
+
+    def fail(self, key: str, expected: str) -> ProfileError:
+        got = self.t.get(key, "nothing")
+        return ProfileError(
+            f"Profile {self.source}: '{self.where}{key}' must be {expected}, got {got!r}."
+        )
+
+    def get(self, key: str, kind: type | tuple[type, ...], expected: str, default: Any = ...) -> Any:
+        if key not in self.t:
+            if default is ...:
+                raise self.fail(key, expected)
+            return default
+        v = self.t[key]
+        if not isinstance(v, kind) or isinstance(v, bool) and bool not in (
+            kind if isinstance(kind, tuple) else (kind,)
+        ):
+            raise self.fail(key, expected)
+        return v
+
+    def str_list(self, key: str, default: Any = ...) -> tuple[str, ...] | None:
+        v = self.get(key, list, "a list of strings", default)
+        if v is None:
+            return None
+        if not all(isinstance(x, str) and x for x in v):
+            raise self.fail(key, "a list of non-empty strings")
+        return tuple(v)
+
+    def num_list(self, key: str, n: int, default: Any = ...) -> tuple[float, ...] | None:
+        v = self.get(key, list, f"a list of {n} numbers", default)
+        if v is None:
+            return None
+        if len(v) != n or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v):
+            raise self.fail(key, f"a list of {n} numbers (one per name)")
+        return tuple(float(x) for x in v)
+
+
+def _ranges(c: _Ctx, n: int, required: bool) -> tuple[tuple[float, ...] | None, tuple[float, ...] | None]:
+    lo = c.num_list("lo", n, ... if required else None)
+    hi = c.num_list("hi", n, ... if required else None)
+    if (lo is None) != (hi is None):
+        raise c.fail("hi" if hi is None else "lo", "given together with 'lo'/'hi'")
+    if lo is not None and hi is not None:
+        bad = [i for i, (a, b) in enumerate(zip(lo, hi)) if not a < b]
+        if bad:
+            raise c.fail("hi", f"greater than 'lo' for every entry (not at index {bad[0]})")
+    return lo, hi
+
+
+def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
+    c = _Ctx(table, f"sensors[{i}].", source)
+    name = c.get("name", str, "a sensor name such as 'joint'")
+    topic = c.get("topic", str, "a topic name such as '/joint_states'")
+    kind = c.get("kind", str, "one of 'joint_state', 'imu', 'fields'")
+    if kind == "joint_state":
+        field_ = c.get("field", str, "'position', 'velocity' or 'effort'", "position")
+        if field_ not in ("position", "velocity", "effort"):
+            raise c.fail("field", "'position', 'velocity' or 'effort'")
+        names = c.str_list("names")
+        assert names is not None
+        if len(set(names)) != len(names):
+            raise c.fail("names", "a list of distinct joint names")
+        lo, hi = _ranges(c, len(names), required=True)
+        index = c.get("index", list, "a list of array indices, one per name", None)
+        if index is not None:
+            if len(index) != len(names) or not all(isinstance(x, int) and x >= 0 for x in index):
+                raise c.fail("index", f"a list of {len(names)} non-negative integers")
+            index = tuple(index)
+        return JointStateSensor(
+            name=name, topic=topic, field=field_, names=names,
+            prefix=c.get("prefix", str, "a string", ""), lo=lo, hi=hi, index=index,  # type: ignore[arg-type]
+        )
+    if kind == "imu":
+        raw_outputs = c.get("outputs", list, "a list of IMU outputs")
+        outputs = []
+        for k, o in enumerate(raw_outputs):
+            oc = _Ctx(o, f"sensors[{i}].outputs[{k}].", source)
+            f = oc.get("field", str, f"one of {_IMU_FIELDS}")
+            if f not in _IMU_FIELDS:
+                raise oc.fail("field", f"one of {_IMU_FIELDS}")
+            tr = oc.get("transform", str, f"one of {_TRANSFORMS}", "raw")
+            if tr not in _TRANSFORMS:
+                raise oc.fail("transform", f"one of {_TRANSFORMS}")
+            if tr == "euler" and f != "orientation":
+                raise oc.fail("transform", "'euler' only for field 'orientation'")
+            cutoff = oc.get("cutoff_hz", (int, float), "a positive number", None)
+            if tr in ("low", "high") and (cutoff is None or cutoff <= 0):
+                raise oc.fail("cutoff_hz", "a positive number (Hz) for a 'low' or 'high' output")
+            outputs.append(
+                ImuOutput(field=f, name=oc.get("name", str, "an attribute name prefix"),  # type: ignore[arg-type]
+                          transform=tr, cutoff_hz=None if cutoff is None else float(cutoff))  # type: ignore[arg-type]
+            )
+        if not outputs:
+            raise c.fail("outputs", "a non-empty list of IMU outputs")
+        return ImuSensor(name=name, topic=topic, outputs=tuple(outputs))
+    if kind == "fields":
+        paths = c.str_list("paths")
+        assert paths is not None
+        names = c.str_list("names", None) or paths
+        if len(names) != len(paths):
+            raise c.fail("names", f"a list of {len(paths)} names, one per path")
+        lo, hi = _ranges(c, len(paths), required=False)
+        return FieldsSensor(name=name, topic=topic, paths=paths, names=names, lo=lo, hi=hi)
+    raise c.fail("kind", "one of 'joint_state', 'imu', 'fields'")
+
+
+def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile:
+    """Validate a profile given as a parsed TOML table."""
+    c = _Ctx(data, "", source)
+    classes = c.str_list("classes")
+    assert classes is not None
+    if len(set(classes)) != len(classes) or len(classes) < 2:
+        raise c.fail("classes", "a list of at least two distinct class names")
+    raw_sensors = c.get("sensors", list, "a list of [[sensors]] tables")
+    if not raw_sensors:
+        raise c.fail("sensors", "a non-empty list of [[sensors]] tables")
+    sensors = tuple(_sensor(s, i, source) for i, s in enumerate(raw_sensors))
+    names = [s.name for s in sensors]
+    if len(set(names)) != len(names):
+        raise c.fail("sensors", "sensors with distinct names")
+    ann = None
+    if "annotation" in data:
+        ac = _Ctx(data["annotation"], "annotation.", source)
+        ann = AnnotationSpec(topic=ac.get("topic", str, "a topic name"),
+                             field=ac.get("field", str, "a field path", "data"))
+    rate = c.get("rate_hz", (int, float), "a positive number (Hz)")
+    if rate <= 0:
+        raise c.fail("rate_hz", "a positive number (Hz)")
+    ts = c.get("time_source", str, "'header', 'log' or 'publish'", "header")
+    if ts not in ("header", "log", "publish"):
+        raise c.fail("time_source", "'header', 'log' or 'publish'")
+    standing = c.get("standing_class", str, "one of the classes", classes[0])
+    if standing not in classes:
+        raise c.fail("standing_class", f"one of the classes {list(classes)}")
+    profile = Profile(
+        name=c.get("name", str, "the profile's name"),
+        rate_hz=float(rate),
+        classes=classes,
+        sensors=sensors,
+        annotation=ann,
+        description=c.get("description", str, "a string", ""),
+        time_source=ts,
+        max_gap_factor=float(c.get("max_gap_factor", (int, float), "a number >= 1", 3.0)),
+        trim_s=float(c.get("trim_s", (int, float), "a number of seconds >= 0", 0.5)),
+        standing_class=standing,
+        source=source,
+    )
+    attrs = profile.attributes
+    if len(set(attrs)) != len(attrs):
+        dup = sorted({a for a in attrs if attrs.count(a) > 1})
+        raise ProfileError(f"Profile {source}: attribute names must be unique, repeated: {dup}.")
+    return profile
+
+
+def match_profile(topics: Mapping[str, str]) -> str | None:
+    """The shipped profile whose sensor topics all appear in ``topics`` (topic -> type), if any.
+
+    When several match, the one with the most sensors wins (the most specific).
+    """
+    best: tuple[int, str] | None = None
+    for name in available_profiles():
+        try:
+            p = load_profile(name)
+        except ProfileError:
+            continue
+        if all(s.topic in topics for s in p.sensors):
+            score = (len(p.sensors), name)
+            best = max(best, score) if best else score
+    return best[1] if best else None

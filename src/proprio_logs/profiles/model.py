@@ -1,0 +1,189 @@
+"""Typed, frozen profile model. Built only by `proprio_logs.profiles.loader`."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Literal, Union
+
+VECTOR_SUFFIXES = ("X", "Y", "Z")
+QUATERNION_SUFFIXES = ("W", "X", "Y", "Z")
+
+ImuField = Literal["angular_velocity", "linear_acceleration", "orientation"]
+# What an IMU output computes from its field:
+#   raw    the vector as measured (X, Y, Z) or the quaternion (W, X, Y, Z)
+#   low    low-pass part of the field (causal filter at cutoff_hz): gravity for acceleration
+#   high   the field minus its low-pass part: the robot's own motion
+#   euler  orientation as roll/pitch/yaw angles (X, Y, Z), radians
+ImuTransform = Literal["raw", "low", "high", "euler"]
+
+
+@dataclass(frozen=True)
+class ImuOutput:
+    """One group of IMU attributes, named ``name + suffix`` (``BaseAngularVelocityX`` ...)."""
+
+    field: ImuField
+    name: str
+    transform: ImuTransform = "raw"
+    cutoff_hz: float | None = None
+
+    @property
+    def suffixes(self) -> tuple[str, ...]:
+        if self.field == "orientation" and self.transform == "raw":
+            return QUATERNION_SUFFIXES
+        return VECTOR_SUFFIXES
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        return tuple(self.name + s for s in self.suffixes)
+
+
+@dataclass(frozen=True)
+class JointStateSensor:
+    """Joint values from ``sensor_msgs/JointState`` matched by joint name.
+
+    ``index`` (optional) gives, per name, the array index to read instead, for recordings whose
+    names are empty or wrong (the simulated-vs-real order problem, thesis table A.1).
+    ``lo``/``hi`` scale each joint to the unit range ``[0, 1]``.
+    """
+
+    name: str
+    topic: str
+    field: Literal["position", "velocity", "effort"]
+    names: tuple[str, ...]
+    prefix: str
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    index: tuple[int, ...] | None = None
+    kind: Literal["joint_state"] = "joint_state"
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        return tuple(self.prefix + n for n in self.names)
+
+    @property
+    def raw_fields(self) -> tuple[str, ...]:
+        """Column names of the ingest `Stream`: the joint names."""
+        return self.names
+
+
+@dataclass(frozen=True)
+class ImuSensor:
+    """``sensor_msgs/Imu`` readings turned into the profile's IMU attributes."""
+
+    name: str
+    topic: str
+    outputs: tuple[ImuOutput, ...]
+    kind: Literal["imu"] = "imu"
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        return tuple(a for o in self.outputs for a in o.attributes)
+
+    @property
+    def raw_fields(self) -> tuple[str, ...]:
+        """Column names of the ingest `Stream`: every component of the fields used."""
+        used = {o.field for o in self.outputs}
+        cols: list[str] = []
+        for f in ("angular_velocity", "linear_acceleration", "orientation"):
+            if f in used:
+                sfx = "wxyz" if f == "orientation" else "xyz"
+                cols += [f"{f}.{c}" for c in sfx]
+        return tuple(cols)
+
+
+@dataclass(frozen=True)
+class FieldsSensor:
+    """Any numeric fields of any message type, by path (``motor.current[3]``, ``data[0]``).
+
+    ``lo``/``hi`` (optional) scale each attribute to ``[0, 1]``; without them values pass as-is.
+    """
+
+    name: str
+    topic: str
+    paths: tuple[str, ...]
+    names: tuple[str, ...]
+    lo: tuple[float, ...] | None = None
+    hi: tuple[float, ...] | None = None
+    kind: Literal["fields"] = "fields"
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        return self.names
+
+    @property
+    def raw_fields(self) -> tuple[str, ...]:
+        return self.paths
+
+
+Sensor = Union[JointStateSensor, ImuSensor, FieldsSensor]
+
+
+@dataclass(frozen=True)
+class AnnotationSpec:
+    """Where the commanded activity is: a ``std_msgs/String`` topic, or a field of a JSON channel."""
+
+    topic: str
+    field: str = "data"
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A robot profile. ``attributes`` is the fused column order: sensors in profile order."""
+
+    name: str
+    rate_hz: float
+    classes: tuple[str, ...]
+    sensors: tuple[Sensor, ...]
+    annotation: AnnotationSpec | None = None
+    description: str = ""
+    time_source: Literal["header", "log", "publish"] = "header"
+    max_gap_factor: float = 3.0
+    trim_s: float = 0.5
+    standing_class: str = "standing"
+    source: str = field(default="", compare=False)
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        return tuple(a for s in self.sensors for a in s.attributes)
+
+    @property
+    def topics(self) -> tuple[str, ...]:
+        t = [s.topic for s in self.sensors]
+        if self.annotation:
+            t.append(self.annotation.topic)
+        return tuple(dict.fromkeys(t))
+
+    def sensor(self, name: str) -> Sensor:
+        for s in self.sensors:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def attribute_groups(self) -> dict[str, tuple[str, ...]]:
+        """Attributes by sensor name and, for IMUs, by IMU part (for ablation studies).
+
+        Keys: each sensor's name (``joint``, ``imu``, ``current``), plus ``acceleration``,
+        ``angular_velocity`` and ``orientation`` for the IMU outputs of those fields.
+        """
+        groups: dict[str, tuple[str, ...]] = {s.name: s.attributes for s in self.sensors}
+        parts: dict[str, list[str]] = {}
+        for s in self.sensors:
+            if isinstance(s, ImuSensor):
+                for o in s.outputs:
+                    key = "acceleration" if o.field == "linear_acceleration" else o.field
+                    parts.setdefault(key, []).extend(o.attributes)
+        groups.update({k: tuple(v) for k, v in parts.items()})
+        return groups
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("source")
+        return d
+
+    @property
+    def hash(self) -> str:
+        """sha256 of the profile's content (not its file path): models record it."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
