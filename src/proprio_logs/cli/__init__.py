@@ -18,6 +18,23 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+
+
+def _version(value: bool) -> None:
+    if value:
+        from proprio_logs import __version__
+
+        typer.echo(f"proprio-logs {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+) -> None:
+    """What a robot's body actually did, from its own recorded sensors."""
+
+
 for _module in (info, profile, simulate, fuse, learn, analyze, view):
     _module.register(app)
 
