@@ -1,0 +1,129 @@
+"""Predictions and deviations as tables: Parquet (polars) or CSV, chosen by the file's extension.
+
+Columns of a predictions table: ``t_ns`` (int64 ns), ``predicted``, ``confidence``, one
+``p_<class>`` per class (float32, NaN on invalid steps), ``commanded`` (null without
+annotations), ``valid``. The model name and class list go into the Parquet file metadata too.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+
+from proprio_logs._io import atomic_path, check_output
+from proprio_logs.errors import OutputError, RecordingError
+from proprio_logs.types import Deviation, Predictions
+
+TABLE_SUFFIXES = (".parquet", ".csv")
+_META_KEY = "proprio_logs.predictions"
+
+
+def _suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in TABLE_SUFFIXES:
+        raise OutputError(
+            f"Output {path} has extension {path.suffix or '(none)'!r}; expected one of "
+            f"{', '.join(TABLE_SUFFIXES)}. Rename the output."
+        )
+    return suffix
+
+
+def write_table(df: pl.DataFrame, path: Path, *, metadata: dict[str, str] | None = None) -> Path:
+    """Write ``df`` to ``path`` (.parquet or .csv) atomically; returns ``path``."""
+    path = Path(path)
+    suffix = _suffix(path)
+    with atomic_path(path) as tmp:
+        if suffix == ".parquet":
+            _write_parquet(df, tmp, metadata or {})
+        else:
+            df.write_csv(tmp)
+    return path
+
+
+def _write_parquet(df: pl.DataFrame, tmp: Path, metadata: dict[str, str]) -> None:
+    import pyarrow.parquet as pq
+
+    table = df.to_arrow()
+    if metadata:
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
+    pq.write_table(table, tmp)
+
+
+def write_predictions(
+    pred: Predictions, path: Path, *, inputs: Iterable[Path] = (), force: bool = False
+) -> Path:
+    """Write per-step predictions to ``path`` (.parquet or .csv), never over an input.
+
+    Raises `OutputError` for another extension, an existing file without ``force``, or an input.
+    """
+    path = Path(path)
+    _suffix(path)
+    check_output(path, inputs=inputs, force=force)
+    meta = {_META_KEY: json.dumps({"classes": list(pred.classes), "model": pred.model})}
+    return write_table(pred.to_polars(), path, metadata=meta)
+
+
+def read_predictions(path: Path) -> Predictions:
+    """Read a table written by `write_predictions` back into `Predictions`.
+
+    Raises `RecordingError` if the file lacks the columns a predictions table has.
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    try:
+        df = pl.read_parquet(path) if suffix == ".parquet" else pl.read_csv(path, infer_schema_length=None)
+    except (OSError, pl.exceptions.PolarsError) as err:
+        raise RecordingError(f"Cannot read predictions table {path}: {err}") from err
+    classes = tuple(c[2:] for c in df.columns if c.startswith("p_"))
+    model = ""
+    if suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        raw = (pq.read_schema(path).metadata or {}).get(_META_KEY.encode())
+        if raw:
+            meta = json.loads(raw)
+            classes, model = tuple(meta["classes"]), meta.get("model", "")
+    missing = [c for c in ("t_ns", "valid", "commanded") if c not in df.columns]
+    if missing or not classes:
+        raise RecordingError(
+            f"{path} is no predictions table: missing columns {missing or ['p_<class>']}. "
+            "Write one with `proprio-logs label`."
+        )
+    commanded = df["commanded"].cast(pl.Utf8).to_list()
+    return Predictions(
+        t_ns=df["t_ns"].to_numpy().astype(np.int64),
+        classes=classes,
+        proba=df.select([f"p_{c}" for c in classes]).to_numpy().astype(np.float32),
+        valid=df["valid"].to_numpy().astype(bool),
+        commanded=None if all(c is None for c in commanded) else tuple(commanded),
+        model=model,
+    )
+
+
+def deviations_frame(deviations: Iterable[Deviation], *, source: str = "") -> pl.DataFrame:
+    """One row per deviation: ``source, start_ns, end_ns, duration_s, commanded,
+    observed, observed_sequence ("a>b>c"), confidence, kind``."""
+    rows = [
+        {
+            "source": source,
+            "start_ns": d.start_ns,
+            "end_ns": d.end_ns,
+            "duration_s": d.duration_s,
+            "commanded": d.commanded,
+            "observed": d.observed,
+            "observed_sequence": ">".join(d.observed_sequence),
+            "confidence": d.confidence,
+            "kind": d.kind,
+        }
+        for d in deviations
+    ]
+    schema = {
+        "source": pl.Utf8, "start_ns": pl.Int64, "end_ns": pl.Int64, "duration_s": pl.Float64,
+        "commanded": pl.Utf8, "observed": pl.Utf8, "observed_sequence": pl.Utf8,
+        "confidence": pl.Float64, "kind": pl.Utf8,
+    }
+    return pl.DataFrame(rows, schema=schema)
