@@ -1,0 +1,97 @@
+"""Training data from fused frames: windows of valid rows, by-recording splits, the scaler.
+
+Splits are by recording, never by row (neighbouring rows are near copies, so a row split would
+leak the test set into training); the scaler is fitted on training rows only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from sklearn.preprocessing import StandardScaler
+
+from proprio_logs.errors import FusionError
+from proprio_logs.types import FusedFrame
+
+WindowMode = Literal["causal", "centred"]
+
+
+def window_offset(window: int, mode: WindowMode) -> int:
+    """Row of ``t`` inside a window: ``window - 1`` (causal, ends at t) or ``window // 2`` (centred)."""
+    if mode == "causal":
+        return window - 1
+    if mode == "centred":
+        return window // 2
+    raise FusionError(f"windows: mode must be 'causal' or 'centred', got {mode!r}.")
+
+
+def _check_attributes(frame: FusedFrame, attributes: Sequence[str]) -> None:
+    missing = [a for a in attributes if a not in frame.attributes]
+    if missing:
+        raise FusionError(
+            f"Frame of {frame.source or 'a recording'} (profile {frame.profile_name!r}) lacks the attribute(s) "
+            f"{missing}; choose attributes of that profile."
+        )
+
+
+def windows(
+    frame: FusedFrame, attributes: Sequence[str], window: int, mode: WindowMode = "centred"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every window of ``window`` consecutive rows whose rows are all valid.
+
+    Returns ``X`` float32[m, window, d] (``attributes`` order) and ``idx`` int64[m], the row of
+    ``t`` each window belongs to: causal windows are rows ``t-W+1 .. t``; centred windows rows
+    ``t - W//2 .. t - W//2 + W - 1`` (W=5: ``t-2 .. t+2``).
+    """
+    if window < 1:
+        raise FusionError(f"windows: window must be >= 1 row, got {window}.")
+    off = window_offset(window, mode)
+    _check_attributes(frame, attributes)
+    x = frame.matrix(tuple(attributes))
+    d = x.shape[1]
+    n = len(x)
+    if n < window:
+        return np.zeros((0, window, d), dtype=np.float32), np.zeros(0, dtype=np.int64)
+    ok = frame.valid.astype(bool) & np.isfinite(x).all(axis=1)
+    bad = np.concatenate([[0], np.cumsum(~ok)])
+    start_ok = (bad[window:] - bad[:-window]) == 0
+    starts = np.flatnonzero(start_ok)
+    view = sliding_window_view(x, window, axis=0)  # [n-W+1, d, W], no copy
+    out = np.ascontiguousarray(view[starts].transpose(0, 2, 1), dtype=np.float32)
+    return out, (starts + off).astype(np.int64)
+
+
+def labels_at(frame: FusedFrame, idx: np.ndarray) -> np.ndarray:
+    """object[m]: the commanded label of rows ``idx`` (None where unannotated)."""
+    return np.asarray(frame.df["commanded"].to_list(), dtype=object)[idx]
+
+
+def split_by_recording(
+    frames: Sequence[FusedFrame], *, test_fraction: float = 0.3, seed: int = 0
+) -> tuple[list[FusedFrame], list[FusedFrame]]:
+    """(train, test): whole recordings, ``round(test_fraction * n)`` of them (at least one when
+    n >= 2) drawn with ``seed``; the order within each part follows the input."""
+    n = len(frames)
+    if not 0 <= test_fraction < 1:
+        raise FusionError(f"split_by_recording: test_fraction must be in [0, 1), got {test_fraction}.")
+    k = int(round(test_fraction * n))
+    if n >= 2 and test_fraction > 0:
+        k = min(max(k, 1), n - 1)
+    test_idx = set(np.random.default_rng(seed).permutation(n)[:k].tolist())
+    return ([f for i, f in enumerate(frames) if i not in test_idx], [f for i, f in enumerate(frames) if i in test_idx])
+
+
+def fit_scaler(frames: Sequence[FusedFrame], attributes: Sequence[str]) -> StandardScaler:
+    """A StandardScaler fitted on the valid rows of ``frames`` (pass the training frames only)."""
+    rows = []
+    for f in frames:
+        _check_attributes(f, attributes)
+        x = f.matrix(tuple(attributes))
+        rows.append(x[f.valid.astype(bool) & np.isfinite(x).all(axis=1)])
+    data = np.concatenate(rows) if rows else np.zeros((0, len(attributes)))
+    if len(data) == 0:
+        raise FusionError("fit_scaler: the given frames have no valid rows to fit on.")
+    return StandardScaler().fit(data)

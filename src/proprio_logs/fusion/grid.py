@@ -1,0 +1,96 @@
+"""The equidistant grid and batch linear interpolation onto it (the method's step 2).
+
+Grid: ``t_i = t0 + rint(i * 1e9 / rate_hz)`` nanoseconds. ``t0`` is anchored deterministically:
+the first whole multiple (counted from the Unix epoch) of the grid period rounded to whole
+nanoseconds that is at or after the latest first reading of any sensor, so every sensor has a
+reading at or before ``t0``. The grid keeps ``t_i`` strictly before every sensor's last reading
+(each needs a reading after ``t_i`` to bracket it): nothing is extrapolated.
+
+Value of a sensor at ``t_i``, with ``t_prev <= t_i < t_new`` its bracketing readings:
+``(r_prev * (t_new - t_i) + r_new * (t_i - t_prev)) / (t_new - t_prev)``, computed in float64
+from exact int64 differences, or NaN when ``t_new - t_prev > max_gap_ns`` (a gap).
+`proprio_logs.fusion.streaming` uses the very same arithmetic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def grid_step_ns(rate_hz: float) -> float:
+    """The grid period in (fractional) nanoseconds."""
+    return 1e9 / rate_hz
+
+
+def anchor_t0(first_ns: Iterable[int], rate_hz: float) -> int:
+    """The grid start: first multiple of ``rint(1e9 / rate_hz)`` ns at or after ``max(first_ns)``."""
+    latest = max(int(t) for t in first_ns)
+    period = max(1, int(round(grid_step_ns(rate_hz))))
+    return -(-latest // period) * period
+
+
+def grid_time(t0_ns: int, i: int, rate_hz: float) -> int:
+    """``t_i`` for one index (the scalar twin of `grid_times`)."""
+    return t0_ns + int(np.rint(np.float64(i) * grid_step_ns(rate_hz)))
+
+
+def grid_times(t0_ns: int, end_ns: int, rate_hz: float) -> np.ndarray:
+    """int64[n]: every ``t_i >= t0_ns`` with ``t_i < end_ns``."""
+    if end_ns <= t0_ns:
+        return np.zeros(0, dtype=np.int64)
+    step = grid_step_ns(rate_hz)
+    n = int((end_ns - t0_ns) / step) + 2
+    t = t0_ns + np.rint(np.arange(n, dtype=np.int64) * step).astype(np.int64)
+    return t[t < end_ns]
+
+
+def interpolate_values(
+    t_prev: np.ndarray, t_new: np.ndarray, t_i: np.ndarray, r_prev: np.ndarray, r_new: np.ndarray
+) -> np.ndarray:
+    """The method's equation, vectorised: rows [n, d] at ``t_i`` from brackets (int64 times)."""
+    a = (t_new - t_i).astype(np.float64)
+    b = (t_i - t_prev).astype(np.float64)
+    d = (t_new - t_prev).astype(np.float64)
+    return (r_prev * a[:, None] + r_new * b[:, None]) / d[:, None]
+
+
+@dataclass(frozen=True)
+class Gap:
+    """Readings of ``sensor`` at ``start_ns`` and ``end_ns`` further apart than ``max_gap_ns``;
+    ``rows`` grid rows fall between them (invalid)."""
+
+    sensor: str
+    start_ns: int
+    end_ns: int
+    max_gap_ns: float
+    rows: int
+
+    def message(self, origin_ns: int) -> str:
+        return (
+            f"Sensor {self.sensor!r}: no reading for {(self.end_ns - self.start_ns) / 1e9:.3f} s from "
+            f"{(self.start_ns - origin_ns) / 1e9:.3f} s to {(self.end_ns - origin_ns) / 1e9:.3f} s "
+            f"(limit {self.max_gap_ns / 1e9:.3f} s): {self.rows} grid row(s) invalid."
+        )
+
+
+def resample(
+    name: str, t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, max_gap_ns: float
+) -> tuple[np.ndarray, list[Gap]]:
+    """float64[len(grid), d] of one preprocessed stream on the grid, and its gaps.
+
+    ``grid`` must lie in ``[t_ns[0], t_ns[-1])`` (what `grid_times` gives); rows whose
+    bracketing readings are further apart than ``max_gap_ns`` are NaN.
+    """
+    j = np.searchsorted(t_ns, grid, side="right") - 1
+    tp, tn = t_ns[j], t_ns[j + 1]
+    out = interpolate_values(tp, tn, grid, values[j], values[j + 1])
+    in_gap = (tn - tp) > max_gap_ns
+    out[in_gap] = np.nan
+    gaps: list[Gap] = []
+    if in_gap.any():
+        gj, counts = np.unique(j[in_gap], return_counts=True)
+        gaps = [Gap(name, int(t_ns[k]), int(t_ns[k + 1]), max_gap_ns, int(c)) for k, c in zip(gj, counts)]
+    return out, gaps

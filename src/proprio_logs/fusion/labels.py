@@ -1,0 +1,44 @@
+"""Per-step labels from annotation events: the commanded activity and transition marks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from proprio_logs.types import Annotations
+
+
+def labels_on_grid(annotations: Annotations, t_ns: np.ndarray) -> np.ndarray:
+    """object[n]: the annotation in force at each ``t_ns`` (step function), None before the first.
+
+    An annotation at exactly ``t_i`` already holds at ``t_i``.
+    """
+    out = np.full(len(t_ns), None, dtype=object)
+    if len(annotations) == 0 or len(t_ns) == 0:
+        return out
+    k = np.searchsorted(np.asarray(annotations.t_ns, dtype=np.int64), t_ns, side="right") - 1
+    has = k >= 0
+    out[has] = np.asarray(annotations.labels, dtype=object)[k[has]]
+    return out
+
+
+def change_times(annotations: Annotations) -> np.ndarray:
+    """int64[m]: annotation times where the label differs from the one before (the first counts)."""
+    if len(annotations) == 0:
+        return np.zeros(0, dtype=np.int64)
+    labels = np.asarray(annotations.labels, dtype=object)
+    keep = np.ones(len(labels), dtype=bool)
+    keep[1:] = labels[1:] != labels[:-1]
+    return np.asarray(annotations.t_ns, dtype=np.int64)[keep]
+
+
+def near_transition(annotations: Annotations, t_ns: np.ndarray, trim_s: float) -> np.ndarray:
+    """bool[n]: steps within ``trim_s`` (inclusive) of a label change, to exclude from training."""
+    changes = change_times(annotations)
+    out = np.zeros(len(t_ns), dtype=bool)
+    if len(changes) == 0 or len(t_ns) == 0:
+        return out
+    trim = int(round(trim_s * 1e9))
+    k = np.searchsorted(changes, t_ns)
+    after = np.abs(changes[np.minimum(k, len(changes) - 1)] - t_ns)
+    before = np.abs(t_ns - changes[np.maximum(k - 1, 0)])
+    return np.minimum(after, before) <= trim
