@@ -1,0 +1,122 @@
+"""Per-recording variation: the realism knobs and the physical parameters drawn from a seed.
+
+`Realism` holds the knobs (defaults keep the learning task hard but learnable, see
+``tools/check_realism.py``); `draw_pepper` / `draw_nao` turn a seed into one robot-and-floor
+instance, so ten seeds give ten recordings that differ as ten real sessions would.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+FLOORS = ("grip", "slick")
+
+
+@dataclass(frozen=True)
+class Realism:
+    """How far a simulated recording departs from an ideal one.
+
+    Attributes:
+        latency_s: motion starts this long after the annotation (uniform, per command), s.
+        speed_var: relative spread of the commanded speeds per recording (uniform +-).
+        accel_var: relative spread of the commanded accelerations per recording.
+        posture_sd: spread of the resting posture per recording and joint, rad.
+        posture_wander_sd: slow random wander of the posture during a recording, rad.
+        friction_var: relative spread of joint and wheel friction per recording.
+        noise: multiplier on every sensor noise level (1 = defaults below).
+        drop_prob: probability that one reading of a stream is lost.
+        jitter_s: standard deviation of the reading-time jitter, s.
+    """
+
+    latency_s: tuple[float, float] = (0.05, 0.2)
+    speed_var: float = 0.10
+    accel_var: float = 0.20
+    posture_sd: float = 0.04
+    posture_wander_sd: float = 0.015
+    friction_var: float = 0.25
+    noise: float = 1.0
+    drop_prob: float = 0.002
+    jitter_s: float = 0.0008
+
+
+@dataclass(frozen=True)
+class PepperParams:
+    """One Pepper-and-floor instance (SI units: m, kg, s, rad, N, N m)."""
+
+    speed: float = 0.35  # m/s, translation
+    yaw_rate: float = 0.55  # rad/s, rotation
+    accel: float = 0.6  # m/s^2
+    yaw_accel: float = 1.2  # rad/s^2
+    wheel_friction: float = 0.25  # N m, coulomb friction at the wheel (motor + gearbox)
+    wheel_damping: float = 0.15  # N m s/rad
+    joint_friction_scale: float = 1.0
+    floor_mu: float = 0.9  # wheel-floor friction coefficient
+    traction_stiffness: float = 700.0  # N per m/s of slip before saturation
+    lean_gain: float = 0.12  # rad of hip lean per m/s of commanded velocity
+    head_turn_gain: float = 0.25  # rad of head yaw per rad/s of commanded yaw rate
+    com_shift: tuple[float, float] = (0.0, 0.0)  # m, base load distribution
+    posture: tuple[float, ...] = ()  # per joint offset from the nominal rest posture, rad
+
+
+@dataclass(frozen=True)
+class NaoParams:
+    """One Nao-and-floor instance (SI units)."""
+
+    speed: float = 0.08  # m/s
+    yaw_rate: float = 0.25  # rad/s
+    step_period: float = 0.5  # s per step (one foot)
+    step_height: float = 0.3  # rad of extra knee flexion of the swing leg
+    arm_swing: float = 0.12  # rad of shoulder swing
+    joint_friction_scale: float = 1.0
+    posture: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class Instance:
+    """What one seed drew: the robot's parameters and the realism knobs used."""
+
+    params: PepperParams | NaoParams
+    realism: Realism = field(default_factory=Realism)
+
+
+def _spread(rng: np.random.Generator, value: float, rel: float) -> float:
+    return float(value * (1.0 + rng.uniform(-rel, rel)))
+
+
+def draw_pepper(rng: np.random.Generator, n_joints: int, floor: str, realism: Realism) -> PepperParams:
+    """A Pepper instance: speeds, friction, floor and posture varied per recording."""
+    base = PepperParams()
+    mu = rng.uniform(0.8, 1.1) if floor == "grip" else rng.uniform(0.10, 0.16)
+    fv = realism.friction_var
+    return replace(
+        base,
+        speed=_spread(rng, base.speed, realism.speed_var),
+        yaw_rate=_spread(rng, base.yaw_rate, realism.speed_var),
+        accel=_spread(rng, base.accel, realism.accel_var),
+        yaw_accel=_spread(rng, base.yaw_accel, realism.accel_var),
+        wheel_friction=_spread(rng, base.wheel_friction, fv),
+        wheel_damping=_spread(rng, base.wheel_damping, fv),
+        joint_friction_scale=_spread(rng, 1.0, fv),
+        floor_mu=float(mu),
+        lean_gain=_spread(rng, base.lean_gain, 0.3),
+        head_turn_gain=_spread(rng, base.head_turn_gain, 0.3),
+        com_shift=(float(rng.normal(0, 0.01)), float(rng.normal(0, 0.01))),
+        posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd, n_joints)),
+    )
+
+
+def draw_nao(rng: np.random.Generator, n_joints: int, realism: Realism) -> NaoParams:
+    """A Nao instance: gait timing, speeds, friction and posture varied per recording."""
+    base = NaoParams()
+    return replace(
+        base,
+        speed=_spread(rng, base.speed, realism.speed_var),
+        yaw_rate=_spread(rng, base.yaw_rate, realism.speed_var),
+        step_period=_spread(rng, base.step_period, 0.08),
+        step_height=_spread(rng, base.step_height, 0.15),
+        arm_swing=_spread(rng, base.arm_swing, 0.3),
+        joint_friction_scale=_spread(rng, 1.0, realism.friction_var),
+        posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd * 0.5, n_joints)),
+    )

@@ -1,0 +1,190 @@
+"""Pepper physics: wheels coupled to the floor by a saturating traction law, run in MuJoCo.
+
+The floor contact of each omni wheel is modelled, not collided: the force along the wheel's
+rolling direction is ``F = F_max * tanh(k * slip / F_max)`` with ``F_max = mu * load`` and slip
+the rim speed minus the base's speed at the contact, so a wheel grips, slips (slick floor) or is
+back-driven (a drag stronger than the motor's torque limit). Everything else (servos, motor
+limits, inertia, the pitch/roll compliance, the IMU, the bumper contact) is MuJoCo's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import lfilter
+
+from proprio_logs.sim.params import PepperParams, Realism
+from proprio_logs.sim.pepper_model import (
+    REST,
+    TIMESTEP,
+    WHEEL_ANGLES,
+    WHEEL_DISTANCE,
+    WHEEL_RADIUS,
+    WHEELS,
+    joint_sensor,
+    pepper_mjcf,
+)
+from proprio_logs.sim.scenarios import Plan, command_profile
+
+LOG_EVERY = 2  # log the state every 2 physics steps (250 Hz), enough for 50 Hz streams
+
+
+@dataclass(frozen=True)
+class TrueState:
+    """The simulated truth on a regular grid, before any sensor imperfection.
+
+    Attributes:
+        t: float64[n] seconds from the start.
+        joints: joint name -> index into ``q``/``qd``/``tau`` columns.
+        q, qd, tau: float64[n, J] joint positions (rad; hands 0..1), velocities, actuator torques.
+        acc, gyro: float64[n, 3] IMU-site specific force (m/s^2, gravity included) and rate (rad/s).
+        quat: float64[n, 4] IMU orientation (w, x, y, z) in the world frame.
+        twist: float64[n, 3] true base twist (vx, vy world frame m/s; wz rad/s).
+        yaw: float64[n] base heading, rad.
+        cmd: float64[n, 3] commanded body twist.
+    """
+
+    t: np.ndarray
+    joints: dict[str, int]
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    acc: np.ndarray
+    gyro: np.ndarray
+    quat: np.ndarray
+    twist: np.ndarray
+    yaw: np.ndarray
+    cmd: np.ndarray
+
+
+def posture_targets(
+    names: tuple[str, ...], t: np.ndarray, cmd: np.ndarray, p: PepperParams, realism: Realism, rng: np.random.Generator
+) -> np.ndarray:
+    """Servo targets float64[n, J]: rest posture + per-recording offset + slow wander + the
+    balancer's lean into the commanded motion (hip) and the head turning into rotations."""
+    n = len(t)
+    rest = np.array([REST[j] for j in names]) + np.asarray(p.posture)
+    # Slow wander: random walk at 2 Hz smoothed to ~3 s, scaled to posture_wander_sd.
+    coarse_t = np.arange(0.0, t[-1] + 1.0, 0.5)
+    walk = rng.normal(0.0, 1.0, (len(coarse_t), len(names)))
+    walk = lfilter([0.15], [1.0, -0.85], walk, axis=0)
+    walk *= realism.posture_wander_sd / max(float(walk.std()), 1e-9)
+    wander = np.stack([np.interp(t, coarse_t, walk[:, k]) for k in range(len(names))], axis=1)
+    target = rest[None, :] + wander
+    # Balancer: first-order lag (0.35 s) of the commanded twist.
+    a = math.exp(-(t[1] - t[0]) / 0.35)
+    lagged = lfilter([1 - a], [1.0, -a], cmd, axis=0)
+    idx = {j: k for k, j in enumerate(names)}
+    target[:, idx["HipPitch"]] += p.lean_gain * lagged[:, 0]
+    target[:, idx["HipRoll"]] -= p.lean_gain * lagged[:, 1]
+    target[:, idx["HeadYaw"]] += p.head_turn_gain * lagged[:, 2]
+    lo = np.array(joint_sensor().lo)
+    hi = np.array(joint_sensor().hi)
+    return np.clip(target, lo, hi)
+
+
+def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Generator) -> TrueState:
+    """Simulate the plan; the returned state is logged every `LOG_EVERY` steps."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(pepper_mjcf(p, obstacle_x=plan.obstacle_x))
+    data = mujoco.MjData(model)
+    names = joint_sensor().names
+    all_j = names + WHEELS
+    qadr = np.array([model.jnt_qposadr[model.joint(j).id] for j in all_j])
+    vadr = np.array([model.jnt_dofadr[model.joint(j).id] for j in all_j])
+    act = np.array([model.actuator(j).id for j in all_j])
+    base_body = model.body("base").id
+
+    n_steps = int(math.ceil(plan.end_s / TIMESTEP))
+    t_steps = np.arange(n_steps) * TIMESTEP
+    cmd = command_profile(plan, t_steps, speed=p.speed, yaw_rate=p.yaw_rate, accel=p.accel, yaw_accel=p.yaw_accel)
+    targets = posture_targets(names, t_steps, cmd, p, realism, rng)
+    th = np.array(WHEEL_ANGLES)
+    wheel_cmd = (-np.sin(th)[None, :] * cmd[:, :1] + np.cos(th)[None, :] * cmd[:, 1:2] + WHEEL_DISTANCE * cmd[:, 2:3]) / WHEEL_RADIUS
+    ctrl = np.concatenate([targets, wheel_cmd], axis=1)
+    ctrl_order = np.argsort(act)  # ctrl columns are in actuator-id order
+    ctrl = np.ascontiguousarray(ctrl[:, ctrl_order])
+
+    # Start in the rest posture, at rest.
+    data.qpos[qadr[: len(names)]] = targets[0]
+    mujoco.mj_forward(model, data)
+
+    mass = float(model.body_subtreemass[model.body("base_frame").id])
+    cx, cy = p.com_shift
+    loads = [mass * 9.81 * (1 / 3 + (cx * math.cos(a) + cy * math.sin(a)) / (1.5 * WHEEL_DISTANCE)) for a in th]
+    fmax = [max(p.floor_mu * n, 1e-3) for n in loads]
+    k_slip = p.traction_stiffness
+    cth = [math.cos(a) for a in th]
+    sth = [math.sin(a) for a in th]
+    wv = [int(model.jnt_dofadr[model.joint(w).id]) for w in WHEELS]
+    r, big_r = WHEEL_RADIUS, WHEEL_DISTANCE
+
+    drag = plan.drag
+    d0 = int(drag.t_s / TIMESTEP) if drag else n_steps
+    d1 = int((drag.t_s + drag.duration_s) / TIMESTEP) if drag else n_steps
+
+    n_log = n_steps // LOG_EVERY
+    log_q = np.empty((n_log, model.nq))
+    log_v = np.empty((n_log, model.nv))
+    log_f = np.empty((n_log, model.nu))
+    log_s = np.empty((n_log, model.nsensordata))
+    qpos, qvel, qfrc, xfrc = data.qpos, data.qvel, data.qfrc_applied, data.xfrc_applied
+    step = mujoco.mj_step
+    yaw0 = 0.0
+    for i in range(n_steps):
+        data.ctrl[:] = ctrl[i]
+        yaw = qpos[2]
+        vx, vy, wz = qvel[0], qvel[1], qvel[2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        qx = qy = qz = 0.0
+        for k in range(3):
+            dx = -(s * cth[k] + c * sth[k])
+            dy = c * cth[k] - s * sth[k]
+            slip = qvel[wv[k]] * r - (vx * dx + vy * dy + wz * big_r)
+            fm = fmax[k]
+            f = fm * math.tanh(k_slip * slip / fm)
+            qx += f * dx
+            qy += f * dy
+            qz += f * big_r
+            qfrc[wv[k]] = -f * r
+        qfrc[0], qfrc[1], qfrc[2] = qx, qy, qz
+        if d0 <= i < d1:
+            if i == d0:
+                yaw0 = yaw
+            ramp = min(1.0, (i - d0) * TIMESTEP / 0.3, (d1 - i) * TIMESTEP / 0.3)
+            fx_b = 900.0 * (drag.velocity - (vx * c + vy * s))  # along heading
+            fy_b = -600.0 * (-vx * s + vy * c)
+            norm = math.hypot(fx_b, fy_b)
+            if norm > drag.max_force:
+                fx_b, fy_b = fx_b * drag.max_force / norm, fy_b * drag.max_force / norm
+            xfrc[base_body, 0] = ramp * (fx_b * c - fy_b * s)
+            xfrc[base_body, 1] = ramp * (fx_b * s + fy_b * c)
+            xfrc[base_body, 5] = ramp * max(-40.0, min(40.0, -300.0 * (yaw - yaw0) - 60.0 * wz))
+        elif i == d1:
+            xfrc[base_body, :] = 0.0
+        step(model, data)
+        if i % LOG_EVERY == 0:
+            j = i // LOG_EVERY
+            if j < n_log:
+                log_q[j] = qpos
+                log_v[j] = qvel
+                log_f[j] = data.actuator_force
+                log_s[j] = data.sensordata
+
+    t_log = (np.arange(n_log) * LOG_EVERY + 1) * TIMESTEP
+    return TrueState(
+        t=t_log,
+        joints={j: k for k, j in enumerate(all_j)},
+        q=log_q[:, qadr],
+        qd=log_v[:, vadr],
+        tau=log_f[:, act],
+        acc=log_s[:, 0:3],
+        gyro=log_s[:, 3:6],
+        quat=log_s[:, 6:10],
+        twist=log_v[:, 0:3].copy(),
+        yaw=log_q[:, 2].copy(),
+        cmd=cmd[:: LOG_EVERY][:n_log],
+    )

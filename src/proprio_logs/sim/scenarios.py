@@ -1,0 +1,184 @@
+"""Scenarios as command plans: what the control script annotates and what the base is told.
+
+A `Plan` lists the script's commands (annotation time, activity, how long the controller runs it,
+whether the robot really executes it, and its start latency) plus scenario events (a drag, an
+obstacle). `command_profile` turns a plan into the commanded body twist at every physics step.
+Times here are seconds from the start of the recording (the edge of the simulator).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from proprio_logs.errors import ProprioLogsError
+
+SCENARIOS = ("script", "interference", "skipped-command", "collision")
+
+# The reference sequence (thesis 5.2.1): activity and its extent (m, or rad for rotations).
+SCRIPT = (
+    ("rotate_cw", 2 * math.pi),
+    ("forward", 1.0),
+    ("right", 1.0),
+    ("rotate_ccw", 2 * math.pi),
+    ("backward", 1.0),
+    ("left", 1.0),
+)
+# Body twist direction (vx, vy, wz) per activity, ROS convention (x forward, y left, z up).
+DIRECTION = {
+    "standing": (0.0, 0.0, 0.0),
+    "forward": (1.0, 0.0, 0.0),
+    "backward": (-1.0, 0.0, 0.0),
+    "left": (0.0, 1.0, 0.0),
+    "right": (0.0, -1.0, 0.0),
+    "rotate_cw": (0.0, 0.0, -1.0),
+    "rotate_ccw": (0.0, 0.0, 1.0),
+}
+
+
+class ScenarioError(ProprioLogsError):
+    """An unknown scenario, robot or floor was asked for."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """One annotated command. ``duration_s`` is how long the controller runs it (a move's
+    trapezoid, or the standing pause); the next annotation follows when it ends."""
+
+    t_s: float
+    activity: str
+    duration_s: float
+    latency_s: float = 0.0
+    executed: bool = True
+    extent: float = 0.0
+
+
+@dataclass(frozen=True)
+class Drag:
+    """A person pulling the base: from ``t_s`` for ``duration_s``, towards ``velocity`` (m/s,
+    along the robot's heading; negative = backwards), with at most ``max_force`` newtons."""
+
+    t_s: float
+    duration_s: float
+    velocity: float = -0.45
+    max_force: float = 140.0
+
+
+@dataclass(frozen=True)
+class Plan:
+    commands: tuple[Command, ...]
+    end_s: float
+    drag: Drag | None = None
+    obstacle_x: float | None = None
+    events: tuple[tuple[float, str], ...] = field(default=())
+
+
+def trapezoid_duration(extent: float, vmax: float, accel: float) -> float:
+    """Time (s) to cover ``extent`` with a trapezoidal speed profile (triangular if short)."""
+    if extent >= vmax * vmax / accel:
+        return extent / vmax + vmax / accel
+    return 2.0 * math.sqrt(extent / accel)
+
+
+def trapezoid_speed(tau: np.ndarray, extent: float, vmax: float, accel: float) -> np.ndarray:
+    """Speed at times ``tau`` (s since the motion started) of that trapezoid; 0 outside it."""
+    total = trapezoid_duration(extent, vmax, accel)
+    peak = min(vmax, math.sqrt(extent * accel))
+    v = np.minimum(np.minimum(accel * tau, peak), accel * (total - tau))
+    return np.clip(v, 0.0, None)
+
+
+def build_plan(
+    robot: str,
+    scenario: str,
+    rng: np.random.Generator,
+    *,
+    speed: float,
+    yaw_rate: float,
+    accel: float,
+    yaw_accel: float,
+    latency_s: tuple[float, float],
+) -> Plan:
+    """The command plan of ``scenario`` for ``robot`` ("pepper": 2 m moves, 5 repetitions;
+    "nao": 1 m, 2 repetitions)."""
+    if scenario not in SCENARIOS:
+        raise ScenarioError(f"Unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}.")
+    scale, reps = (2.0, 5) if robot == "pepper" else (1.0, 2)
+    stand = 2.5
+    cmds: list[Command] = []
+    events: list[tuple[float, str]] = []
+    t = 0.0
+
+    def lat() -> float:
+        return float(rng.uniform(*latency_s))
+
+    def add_move(activity: str, extent: float, executed: bool = True) -> None:
+        nonlocal t
+        rot = activity.startswith("rotate")
+        dur = trapezoid_duration(extent, yaw_rate if rot else speed, yaw_accel if rot else accel)
+        c = Command(t, activity, dur, lat(), executed, extent)
+        cmds.append(c)
+        t += c.latency_s + dur
+
+    def add_stand(seconds: float) -> None:
+        nonlocal t
+        cmds.append(Command(t, "standing", seconds, 0.0, True))
+        t += seconds
+
+    drag = None
+    obstacle = None
+    if scenario in ("script", "skipped-command"):
+        add_stand(stand)
+        moves = [(a, e * scale if not a.startswith("rotate") else e) for _ in range(reps) for a, e in SCRIPT]
+        skipped: set[int] = set()
+        if scenario == "skipped-command":
+            n_skip = int(rng.integers(1, 3))
+            skipped = {int(i) for i in rng.choice(np.arange(2, len(moves)), size=n_skip, replace=False)}
+        for k, (a, e) in enumerate(moves):
+            t_cmd = t
+            add_move(a, e, executed=k not in skipped)
+            if k in skipped:
+                events.append((t_cmd, f"robot ignores the command {a!r} (annotation still says {a})"))
+            add_stand(stand)
+    elif scenario == "interference":
+        add_stand(5.0)
+        t_move = t
+        add_move("forward", 3.0)
+        move = cmds[-1]
+        start = t_move + move.latency_s + move.duration_s * float(rng.uniform(0.42, 0.55))
+        drag = Drag(start, float(rng.uniform(3.0, 4.0)))
+        events.append((drag.t_s, "a person grabs the base and drags it backwards"))
+        events.append((drag.t_s + drag.duration_s, "the person lets go"))
+        add_stand(5.0)
+    else:  # collision
+        add_stand(3.0)
+        add_move("forward", 3.0)
+        obstacle = float(rng.uniform(1.3, 1.7))
+        events.append((0.0, f"a wall stands across the path at x = {obstacle:.2f} m"))
+        add_stand(5.0)
+    for c in cmds:
+        events.append((c.t_s, f"annotation {c.activity!r}"))
+    return Plan(tuple(cmds), t, drag, obstacle, tuple(sorted(events)))
+
+
+def command_profile(
+    plan: Plan, t: np.ndarray, *, speed: float, yaw_rate: float, accel: float, yaw_accel: float
+) -> np.ndarray:
+    """Commanded body twist float64[n, 3] (vx, vy m/s; wz rad/s) at times ``t`` (s).
+
+    A command starts moving ``latency_s`` after its annotation; ignored commands stay at zero.
+    """
+    out = np.zeros((len(t), 3))
+    for c in plan.commands:
+        if c.activity == "standing" or not c.executed:
+            continue
+        rot = c.activity.startswith("rotate")
+        tau = t - (c.t_s + c.latency_s)
+        live = (tau >= 0) & (tau <= c.duration_s)
+        if not live.any():
+            continue
+        mag = trapezoid_speed(tau[live], c.extent, yaw_rate if rot else speed, yaw_accel if rot else accel)
+        out[live] += mag[:, None] * np.asarray(DIRECTION[c.activity])[None, :]
+    return out

@@ -1,0 +1,198 @@
+"""The simulator's front door: plan a scenario, run the physics, publish the streams, write.
+
+Deterministic for a given seed on one machine: every random draw comes from one
+``numpy.random.SeedSequence(seed)``, split into independent streams (robot instance, plan,
+posture, each sensor), and MuJoCo itself is deterministic.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.profiles import JointStateSensor, load_profile
+from proprio_logs.sim.params import FLOORS, Realism, draw_nao, draw_pepper
+from proprio_logs.sim.scenarios import SCENARIOS, Plan, ScenarioError, build_plan
+from proprio_logs.sim.streams import (
+    ENCODER_STEP,
+    HAND_STEP,
+    Outgoing,
+    currents,
+    imu_imperfections,
+    imu_messages,
+    joint_state_messages,
+    quantise,
+    reading_times,
+    sample,
+    string_message,
+    twist_messages,
+)
+from proprio_logs.sim.truth import actual_activity
+
+ROBOTS = ("pepper", "nao")
+# Native stream rates (thesis table: joints, IMU, currents), Hz.
+RATES = {"pepper": (50.0, 10.0, 10.0), "nao": (20.0, 20.0, 30.0)}
+IMU_TOPIC = {"pepper": ("/imu/base", "base_link"), "nao": ("/imu/torso", "torso")}
+T0_NS = 1_767_225_600_000_000_000  # 2026-01-01T00:00:00Z: recordings start here + seed hours
+COMMAND_TOPIC = "/activity/commanded"
+TRUTH_ACTIVITY_TOPIC = "/ground_truth/activity"
+TRUTH_TWIST_TOPIC = "/ground_truth/twist"
+TRUTH_RATE_HZ = 10.0
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """What `simulate` wrote.
+
+    ``events``: (seconds from start, description) for the scenario's moments (annotations,
+    drag, ignored commands, obstacle). ``physics_s``: wall time of the physics loop alone.
+    """
+
+    path: Path
+    robot: str
+    scenario: str
+    seed: int
+    floor: str
+    duration_s: float
+    t0_ns: int
+    counts: dict[str, int]
+    events: tuple[tuple[float, str], ...]
+    physics_s: float
+    wall_s: float
+
+
+def _truncate(plan: Plan, duration_s: float | None) -> Plan:
+    if duration_s is None or duration_s >= plan.end_s:
+        return plan
+    if duration_s <= 1.0:
+        raise ScenarioError(f"duration_s must be more than 1 s, got {duration_s}.")
+    return replace(
+        plan,
+        commands=tuple(c for c in plan.commands if c.t_s < duration_s),
+        end_s=float(duration_s),
+        events=tuple(e for e in plan.events if e[0] < duration_s),
+    )
+
+
+def _sensor(profile_name: str, name: str) -> JointStateSensor:
+    s = load_profile(profile_name).sensor(name)
+    assert isinstance(s, JointStateSensor)
+    return s
+
+
+def simulate(
+    robot: str,
+    scenario: str,
+    seed: int,
+    out: Path | str,
+    *,
+    format: str = "mcap-ros2",
+    duration_s: float | None = None,
+    floor: str = "grip",
+    realism: Realism | None = None,
+) -> SimResult:
+    """Simulate ``scenario`` on ``robot`` with ``seed`` and write the recording to ``out``.
+
+    Args:
+        robot: ``"pepper"`` (physics base, the faithful model) or ``"nao"`` (scripted gait).
+        scenario: one of `SCENARIOS`.
+        format: any `RecordingWriter` format (``"mcap-ros2"``, ``"mcap-ros1"``, ``"bag"``, ...).
+        duration_s: stop after this many seconds (quick tests); default the whole scenario.
+        floor: ``"grip"`` or ``"slick"`` (wheel-floor friction; Pepper only).
+        realism: the knobs; `Realism()` by default.
+    """
+    from proprio_logs.export.bagwriter import RecordingWriter
+
+    if robot not in ROBOTS:
+        raise ScenarioError(f"Unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}.")
+    if scenario not in SCENARIOS:
+        raise ScenarioError(f"Unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}.")
+    if floor not in FLOORS:
+        raise ScenarioError(f"Unknown floor {floor!r}; expected one of {', '.join(FLOORS)}.")
+    if robot == "nao" and scenario in ("interference", "collision"):
+        raise ScenarioError(
+            f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
+        )
+    wall0 = time.perf_counter()
+    realism = realism or Realism()
+    rs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(8)]
+    joint_s, current_s = _sensor(robot, "joint"), _sensor(robot, "current")
+
+    if robot == "pepper":
+        from proprio_logs.sim.pepper import run_pepper
+        from proprio_logs.sim.pepper_model import SERVO, WHEEL_TORQUE_LIMIT, WHEELS, servo_kind
+
+        params = draw_pepper(rs[0], len(joint_s.names), floor, realism)
+        limit = {j: SERVO[servo_kind(j)][2] for j in joint_s.names} | {w: WHEEL_TORQUE_LIMIT for w in WHEELS}
+        joint_names = joint_s.names + WHEELS
+    else:
+        from proprio_logs.sim.nao import TORQUE_LIMIT, run_nao
+
+        params = draw_nao(rs[0], len(joint_s.names), realism)  # type: ignore[assignment]
+        limit = {j: TORQUE_LIMIT[j] for j in joint_s.names}
+        joint_names = joint_s.names
+    plan = build_plan(
+        robot, scenario, rs[1], speed=params.speed, yaw_rate=params.yaw_rate,
+        accel=getattr(params, "accel", 0.3), yaw_accel=getattr(params, "yaw_accel", 0.6),
+        latency_s=realism.latency_s,
+    )
+    plan = _truncate(plan, duration_s)
+    p0 = time.perf_counter()
+    if robot == "pepper":
+        state = run_pepper(plan, params, realism, rs[2])  # type: ignore[arg-type]
+    else:
+        state = run_nao(plan, params, realism, rs[2])  # type: ignore[arg-type]
+    physics_s = time.perf_counter() - p0
+
+    t0 = T0_NS + int(seed) % 100_000 * 3_600_000_000_000
+    end = plan.end_s
+    msgs: list[Outgoing] = []
+    r_joint, r_imu, r_cur = RATES[robot]
+
+    # Joint states: encoder-quantised positions, velocities, profile names (+ wheels).
+    tj = reading_times(rs[3], end, r_joint, realism)
+    cols = [state.joints[j] for j in joint_names]
+    pos = sample(state.t, state.q[:, cols], tj)
+    steps = np.array([HAND_STEP if j.endswith("Hand") else ENCODER_STEP for j in joint_names])
+    pos = quantise(pos + rs[3].normal(0, 2e-4 * realism.noise, pos.shape), steps[None, :])
+    vel = np.round(sample(state.t, state.qd[:, cols], tj) + rs[3].normal(0, 0.01 * realism.noise, pos.shape), 3)
+    msgs += joint_state_messages("/joint_states", t0, tj, joint_names, rs[3], position=pos, velocity=vel)
+
+    # Currents: torque x constant, offset, noise, quantisation, in the profile's current order.
+    tc = reading_times(rs[4], end, r_cur, realism)
+    cnames = current_s.names
+    hi = np.maximum(np.abs(np.array(current_s.lo)), np.abs(np.array(current_s.hi)))
+    amps_per_nm = 0.9 * hi / np.array([limit[c] for c in cnames])
+    step = (np.array(current_s.hi) - np.array(current_s.lo)) / 1024
+    tau = sample(state.t, state.tau[:, [state.joints[c] for c in cnames]], tc)
+    msgs += joint_state_messages("/joint_currents", t0, tc, cnames, rs[4], effort=currents(rs[4], tau, amps_per_nm, step, realism))
+
+    # IMU.
+    ti = reading_times(rs[5], end, r_imu, realism)
+    raw = sample(state.t, np.concatenate([state.quat, state.gyro, state.acc], axis=1), ti)
+    q, g, a = imu_imperfections(rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism)
+    topic, frame = IMU_TOPIC[robot]
+    msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
+
+    # Commands and ground truth.
+    msgs += [string_message(COMMAND_TOPIC, t0, c.t_s, c.activity) for c in plan.commands]
+    tg = np.arange(0.0, end, 1.0 / TRUTH_RATE_HZ)
+    tw = sample(state.t, state.twist, tg)
+    yaw = sample(state.t, state.yaw[:, None], tg)[:, 0]
+    act = actual_activity(tw, yaw, speed=params.speed, yaw_rate=params.yaw_rate)
+    msgs += [string_message(TRUTH_ACTIVITY_TOPIC, t0, float(t), str(a_)) for t, a_ in zip(tg, act, strict=True)]
+    msgs += twist_messages(TRUTH_TWIST_TOPIC, t0, tg, tw)
+
+    msgs.sort(key=lambda m: (m.log_ns, m.topic))
+    counts: dict[str, int] = {}
+    with RecordingWriter(out, format=format) as w:
+        for m in msgs:
+            w.write(m.topic, m.msgtype, m.t_ns, m.msg, log_time_ns=m.log_ns)
+            counts[m.topic] = counts.get(m.topic, 0) + 1
+    return SimResult(
+        path=Path(out), robot=robot, scenario=scenario, seed=int(seed), floor=floor, duration_s=float(end),
+        t0_ns=t0, counts=counts, events=plan.events, physics_s=physics_s, wall_s=time.perf_counter() - wall0,
+    )
