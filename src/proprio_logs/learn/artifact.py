@@ -1,0 +1,72 @@
+"""Writing a trained model as one self-contained ``.onnx`` file (torch + onnx; training side).
+
+The graph takes raw fused windows ``x: float32[N, W, d]`` and returns ``proba: float32[N, C]``;
+the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata properties.
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs._io import atomic_path
+from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
+
+INPUT = "x"
+OUTPUT = "proba"
+OPSET = 17
+
+
+def to_onnx_bytes(model, metadata: ModelMetadata) -> bytes:
+    """Export ``model`` (`models.Exported`, eval mode) with batch 1 and a dynamic batch axis.
+
+    The legacy exporter (``dynamo=False``) handles the LSTM; exported with batch 1 because the
+    exporter warns that LSTMs traced at other batch sizes can misbehave.
+    """
+    import onnx
+    import torch
+
+    model.eval()
+    dummy = torch.zeros(1, metadata.window, len(metadata.attributes), dtype=torch.float32)
+    buf = io.BytesIO()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            model,
+            (dummy,),
+            buf,
+            dynamo=False,
+            opset_version=OPSET,
+            input_names=[INPUT],
+            output_names=[OUTPUT],
+            dynamic_axes={INPUT: {0: "batch"}, OUTPUT: {0: "batch"}},
+        )
+    proto = onnx.load_from_string(buf.getvalue())
+    del proto.metadata_props[:]
+    entry = proto.metadata_props.add()
+    entry.key = METADATA_KEY
+    entry.value = metadata.to_json()
+    proto.producer_name = "proprio-logs"
+    proto.doc_string = f"proprio-logs {metadata.kind} model for profile {metadata.profile_name}"
+    onnx.checker.check_model(proto)
+    return proto.SerializeToString()
+
+
+def save_model(model, metadata: ModelMetadata, path: Path) -> Path:
+    """Write the ``.onnx`` file atomically (temp beside ``path``, then rename)."""
+    blob = to_onnx_bytes(model, metadata)
+    with atomic_path(Path(path)) as tmp:
+        tmp.write_bytes(blob)
+    return Path(path)
+
+
+def torch_proba(model, x: np.ndarray) -> np.ndarray:
+    """float32[N, C] probabilities from the torch model (for the torch-vs-onnxruntime check)."""
+    import torch
+
+    model.eval()
+    with torch.no_grad():
+        return model(torch.from_numpy(np.asarray(x, np.float32))).numpy()

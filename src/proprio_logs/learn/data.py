@@ -1,0 +1,87 @@
+"""From fused frames to model inputs: windows, per-step targets, and frames from files.
+
+Windows come from `proprio_logs.fusion.datasets.windows` (one definition of which rows form the
+input at step t for every stage).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.errors import ModelError
+from proprio_logs.types import FusedFrame
+
+
+def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """float32[m, window, d] inputs and int64[m] row index of t, only where every row is valid."""
+    missing = [a for a in attributes if a not in frame.df.columns]
+    if missing:
+        raise ModelError(
+            f"Frame {frame.source or '(unnamed)'} lacks attributes {', '.join(missing[:5])}"
+            f"{' ...' if len(missing) > 5 else ''} that the model needs; fuse it with profile {frame.profile_name!r} "
+            "or choose a model trained on these attributes."
+        )
+    from proprio_logs.fusion.datasets import windows as fusion_windows
+
+    return fusion_windows(frame, attributes, window, mode)
+
+
+def labels(frame: FusedFrame, classes: Sequence[str]) -> np.ndarray:
+    """int64[n] class index of ``commanded`` per row; -1 where absent or not a class."""
+    lookup = {c: i for i, c in enumerate(classes)}
+    cmd = frame.df["commanded"].to_list() if "commanded" in frame.df.columns else [None] * len(frame)
+    return np.fromiter((lookup.get(c, -1) if c is not None else -1 for c in cmd), dtype=np.int64, count=len(cmd))
+
+
+def near_transition(frame: FusedFrame) -> np.ndarray:
+    """bool[n]: within the frame's trim of a change of ``commanded`` (False without the column)."""
+    if "near_transition" not in frame.df.columns:
+        return np.zeros(len(frame), dtype=bool)
+    return frame.df["near_transition"].fill_null(False).to_numpy().astype(bool)
+
+
+def load_frames(paths: Sequence[Path], profile, *, trim_s: float | None = None) -> list[FusedFrame]:
+    """Fuse each recording (or read a fused ``.parquet``) with ``profile``; one frame per file.
+
+    ``trim_s`` sets how far around a change of ``commanded`` a step is ``near_transition``.
+    """
+    from proprio_logs.fusion import fuse, read_frame
+    from proprio_logs.ingest import open_recording
+
+    frames = []
+    for p in paths:
+        p = Path(p)
+        if p.suffix == ".parquet":
+            frame = read_frame(p)
+            if frame.profile_name != profile.name:
+                raise ModelError(
+                    f"Fused frame {p} was made with profile {frame.profile_name!r}, not {profile.name!r}; "
+                    "fuse the recording again with this profile or pass the recording itself."
+                )
+            if trim_s is not None:
+                frame = _retrim(frame, trim_s)
+        else:
+            frame = fuse(open_recording(p, profile), profile, trim_s=trim_s)
+        frames.append(frame)
+    return frames
+
+
+def _retrim(frame: FusedFrame, trim_s: float) -> FusedFrame:
+    """Recompute ``near_transition`` of a stored frame for another trim, from its label changes."""
+    import dataclasses
+
+    import polars as pl
+
+    from proprio_logs.fusion.labels import near_transition as near_fn
+    from proprio_logs.types import Annotations
+
+    cmd = np.asarray(frame.df["commanded"].to_list(), dtype=object)
+    keep = np.ones(len(cmd), dtype=bool)
+    keep[1:] = cmd[1:] != cmd[:-1]
+    keep &= cmd != None  # noqa: E711 (element-wise)
+    ann = Annotations(frame.t_ns[keep].astype(np.int64), tuple(cmd[keep]))
+    near = near_fn(ann, frame.t_ns, trim_s)
+    return dataclasses.replace(frame, df=frame.df.with_columns(pl.Series("near_transition", near)))

@@ -1,0 +1,232 @@
+"""Scoring predictions like the method's study: accuracy, per-class accuracy, macro-F1, confusion.
+
+Every number exists twice: over all labelled steps, and without the steps near a transition
+(the frame's ``near_transition``), where the command and the body disagree by construction.
+Steps the model gives no prediction for (window not entirely valid) are left out and counted
+in ``coverage``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.types import FusedFrame, Predictions
+
+# Per-timestep accuracy (%) on the method's 3 test recordings (METHOD.md, "Published figures").
+PUBLISHED: dict[str, dict[str, float]] = {
+    "pepper": {"combined": 97.12, "joint": 94.32, "imu": 86.24, "current": 94.78},
+    "nao": {"combined": 90.19, "joint": 90.76, "imu": 79.24, "current": 79.75, "imu+current": 84.75},
+}
+PUBLISHED_TRIMMED = {"nao": 93.18}
+
+
+@dataclass(frozen=True)
+class Scores:
+    """Scores over ``n`` steps. ``confusion[i][j]``: steps of true class i predicted as j."""
+
+    n: int
+    accuracy: float
+    macro_f1: float
+    per_class_accuracy: dict[str, float | None]
+    per_class_n: dict[str, int]
+    confusion: list[list[int]]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One model on a set of recordings; ``core`` excludes near-transition steps."""
+
+    model: str
+    classes: tuple[str, ...]
+    all: Scores
+    core: Scores
+    coverage: float
+    recordings: list[dict] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["classes"] = list(self.classes)
+        return d
+
+
+def score(y_true: np.ndarray, y_pred: np.ndarray, classes: Sequence[str]) -> Scores:
+    """Scores of class-index arrays int64[n] (sklearn.metrics for F1 and the confusion matrix)."""
+    from sklearn.metrics import confusion_matrix, f1_score
+
+    labels = list(range(len(classes)))
+    n = int(len(y_true))
+    if n == 0:
+        empty = [[0] * len(classes) for _ in classes]
+        return Scores(0, float("nan"), float("nan"), {c: None for c in classes}, {c: 0 for c in classes}, empty)
+    cm = confusion_matrix(y_true, y_pred, labels=labels)
+    support = cm.sum(axis=1)
+    per_class = {c: (float(cm[i, i] / support[i]) if support[i] else None) for i, c in enumerate(classes)}
+    present = [i for i in labels if support[i] > 0 or cm[:, i].sum() > 0]
+    f1 = f1_score(y_true, y_pred, labels=present, average="macro", zero_division=0)
+    return Scores(
+        n=n,
+        accuracy=float(np.mean(y_true == y_pred)),
+        macro_f1=float(f1),
+        per_class_accuracy=per_class,
+        per_class_n={c: int(support[i]) for i, c in enumerate(classes)},
+        confusion=cm.astype(int).tolist(),
+    )
+
+
+def targets(pred: Predictions) -> np.ndarray:
+    """int64[n] index of the commanded class per step; -1 where none or not a class."""
+    lookup = {c: i for i, c in enumerate(pred.classes)}
+    cmd = pred.commanded or (None,) * len(pred)
+    return np.fromiter((lookup.get(c, -1) if c is not None else -1 for c in cmd), dtype=np.int64, count=len(pred))
+
+
+def evaluate_predictions(
+    preds: Sequence[Predictions], near: Sequence[np.ndarray], *, names: Sequence[str] | None = None, model: str = ""
+) -> Evaluation:
+    """Pool the labelled, predicted steps of every recording and score them (all / core)."""
+    classes = tuple(preds[0].classes)
+    names = list(names) if names is not None else [f"recording {i}" for i in range(len(preds))]
+    yt, yp, nt, per_rec = [], [], [], []
+    labelled = covered = 0
+    for p, nr, name in zip(preds, near, names):
+        y = targets(p)
+        has = y >= 0
+        ok = has & p.valid
+        labelled += int(has.sum())
+        covered += int(ok.sum())
+        guess = np.where(ok, np.argmax(np.nan_to_num(p.proba, nan=-1.0), axis=1), -1)
+        yt.append(y[ok])
+        yp.append(guess[ok])
+        nt.append(np.asarray(nr, bool)[ok])
+        acc = float(np.mean(y[ok] == guess[ok])) if ok.any() else float("nan")
+        core = ok & ~np.asarray(nr, bool)
+        acc_core = float(np.mean(y[core] == guess[core])) if core.any() else float("nan")
+        per_rec.append({"recording": name, "n": int(ok.sum()), "accuracy": acc, "accuracy_core": acc_core})
+    y_true, y_pred, near_all = np.concatenate(yt), np.concatenate(yp), np.concatenate(nt)
+    return Evaluation(
+        model=model or preds[0].model,
+        classes=classes,
+        all=score(y_true, y_pred, classes),
+        core=score(y_true[~near_all], y_pred[~near_all], classes),
+        coverage=covered / labelled if labelled else float("nan"),
+        recordings=per_rec,
+    )
+
+
+def evaluate(model, frames: Sequence[FusedFrame]) -> tuple[Evaluation, list[Predictions]]:
+    """Predict every frame with ``model`` (`OnnxModel`) and score against ``commanded``."""
+    from proprio_logs.learn.data import near_transition
+
+    preds = [model.predict(f) for f in frames]
+    ev = evaluate_predictions(
+        preds, [near_transition(f) for f in frames], names=[Path(f.source).name for f in frames], model=model.name
+    )
+    return ev, preds
+
+
+def predictions_table(pred: Predictions, near: np.ndarray):
+    """`Predictions.to_polars()` plus the ``near_transition`` column used for ``core`` scores."""
+    import polars as pl
+
+    return pred.to_polars().with_columns(pl.Series("near_transition", np.asarray(near, bool)))
+
+
+@dataclass(frozen=True)
+class AblationRow:
+    """One input group of the ablation study: trained on its attributes alone."""
+
+    group: str
+    n_attributes: int
+    evaluation: Evaluation
+    published: float | None
+
+
+ABLATION_GROUPS = ("combined", "joint", "current", "imu", "imu+current", "acceleration", "angular_velocity", "orientation")
+
+
+def ablation_groups(profile) -> dict[str, tuple[str, ...]]:
+    """Attribute sets per ablation group, from ``profile.attribute_groups()`` (absent groups skipped)."""
+    g = profile.attribute_groups()
+    out: dict[str, tuple[str, ...]] = {"combined": tuple(profile.attributes)}
+    for name in ABLATION_GROUPS[1:]:
+        parts = name.split("+")
+        if all(p in g for p in parts):
+            attrs = tuple(a for a in profile.attributes if any(a in g[p] for p in parts))
+            if attrs:
+                out[name] = attrs
+    return out
+
+
+def ablation(
+    train_frames: Sequence[FusedFrame],
+    test_frames: Sequence[FusedFrame],
+    profile,
+    *,
+    kind: str,
+    seed: int = 0,
+    epochs: int | None = None,
+    groups: Sequence[str] | None = None,
+    on_group: Callable[[str], None] | None = None,
+    on_epoch: Callable | None = None,
+) -> list[AblationRow]:
+    """Train a ``kind`` model per input group on ``train_frames``; evaluate on ``test_frames``.
+
+    Reproduces the method's study (joint / current / IMU / combined, and the IMU's parts).
+    """
+    from proprio_logs.learn.artifact import to_onnx_bytes
+    from proprio_logs.learn.inference import OnnxModel, _session
+    from proprio_logs.learn.train import train
+
+    rows = []
+    for name, attrs in ablation_groups(profile).items():
+        if groups is not None and name not in groups:
+            continue
+        if on_group:
+            on_group(name)
+        res = train(train_frames, profile, kind=kind, attributes=attrs, seed=seed, epochs=epochs, on_epoch=on_epoch)
+        blob = to_onnx_bytes(res.model, res.metadata)
+        m = OnnxModel(_session(blob, f"{kind}[{name}]"), res.metadata)
+        ev, _ = evaluate(m, test_frames)
+        ev = Evaluation(f"{kind}[{name}]", ev.classes, ev.all, ev.core, ev.coverage, ev.recordings)
+        rows.append(AblationRow(name, len(attrs), ev, PUBLISHED.get(profile.name, {}).get(name)))
+    return rows
+
+
+def plot_confusion(scores: Scores, classes: Sequence[str], path: Path, *, title: str = "") -> Path:
+    """Write a confusion-matrix PNG (row-normalised colours, counts printed); needs matplotlib."""
+    from proprio_logs._io import atomic_path
+    from proprio_logs.errors import ProprioLogsError
+
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as err:
+        raise ProprioLogsError(
+            "--plots needs matplotlib; install it with: pip install 'proprio-logs[plots]'."
+        ) from err
+    cm = np.asarray(scores.confusion, dtype=float)
+    rel = cm / np.maximum(cm.sum(axis=1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=(6.5, 5.5), dpi=110)
+    im = ax.imshow(rel, cmap="Blues", vmin=0, vmax=1)
+    ax.set_xticks(range(len(classes)), classes, rotation=40, ha="right")
+    ax.set_yticks(range(len(classes)), classes)
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("commanded")
+    for i in range(len(classes)):
+        for j in range(len(classes)):
+            if cm[i, j]:
+                ax.text(j, i, f"{int(cm[i, j])}", ha="center", va="center", fontsize=8,
+                        color="white" if rel[i, j] > 0.5 else "black")
+    ax.set_title(title or f"accuracy {scores.accuracy:.2%} over {scores.n} steps", fontsize=10)
+    fig.colorbar(im, ax=ax, fraction=0.046)
+    fig.tight_layout()
+    with atomic_path(Path(path)) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return Path(path)

@@ -1,0 +1,190 @@
+"""Running a model file with onnxruntime (one intra-op thread): batch over a frame, or step by step.
+
+No torch here: labelling and viewing need only onnxruntime.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.errors import ModelError
+from proprio_logs.learn import data
+from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
+from proprio_logs.types import FusedFrame, Predictions
+
+BATCH = 4096
+
+
+def _session(source: str | bytes, name: str):
+    import onnxruntime as ort
+
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    opts.inter_op_num_threads = 1
+    opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    opts.log_severity_level = 3
+    try:
+        return ort.InferenceSession(source, sess_options=opts, providers=["CPUExecutionProvider"])
+    except Exception as err:  # onnxruntime raises its own untyped errors
+        raise ModelError(f"{name} is not a readable ONNX model ({type(err).__name__}: {str(err).splitlines()[0]}).") from err
+
+
+class OnnxModel:
+    """A loaded model: `metadata`, `predict(frame)`, and `stepper()` for causal models.
+
+    ``warnings`` lists non-fatal mismatches found while loading (e.g. the profile was edited
+    since training: same name and attributes, other hash).
+    """
+
+    def __init__(self, session, metadata: ModelMetadata, path: Path | None = None, warnings: tuple[str, ...] = ()) -> None:
+        self._session = session
+        self.metadata = metadata
+        self.path = path
+        self.warnings = warnings
+        self._input = session.get_inputs()[0].name
+
+    @property
+    def name(self) -> str:
+        return self.path.name if self.path else self.metadata.kind
+
+    def predict_windows(self, x: np.ndarray) -> np.ndarray:
+        """float32[m, C] probabilities for raw windows float32[m, W, d] (the model's attributes)."""
+        m = self.metadata
+        x = np.ascontiguousarray(x, dtype=np.float32)
+        if x.ndim != 3 or x.shape[1:] != (m.window, len(m.attributes)):
+            raise ModelError(
+                f"Model {self.name} takes windows of shape (N, {m.window}, {len(m.attributes)}), got {x.shape}."
+            )
+        if len(x) == 0:
+            return np.zeros((0, len(m.classes)), np.float32)
+        out = [self._session.run(None, {self._input: x[i : i + BATCH]})[0] for i in range(0, len(x), BATCH)]
+        return np.concatenate(out).astype(np.float32, copy=False)
+
+    def check_frame(self, frame: FusedFrame) -> None:
+        """`ModelError` if ``frame`` comes from another profile or lacks the model's attributes."""
+        m = self.metadata
+        if frame.profile_name and frame.profile_name != m.profile_name:
+            raise ModelError(
+                f"Model {self.name} was trained for profile {m.profile_name!r}, but the frame "
+                f"{frame.source or ''} was fused with profile {frame.profile_name!r}; use a {frame.profile_name} model "
+                f"or fuse with --profile {m.profile_name}."
+            )
+        missing = [a for a in m.attributes if a not in frame.attributes]
+        if missing:
+            raise ModelError(
+                f"Model {self.name} needs attributes the frame lacks: {', '.join(missing[:5])}"
+                f"{f' and {len(missing) - 5} more' if len(missing) > 5 else ''}."
+            )
+        if abs(frame.rate_hz - m.rate_hz) > 1e-9:
+            raise ModelError(
+                f"Model {self.name} was trained on a {m.rate_hz:g} Hz grid, the frame is {frame.rate_hz:g} Hz; "
+                f"fuse with --rate {m.rate_hz:g}."
+            )
+
+    def predict(self, frame: FusedFrame) -> Predictions:
+        """Per-step probabilities over the whole frame (batched).
+
+        Steps whose window is not entirely valid (sensor gaps, the recording's edges) get
+        ``valid=False`` and NaN probabilities.
+        """
+        self.check_frame(frame)
+        m = self.metadata
+        x, idx = data.windows(frame, m.attributes, m.window, m.mode)
+        proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
+        valid = np.zeros(len(frame), dtype=bool)
+        proba[idx] = self.predict_windows(x)
+        valid[idx] = True
+        commanded = tuple(frame.df["commanded"].to_list()) if "commanded" in frame.df.columns else None
+        return Predictions(
+            t_ns=frame.t_ns.astype(np.int64),
+            classes=m.classes,
+            proba=proba,
+            valid=valid,
+            commanded=commanded,
+            model=self.name,
+        )
+
+    def stepper(self) -> Stepper:
+        """Step-by-step inference for online use; only causal models (they never need the future)."""
+        if not self.metadata.causal:
+            raise ModelError(
+                f"Model {self.name} is centred (it looks {self.metadata.window // 2} steps ahead) and cannot run "
+                "step by step; use a causal model (e.g. the '-causal' default) for online labelling."
+            )
+        return Stepper(self)
+
+
+class Stepper:
+    """Feeds one fused row at a time; returns probabilities once the last ``window`` rows are valid."""
+
+    def __init__(self, model: OnnxModel) -> None:
+        m = model.metadata
+        self._model = model
+        self._buf = np.zeros((1, m.window, len(m.attributes)), dtype=np.float32)
+        self._run = 0
+
+    def reset(self) -> None:
+        self._run = 0
+
+    def push(self, row: np.ndarray, valid: bool = True) -> np.ndarray | None:
+        """``row``: float[d] of the model's attributes at the next grid step. float32[C] or None."""
+        row = np.asarray(row, dtype=np.float32)
+        if row.shape != self._buf.shape[2:]:
+            raise ModelError(f"Stepper expects rows of {self._buf.shape[2]} attributes, got shape {row.shape}.")
+        self._buf[0, :-1] = self._buf[0, 1:]
+        self._buf[0, -1] = row
+        if not valid or np.isnan(row).any():
+            self._run = 0
+            return None
+        self._run += 1
+        if self._run < self._buf.shape[1]:
+            return None
+        return self._model.predict_windows(self._buf)[0]
+
+
+
+
+def load_model(path: Path | str, profile=None) -> OnnxModel:
+    """Open a ``.onnx`` model written by ``proprio-logs train`` and validate it.
+
+    With ``profile``: `ModelError` if the model belongs to another profile, or needs attributes
+    or classes the profile lacks; a changed profile hash with everything else matching is a
+    warning in ``OnnxModel.warnings`` (the scaling ranges may have been edited).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"Model file {path} does not exist; train one with 'proprio-logs train' or pick a shipped one in models/.")
+    session = _session(str(path), str(path))
+    props = session.get_modelmeta().custom_metadata_map
+    if METADATA_KEY not in props:
+        raise ModelError(
+            f"{path} is an ONNX model without proprio-logs metadata (property {METADATA_KEY!r}); "
+            "only models written by 'proprio-logs train' can be used."
+        )
+    meta = ModelMetadata.from_json(props[METADATA_KEY], source=str(path))
+    warnings: list[str] = []
+    if profile is not None:
+        if meta.profile_name != profile.name:
+            raise ModelError(
+                f"Model {path.name} was trained for profile {meta.profile_name!r}, not {profile.name!r}; "
+                f"pass a model trained with --profile {profile.name}."
+            )
+        missing = [a for a in meta.attributes if a not in profile.attributes]
+        if missing:
+            raise ModelError(
+                f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {', '.join(missing[:5])}"
+                f"{f' and {len(missing) - 5} more' if len(missing) > 5 else ''}; retrain it with this profile."
+            )
+        if tuple(meta.classes) != tuple(profile.classes):
+            raise ModelError(
+                f"Model {path.name} predicts classes {list(meta.classes)}, profile {profile.name!r} has "
+                f"{list(profile.classes)}; retrain it with this profile."
+            )
+        if meta.profile_hash != profile.hash:
+            warnings.append(
+                f"Model {path.name} was trained with another version of profile {profile.name!r} "
+                "(hash differs; attributes and classes match): predictions may be off if scaling ranges changed."
+            )
+    return OnnxModel(session, meta, path, tuple(warnings))

@@ -1,0 +1,119 @@
+"""The networks (torch; imported only for training and export).
+
+Every network maps scaled windows float32[N, W, d] to logits float32[N, C]; `Exported` adds the
+scaler in front and the softmax behind, which is what goes into the ONNX file.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from proprio_logs.learn.metadata import model_kind
+
+
+class LstmRef(nn.Module):
+    """The reference method's network (thesis ch. 4.3), Keras defaults reproduced.
+
+    LSTM(32, return sequences) -> BatchNorm -> LSTM(32) -> BatchNorm -> Dense(C); Keras
+    initialisation (Glorot kernels, orthogonal recurrent weights, forget-gate bias 1) and Keras
+    BatchNorm (momentum 0.99, eps 1e-3). `penalty` is the L1+L2(0.05) bias regulariser.
+    """
+
+    def __init__(self, d: int, n_classes: int, hidden: int = 32, reg: float = 0.05) -> None:
+        super().__init__()
+        self.reg = reg
+        self.lstm1 = nn.LSTM(d, hidden, batch_first=True)
+        self.bn1 = nn.BatchNorm1d(hidden, eps=1e-3, momentum=0.01)
+        self.lstm2 = nn.LSTM(hidden, hidden, batch_first=True)
+        self.bn2 = nn.BatchNorm1d(hidden, eps=1e-3, momentum=0.01)
+        self.fc = nn.Linear(hidden, n_classes)
+        for lstm in (self.lstm1, self.lstm2):
+            for name, p in lstm.named_parameters():
+                if name.startswith("weight_ih"):
+                    for chunk in p.data.chunk(4, 0):
+                        nn.init.xavier_uniform_(chunk)
+                elif name.startswith("weight_hh"):
+                    for chunk in p.data.chunk(4, 0):
+                        nn.init.orthogonal_(chunk)
+                elif name.startswith("bias"):
+                    nn.init.zeros_(p)
+            lstm.bias_ih_l0.data[hidden : 2 * hidden] = 1.0  # torch gate order i, f, g, o
+        nn.init.xavier_uniform_(self.fc.weight)
+        nn.init.zeros_(self.fc.bias)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h, _ = self.lstm1(x)
+        h = self.bn1(h.transpose(1, 2)).transpose(1, 2)
+        h, _ = self.lstm2(h)
+        return self.fc(self.bn2(h[:, -1]))
+
+    def penalty(self) -> torch.Tensor:
+        """0.05 * (|b|_1 + |b|_2^2) over each LSTM's effective bias (Keras keeps one bias; torch two)."""
+        total = torch.zeros(())
+        for lstm in (self.lstm1, self.lstm2):
+            b = lstm.bias_ih_l0 + lstm.bias_hh_l0
+            total = total + self.reg * (b.abs().sum() + b.pow(2).sum())
+        return total
+
+
+class Tcn(nn.Module):
+    """Dilated temporal convolutions without padding: the receptive field is exactly the window.
+
+    Kernel 3, dilations 1, 2, 4, 8 -> 31 steps (3.1 s at 10 Hz); each layer Conv -> BatchNorm ->
+    ReLU -> Dropout, then Dense(C) on the single remaining step. Whether t is the window's centre
+    or its last row is decided by which rows are fed (the same network serves both).
+    """
+
+    def __init__(
+        self,
+        d: int,
+        n_classes: int,
+        channels: int = 32,
+        kernel: int = 3,
+        dilations: tuple[int, ...] = (1, 2, 4, 8),
+        dropout: float = 0.1,
+    ) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        c_in = d
+        for dil in dilations:
+            layers += [nn.Conv1d(c_in, channels, kernel, dilation=dil), nn.BatchNorm1d(channels), nn.ReLU(), nn.Dropout(dropout)]
+            c_in = channels
+        self.body = nn.Sequential(*layers)
+        self.fc = nn.Linear(channels, n_classes)
+        self.window = 1 + (kernel - 1) * sum(dilations)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.body(x.transpose(1, 2))  # (N, C, W - receptive + 1)
+        return self.fc(h[:, :, -1])
+
+    def penalty(self) -> torch.Tensor:
+        return torch.zeros(())
+
+
+def build(kind: str, d: int, n_classes: int) -> nn.Module:
+    """A freshly initialised network of ``kind`` (seed torch first for reproducibility)."""
+    spec = model_kind(kind)
+    if kind == "lstm-ref":
+        return LstmRef(d, n_classes)
+    net = Tcn(d, n_classes)
+    assert net.window == spec.window
+    return net
+
+
+class Exported(nn.Module):
+    """Raw fused windows in, class probabilities out: ``softmax(net((x - mean) / scale))``.
+
+    The StandardScaler is folded in as the graph's first ops, so the ONNX file is self-contained.
+    """
+
+    def __init__(self, net: nn.Module, mean: np.ndarray, scale: np.ndarray) -> None:
+        super().__init__()
+        self.net = net
+        self.register_buffer("mean", torch.as_tensor(np.asarray(mean, np.float32)))
+        self.register_buffer("scale", torch.as_tensor(np.asarray(scale, np.float32)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.softmax(self.net((x - self.mean) / self.scale), dim=-1)

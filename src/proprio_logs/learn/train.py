@@ -1,0 +1,230 @@
+"""Training on fused frames (torch, one thread, seeded): recordings are split by file.
+
+``train`` turns frames into windows, fits the StandardScaler on the training rows, trains the
+network with Adam and cross-entropy, stops early on validation frames when given, and returns the
+scaler-folded network plus its metadata, ready for `artifact.save_model`.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.errors import ModelError
+from proprio_logs.learn import data
+from proprio_logs.learn.metadata import ModelMetadata, model_kind
+from proprio_logs.types import FusedFrame
+
+
+@dataclass(frozen=True)
+class EpochLog:
+    """One epoch: mean training loss (incl. regulariser), training and validation accuracy."""
+
+    epoch: int
+    loss: float
+    train_accuracy: float
+    val_accuracy: float | None
+    val_loss: float | None
+    seconds: float
+
+
+@dataclass
+class TrainResult:
+    """The trained network with the scaler folded in (``model``: `models.Exported`, eval mode)."""
+
+    model: object
+    metadata: ModelMetadata
+    history: list[EpochLog] = field(default_factory=list)
+    seconds: float = 0.0
+    n_train: int = 0
+
+
+def dataset(
+    frames: Sequence[FusedFrame],
+    attributes: tuple[str, ...],
+    classes: Sequence[str],
+    window: int,
+    mode: str,
+    *,
+    exclude_near_transition: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """float32[m, W, d] windows and int64[m] targets over all frames (each frame on its own)."""
+    xs, ys = [], []
+    for f in frames:
+        x, idx = data.windows(f, attributes, window, mode)
+        y = data.labels(f, classes)[idx]
+        keep = y >= 0
+        if exclude_near_transition:
+            keep &= ~data.near_transition(f)[idx]
+        xs.append(x[keep])
+        ys.append(y[keep])
+    if not xs:
+        return np.zeros((0, window, len(attributes)), np.float32), np.zeros(0, np.int64)
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def fit_scaler(frames: Sequence[FusedFrame], attributes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """StandardScaler mean and scale (float64[d]) over the valid rows of the training frames."""
+    from proprio_logs.fusion.datasets import fit_scaler as fusion_fit_scaler
+
+    sc = fusion_fit_scaler(frames, attributes)
+    return sc.mean_, sc.scale_
+
+
+def train(
+    frames: Sequence[FusedFrame],
+    profile,
+    *,
+    kind: str = "tcn",
+    attributes: tuple[str, ...] | None = None,
+    val_frames: Sequence[FusedFrame] = (),
+    seed: int = 0,
+    epochs: int | None = None,
+    batch_size: int = 100,
+    lr: float = 1e-3,
+    exclude_near_transition: bool = False,
+    trim_s: float | None = None,
+    patience: int = 6,
+    on_epoch: Callable[[EpochLog], None] | None = None,
+) -> TrainResult:
+    """Train a ``kind`` network on ``frames`` (one per recording) for ``profile``.
+
+    ``attributes`` default to all of the profile's; ``exclude_near_transition`` drops target
+    steps flagged ``near_transition`` (the method's trimming). With ``val_frames`` the best
+    epoch by validation accuracy is kept and training stops after ``patience`` epochs without
+    improvement. Reproducible for a seed on one machine (one thread, deterministic kernels).
+    """
+    import torch
+    from torch import nn
+
+    from proprio_logs.learn.models import Exported, build
+
+    spec = model_kind(kind)
+    attributes = tuple(attributes or profile.attributes)
+    unknown = [a for a in attributes if a not in profile.attributes]
+    if unknown:
+        raise ModelError(f"Attributes {', '.join(unknown)} are not in profile {profile.name!r}.")
+    for f in list(frames) + list(val_frames):
+        if f.profile_name != profile.name:
+            raise ModelError(
+                f"Frame {f.source or '(unnamed)'} was fused with profile {f.profile_name!r}, not {profile.name!r}."
+            )
+    classes = tuple(profile.classes)
+    epochs = spec.epochs if epochs is None else epochs
+    if epochs < 1:
+        raise ModelError(f"--epochs must be at least 1, got {epochs}.")
+
+    torch.manual_seed(seed)
+    torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True)
+    rng = torch.Generator().manual_seed(seed)
+
+    x, y = dataset(
+        frames, attributes, classes, spec.window, _mode(spec.causal), exclude_near_transition=exclude_near_transition
+    )
+    if len(x) == 0:
+        raise ModelError(
+            "No training windows: the recordings have no annotated step whose whole window is valid "
+            f"(window {spec.window} steps). Check the annotation topic and sensor gaps."
+        )
+    mean, scale = fit_scaler(frames, attributes)
+    xs = torch.from_numpy(((x - mean) / scale).astype(np.float32))
+    ys = torch.from_numpy(y)
+    if val_frames:
+        xv, yv = dataset(val_frames, attributes, classes, spec.window, _mode(spec.causal))
+        xvs = torch.from_numpy(((xv - mean) / scale).astype(np.float32))
+        yvs = torch.from_numpy(yv)
+
+    net = build(kind, len(attributes), len(classes))
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    ce = nn.CrossEntropyLoss()
+    history: list[EpochLog] = []
+    best: tuple[float, float] | None = None
+    best_state = None
+    best_epoch = 0
+    stale = 0
+    t_start = time.perf_counter()
+    for epoch in range(1, epochs + 1):
+        t0 = time.perf_counter()
+        net.train()
+        perm = torch.randperm(len(xs), generator=rng)
+        total, correct, seen = 0.0, 0, 0
+        for i in range(0, len(perm), batch_size):
+            b = perm[i : i + batch_size]
+            if len(b) < 2:  # BatchNorm needs two samples
+                continue
+            logits = net(xs[b])
+            loss = ce(logits, ys[b]) + net.penalty()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(b)
+            correct += int((logits.argmax(1) == ys[b]).sum())
+            seen += len(b)
+        val_acc = val_loss = None
+        if val_frames and len(xvs):
+            net.eval()
+            with torch.no_grad():
+                lv = torch.cat([net(xvs[i : i + 4096]) for i in range(0, len(xvs), 4096)])
+            val_acc = float((lv.argmax(1) == yvs).float().mean())
+            val_loss = float(ce(lv, yvs))
+        log = EpochLog(epoch, total / max(seen, 1), correct / max(seen, 1), val_acc, val_loss, time.perf_counter() - t0)
+        history.append(log)
+        if on_epoch:
+            on_epoch(log)
+        if val_acc is not None:
+            score = (val_acc, -val_loss)
+            if best is None or score > best:
+                best, best_state, best_epoch, stale = score, copy.deepcopy(net.state_dict()), epoch, 0
+            else:
+                stale += 1
+                if stale >= patience:
+                    break
+    if best_state is not None:
+        net.load_state_dict(best_state)
+    else:
+        best_epoch = len(history)
+    net.eval()
+    model = Exported(net, mean, scale).eval()
+    seconds = time.perf_counter() - t_start
+    metrics = {"train_accuracy": history[-1].train_accuracy if history else None}
+    if best is not None:
+        metrics["val_accuracy"] = best[0]
+    meta = ModelMetadata(
+        kind=kind,
+        profile_name=profile.name,
+        profile_hash=profile.hash,
+        attributes=attributes,
+        classes=classes,
+        rate_hz=float(frames[0].rate_hz),
+        window=spec.window,
+        causal=spec.causal,
+        training={
+            "recordings": [_name(f) for f in frames],
+            "val_recordings": [_name(f) for f in val_frames],
+            "seed": seed,
+            "epochs": len(history),
+            "best_epoch": best_epoch,
+            "batch_size": batch_size,
+            "exclude_near_transition": exclude_near_transition,
+            "trim_s": trim_s,
+            "n_windows": int(len(x)),
+            "seconds": round(seconds, 2),
+            "torch": torch.__version__,
+        },
+        metrics=metrics,
+    )
+    return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)))
+
+
+def _mode(causal: bool) -> str:
+    return "causal" if causal else "centred"
+
+
+def _name(frame: FusedFrame) -> str:
+    return Path(frame.source).name if frame.source else ""
