@@ -1,0 +1,365 @@
+"""MCAP files (one, or several of a split bag) as a `Source`, robust to incomplete files.
+
+Three ways in, tried in order:
+1. the summary is complete (chunk indexes, every channel's schema): mcap's indexed reader;
+2. otherwise (no summary, schemas not repeated in it, ...): mcap's `StreamReader` over the
+   whole file, sorted by log time where order is asked for (ties keep file order);
+3. the file ends early (a robot lost power: no summary, no footer): every complete record
+   before the cut is kept, including the complete messages of a cut chunk (its compressed
+   prefix is decompressed as far as it goes), and a warning says how much was recovered, as
+   ``mcap recover`` does. A record that is complete but unreadable is corruption: an error.
+
+Decoders come from the mcap support packages' factories (ROS 1, ROS 2, protobuf), one set per
+file (their caches are keyed by schema id); JSON channels are decoded with the standard library.
+"""
+
+from __future__ import annotations
+
+import heapq
+import io
+import json
+import struct
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from proprio_logs.errors import RecordingError, UnsupportedFormatError
+from proprio_logs.ingest.source import Channel, RawTuple
+
+MAGIC = b"\x89MCAP0\r\n"
+_READ_ERRORS = (EOFError, struct.error, ValueError, KeyError, UnicodeDecodeError, OverflowError, MemoryError)
+
+
+def _mcap_errors() -> tuple[type[BaseException], ...]:
+    from mcap.exceptions import McapError
+
+    return (McapError, *_READ_ERRORS)
+
+
+@dataclass
+class _Scan:
+    """Result of a sequential pass: records in file order and how the file ended."""
+
+    schemas: dict[int, Any] = field(default_factory=dict)
+    channels: dict[int, Any] = field(default_factory=dict)
+    messages: list[Any] = field(default_factory=list)
+    count: int = 0
+    truncated_at: int | None = None
+    size: int = 0
+
+
+class McapFile:
+    """One MCAP file: summary check, indexed or sequential reading, truncation recovery."""
+
+    def __init__(self, path: Path, index: int = 0) -> None:
+        self.path = path
+        self.index = index
+        self.size = path.stat().st_size
+        self._fh = path.open("rb")
+        self.warnings: list[str] = []
+        with_magic = self._fh.read(8)
+        if with_magic != MAGIC:
+            self._fh.close()
+            raise UnsupportedFormatError(
+                f"{path} is not an MCAP file (it does not start with the MCAP magic bytes); "
+                f"give a .mcap, .bag or rosbag2 folder."
+            )
+        self._summary: Any = None
+        self._scan: _Scan | None = None
+        self._summary_ok = self._read_summary()
+        self._factories: list[Any] | None = None
+
+    # ------------------------------------------------------------------ structure
+    def _read_summary(self) -> bool:
+        from mcap.reader import make_reader
+
+        self._fh.seek(0)
+        try:
+            summary = make_reader(self._fh).get_summary()
+        except _mcap_errors():
+            return False
+        if summary is None:
+            return False
+        self._summary = summary
+        # The indexed reader needs every channel a chunk refers to (known from the statistics
+        # and the chunk indexes' message-index offsets) and every such channel's schema.
+        used: set[int] = set(summary.statistics.channel_message_counts) if summary.statistics else set()
+        for ci in summary.chunk_indexes:
+            used |= set(ci.message_index_offsets)
+        return (
+            bool(summary.chunk_indexes) and bool(used) and used <= set(summary.channels)
+            and all(c.schema_id == 0 or c.schema_id in summary.schemas for c in summary.channels.values())
+        )
+
+    def scan(self, topics: set[str] | None = None) -> _Scan:
+        """One sequential pass: schemas, channels, the messages of ``topics`` (None: all) in file
+        order, the count of all messages and where the file was cut. Structure is cached."""
+        from mcap.records import Channel as McapChannel
+        from mcap.records import Chunk, Footer, Message, Schema
+        from mcap.stream_reader import StreamReader, breakup_chunk
+
+        scan = _Scan(size=self.size)
+        self._fh.seek(0)
+        reader = StreamReader(self._fh, emit_chunks=True, record_size_limit=self.size)
+        good_end = 8
+
+        def take(rec: Any) -> None:
+            if isinstance(rec, Schema):
+                scan.schemas[rec.id] = rec
+            elif isinstance(rec, McapChannel):
+                scan.channels[rec.id] = rec
+            elif isinstance(rec, Message):
+                scan.count += 1
+                ch = scan.channels.get(rec.channel_id)
+                if topics is None or (ch is not None and ch.topic in topics):
+                    scan.messages.append(rec)
+
+        records = reader.records
+        footer_seen = False
+        while True:
+            try:
+                rec = next(records)
+            except StopIteration:
+                break
+            except _mcap_errors() as err:
+                if footer_seen:
+                    break  # the closing magic is damaged: every record was read
+                self._recover_tail(scan, good_end, take, err)
+                break
+            good_end = reader._stream.count  # noqa: SLF001 (absolute offset after the record)
+            if isinstance(rec, Chunk):
+                try:
+                    chunk_records = breakup_chunk(rec)
+                except _mcap_errors() as err:
+                    raise RecordingError(
+                        f"{self.path} is corrupt: the chunk ending at byte {good_end} cannot be "
+                        f"decompressed ({err}); try `mcap recover` on it."
+                    ) from err
+                for r in chunk_records:
+                    take(r)
+            else:
+                take(rec)
+            if isinstance(rec, Footer):
+                footer_seen = True
+        if self._scan is None:
+            self._scan = _Scan(scan.schemas, scan.channels, [], scan.count, scan.truncated_at, scan.size)
+        return scan
+
+    def _structure(self) -> _Scan:
+        return self._scan if self._scan is not None else self.scan(set())
+
+    def _recover_tail(self, scan: _Scan, good_end: int, take: Callable[[Any], None], err: BaseException) -> None:
+        """The record starting at ``good_end`` failed: truncation (recover) or corruption (raise)."""
+        from mcap.opcode import Opcode
+
+        self._fh.seek(good_end)
+        head = self._fh.read(9)
+        if len(head) == 9:
+            opcode, length = struct.unpack("<BQ", head)
+            if good_end + 9 + length <= self.size:
+                raise RecordingError(
+                    f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({err}); "
+                    f"try `mcap recover` on it."
+                ) from err
+            if opcode == Opcode.CHUNK:
+                for rec in self._partial_chunk(self._fh.read()):
+                    take(rec)
+        scan.truncated_at = good_end
+
+    @staticmethod
+    def _partial_chunk(body: bytes) -> Iterator[Any]:
+        """Complete records of a chunk whose compressed data is cut short."""
+        from mcap.data_stream import ReadDataStream
+        from mcap.records import Channel as McapChannel
+        from mcap.records import Message, Schema
+
+        hdr = ReadDataStream(io.BytesIO(body))
+        try:
+            hdr.read8(), hdr.read8(), hdr.read8(), hdr.read4()
+            compression = hdr.read_prefixed_string()
+            hdr.read8()
+        except _mcap_errors():
+            return
+        data = body[hdr.count:]
+        try:
+            if compression == "zstd":
+                import zstandard
+
+                data = zstandard.ZstdDecompressor().decompressobj().decompress(data)
+            elif compression == "lz4":
+                import lz4.frame
+
+                data = lz4.frame.LZ4FrameDecompressor().decompress(data)
+            elif compression:
+                return
+        except Exception:  # noqa: BLE001 (a cut stream may fail anywhere: keep nothing of it)
+            return
+        pos = 0
+        while pos + 9 <= len(data):
+            opcode, length = struct.unpack_from("<BQ", data, pos)
+            if pos + 9 + length > len(data):
+                return
+            body_stream = ReadDataStream(io.BytesIO(data[pos + 9 : pos + 9 + length]))
+            try:
+                if opcode == 0x05:
+                    yield Message.read(body_stream, length)
+                elif opcode == 0x04:
+                    yield McapChannel.read(body_stream)
+                elif opcode == 0x03:
+                    yield Schema.read(body_stream)
+            except _mcap_errors():
+                return
+            pos += 9 + length
+
+    def channels(self) -> dict[int, Any]:
+        if self._summary is not None and self._summary_ok:
+            return dict(self._summary.channels)
+        return self._structure().channels
+
+    def schemas(self) -> dict[int, Any]:
+        if self._summary is not None and self._summary_ok:
+            return dict(self._summary.schemas)
+        return self._structure().schemas
+
+    @property
+    def truncated_at(self) -> int | None:
+        return None if self._summary_ok else self._structure().truncated_at
+
+    @property
+    def recovered_count(self) -> int:
+        return self._structure().count
+
+    # ------------------------------------------------------------------ messages
+    def messages(self, topics: set[str] | None, ordered: bool) -> Iterator[tuple[Any, Any]]:
+        """(mcap Channel, mcap Message), in log-time order if ``ordered`` (ties: file order)."""
+        if self._summary_ok:
+            from mcap.reader import make_reader
+
+            self._fh.seek(0)
+            reader = make_reader(self._fh)
+            try:
+                for _schema, channel, message in reader.iter_messages(
+                    topics=sorted(topics) if topics is not None else None, log_time_order=ordered
+                ):
+                    yield channel, message
+            except _mcap_errors() as err:
+                raise RecordingError(f"{self.path} is corrupt: {err}; try `mcap recover` on it.") from err
+            return
+        scan = self.scan(topics)
+        msgs = scan.messages
+        if ordered:
+            msgs = sorted(msgs, key=lambda m: m.log_time)
+        chans = self.channels()
+        for m in msgs:
+            ch = chans.get(m.channel_id)
+            if ch is not None:
+                yield ch, m
+
+    def decoder(self, channel: Any) -> Callable[[bytes], Any] | None:
+        enc = channel.message_encoding
+        if enc == "json":
+            return json.loads
+        if self._factories is None:
+            from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoders
+            from mcap_ros1.decoder import DecoderFactory as Ros1Decoders
+            from mcap_ros2.decoder import DecoderFactory as Ros2Decoders
+
+            self._factories = [Ros2Decoders(), Ros1Decoders(), ProtobufDecoders()]
+        schema = self.schemas().get(channel.schema_id)
+        for factory in self._factories:
+            dec = factory.decoder_for(enc, schema)
+            if dec is not None:
+                return dec  # type: ignore[no-any-return]
+        return None
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+_FORMATS = {"cdr": "mcap-ros2", "ros1": "mcap-ros1", "json": "mcap-json", "protobuf": "mcap-protobuf"}
+
+
+class McapSource:
+    """One or several MCAP files read as one recording (merged in log-time order)."""
+
+    def __init__(self, paths: list[Path], *, format: str | None = None) -> None:
+        self.files: list[McapFile] = []
+        try:
+            for i, p in enumerate(paths):
+                self.files.append(McapFile(p, i))
+        except BaseException:
+            self.close()
+            raise
+        self.warnings: list[str] = []
+        self._channels: list[Channel] | None = None
+        self._by_key: dict[tuple[int, int], Channel] = {}
+        encodings = {c.encoding for c in self.channels()}
+        self.format = format or (_FORMATS.get(next(iter(encodings)), "mcap") if len(encodings) == 1 else "mcap")
+        self._recovered: dict[int, int] = {}
+
+    def channels(self) -> list[Channel]:
+        if self._channels is None:
+            out: list[Channel] = []
+            for f in self.files:
+                schemas = f.schemas()
+                for cid, ch in sorted(f.channels().items()):
+                    sc = schemas.get(ch.schema_id)
+                    c = Channel(
+                        key=(f.index, cid), topic=ch.topic, type=sc.name if sc else "",
+                        encoding=ch.message_encoding, schema_encoding=sc.encoding if sc else "",
+                        schema=bytes(sc.data) if sc else b"",
+                    )
+                    self._by_key[(f.index, cid)] = c
+                    out.append(c)
+            self._channels = out
+        return self._channels
+
+    def truncation_warnings(self, counted: int | None = None) -> list[str]:
+        """Sentences for files that ended early (how much of each was recovered)."""
+        out = []
+        for f in self.files:
+            cut = f.truncated_at
+            if cut is not None:
+                n = f.recovered_count
+                out.append(
+                    f"{f.path} is truncated (no summary or footer; it ends inside the record at byte "
+                    f"{cut} of {f.size}): recovered {n} complete messages from the first {cut} bytes "
+                    f"({100.0 * cut / max(f.size, 1):.1f}%); anything after is lost."
+                )
+        return out
+
+    def raw(self, topics: set[str] | None = None, *, ordered: bool = True) -> Iterator[RawTuple]:
+        self.channels()
+
+        def one(f: McapFile) -> Iterator[RawTuple]:
+            for ch, m in f.messages(topics, ordered):
+                c = self._by_key.get((f.index, ch.id))
+                if c is None:
+                    continue
+                yield c, int(m.log_time), int(m.publish_time), int(m.sequence), m.data
+
+        if len(self.files) == 1:
+            yield from one(self.files[0])
+        elif ordered:
+            yield from heapq.merge(*(one(f) for f in self.files), key=lambda r: r[1])
+        else:
+            for f in self.files:
+                yield from one(f)
+
+    def decoder(self, channel: Channel) -> Callable[[bytes], Any]:
+        f = self.files[channel.key[0]]
+        mcap_channel = f.channels()[channel.key[1]]
+        dec = f.decoder(mcap_channel)
+        if dec is None:
+            raise UnsupportedFormatError(
+                f"Topic {channel.topic} in {f.path} uses message encoding {channel.encoding!r} "
+                f"(schema encoding {channel.schema_encoding or 'none'!r}), which proprio-logs cannot "
+                f"decode; supported: cdr (ros2msg), ros1 (ros1msg), json, protobuf. Re-record it with "
+                f"a standard serialisation or drop the topic from the profile."
+            )
+        return dec
+
+    def close(self) -> None:
+        for f in self.files:
+            f.close()

@@ -1,0 +1,200 @@
+"""The front door of ingest: `open_recording`, `inspect` and `read_labels`."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proprio_logs.errors import ProfileError, TopicError
+from proprio_logs.ingest.formats import open_source
+from proprio_logs.ingest.mcap_source import McapSource
+from proprio_logs.ingest.source import Channel, Source
+from proprio_logs.ingest.streams import Collector, LabelCollector, collector_for, sort_dedupe
+from proprio_logs.profiles.loader import load_profile, match_profile
+from proprio_logs.profiles.model import Profile
+from proprio_logs.types import Annotations, Recording, RecordingMeta, TimeSource, TopicInfo
+
+
+def _time_source(value: TimeSource | str | None, profile: Profile | None) -> TimeSource:
+    if value is None:
+        value = profile.time_source if profile is not None else "header"
+    try:
+        return TimeSource(value)
+    except ValueError:
+        raise ProfileError(f"Time source {value!r} is not one of 'header', 'log', 'publish'.") from None
+
+
+def _source_warnings(src: Source) -> list[str]:
+    out = list(src.warnings)
+    if isinstance(src, McapSource):
+        out += src.truncation_warnings()
+    return out
+
+
+def _topic_types(src: Source) -> dict[str, str]:
+    return {c.topic: c.type for c in src.channels()}
+
+
+def _topic_info(topic: str, ch: Channel | None, log_ns: np.ndarray) -> TopicInfo:
+    log_ns = np.sort(np.asarray(log_ns, dtype=np.int64))
+    n = len(log_ns)
+    return TopicInfo(
+        topic=topic, type=ch.type if ch else "", encoding=ch.encoding if ch else "", count=n,
+        start_ns=int(log_ns[0]) if n else None, end_ns=int(log_ns[-1]) if n else None,
+        max_gap_ns=int(np.diff(log_ns).max()) if n > 1 else None,
+    )
+
+
+def _decode(src: Source, handlers: dict[str, list[Any]]) -> dict[str, list[int]]:
+    """One pass over the topics of ``handlers``: decode each message once, feed every handler.
+
+    Returns the log times per topic (for TopicInfo).
+    """
+    decoders: dict[Any, Any] = {}
+    log_times: dict[str, list[int]] = {t: [] for t in handlers}
+    for ch, log_ns, pub_ns, _seq, data in src.raw(set(handlers), ordered=False):
+        dec = decoders.get(ch.key)
+        if dec is None:
+            dec = decoders[ch.key] = src.decoder(ch)
+        msg = dec(data)
+        for h in handlers[ch.topic]:
+            h.add(msg, log_ns, pub_ns, ch.type)
+        log_times[ch.topic].append(log_ns)
+    return log_times
+
+
+def _resolve_profile(profile: Profile | str | Path | None, topics: dict[str, str], path: Path) -> Profile:
+    if isinstance(profile, Profile):
+        return profile
+    if profile is not None:
+        return load_profile(profile)
+    name = match_profile(topics)
+    if name is None:
+        raise ProfileError(
+            f"No shipped profile matches {path}: its topics are {sorted(topics) or 'none'}. Pass "
+            f"--profile NAME_OR_TOML, or start one with `proprio-logs profile init {path}`."
+        )
+    return load_profile(name)
+
+
+def open_recording(
+    path: Path | str,
+    profile: Profile | str | None = None,
+    *,
+    time_source: TimeSource | str | None = None,
+) -> Recording:
+    """Decode the profile's sensors of a recording into columnar streams, plus annotations.
+
+    ``profile`` None picks the shipped profile whose topics the recording has (error if none).
+    Streams are keyed by sensor name with ``fields = sensor.raw_fields``; times (int64 ns) come
+    from ``time_source`` (default: the profile's, normally the header stamp, else log time),
+    sorted and de-duplicated. Annotations come from the profile's annotation topic (empty if
+    the recording has none). Only the profile's topics are read; memory is their arrays.
+    """
+    path = Path(path)
+    src = open_source(path)
+    try:
+        topics = _topic_types(src)
+        prof = _resolve_profile(profile, topics, path)
+        ts = _time_source(time_source, prof)
+        for s in prof.sensors:
+            if s.topic not in topics:
+                raise TopicError(
+                    f"Recording {path} has no topic {s.topic}, which sensor {s.name!r} of profile "
+                    f"{prof.name!r} reads; its topics are {sorted(topics)}. Pick the right --profile "
+                    f"or fix the sensor's topic."
+                )
+        handlers: dict[str, list[Any]] = {}
+        collectors: list[Collector] = []
+        for s in prof.sensors:
+            c = collector_for(s, prof.name)
+            collectors.append(c)
+            handlers.setdefault(s.topic, []).append(c)
+        labels: LabelCollector | None = None
+        if prof.annotation is not None and prof.annotation.topic in topics:
+            labels = LabelCollector(prof.annotation.topic, prof.annotation.field)
+            handlers.setdefault(labels.topic, []).append(labels)
+        log_times = _decode(src, handlers)
+        warnings = _source_warnings(src)
+        streams = {}
+        for c in collectors:
+            stream, w = c.finish(ts)
+            streams[c.name] = stream
+            warnings += w
+            if len(stream) == 0:
+                warnings.append(f"{c.name} ({c.topic}): the topic has no messages.")
+        annotations = _finish_labels(labels, ts, warnings) if labels else Annotations.empty()
+        chans = {c.topic: c for c in src.channels()}
+        meta = RecordingMeta(path=path, format=src.format, warnings=warnings)
+        meta.topics = {t: _topic_info(t, chans.get(t), np.asarray(v, dtype=np.int64)) for t, v in log_times.items()}
+        starts = [int(s.t_ns[0]) for s in streams.values() if len(s)]
+        ends = [int(s.t_ns[-1]) for s in streams.values() if len(s)]
+        meta.start_ns = min(starts) if starts else None
+        meta.end_ns = max(ends) if ends else None
+        return Recording(streams=streams, annotations=annotations, meta=meta)
+    finally:
+        src.close()
+
+
+def _finish_labels(c: LabelCollector, ts: TimeSource, warnings: list[str]) -> Annotations:
+    t = np.asarray(
+        c.t_log if ts is TimeSource.log else c.t_pub if ts is TimeSource.publish else c.t_header, dtype=np.int64
+    )
+    idx = np.arange(len(t), dtype=np.float64).reshape(-1, 1)
+    t, idx, w = sort_dedupe(t, idx, f"annotations ({c.topic})")
+    warnings += w
+    return Annotations(t_ns=t, labels=tuple(c.labels[int(i)] for i in idx[:, 0]), topic=c.topic)
+
+
+def read_labels(
+    path: Path | str, topic: str, *, field: str = "data", time_source: TimeSource | str | None = None
+) -> Annotations:
+    """Any ``std_msgs/String`` topic (or a JSON channel's ``field`` path) as a step function.
+
+    Times: header stamp where the message has one, else log time (or ``time_source``); sorted,
+    duplicates dropped. Used for ground truth (``/ground_truth/activity``).
+    """
+    path = Path(path)
+    src = open_source(path)
+    try:
+        topics = _topic_types(src)
+        if topic not in topics:
+            raise TopicError(f"Recording {path} has no topic {topic}; its topics are {sorted(topics)}.")
+        c = LabelCollector(topic, field)
+        _decode(src, {topic: [c]})
+        return _finish_labels(c, _time_source(time_source, None), [])
+    finally:
+        src.close()
+
+
+def inspect(path: Path | str, *, topics: Iterable[str] | None = None) -> RecordingMeta:
+    """Per-topic type, encoding, count, time span and largest gap (log times), without decoding.
+
+    Warnings: a truncated file (how much was recovered), topics whose encoding proprio-logs
+    cannot decode. Empty recordings give topics with count 0.
+    """
+    path = Path(path)
+    src = open_source(path)
+    try:
+        chans: dict[str, Channel] = {}
+        for c in src.channels():
+            chans.setdefault(c.topic, c)
+        wanted = set(topics) if topics is not None else None
+        log_times: dict[str, list[int]] = {t: [] for t in chans if wanted is None or t in wanted}
+        for ch, log_ns, _pub, _seq, _data in src.raw(wanted, ordered=False):
+            log_times.setdefault(ch.topic, []).append(log_ns)
+        meta = RecordingMeta(path=path, format=src.format, warnings=_source_warnings(src))
+        meta.topics = {t: _topic_info(t, chans.get(t), np.asarray(v, dtype=np.int64)) for t, v in sorted(log_times.items())}
+        for t, c in chans.items():
+            if c.encoding not in ("cdr", "ros1", "json", "protobuf") and t in meta.topics:
+                meta.warnings.append(f"Topic {t} uses message encoding {c.encoding!r}, which proprio-logs cannot decode.")
+        starts = [i.start_ns for i in meta.topics.values() if i.start_ns is not None]
+        ends = [i.end_ns for i in meta.topics.values() if i.end_ns is not None]
+        meta.start_ns = min(starts) if starts else None
+        meta.end_ns = max(ends) if ends else None
+        return meta
+    finally:
+        src.close()

@@ -1,0 +1,55 @@
+"""What every recording backend gives the rest of ingest: channels, raw messages, decoders.
+
+A `Source` is one opened recording. Raw first, decode second: `raw()` yields undecoded
+messages (optionally only some topics, optionally in log-time order) and `decoder(channel)`
+returns the callable that turns a message's bytes into an object with attribute or key access.
+A columnar fast path can replace ``raw() + decoder()`` for a channel without touching callers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+
+@dataclass(frozen=True)
+class RawMessage:
+    """One undecoded message. Times are int64 ns; ``sequence`` is 0 where a format has none."""
+
+    topic: str
+    log_time_ns: int
+    publish_time_ns: int
+    sequence: int
+    data: bytes
+    schema_name: str
+    encoding: str
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One topic's channel. ``key`` is unique within a source (files of a split bag differ)."""
+
+    key: Any
+    topic: str
+    type: str
+    encoding: str
+    schema_encoding: str = ""
+    schema: bytes = b""
+
+
+RawTuple = tuple[Channel, int, int, int, bytes]
+"""(channel, log_time_ns, publish_time_ns, sequence, data)."""
+
+
+class Source(Protocol):
+    format: str
+    warnings: list[str]
+
+    def channels(self) -> list[Channel]: ...
+
+    def raw(self, topics: set[str] | None = None, *, ordered: bool = True) -> Iterator[RawTuple]: ...
+
+    def decoder(self, channel: Channel) -> Callable[[bytes], Any]: ...
+
+    def close(self) -> None: ...

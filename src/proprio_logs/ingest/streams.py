@@ -1,0 +1,224 @@
+"""Collect decoded messages of one sensor into a columnar `Stream`.
+
+A collector keeps per-message times (header stamp, log, publish) and value rows in Python
+lists and builds numpy arrays once in `finish`; memory is that of the sensor's own arrays.
+Times are then chosen (header by default, falling back to log time for messages without a
+header), sorted, and de-duplicated (first reading of a timestamp kept), and both are counted
+in warnings. A columnar fast path only has to fill the same lists (or arrays) per channel.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from proprio_logs.errors import TopicError
+from proprio_logs.ingest.fields import get, getter, stamp_ns
+from proprio_logs.profiles.model import FieldsSensor, ImuSensor, JointStateSensor, Sensor
+from proprio_logs.types import Stream, TimeSource
+
+
+class Collector:
+    """Base: times and rows for one topic; subclasses turn a message into a float64 row."""
+
+    def __init__(self, name: str, topic: str, fields: tuple[str, ...], where: str) -> None:
+        self.name, self.topic, self.fields, self.where = name, topic, fields, where
+        self.type = ""
+        self.t_header: list[int] = []
+        self.t_log: list[int] = []
+        self.t_pub: list[int] = []
+        self.rows: list[Any] = []
+        self.headerless = 0
+        self.warnings: list[str] = []
+
+    def add(self, msg: Any, log_ns: int, pub_ns: int, msgtype: str) -> None:
+        if not self.type:
+            self.type = msgtype
+        stamp = stamp_ns(msg)
+        if stamp is None:
+            self.headerless += 1
+            stamp = log_ns
+        self.t_header.append(stamp)
+        self.t_log.append(log_ns)
+        self.t_pub.append(pub_ns)
+        self.rows.append(self.row(msg))
+
+    def row(self, msg: Any) -> Any:
+        raise NotImplementedError
+
+    def times(self, source: TimeSource) -> np.ndarray:
+        if source is TimeSource.log:
+            return np.asarray(self.t_log, dtype=np.int64)
+        if source is TimeSource.publish:
+            return np.asarray(self.t_pub, dtype=np.int64)
+        return np.asarray(self.t_header, dtype=np.int64)
+
+    def values(self) -> np.ndarray:
+        if not self.rows:
+            return np.zeros((0, len(self.fields)), dtype=np.float64)
+        return np.asarray(self.rows, dtype=np.float64).reshape(len(self.rows), len(self.fields))
+
+    def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
+        t, values, warnings = sort_dedupe(self.times(source), self.values(), f"{self.name} ({self.topic})")
+        if source is TimeSource.header and self.headerless and self.headerless < len(self.t_log):
+            warnings.append(
+                f"{self.name} ({self.topic}): {self.headerless} of {len(self.t_log)} messages have no header; "
+                f"their log time was used."
+            )
+        stream = Stream(name=self.name, topic=self.topic, source_type=self.type, t_ns=t, values=values, fields=self.fields)
+        return stream, self.warnings + warnings
+
+
+def sort_dedupe(t: np.ndarray, values: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Sort by ``t`` (stable) and keep the first reading of each timestamp; warn about both."""
+    warnings: list[str] = []
+    if len(t) > 1:
+        back = int(np.count_nonzero(np.diff(t) < 0))
+        if back:
+            order = np.argsort(t, kind="stable")
+            t, values = t[order], values[order]
+            warnings.append(f"{what}: {back} out-of-order timestamps; readings were sorted by time.")
+        keep = np.ones(len(t), dtype=bool)
+        keep[1:] = np.diff(t) != 0
+        dups = len(t) - int(np.count_nonzero(keep))
+        if dups:
+            t, values = t[keep], values[keep]
+            warnings.append(f"{what}: {dups} duplicate timestamps; the first reading of each was kept.")
+    return t, values, warnings
+
+
+class JointStateCollector(Collector):
+    """``sensor_msgs/JointState``: one field (position/velocity/effort) by joint name.
+
+    The name -> index lookup is cached per distinct name list (name order may change between
+    messages). With the profile's ``index`` mapping, indices are used instead of names. A
+    message whose field array is empty gives a NaN row (counted in a warning).
+    """
+
+    def __init__(self, sensor: JointStateSensor, profile_name: str) -> None:
+        super().__init__(sensor.name, sensor.topic, sensor.raw_fields, f"sensor {sensor.name!r} of profile {profile_name!r}")
+        self.sensor = sensor
+        self.profile_name = profile_name
+        self._lookup: dict[tuple[str, ...], np.ndarray] = {}
+        self._fixed = np.asarray(sensor.index, dtype=np.intp) if sensor.index is not None else None
+        self._nan = np.full(len(sensor.names), np.nan)
+        self.empty = 0
+
+    def _index(self, names: tuple[str, ...]) -> np.ndarray:
+        idx = self._lookup.get(names)
+        if idx is None:
+            if not names:
+                raise TopicError(
+                    f"JointState messages on {self.topic} carry no joint names, so {self.where} cannot "
+                    f"match its joints; add index = [...] (one array index per name) to that sensor."
+                )
+            pos = {n: i for i, n in enumerate(names)}
+            missing = [n for n in self.sensor.names if n not in pos]
+            if missing:
+                raise TopicError(
+                    f"JointState on {self.topic} lacks joint(s) {missing} that {self.where} needs; the "
+                    f"message names {list(names)}. Fix the profile's names or give it an index mapping."
+                )
+            idx = np.asarray([pos[n] for n in self.sensor.names], dtype=np.intp)
+            self._lookup[names] = idx
+        return idx
+
+    def row(self, msg: Any) -> Any:
+        try:
+            raw = get(msg, self.sensor.field)
+            names = get(msg, "name") if self._fixed is None else None
+        except AttributeError:
+            raise TopicError(
+                f"Messages on {self.topic} have no {self.sensor.field!r}/'name' fields, so they are no "
+                f"JointState; {self.where} expects sensor_msgs/JointState there."
+            ) from None
+        values = np.asarray(raw, dtype=np.float64)
+        if len(values) == 0:
+            self.empty += 1
+            return self._nan
+        idx = self._fixed if self._fixed is not None else self._index(tuple(names))
+        if self._fixed is not None and int(idx.max()) >= len(values):
+            raise TopicError(
+                f"JointState on {self.topic} has {len(values)} {self.sensor.field!r} values but the index "
+                f"mapping of {self.where} reads index {int(idx.max())}; fix its index list."
+            )
+        if self._fixed is None and len(values) < len(names):
+            out = np.full(len(idx), np.nan)
+            ok = idx < len(values)
+            out[ok] = values[idx[ok]]
+            self.empty += 1
+            return out
+        return values[idx]
+
+    def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
+        if self.empty:
+            self.warnings.append(
+                f"{self.name} ({self.topic}): {self.empty} messages lacked {self.sensor.field!r} values "
+                f"for some joints; those readings are NaN."
+            )
+        return super().finish(source)
+
+
+class PathCollector(Collector):
+    """Numeric fields by path (``angular_velocity.x``, ``motor.current[3]``, ``data[0]``)."""
+
+    def __init__(self, name: str, topic: str, paths: tuple[str, ...], where: str) -> None:
+        super().__init__(name, topic, paths, where)
+        try:
+            self._getters: list[Callable[[Any], Any]] = [getter(p) for p in paths]
+        except ValueError as err:
+            raise TopicError(f"Field path {err.args[0]!r} of {where} is malformed; write e.g. 'motor.current[3]'.") from None
+
+    def row(self, msg: Any) -> Any:
+        out = []
+        for path, g in zip(self.fields, self._getters):
+            try:
+                out.append(float(g(msg)))
+            except (AttributeError, IndexError, KeyError, TypeError) as err:
+                raise TopicError(
+                    f"Messages on {self.topic} ({self.type or 'unknown type'}) have no numeric field "
+                    f"{path!r}, which {self.where} reads ({type(err).__name__}: {err})."
+                ) from None
+        return out
+
+
+def collector_for(sensor: Sensor, profile_name: str) -> Collector:
+    where = f"sensor {sensor.name!r} of profile {profile_name!r}"
+    if isinstance(sensor, JointStateSensor):
+        return JointStateCollector(sensor, profile_name)
+    if isinstance(sensor, ImuSensor):
+        return PathCollector(sensor.name, sensor.topic, sensor.raw_fields, where)
+    if isinstance(sensor, FieldsSensor):
+        return PathCollector(sensor.name, sensor.topic, sensor.paths, where)
+    raise TypeError(sensor)
+
+
+class LabelCollector:
+    """A string field (``data``, or a JSON path) as a step function of time."""
+
+    def __init__(self, topic: str, field: str) -> None:
+        self.topic, self.field = topic, field
+        try:
+            self._get = getter(field)
+        except ValueError:
+            raise TopicError(f"Annotation field path {field!r} is malformed; write e.g. 'data' or 'activity.name'.") from None
+        self.t_header: list[int] = []
+        self.t_log: list[int] = []
+        self.t_pub: list[int] = []
+        self.labels: list[str] = []
+
+    def add(self, msg: Any, log_ns: int, pub_ns: int, msgtype: str) -> None:
+        try:
+            value = self._get(msg)
+        except (AttributeError, IndexError, KeyError, TypeError):
+            raise TopicError(
+                f"Messages on {self.topic} ({msgtype}) have no field {self.field!r} to read labels from; "
+                f"annotations are std_msgs/String 'data' or a JSON channel's field path."
+            ) from None
+        stamp = stamp_ns(msg)
+        self.t_header.append(log_ns if stamp is None else stamp)
+        self.t_log.append(log_ns)
+        self.t_pub.append(pub_ns)
+        self.labels.append(str(value))
