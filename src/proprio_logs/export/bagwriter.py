@@ -275,6 +275,8 @@ class RecordingWriter:
         inputs: files this output must never replace (`OutputError` if ``path`` is one).
         force: replace an existing ``path`` (default True: writers are called by code that has
             already checked its outputs with `proprio_logs._io.check_output`).
+        chunk_size: MCAP chunk size in bytes (MCAP formats only).
+        compression: MCAP chunk compression, ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
 
     ``write(topic, msgtype, t_ns, msg, *, log_time_ns=None)``: ``msgtype`` in ROS 2 form
     (``"sensor_msgs/msg/JointState"``), ``msg`` a nested dict with ROS 2 field names (lists or
@@ -294,7 +296,12 @@ class RecordingWriter:
         types: Mapping[str, str] | None = None,
         inputs: Iterable[Path | str] = (),
         force: bool = True,
+        chunk_size: int = 1024 * 1024,
+        compression: str = "zstd",
     ) -> None:
+        if compression not in ("zstd", "lz4", "none"):
+            raise OutputError(f"Unknown MCAP compression {compression!r}; expected 'zstd', 'lz4' or 'none'.")
+        self._chunk_size, self._compression = chunk_size, compression
         if format not in FORMATS:
             raise OutputError(f"Unknown recording format {format!r}; expected one of {', '.join(FORMATS)}.")
         self.path = Path(path)
@@ -334,16 +341,17 @@ class RecordingWriter:
                 from mcap.writer import CompressionType, Writer
 
                 self._file = open(self._target, "wb")  # noqa: SIM115 (closed in close())
+                opts = {"chunk_size": self._chunk_size, "compression": CompressionType[self._compression.upper()]}
                 if self.format == "mcap-ros1":
                     from mcap_ros1.writer import Writer as Ros1Writer
 
-                    self._writer = Ros1Writer(self._file)
+                    self._writer = Ros1Writer(self._file, **opts)
                 elif self.format == "mcap-protobuf":
                     from mcap_protobuf.writer import Writer as ProtoWriter
 
-                    self._writer = ProtoWriter(self._file)
+                    self._writer = ProtoWriter(self._file, **opts)
                 else:
-                    self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+                    self._writer = Writer(self._file, **opts)
                     self._writer.start(profile="ros2" if self.format == "mcap-ros2" else "", library="proprio-logs")
             elif self.format == "bag":
                 from rosbags.rosbag1 import Writer as Bag1Writer
