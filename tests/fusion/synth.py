@@ -94,3 +94,28 @@ def script_annotations(duration_s: float, step_s: float = 4.0,
     n = int(duration_s // step_s)
     t = START_NS + (np.arange(n) * step_s * 1e9).astype(np.int64) + 250_000_000
     return Annotations(t, tuple(labels[k % len(labels)] for k in range(n)), "/activity/commanded")
+
+
+def write_mcap(rec: Recording, profile: Profile, path: Path) -> Path:
+    """Write a synthetic recording as a real ROS 2 MCAP (header stamps = reading times)."""
+    from proprio_logs.export.bagwriter import RecordingWriter
+
+    msgs: list[tuple[int, str, str, dict]] = []
+    for s in profile.sensors:
+        st = rec.streams[s.name]
+        for t, v in zip(st.t_ns.tolist(), st.values):
+            if isinstance(s, ImuSensor):
+                d = dict(zip(st.fields, v.tolist()))
+                msg = {k: {c: d.get(f"{k}.{c}", 0.0) for c in ("wxyz" if k == "orientation" else "xyz")}
+                       for k in ("angular_velocity", "linear_acceleration", "orientation")}
+                msgs.append((t, s.topic, "sensor_msgs/msg/Imu", msg))
+            else:
+                field = getattr(s, "field", "position")
+                msgs.append((t, s.topic, "sensor_msgs/msg/JointState", {"name": list(st.fields), field: v}))
+    for t, label in zip(rec.annotations.t_ns.tolist(), rec.annotations.labels):
+        msgs.append((t, "/activity/commanded", "std_msgs/msg/String", {"data": label}))
+    msgs.sort(key=lambda m: m[0])
+    with RecordingWriter(path) as w:
+        for t, topic, typ, msg in msgs:
+            w.write(topic, typ, t, msg, log_time_ns=t + 1_000_000)
+    return path

@@ -1,9 +1,90 @@
-"""CLI: fuse (filled in by its stage's issue)."""
+"""CLI: ``proprio-logs fuse`` (recordings -> fused, labelled Parquet frames)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated
+
 import typer
+
+from proprio_logs.cli._common import cli_errors, err, out, warn
+
+
+def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
+    from proprio_logs.ingest import inspect, open_recording
+    from proprio_logs.profiles import load_profile, match_profile
+
+    if profile is not None:
+        return load_profile(profile)
+    name = match_profile({t: i.type for t, i in inspect(path).topics.items()})
+    if name is None:
+        open_recording(path)  # raises the ingest's "no shipped profile matches" error
+    return load_profile(name)  # type: ignore[arg-type]
+
+
+def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) -> list[Path]:
+    from proprio_logs._io import check_output
+    from proprio_logs.errors import OutputError
+
+    if one_file or len(recordings) == 1:
+        return [check_output(output, inputs=recordings, force=force)]
+    if not output.is_dir():
+        raise OutputError(
+            f"With {len(recordings)} recordings, -o must be an existing folder (one .parquet per "
+            f"recording) or pass --one-file to write {output} with a 'recording' column."
+        )
+    targets = [output / f"{r.name.split('.')[0] or r.name}.parquet" for r in recordings]
+    dup = sorted({t.name for t in targets if targets.count(t) > 1})
+    if dup:
+        raise OutputError(f"Recordings would share the output name(s) {dup} in {output}; fuse them separately or use --one-file.")
+    return [check_output(t, inputs=recordings, force=force) for t in targets]
+
+
+def fuse_command(
+    recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).", exists=True)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output .parquet (or a folder for several recordings).")],
+    profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
+    rate: Annotated[float | None, typer.Option("--rate", help="Grid rate in Hz (default: the profile's).", min=0.001)] = None,
+    max_gap_factor: Annotated[float | None, typer.Option("--max-gap-factor", help="Gap limit in median sensor periods (default: the profile's).", min=0.001)] = None,
+    trim: Annotated[float | None, typer.Option("--trim", help="Seconds around a label change marked near_transition (default: the profile's).", min=0.0)] = None,
+    one_file: Annotated[bool, typer.Option("--one-file", help="Write all recordings into one file with a 'recording' column.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+) -> None:
+    """Fuse recordings onto one equidistant grid: scaled attributes, valid flag, commanded label."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from proprio_logs.fusion import fuse, write_frame, write_frames
+    from proprio_logs.ingest import open_recording
+
+    targets = _outputs(recordings, output, one_file, force)
+    frames = []
+    table = Table("recording", "rows", "valid", "span s", "lag s", "warnings")
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=err, transient=True, disable=len(recordings) < 2) as progress:
+        task = progress.add_task("fusing", total=len(recordings))
+        for k, path in enumerate(recordings):
+            progress.update(task, description=f"fusing {path.name}")
+            prof = _profile_for(path, profile)
+            rec = open_recording(path, prof)
+            frame = fuse(rec, prof, rate_hz=rate, max_gap_factor=max_gap_factor, trim_s=trim)
+            for w in (*rec.meta.warnings, *frame.warnings):
+                warn(f"{path.name}: {w}")
+            if not one_file:
+                write_frame(frame, targets[k])
+            else:
+                frames.append(frame)
+            n = len(frame)
+            span = (frame.t_ns[-1] - frame.t_ns[0]) / 1e9 if n else 0.0
+            table.add_row(path.name, str(n), f"{100 * frame.valid.mean():.1f}%", f"{span:.1f}",
+                          "-" if frame.lag_s is None else f"{frame.lag_s:.3f}", str(len(frame.warnings)))
+            progress.advance(task)
+    if one_file:
+        write_frames(frames, targets[0])
+    out.print(table)
+    out.print(f"wrote {', '.join(str(t) for t in targets)}", highlight=False)
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
+    app.command("fuse")(cli_errors(fuse_command))
