@@ -146,11 +146,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out", type=Path)
     ap.add_argument("--time", type=float, default=None, help="cursor position, seconds from the start")
     ap.add_argument("--size", default="1600x1000", help="window size WxH")
+    ap.add_argument("--settle", type=float, default=1.0, help="seconds to wait before the shot (6 lets start-up toasts fade)")
     a = ap.parse_args(argv)
     w, h = (int(v) for v in a.size.lower().split("x"))
     os.environ.setdefault("RERUN_ANALYTICS", "0")
     try:
-        shot = screenshot(a.rrd, size=(w, h), time_s=a.time)
+        shot = screenshot(a.rrd, size=(w, h), time_s=a.time, settle_s=a.settle)
     except ScreenshotUnavailable as e:
         print(f"error: cannot render here: {e}", file=sys.stderr)
         return 2

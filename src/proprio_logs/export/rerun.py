@@ -385,3 +385,58 @@ def save_rrd(
         rec.flush()
         rec.disconnect()
     return path
+
+
+def has_display() -> bool:
+    """Whether a native viewer window can open here (macOS/Windows, or an X11/Wayland display)."""
+    import os
+    import sys
+
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def spawn_viewer(
+    recording: Recording | None,
+    frame: FusedFrame | None,
+    predictions: Predictions | None = None,
+    deviations: Sequence[Deviation] = (),
+) -> None:
+    """Start the native viewer (detached: it stays open after this process exits) and stream into it."""
+    import os
+    import shutil
+    import sys
+
+    from proprio_logs.export.blueprint import blueprint
+
+    if shutil.which("rerun") is None:  # running from a venv that is not on PATH: use its viewer
+        os.environ["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+    rec = new_stream(recording)
+    rec.spawn(default_blueprint=blueprint(recording, frame, predictions, deviations), detach_process=True)
+    log_all(rec, recording, frame, predictions, deviations)
+    rec.flush()
+    rec.disconnect()
+
+
+def serve_web(
+    recording: Recording | None,
+    frame: FusedFrame | None,
+    predictions: Predictions | None = None,
+    deviations: Sequence[Deviation] = (),
+    *,
+    web_port: int = 9090,
+    grpc_port: int = 9876,
+) -> tuple[rr.RecordingStream, str]:
+    """Serve the recording to the web viewer on localhost; returns the stream (keep it alive:
+    the servers stop with it and with this process) and the address to open in a browser."""
+    from urllib.parse import quote
+
+    from proprio_logs.export.blueprint import blueprint
+
+    rec = new_stream(recording)
+    uri = rec.serve_grpc(grpc_port=grpc_port, default_blueprint=blueprint(recording, frame, predictions, deviations))
+    rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
+    log_all(rec, recording, frame, predictions, deviations)
+    rec.flush()
+    return rec, f"http://localhost:{web_port}/?url={quote(uri, safe='')}"

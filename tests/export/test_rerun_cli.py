@@ -1,0 +1,166 @@
+"""``proprio-logs view`` end to end on simulated Pepper recordings."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from proprio_logs.cli import app
+
+from ._rerun_synth import read_rrd
+
+ROOT = Path(__file__).resolve().parents[2]
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def sim_rec(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 20 s simulated Pepper interference recording (someone drags the base)."""
+    pytest.importorskip("mujoco")
+    from proprio_logs.sim.simulate import simulate
+
+    d = tmp_path_factory.mktemp("sim")
+    return simulate("pepper", "interference", 3, d / "pepper.mcap", duration_s=20.0).path
+
+
+@pytest.fixture()
+def rec(sim_rec: Path, tmp_path: Path) -> Path:
+    p = tmp_path / sim_rec.name
+    shutil.copy(sim_rec, p)
+    return p
+
+
+@pytest.fixture()
+def no_display(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+
+
+def _has_model() -> bool:
+    from proprio_logs.learn.defaults import default_model_path
+
+    return default_model_path("pepper") is not None
+
+
+def test_no_display_saves_beside_input_never_overwrites(rec: Path, no_display: None) -> None:
+    r = runner.invoke(app, ["view", str(rec), "--no-labels"])
+    assert r.exit_code == 0, r.output
+    out = rec.with_suffix(".rrd")
+    assert out.is_file()
+    assert f"Saved {out}" in r.output
+    assert f"open it with 'rerun {out}'" in r.output
+    store = read_rrd(out)
+    assert {"/heatmap", "/sensors/joint", "/sensors/current", "/activity/commanded"} <= set(store)
+    assert not any(e.startswith("/prediction") for e in store)
+    before = out.stat().st_mtime_ns
+    r = runner.invoke(app, ["view", str(rec), "--no-labels"])
+    assert r.exit_code == 2
+    assert "exists; pass --force to replace it" in r.output
+    assert out.stat().st_mtime_ns == before
+    assert runner.invoke(app, ["view", str(rec), "--no-labels", "--force"]).exit_code == 0
+
+
+def test_save_with_labels(rec: Path, tmp_path: Path) -> None:
+    if not _has_model():
+        pytest.skip("no shipped Pepper model in models/ yet")
+    out = tmp_path / "v.rrd"
+    r = runner.invoke(app, ["view", str(rec), "--save", str(out)])
+    assert r.exit_code == 0, r.output
+    store = read_rrd(out)
+    assert {"/activity/commanded", "/activity/predicted", "/prediction/probability", "/heatmap"} <= set(store)
+    prob = store["/prediction/probability"]["temporal"]
+    assert prob.num_rows > 150  # ~10 Hz over 20 s
+
+
+def test_no_matching_model_says_why(rec: Path, tmp_path: Path) -> None:
+    # Pepper's profile under another name: no shipped model is made for it.
+    src = (ROOT / "src/proprio_logs/profiles/pepper.toml").read_text()
+    prof = tmp_path / "mybot.toml"
+    prof.write_text(src.replace('name = "pepper"', 'name = "mybot"', 1))
+    out = tmp_path / "v.rrd"
+    r = runner.invoke(app, ["view", str(rec), "--profile", str(prof), "--save", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "showing sensors and heatmap only" in r.output
+    assert "mybot" in r.output
+    store = read_rrd(out)
+    assert "/heatmap" in store and "/sensors/joint" in store
+    assert not any(e.startswith("/prediction") for e in store)
+
+
+def test_no_annotations_predictions_only(rec: Path, tmp_path: Path) -> None:
+    if not _has_model():
+        pytest.skip("no shipped Pepper model in models/ yet")
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    bare = tmp_path / "bare.mcap"
+    with open(rec, "rb") as f, open(bare, "wb") as g:
+        w = Writer(g)
+        w.start()
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, msg in make_reader(f).iter_messages(log_time_order=True):
+            if channel.topic == "/activity/commanded":
+                continue
+            if channel.id not in channels:
+                if schema.id not in schemas:
+                    schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+                channels[channel.id] = w.register_channel(channel.topic, channel.message_encoding, schemas[schema.id])
+            w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time, msg.sequence)
+        w.finish()
+    out = tmp_path / "v.rrd"
+    r = runner.invoke(app, ["view", str(bare), "--save", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "showing predictions only" in r.output
+    store = read_rrd(out)
+    assert "/activity/predicted" in store and "/prediction/probability" in store
+    assert "/activity/commanded" not in store and "/events/deviations" not in store
+
+
+def test_save_and_web_exclude_each_other(rec: Path, tmp_path: Path) -> None:
+    r = runner.invoke(app, ["view", str(rec), "--save", str(tmp_path / "x.rrd"), "--web"])
+    assert r.exit_code == 2
+    assert "--save and --web exclude each other" in r.output
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_web_serves_viewer(rec: Path) -> None:
+    web, grpc = _free_port(), _free_port()
+    exe = Path(sys.executable).parent / "proprio-logs"
+    env = dict(os.environ, RERUN_ANALYTICS="0")
+    cmd = [str(exe), "view", str(rec), "--no-labels", "--web", "--web-port", str(web), "--grpc-port", str(grpc)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        url = None
+        deadline = time.monotonic() + 60
+        assert proc.stdout is not None
+        while url is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            m = re.search(r"Web viewer: (\S+)", line)
+            url = m.group(1) if m else None
+        assert url is not None, "no address printed"
+        assert url.startswith(f"http://localhost:{web}/?url=rerun%2Bhttp%3A%2F%2F")
+        html = urllib.request.urlopen(url, timeout=10).read().decode()
+        assert "<html" in html.lower() and "rerun" in html.lower()
+    finally:
+        proc.terminate()
+        proc.wait(10)
