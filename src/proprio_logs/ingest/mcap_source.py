@@ -130,7 +130,7 @@ class McapFile:
             good_end = reader._stream.count  # noqa: SLF001 (absolute offset after the record)
             if isinstance(rec, Chunk):
                 try:
-                    chunk_records = breakup_chunk(rec)
+                    chunk_records = breakup_chunk(rec, validate_crc=True)
                 except _mcap_errors() as err:
                     raise RecordingError(
                         f"{self.path} is corrupt: the chunk ending at byte {good_end} cannot be "
@@ -237,7 +237,7 @@ class McapFile:
             from mcap.reader import make_reader
 
             self._fh.seek(0)
-            reader = make_reader(self._fh)
+            reader = make_reader(self._fh, validate_crcs=True)
             try:
                 for _schema, channel, message in reader.iter_messages(
                     topics=sorted(topics) if topics is not None else None, log_time_order=ordered

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs.errors import ProfileError, TopicError
+from proprio_logs.errors import ProfileError, RecordingError, TopicError
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.mcap_source import McapSource
 from proprio_logs.ingest.source import Channel, Source
@@ -32,6 +32,10 @@ def _source_warnings(src: Source) -> list[str]:
     if isinstance(src, McapSource):
         out += src.truncation_warnings()
     return out
+
+
+def src_name(src: Source) -> str:
+    return str(getattr(src, "path", None) or ", ".join(str(f.path) for f in getattr(src, "files", [])))
 
 
 def _topic_types(src: Source) -> dict[str, str]:
@@ -59,7 +63,13 @@ def _decode(src: Source, handlers: dict[str, list[Any]]) -> dict[str, list[int]]
         dec = decoders.get(ch.key)
         if dec is None:
             dec = decoders[ch.key] = src.decoder(ch)
-        msg = dec(data)
+        try:
+            msg = dec(data)
+        except Exception as err:  # noqa: BLE001 (any decoder failure on bad bytes is bad input)
+            raise RecordingError(
+                f"{src_name(src)} is corrupt or mislabelled: a message on {ch.topic} (log time {log_ns} ns) "
+                f"cannot be decoded as {ch.type or 'its schema'} ({type(err).__name__}: {err})."
+            ) from err
         for h in handlers[ch.topic]:
             h.add(msg, log_ns, pub_ns, ch.type)
         log_times[ch.topic].append(log_ns)

@@ -34,7 +34,7 @@ def _open_anyreader(path: Path) -> Any:
                 f"{path} stores its messages in an unknown serialisation ({text.split('format ')[-1].rstrip('.')}); "
                 f"proprio-logs decodes rosbag2 bags serialised as cdr. Re-record with a standard rmw."
             ) from err
-        raise RecordingError(f"{path} cannot be read as a ROS bag: {text}") from err
+        raise RecordingError(f"{path} is not a readable ROS bag ({text.rstrip('.')}); is the file complete?") from err
     except (Reader1Error, Reader2Error, OSError, ValueError, KeyError) as err:
         raise RecordingError(f"{path} is not a readable ROS bag ({err}); is the file complete?") from err
     return reader

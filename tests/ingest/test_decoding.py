@@ -1,0 +1,96 @@
+"""Decoding details: joint names vs index mapping, field paths, JSON labels, sorting, de-duplication."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.ingest import open_recording, read_labels
+from proprio_logs.profiles.loader import parse_profile
+from proprio_logs.profiles.model import Profile
+
+from ._gen import T0
+
+JS = "sensor_msgs/msg/JointState"
+TYPES = {
+    "my_msgs/msg/Motor": "float64[] current\nstring label\n",
+    "my_msgs/msg/Drive": "std_msgs/Header header\nmy_msgs/Motor motor\n",
+    "my_msgs/msg/Activity": "string name\nfloat64 confidence\n",
+}
+
+
+def profile(*sensors: dict, annotation: dict | None = None) -> Profile:
+    d: dict = {"name": "test", "rate_hz": 10, "classes": ["standing", "forward"], "sensors": list(sensors)}
+    if annotation:
+        d["annotation"] = annotation
+    return parse_profile(d)
+
+
+def joints(names: list[str], index: list[int] | None = None, topic: str = "/j") -> dict:
+    s = {"name": "joint", "kind": "joint_state", "topic": topic, "field": "position", "names": names,
+         "lo": [-9.0] * len(names), "hi": [9.0] * len(names)}
+    if index is not None:
+        s["index"] = index
+    return s
+
+
+def test_joint_names_any_order_and_index_mapping(tmp_path: Path) -> None:
+    path = tmp_path / "j.mcap"
+    with RecordingWriter(path) as w:
+        w.write("/j", JS, T0, {"name": ["a", "b", "c"], "position": [1.0, 2.0, 3.0]})
+        w.write("/j", JS, T0 + 10, {"name": ["c", "a", "b"], "position": [30.0, 10.0, 20.0]})
+        w.write("/e", JS, T0, {"name": [], "position": [5.0, 6.0]})
+    s = open_recording(path, profile(joints(["b", "a"]))).streams["joint"]
+    assert s.fields == ("b", "a")
+    np.testing.assert_array_equal(s.values, [[2.0, 1.0], [20.0, 10.0]])
+    by_index = open_recording(path, profile(joints(["y", "x"], index=[1, 0], topic="/e"))).streams["joint"]
+    np.testing.assert_array_equal(by_index.values, [[6.0, 5.0]])
+
+
+@pytest.mark.parametrize("fmt", ["mcap-ros2", "mcap-json", "bag"])
+def test_custom_field_paths_and_multiarray(tmp_path: Path, fmt: str) -> None:
+    path = tmp_path / ("x.bag" if fmt == "bag" else "x.mcap")
+    with RecordingWriter(path, format=fmt, types=TYPES) as w:
+        for i in range(3):
+            w.write("/drive", "my_msgs/msg/Drive", T0 + i, {"motor": {"current": [0, 1, 2, 3.5 + i]}})
+            w.write("/arr", "std_msgs/msg/Float32MultiArray", T0 + i, {"data": [0.5, 1.5 + i]})
+    p = profile({"name": "m", "kind": "fields", "topic": "/drive", "paths": ["motor.current[3]"]},
+                {"name": "a", "kind": "fields", "topic": "/arr", "paths": ["data[1]", "data[0]"]})
+    rec = open_recording(path, p)
+    assert rec.streams["m"].fields == ("motor.current[3]",)
+    np.testing.assert_array_equal(rec.streams["m"].values[:, 0], [3.5, 4.5, 5.5])
+    np.testing.assert_array_equal(rec.streams["a"].values, [[1.5, 0.5], [2.5, 0.5], [3.5, 0.5]])
+    np.testing.assert_array_equal(rec.streams["m"].t_ns, T0 + np.arange(3))  # header stamps
+
+
+def test_json_channel_labels_by_field_path(tmp_path: Path) -> None:
+    path = tmp_path / "a.mcap"
+    with RecordingWriter(path, format="mcap-json", types=TYPES) as w:
+        for i, name in enumerate(["standing", "forward", "standing"]):
+            w.write("/act", "my_msgs/msg/Activity", T0 + i * 10**9, {"name": name, "confidence": 0.9})
+    ann = read_labels(path, "/act", field="name")
+    assert ann.labels == ("standing", "forward", "standing")
+    np.testing.assert_array_equal(ann.t_ns, T0 + np.arange(3) * 10**9)
+    p = profile({"name": "c", "kind": "fields", "topic": "/act", "paths": ["confidence"]},
+                annotation={"topic": "/act", "field": "name"})
+    assert open_recording(path, p).annotations.labels == ("standing", "forward", "standing")
+
+
+def test_out_of_order_and_duplicate_stamps_sorted_and_counted(tmp_path: Path) -> None:
+    path = tmp_path / "o.mcap"
+    stamps = [T0 + 30, T0 + 10, T0 + 20, T0 + 20, T0 + 40]
+    with RecordingWriter(path) as w:
+        for k, t in enumerate(stamps):
+            w.write("/j", JS, t, {"name": ["a"], "position": [float(k)]}, log_time_ns=T0 + 100 + k)
+    rec = open_recording(path, profile(joints(["a"])))
+    s = rec.streams["joint"]
+    np.testing.assert_array_equal(s.t_ns, [T0 + 10, T0 + 20, T0 + 30, T0 + 40])
+    np.testing.assert_array_equal(s.values[:, 0], [1.0, 2.0, 0.0, 4.0])  # first of a duplicate kept
+    assert rec.meta.warnings == [
+        "joint (/j): 1 out-of-order timestamps; readings were sorted by time.",
+        "joint (/j): 1 duplicate timestamps; the first reading of each was kept.",
+    ]
+    assert len(open_recording(path, profile(joints(["a"])), time_source="log").streams["joint"]) == 5
