@@ -34,7 +34,7 @@ def anchor_t0(first_ns: Iterable[int], rate_hz: float) -> int:
 
 def grid_time(t0_ns: int, i: int, rate_hz: float) -> int:
     """``t_i`` for one index (the scalar twin of `grid_times`)."""
-    return t0_ns + int(np.rint(np.float64(i) * grid_step_ns(rate_hz)))
+    return t0_ns + round(float(i) * grid_step_ns(rate_hz))  # round half to even, like np.rint
 
 
 def grid_times(t0_ns: int, end_ns: int, rate_hz: float) -> np.ndarray:

@@ -52,10 +52,14 @@ def estimate_lag(
         return None
     lags: list[float] = []
     b_ns, w_ns = int(baseline_s * 1e9), int(window_s * 1e9)
-    for c in change_times(annotations):
-        base = e[(mid >= c - b_ns) & (mid < c)]
+    changes = change_times(annotations)
+    b0 = np.searchsorted(mid, changes - b_ns, side="left")
+    c0 = np.searchsorted(mid, changes, side="left")
+    w1 = np.searchsorted(mid, changes + w_ns, side="right")
+    for c, lo, mi, hi in zip(changes.tolist(), b0.tolist(), c0.tolist(), w1.tolist()):
+        base = e[lo:mi]
         base = base[np.isfinite(base)]
-        sel = np.flatnonzero((mid >= c) & (mid <= c + w_ns))
+        sel = np.arange(mi, hi)
         if len(base) < 3 or len(sel) < 2:
             continue
         level = float(np.median(base))

@@ -197,7 +197,14 @@ class Preprocessor:
         gap = self._last_t is not None and (t_ns - self._last_t) > self.max_gap_ns
         self._last_t = t_ns
         if not isinstance(self.sensor, ImuSensor):
-            return self._scale(raw[None, :])[0]
+            if self._lo is None or self._span is None:
+                return raw
+            x = (raw - self._lo) / self._span
+            outside = (x < 0.0) | (x > 1.0)
+            if outside.any():
+                self.clipped += outside
+                x = np.clip(x, 0.0, 1.0)
+            return x
         parts: list[np.ndarray] = []
         lows: dict[tuple[str, float], np.ndarray] = {}
         for o in self.sensor.outputs:
