@@ -1,9 +1,245 @@
-"""CLI: learn (filled in by its stage's issue)."""
+"""CLI: ``train`` (torch) and ``evaluate`` (onnxruntime; ``--ablation`` trains with torch)."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Annotated
+
 import typer
+
+from proprio_logs.cli._common import cli_errors, out, warn
+
+Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.", exists=True)]
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None or x != x else f"{100 * x:.2f}"
+
+
+def _attributes(profile, sensors: str | None) -> tuple[str, ...] | None:
+    from proprio_logs.errors import ModelError
+
+    if not sensors:
+        return None
+    groups = profile.attribute_groups()
+    chosen: set[str] = set()
+    for name in (s.strip() for s in sensors.split(",") if s.strip()):
+        if name not in groups:
+            raise ModelError(
+                f"--sensors: {name!r} is no sensor group of profile {profile.name!r}; expected some of {', '.join(groups)}."
+            )
+        chosen.update(groups[name])
+    return tuple(a for a in profile.attributes if a in chosen)
+
+
+def _epoch_progress(total: int, label: str):
+    """A rich progress bar and the per-epoch callback that advances it."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=out,
+        transient=False,
+    )
+    task = progress.add_task(label, total=total, info="")
+
+    def on_epoch(log) -> None:
+        val = f"  val acc {100 * log.val_accuracy:.2f}%" if log.val_accuracy is not None else ""
+        progress.update(task, advance=1, info=f"loss {log.loss:.4f}  train acc {100 * log.train_accuracy:.2f}%{val}")
+
+    return progress, task, on_epoch
+
+
+def train_cmd(
+    recordings: Recs,
+    profile: Annotated[str, typer.Option("--profile", "-p", help="Profile name or TOML path.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model file to write (.onnx).")],
+    model: Annotated[str, typer.Option("--model", "-m", help="lstm-ref | tcn (centred) | tcn-causal.")] = "tcn",
+    sensors: Annotated[str | None, typer.Option(help="Comma-separated sensor groups (joint,imu,current, or IMU parts); default all.")] = None,
+    trim: Annotated[float, typer.Option(help="Exclude training steps within this many seconds of a label change (0: keep all).")] = 0.0,
+    val: Annotated[list[Path] | None, typer.Option("--val", help="Validation recordings (early stopping); repeatable.", exists=True)] = None,
+    seed: Annotated[int, typer.Option(help="Random seed (reproducible on one machine).")] = 0,
+    epochs: Annotated[int | None, typer.Option(help="Epochs (default: the model kind's, 20 for lstm-ref, 30 for tcn).")] = None,
+    force: Annotated[bool, typer.Option(help="Replace an existing output file.")] = False,
+) -> None:
+    """Train an activity model on recordings (split by file) and write it as one .onnx file."""
+    from proprio_logs._io import check_output
+    from proprio_logs.learn.data import load_frames
+    from proprio_logs.learn.metadata import model_kind
+    from proprio_logs.profiles import load_profile
+
+    prof = load_profile(profile)
+    kind = model_kind(model)
+    val = list(val or [])
+    check_output(output, inputs=[*recordings, *val], force=force)
+    attrs = _attributes(prof, sensors)
+    with out.status("fusing recordings"):
+        frames = load_frames(recordings, prof, trim_s=trim if trim > 0 else None)
+        val_frames = load_frames(val, prof) if val else []
+    for f in frames + val_frames:
+        for w in f.warnings:
+            warn(f"{Path(f.source).name}: {w}")
+    from proprio_logs.learn.artifact import save_model
+    from proprio_logs.learn.train import train
+
+    n_ep = epochs or kind.epochs
+    progress, _, on_epoch = _epoch_progress(n_ep, f"train {model}")
+    with progress:
+        res = train(
+            frames,
+            prof,
+            kind=model,
+            attributes=attrs,
+            val_frames=val_frames,
+            seed=seed,
+            epochs=epochs,
+            exclude_near_transition=trim > 0,
+            trim_s=trim if trim > 0 else None,
+            on_epoch=on_epoch,
+        )
+    save_model(res.model, res.metadata, output)
+    m = res.metadata
+    out.print(
+        f"wrote [bold]{output}[/]: {m.kind} ({'causal' if m.causal else 'centred'}, window {m.window}), "
+        f"{len(m.attributes)} attributes, {res.n_train} training windows from {len(frames)} recordings, "
+        f"{len(res.history)} epochs in {res.seconds:.1f} s"
+        + (f", best val acc {_pct(m.metrics.get('val_accuracy'))}%" if "val_accuracy" in m.metrics else "")
+    )
+
+
+def _scores_table(ev, title: str):
+    from rich.table import Table
+
+    t = Table(title=title, title_justify="left")
+    t.add_column("class")
+    t.add_column("steps", justify="right")
+    t.add_column("acc % (all)", justify="right")
+    t.add_column("steps core", justify="right")
+    t.add_column("acc % (core)", justify="right")
+    for c in ev.classes:
+        t.add_row(c, str(ev.all.per_class_n[c]), _pct(ev.all.per_class_accuracy[c]), str(ev.core.per_class_n[c]), _pct(ev.core.per_class_accuracy[c]))
+    t.add_section()
+    t.add_row("[bold]overall", str(ev.all.n), f"[bold]{_pct(ev.all.accuracy)}", str(ev.core.n), f"[bold]{_pct(ev.core.accuracy)}")
+    t.add_row("macro-F1", "", _pct(ev.all.macro_f1), "", _pct(ev.core.macro_f1))
+    return t
+
+
+def _confusion_table(scores, classes, title: str):
+    from rich.table import Table
+
+    short = {c: c.replace("rotate_", "rot_") for c in classes}
+    t = Table(title=title, title_justify="left")
+    t.add_column("commanded \\ predicted")
+    for c in classes:
+        t.add_column(short[c], justify="right")
+    for i, c in enumerate(classes):
+        row = scores.confusion[i]
+        t.add_row(c, *[f"[bold]{v}[/]" if i == j else (str(v) if v else "[dim]0[/]") for j, v in enumerate(row)])
+    return t
+
+
+def evaluate_cmd(
+    model: Annotated[Path, typer.Argument(help="Model file (.onnx) written by 'proprio-logs train'.", exists=True, dir_okay=False)],
+    recordings: Recs,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the numbers as JSON on stdout.")] = False,
+    plots: Annotated[Path | None, typer.Option(help="Write confusion-matrix PNGs into this folder.")] = None,
+    predictions: Annotated[Path | None, typer.Option(help="Write each recording's predictions (.parquet) into this folder.")] = None,
+    ablation: Annotated[bool, typer.Option(help="Train per sensor group and IMU part on --train and compare (the method's study).")] = False,
+    train_recs: Annotated[list[Path] | None, typer.Option("--train", help="Training recordings for --ablation; repeatable.", exists=True)] = None,
+    seed: Annotated[int, typer.Option(help="Seed for --ablation training.")] = 0,
+    epochs: Annotated[int | None, typer.Option(help="Epochs for --ablation training (default: the model kind's).")] = None,
+) -> None:
+    """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition steps."""
+    from proprio_logs.errors import ModelError
+    from proprio_logs.learn.data import load_frames, near_transition
+    from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
+    from proprio_logs.learn.inference import load_model
+    from proprio_logs.profiles import load_profile
+
+    probe = load_model(model)
+    try:
+        prof = load_profile(probe.metadata.profile_name)
+    except Exception as err:
+        raise ModelError(f"Model {model.name} names profile {probe.metadata.profile_name!r}, which is not available ({err}).") from err
+    m = load_model(model, prof)
+    for w in m.warnings:
+        warn(w)
+    if ablation and not train_recs:
+        raise ModelError("--ablation needs training recordings: pass them with --train REC (repeatable).")
+    for d in (plots, predictions):
+        if d is not None:
+            d.mkdir(parents=True, exist_ok=True)
+    status = out.status("fusing recordings") if not as_json else _null()
+    with status:
+        frames = load_frames(recordings, prof)
+    ev, preds = evaluate(m, frames)
+    if predictions is not None:
+        from proprio_logs._io import atomic_path
+
+        for f, p in zip(frames, preds):
+            target = predictions / f"{Path(f.source).stem or 'recording'}.predictions.parquet"
+            with atomic_path(target) as tmp:
+                predictions_table(p, near_transition(f)).write_parquet(tmp)
+    result: dict = {"model": str(model), "metadata": json.loads(m.metadata.to_json()), "evaluation": ev.to_dict()}
+    if plots is not None:
+        stem = model.stem
+        plot_confusion(ev.all, ev.classes, plots / f"{stem}-confusion.png", title=f"{stem}: all steps, accuracy {_pct(ev.all.accuracy)}%")
+        plot_confusion(ev.core, ev.classes, plots / f"{stem}-confusion-core.png", title=f"{stem}: without near-transition steps, accuracy {_pct(ev.core.accuracy)}%")
+    rows = []
+    if ablation:
+        from proprio_logs.learn.evaluate import ablation as run_ablation
+
+        train_frames = load_frames(list(train_recs or []), prof)
+        if as_json:
+            rows = run_ablation(train_frames, frames, prof, kind=m.metadata.kind, seed=seed, epochs=epochs)
+        else:
+            from rich.progress import Progress
+
+            with Progress(console=out) as progress:
+                task = progress.add_task("ablation", total=None)
+                rows = run_ablation(
+                    train_frames, frames, prof, kind=m.metadata.kind, seed=seed, epochs=epochs,
+                    on_group=lambda g: progress.update(task, description=f"ablation: training on {g}"),
+                )
+        result["ablation"] = [
+            {"group": r.group, "n_attributes": r.n_attributes, "published": r.published, "evaluation": r.evaluation.to_dict()} for r in rows
+        ]
+    if as_json:
+        typer.echo(json.dumps(result, indent=2, allow_nan=True))
+        return
+    md = m.metadata
+    out.print(
+        f"[bold]{model.name}[/]: {md.kind}, profile {md.profile_name}, {'causal' if md.causal else 'centred'} window {md.window}, "
+        f"{len(frames)} recordings, coverage {_pct(ev.coverage)}% of labelled steps"
+    )
+    out.print(_scores_table(ev, "Accuracy (core: steps near a transition removed)"))
+    out.print(_confusion_table(ev.all, ev.classes, "Confusion, all steps"))
+    if rows:
+        from rich.table import Table
+
+        t = Table(title=f"Ablation ({md.kind}, trained on {len(train_recs or [])} recordings, tested on {len(frames)})", title_justify="left")
+        for col, just in (("input", "left"), ("attributes", "right"), ("acc % (all)", "right"), ("acc % (core)", "right"), ("macro-F1 % (all)", "right"), ("published %", "right")):
+            t.add_column(col, justify=just)
+        for r in rows:
+            e = r.evaluation
+            t.add_row(r.group, str(r.n_attributes), _pct(e.all.accuracy), _pct(e.core.accuracy), _pct(e.all.macro_f1), f"{r.published:.2f}" if r.published else "-")
+        out.print(t)
+
+
+class _null:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *a):
+        return False
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to app."""
+    """Add ``train`` and ``evaluate``."""
+    app.command("train")(cli_errors(train_cmd))
+    app.command("evaluate")(cli_errors(evaluate_cmd))
