@@ -1,0 +1,28 @@
+"""On the simulator's recordings: streaming == batch, and the lag estimate finds its latency."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from proprio_logs.fusion import fuse, fuse_streaming
+from proprio_logs.ingest import open_recording
+from proprio_logs.profiles import load_profile
+
+
+@pytest.mark.slow
+def test_simulated_pepper_script(tmp_path) -> None:
+    sim = pytest.importorskip("proprio_logs.sim")
+    res = sim.simulate("pepper", "script", 3, tmp_path / "pepper.mcap", duration_s=45.0)
+    p = load_profile("pepper")
+    rec = open_recording(res.path, p)
+    a, b = fuse(rec, p), fuse_streaming(rec, p)
+    np.testing.assert_array_equal(a.t_ns, b.t_ns)
+    np.testing.assert_array_equal(a.matrix(), b.matrix())  # bit for bit
+    assert a.valid.all() and a.warnings == b.warnings == ()
+    assert set(a.df["commanded"].drop_nulls().unique()) >= {"standing", "rotate_cw", "forward"}
+    # the simulator starts each motion 0.05-0.2 s after its annotation
+    assert a.lag_s is not None and 0.03 <= a.lag_s <= 0.3
+    # a full rotation: the sign-continuous quaternion passes through w = -1 smoothly
+    q = a.matrix(("BaseOrientationW", "BaseOrientationX", "BaseOrientationY", "BaseOrientationZ"))
+    assert (np.einsum("ij,ij->i", q[1:], q[:-1]) > 0.9).all()
