@@ -93,6 +93,7 @@ def test_two_second_dropout_invalidates_exactly_its_span() -> None:
     assert f.warnings == (
         f"Sensor 'slow': no reading for 2.000 s from {(t_prev - f.t_ns[0]) / 1e9:.3f} s to "
         f"{(t_new - f.t_ns[0]) / 1e9:.3f} s (limit 0.300 s): 20 grid row(s) invalid.",
+        f"20 of {len(f)} grid rows are invalid (rows missing a value, by sensor: slow 20).",
     )
     # a wider limit bridges the gap (interpolating a constant gives the constant)
     g = fuse(_rec(ft, np.ones((len(ft), 2)), st, np.ones(len(st))), _profile(), max_gap_factor=30)
@@ -113,3 +114,15 @@ def test_errors_name_the_problem() -> None:
     rec2 = Recording({"fast": rec.streams["fast"]}, rec.annotations, rec.meta)
     with pytest.raises(FusionError, match=r"has no stream for sensor 'slow' of profile 'two' \(it has \['fast'\]\)"):
         fuse(rec2, _profile())
+
+
+def test_many_gaps_are_summarised_and_missing_values_invalidate_rows() -> None:
+    ft = times(50.0, 60)
+    st = times(10.0, 60, gaps=[(k + 0.1, k + 0.9) for k in range(2, 50, 4)])  # 12 dropouts
+    sv = np.ones(len(st))
+    sv[-20] = np.nan  # a message without the value
+    f = fuse(_rec(ft, np.ones((len(ft), 2)), st, sv), _profile())
+    gaps = [w for w in f.warnings if "no reading for" in w]
+    assert len(gaps) == 10
+    assert "Sensor 'slow': 2 more gap(s) (16 grid row(s) invalid)." in f.warnings
+    assert f.warnings[-1] == f"{12 * 8 + 2} of {len(f)} grid rows are invalid (rows missing a value, by sensor: slow {12 * 8 + 2})."

@@ -8,7 +8,7 @@ import numpy as np
 import polars as pl
 
 from proprio_logs.errors import FusionError
-from proprio_logs.fusion.grid import Gap, anchor_t0, grid_times, resample
+from proprio_logs.fusion.grid import Gap, anchor_t0, gap_warnings, grid_times, resample
 from proprio_logs.fusion.labels import labels_on_grid, near_transition
 from proprio_logs.fusion.lag import estimate_lag
 from proprio_logs.fusion.preprocess import Preprocessor
@@ -103,7 +103,7 @@ def fuse(
     x = np.concatenate(columns, axis=1)
     return build_frame(
         grid, x, profile, recording=recording, rate_hz=rate, trim_s=trim,
-        warnings=clip_warnings + [g.message(t0) for g in gaps],
+        warnings=clip_warnings + gap_warnings(gaps, t0),
     )
 
 
@@ -120,10 +120,21 @@ def build_frame(
     """A `FusedFrame` from grid times int64[n] and attributes float64[n, d] (profile order),
     labelled from the recording's annotations (also used for streamed rows)."""
     ann = recording.annotations
+    valid = np.isfinite(x).all(axis=1)
+    if not valid.all():
+        missing, k = [], 0
+        for s in profile.sensors:
+            d = len(s.attributes)
+            m = int((~np.isfinite(x[:, k:k + d]).all(axis=1)).sum())
+            k += d
+            if m:
+                missing.append(f"{s.name} {m}")
+        warnings = [*warnings, f"{int((~valid).sum())} of {len(valid)} grid rows are invalid "
+                    f"(rows missing a value, by sensor: {', '.join(missing)})."]
     data: dict[str, object] = {"t_ns": np.asarray(t_ns, dtype=np.int64)}
     for k, a in enumerate(profile.attributes):
         data[a] = x[:, k]
-    data["valid"] = np.isfinite(x).all(axis=1)
+    data["valid"] = valid
     data["commanded"] = labels_on_grid(ann, t_ns).tolist()
     data["near_transition"] = near_transition(ann, t_ns, trim_s)
     df = pl.DataFrame(data, schema_overrides={"t_ns": pl.Int64, "commanded": pl.Utf8, "valid": pl.Boolean})

@@ -76,6 +76,22 @@ class Gap:
         )
 
 
+def gap_warnings(gaps: list[Gap], origin_ns: int, *, limit: int = 10) -> list[str]:
+    """One sentence per gap (sensor order, then time), at most ``limit`` per sensor, then a summary."""
+    out: list[str] = []
+    by_sensor: dict[str, list[Gap]] = {}
+    for g in gaps:
+        by_sensor.setdefault(g.sensor, []).append(g)
+    for name, gs in by_sensor.items():
+        out += [g.message(origin_ns) for g in gs[:limit]]
+        if len(gs) > limit:
+            rest = gs[limit:]
+            out.append(
+                f"Sensor {name!r}: {len(rest)} more gap(s) ({sum(g.rows for g in rest)} grid row(s) invalid)."
+            )
+    return out
+
+
 def resample(
     name: str, t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, max_gap_ns: float
 ) -> tuple[np.ndarray, list[Gap]]:

@@ -27,7 +27,7 @@ import numpy as np
 
 from proprio_logs.errors import FusionError
 from proprio_logs.fusion.frame import build_frame, nominal_periods
-from proprio_logs.fusion.grid import Gap, anchor_t0, grid_step_ns, grid_time
+from proprio_logs.fusion.grid import Gap, anchor_t0, gap_warnings, grid_step_ns, grid_time
 from proprio_logs.fusion.preprocess import Preprocessor
 from proprio_logs.profiles.model import Profile
 from proprio_logs.types import FusedFrame, Recording
@@ -224,7 +224,7 @@ class StreamingFuser:
     def warnings(self) -> list[str]:
         """Clipped values, gaps, dropped out-of-order readings, rows emitted without a sensor."""
         w = [m for x in self._sensors.values() for m in x.pre.warnings(x.readings)]
-        w += [g.message(self._t0 or 0) for g in self.gaps]
+        w += gap_warnings(self.gaps, self._t0 or 0)
         for x in self._sensors.values():
             if x.dropped:
                 w.append(
