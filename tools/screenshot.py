@@ -14,6 +14,7 @@ reported (a view that failed to render lists an error there).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import ctypes.util
 import glob
 import os
@@ -22,8 +23,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 
 class ScreenshotUnavailable(RuntimeError):
@@ -71,15 +74,9 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def screenshot(
-    rrd: Path,
-    *,
-    size: tuple[int, int] = (1600, 1000),
-    time_s: float | None = None,
-    timeout_s: float = 60.0,
-    settle_s: float = 1.0,
-) -> Screenshot:
-    """Render ``rrd`` headless; the cursor goes to ``time_s`` on the ``time`` timeline if given.
+@contextlib.contextmanager
+def headless_viewer(size: tuple[int, int] = (1600, 1000), *, timeout_s: float = 60.0) -> Iterator[tuple[Any, int]]:
+    """A headless native viewer on a free port: yields ``(ViewerClient, port)``; stopped on exit.
 
     Raises `ScreenshotUnavailable` when no viewer can start here (the reason in the message).
     """
@@ -110,26 +107,7 @@ def screenshot(
                 if time.monotonic() > deadline:
                     raise
                 time.sleep(0.2)
-        client.open(str(Path(rrd).resolve()))
-        while True:
-            state = client.get_state()
-            if not state.loading and state.recordings and state.recordings[0].timelines:
-                break
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"the viewer did not finish loading {rrd} in {timeout_s} s")
-            time.sleep(0.2)
-        if time_s is not None:
-            client.set_time("time", duration=float(time_s), play_state="paused")
-        time.sleep(settle_s)
-        png = client.take_screenshot()
-        state = client.get_state()
-        shot = Screenshot(
-            png=png,
-            views={v.name: v.view_class for v in state.views},
-            reports={v.name: [f"{r.severity}: {r.summary}" for r in v.reports] for v in state.views},
-            errors=[e.message for e in client.get_logs() if e.level == "ERROR"],
-        )
-        return shot
+        yield client, port
     finally:
         proc.terminate()
         try:
@@ -138,6 +116,51 @@ def screenshot(
             proc.kill()
             proc.wait(5)
         log.close()
+
+
+def wait_loaded(client: Any, *, timeout_s: float = 60.0) -> Any:
+    """Poll until the viewer has loaded everything and a recording has timelines; returns the state."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        state = client.get_state()
+        if not state.loading and state.recordings and state.recordings[0].timelines:
+            return state
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the viewer did not finish loading in {timeout_s} s")
+        time.sleep(0.2)
+
+
+def capture(client: Any, *, time_s: float | None = None, settle_s: float = 1.0) -> Screenshot:
+    """Move the cursor (``time`` timeline, seconds), wait ``settle_s``, take the shot and the reports."""
+    if time_s is not None:
+        client.set_time("time", duration=float(time_s), play_state="paused")
+    time.sleep(settle_s)
+    png = client.take_screenshot()
+    state = client.get_state()
+    return Screenshot(
+        png=png,
+        views={v.name: v.view_class for v in state.views},
+        reports={v.name: [f"{r.severity}: {r.summary}" for r in v.reports] for v in state.views},
+        errors=[e.message for e in client.get_logs() if e.level == "ERROR"],
+    )
+
+
+def screenshot(
+    rrd: Path,
+    *,
+    size: tuple[int, int] = (1600, 1000),
+    time_s: float | None = None,
+    timeout_s: float = 60.0,
+    settle_s: float = 1.0,
+) -> Screenshot:
+    """Render ``rrd`` headless; the cursor goes to ``time_s`` on the ``time`` timeline if given.
+
+    Raises `ScreenshotUnavailable` when no viewer can start here (the reason in the message).
+    """
+    with headless_viewer(size, timeout_s=timeout_s) as (client, _):
+        client.open(str(Path(rrd).resolve()))
+        wait_loaded(client, timeout_s=timeout_s)
+        return capture(client, time_s=time_s, settle_s=settle_s)
 
 
 def main(argv: list[str] | None = None) -> int:

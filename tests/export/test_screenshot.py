@@ -63,3 +63,32 @@ def test_viewer_renders_the_recording(tmp_path: Path) -> None:
         ref = np.array(rgb, dtype=float) / np.linalg.norm(rgb)
         near = ((flat @ ref) / norm > 0.995) & (flat.sum(axis=1) > 150)
         assert near.sum() > 1000, f"colour {rgb} hardly drawn ({near.sum()} px)"
+
+
+@pytest.mark.slow
+def test_spawn_viewer_streams_into_a_running_viewer(tmp_path: Path) -> None:
+    """The default `view` path (native viewer) against a headless viewer already on the port."""
+    from proprio_logs.export.rerun import spawn_viewer
+
+    tool = _tool()
+    reason = tool.vulkan_missing()
+    if reason:
+        pytest.skip(f"no Vulkan for the headless viewer: {reason}")
+    rec = make_recording(tmp_path / "in.mcap")
+    frame = make_frame()
+    try:
+        with tool.headless_viewer((1024, 700)) as (client, port):
+            spawn_viewer(rec, frame, make_predictions(frame), make_deviations(), port=port)
+            state = tool.wait_loaded(client)
+            (recording,) = state.recordings
+            timelines = {t.name: t for t in recording.timelines}
+            assert timelines["time"].time_type == "duration"
+            assert timelines["time"].start == 0
+            # last IMU reading: 1 µs + 1999 × 10 ms after the start, to the nanosecond
+            assert timelines["time"].end == 19_990_001_000
+            assert timelines["timestamp"].time_type == "timestamp"
+            shot = tool.capture(client, time_s=7.0)
+    except tool.ScreenshotUnavailable as e:
+        pytest.skip(f"the headless viewer cannot start here: {e}")
+    assert "Sensor heatmap: fused attributes × time" in shot.views
+    assert not any(shot.reports.values()), shot.reports

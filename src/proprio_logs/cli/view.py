@@ -88,7 +88,16 @@ def view(
         except KeyboardInterrupt:
             stream.disconnect()
         return
-    rrx.spawn_viewer(rec, frame, pred, devs)
+    try:
+        rrx.spawn_viewer(rec, frame, pred, devs)
+    except rrx.ViewerError as e:
+        fallback = default_rrd(recording)
+        if fallback.exists() and not force:
+            raise
+        warn(f"{e} Saving {fallback} instead.")
+        rrx.save_rrd(fallback, rec, frame, pred, devs, force=force)
+        out.print(f"Saved {fallback}")
+        return
     out.print(f"Opened {recording} in the Rerun viewer.")
 
 

@@ -29,7 +29,12 @@ import numpy as np
 import rerun as rr
 
 from proprio_logs._io import atomic_path, check_output
+from proprio_logs.errors import OutputError
 from proprio_logs.types import UNKNOWN, Deviation, FusedFrame, Predictions, Recording, Stream
+
+class ViewerError(OutputError):
+    """The native viewer could not be started or fed (no display, no graphics driver)."""
+
 
 APP_ID = "proprio-logs"
 TIME = "time"
@@ -402,8 +407,13 @@ def spawn_viewer(
     frame: FusedFrame | None,
     predictions: Predictions | None = None,
     deviations: Sequence[Deviation] = (),
+    *,
+    port: int = 9876,
 ) -> None:
-    """Start the native viewer (detached: it stays open after this process exits) and stream into it."""
+    """Start the native viewer (detached: it stays open after this process exits) and stream into it.
+
+    A viewer already listening on ``port`` is reused. Raises `ViewerError` if none comes up.
+    """
     import os
     import shutil
     import sys
@@ -413,10 +423,34 @@ def spawn_viewer(
     if shutil.which("rerun") is None:  # running from a venv that is not on PATH: use its viewer
         os.environ["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
     rec = new_stream(recording)
-    rec.spawn(default_blueprint=blueprint(recording, frame, predictions, deviations), detach_process=True)
+    rec.spawn(port=port, connect=False, detach_process=True)
+    if not _listening(port):
+        raise ViewerError(
+            f"The Rerun viewer did not start (nothing listens on port {port}; it needs a display and a "
+            "Vulkan/Metal/DX12 graphics driver). Use --save FILE.rrd, or --web for the browser viewer."
+        )
+    rec.connect_grpc(f"rerun+http://127.0.0.1:{port}/proxy", default_blueprint=blueprint(recording, frame, predictions, deviations))
     log_all(rec, recording, frame, predictions, deviations)
-    rec.flush()
+    try:
+        rec.flush(timeout_sec=60.0)
+    except RuntimeError as err:
+        raise ViewerError(f"Sending the recording to the Rerun viewer failed: {err}. Use --save FILE.rrd.") from err
     rec.disconnect()
+
+
+def _listening(port: int, timeout_s: float = 2.0) -> bool:
+    import socket
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                return True
+        except OSError:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.1)
 
 
 def serve_web(
