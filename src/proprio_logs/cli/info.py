@@ -1,9 +1,54 @@
-"""CLI: info (filled in by its stage's issue)."""
+"""CLI: ``proprio-logs info REC...`` (topics, rates, gaps, annotations, matching profile)."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Annotated
+
 import typer
+
+from proprio_logs.cli._common import cli_errors, out, warn
+
+
+@cli_errors
+def info_command(
+    recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder, .db3).")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object per recording.")] = False,
+    profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
+) -> None:
+    """Per topic: type, encoding, count, duration, rate, largest gap; annotations; profile; warnings."""
+    from rich.table import Table
+
+    from proprio_logs.ingest.summary import summarize
+
+    for path in recordings:
+        s = summarize(path, profile)
+        if as_json:
+            typer.echo(json.dumps(s))
+            continue
+        out.print(
+            f"[bold]{s['path']}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
+            f"profile: {s['profile'] or 'none'}", highlight=False, soft_wrap=True,
+        )
+        table = Table()
+        for col in ("topic", "type", "encoding", "count", "rate Hz", "max gap s"):
+            table.add_column(col, justify="right" if col in ("count", "rate Hz", "max gap s") else "left", overflow="fold")
+        for t in s["topics"]:
+            gap = "" if t["max_gap_s"] is None else f"{t['max_gap_s']:.3f}"
+            table.add_row(t["topic"], t["type"], t["encoding"], str(t["count"]), f"{t['rate_hz']:.2f}", gap)
+        out.print(table)
+        if s["annotations"]:
+            ann = Table(title="annotations")
+            ann.add_column("label")
+            ann.add_column("total s", justify="right")
+            for label, secs in s["annotations"].items():
+                ann.add_row(label, f"{secs:.2f}")
+            out.print(ann)
+        for w in s["warnings"]:
+            warn(w)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to app."""
+    """Add ``info`` to app."""
+    app.command("info")(info_command)

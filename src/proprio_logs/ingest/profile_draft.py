@@ -1,0 +1,179 @@
+"""A starting profile (TOML text) from a recording's topics, for `proprio-logs profile init`.
+
+JointState topics become ``joint_state`` sensors (effort-only or ``*current*`` topics read
+``effort``, others ``position``) with the names of their first message; Imu topics an ``imu``
+sensor with the reference method's four outputs; Float32/Float64MultiArray topics a
+``fields`` sensor over ``data[i]``; a String topic (preferably ``*command*``/``*activity*``)
+the annotation. Scaling ranges are the observed minimum and maximum: replace them with the
+robot's published limits before training.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proprio_logs.errors import ProfileError
+from proprio_logs.ingest.formats import open_source
+from proprio_logs.ingest.fields import get
+from proprio_logs.ingest.recording import open_recording, read_labels
+from proprio_logs.profiles.loader import parse_profile
+
+DEFAULT_CLASSES = ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")
+
+
+def _kind(msgtype: str) -> str:
+    base = re.split(r"[/.]", msgtype)[-1]
+    return {"JointState": "joint_state", "Imu": "imu", "Float32MultiArray": "array",
+            "Float64MultiArray": "array", "String": "string"}.get(base, "")
+
+
+def _first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
+    src = open_source(path)
+    try:
+        first: dict[str, Any] = {}
+        for ch, _log, _pub, _seq, data in src.raw(topics, ordered=False):
+            if ch.topic not in first:
+                first[ch.topic] = src.decoder(ch)(data)
+                if len(first) == len(topics):
+                    break
+        return first
+    finally:
+        src.close()
+
+
+def _camel(topic: str) -> str:
+    return "".join(p[:1].upper() + p[1:] for p in re.split(r"[^A-Za-z0-9]+", topic) if p)
+
+
+def _ranges(values: np.ndarray) -> tuple[list[float], list[float]]:
+    lo = np.nanmin(values, axis=0) if len(values) else np.zeros(values.shape[1])
+    hi = np.nanmax(values, axis=0) if len(values) else np.ones(values.shape[1])
+    lo = np.where(np.isfinite(lo), lo, 0.0)
+    hi = np.where(np.isfinite(hi), hi, 1.0)
+    same = hi - lo < 1e-9
+    lo, hi = np.where(same, lo - 1.0, lo), np.where(same, hi + 1.0, hi)
+    return [math.floor(v * 1e4) / 1e4 for v in lo], [math.ceil(v * 1e4) / 1e4 for v in hi]
+
+
+def draft_profile(path: Path | str, *, name: str | None = None) -> str:
+    """TOML text of a valid profile for ``path`` (raises `ProfileError` if nothing is usable)."""
+    from proprio_logs.ingest.recording import inspect
+
+    path = Path(path)
+    meta = inspect(path)
+    kinds = {t: _kind(i.type) for t, i in meta.topics.items() if i.count > 0}
+    wanted = {t for t, k in kinds.items() if k}
+    first = _first_messages(path, wanted) if wanted else {}
+    sensors: list[dict[str, Any]] = []
+    used: set[str] = set()
+
+    def sensor_name(preferred: str, topic: str) -> str:
+        n = preferred if preferred not in used else re.sub(r"\W+", "_", topic.strip("/")) or preferred
+        used.add(n)
+        return n
+
+    for topic in sorted(t for t, k in kinds.items() if k == "joint_state"):
+        msg = first[topic]
+        names = [str(n) for n in get(msg, "name")]
+        if not names or len(set(names)) != len(names):
+            continue
+        has = {f: len(get(msg, f)) == len(names) for f in ("position", "velocity", "effort")}
+        is_current = "current" in topic or (has["effort"] and not has["position"])
+        field = "effort" if is_current else "position"
+        if not has[field]:
+            continue
+        sname = sensor_name("current" if is_current else "joint", topic)
+        sensors.append({"name": sname, "kind": "joint_state", "topic": topic, "field": field,
+                        "prefix": "c_" if is_current else "j_", "names": names})
+    for topic in sorted(t for t, k in kinds.items() if k == "imu"):
+        base = _camel(topic) or "Imu"
+        sensors.append({"name": sensor_name("imu", topic), "kind": "imu", "topic": topic, "outputs": [
+            {"field": "angular_velocity", "name": f"{base}AngularVelocity"},
+            {"field": "linear_acceleration", "name": f"{base}LinearAccelerationHigh", "transform": "high", "cutoff_hz": 0.3},
+            {"field": "linear_acceleration", "name": f"{base}LinearAccelerationLow", "transform": "low", "cutoff_hz": 0.3},
+            {"field": "orientation", "name": f"{base}Orientation"},
+        ]})
+    for topic in sorted(t for t, k in kinds.items() if k == "array"):
+        n = len(get(first[topic], "data"))
+        if n:
+            base = _camel(topic)
+            sensors.append({"name": sensor_name("array", topic), "kind": "fields", "topic": topic,
+                            "paths": [f"data[{i}]" for i in range(n)], "names": [f"{base}{i}" for i in range(n)]})
+    if not sensors:
+        raise ProfileError(
+            f"{path} has no JointState, Imu or Float32/64MultiArray topic with data to start a profile from; "
+            f"its topics are {sorted(meta.topics)}. Write the profile by hand (see the shipped pepper.toml)."
+        )
+    # the reference order: joint positions, IMU, motor currents, then anything else
+    rank = {"joint_state": 0, "imu": 1, "fields": 3}
+    sensors.sort(key=lambda s: rank[s["kind"]] + (1.5 if s.get("field") == "effort" else 0))
+    strings = sorted(t for t, k in kinds.items() if k == "string")
+    annotation = next((t for t in strings if "command" in t or "activity" in t), strings[0] if strings else None)
+    classes = list(DEFAULT_CLASSES)
+    if annotation is not None:
+        seen = list(dict.fromkeys(read_labels(path, annotation).labels))
+        if len(seen) >= 2 and not set(seen) <= set(DEFAULT_CLASSES):
+            classes = seen
+    # observed ranges, read with a provisional profile
+    provisional = _profile_dict(name or path.name.split(".")[0] or "robot", classes, sensors, annotation)
+    for s in provisional["sensors"]:
+        if s["kind"] != "imu":
+            n = len(s["names"]) if s["kind"] == "joint_state" else len(s["paths"])
+            s["lo"], s["hi"] = [-1.0] * n, [1.0] * n
+    rec = open_recording(path, parse_profile(provisional, source=str(path)))
+    for s in sensors:
+        if s["kind"] != "imu":
+            s["lo"], s["hi"] = _ranges(rec.streams[s["name"]].values)
+    data = _profile_dict(provisional["name"], classes, sensors, annotation)
+    text = to_toml(data, path)
+    parse_profile(tomllib.loads(text), source=f"draft for {path}")  # the draft must load
+    return text
+
+
+def _profile_dict(name: str, classes: list[str], sensors: list[dict[str, Any]], annotation: str | None) -> dict[str, Any]:
+    d: dict[str, Any] = {
+        "name": re.sub(r"[^A-Za-z0-9_-]+", "_", name), "description": "", "rate_hz": 10,
+        "classes": classes, "standing_class": "standing" if "standing" in classes else classes[0], "time_source": "header",
+        "max_gap_factor": 3.0, "trim_s": 0.5, "sensors": [dict(s) for s in sensors],
+    }
+    if annotation is not None:
+        d["annotation"] = {"topic": annotation, "field": "data"}
+    return d
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    return json.dumps(v)  # strings and ints: JSON spelling is valid TOML
+
+
+def to_toml(d: dict[str, Any], source: Path) -> str:
+    lines = [f"# Starting profile drafted by `proprio-logs profile init {source}`.",
+             "# Ranges (lo/hi) are the values observed in that recording: replace them with the",
+             "# robot's published joint limits and current ranges before training a model."]
+    for k, v in d.items():
+        if k not in ("sensors", "annotation"):
+            lines.append(f"{k} = {_value(v)}")
+    if "annotation" in d:
+        lines += ["", "[annotation]"] + [f"{k} = {_value(v)}" for k, v in d["annotation"].items()]
+    for s in d["sensors"]:
+        lines += ["", "[[sensors]]"]
+        for k, v in s.items():
+            if k == "outputs":
+                lines.append("outputs = [\n" + "".join(f"    {_value(o)},\n" for o in v) + "]")
+            else:
+                lines.append(f"{k} = {_value(v)}")
+    return "\n".join(lines) + "\n"

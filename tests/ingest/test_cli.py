@@ -1,0 +1,79 @@
+"""`proprio-logs info` and `proprio-logs profile init` through the real CLI."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+from typer.testing import CliRunner
+
+from proprio_logs.cli import app
+from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.ingest import open_recording
+from proprio_logs.profiles import load_profile
+
+from ._gen import T0, Readings
+
+runner = CliRunner()
+
+
+def test_info_json_shape(pepper_mcap: Path, readings: Readings) -> None:
+    r = runner.invoke(app, ["info", "--json", str(pepper_mcap), str(pepper_mcap)])
+    assert r.exit_code == 0, r.output
+    lines = r.stdout.strip().splitlines()
+    assert len(lines) == 2
+    s = json.loads(lines[0])
+    assert list(s) == ["path", "format", "duration_s", "topics", "annotations", "profile", "warnings"]
+    assert s["format"] == "mcap-ros2" and s["profile"] == "pepper" and s["warnings"] == []
+    joints = next(t for t in s["topics"] if t["topic"] == "/joint_states")
+    assert joints == {"topic": "/joint_states", "type": "sensor_msgs/msg/JointState", "encoding": "cdr",
+                      "count": len(readings.joint_t), "rate_hz": 50.0, "max_gap_s": 0.02}
+    assert set(s["annotations"]) == set(readings.labels)
+    assert abs(sum(s["annotations"].values()) - s["duration_s"]) < 0.05
+
+
+def test_info_table_and_profile_warning(pepper_mcap: Path) -> None:
+    r = runner.invoke(app, ["info", str(pepper_mcap), "--profile", "nao"])
+    assert r.exit_code == 0, r.output
+    assert "/imu/base" in r.stdout and "profile: nao" in r.stdout and "standing" in r.stdout
+    assert "warning: Profile 'nao' sensor 'imu' reads /imu/torso, which this recording lacks." in r.output
+
+
+def test_info_bad_input_is_one_line_exit_2(tmp_path: Path) -> None:
+    r = runner.invoke(app, ["info", str(tmp_path / "missing.mcap")])
+    assert r.exit_code == 2
+    assert r.output.strip() == f"error: Recording {tmp_path / 'missing.mcap'} does not exist; check the path."
+    junk = tmp_path / "junk.bag"
+    junk.write_bytes(b"\x00" * 100)
+    r = runner.invoke(app, ["info", str(junk)])
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1 and "Traceback" not in r.output
+
+
+def test_profile_init_drafts_a_profile_that_reads_the_recording(tmp_path: Path, pepper_mcap: Path) -> None:
+    out = tmp_path / "robot.toml"
+    r = runner.invoke(app, ["profile", "init", str(pepper_mcap), "-o", str(out), "--name", "robot"])
+    assert r.exit_code == 0, r.output
+    prof = load_profile(out)
+    assert prof.name == "robot" and [s.name for s in prof.sensors] == ["joint", "imu", "current"]
+    assert prof.annotation is not None and prof.annotation.topic == "/activity/commanded"
+    assert tomllib.loads(out.read_text())["sensors"][0]["topic"] == "/joint_states"
+    rec = open_recording(pepper_mcap, prof)
+    ref = open_recording(pepper_mcap, "pepper")
+    for name in ("HeadYaw", "RHand"):
+        np.testing.assert_array_equal(rec.streams["joint"].column(name), ref.streams["joint"].column(name))
+    joint = prof.sensor("joint")
+    assert all(lo <= v for lo, v in zip(joint.lo, np.nanmin(rec.streams["joint"].values, axis=0)))
+    r = runner.invoke(app, ["profile", "init", str(pepper_mcap), "-o", str(out)])
+    assert r.exit_code == 2 and "exists; pass --force to replace it." in r.output
+
+
+def test_profile_init_without_sensor_topics(tmp_path: Path) -> None:
+    path = tmp_path / "chat.mcap"
+    with RecordingWriter(path) as w:
+        w.write("/chatter", "std_msgs/msg/String", T0, {"data": "hi"})
+    r = runner.invoke(app, ["profile", "init", str(path), "-o", str(tmp_path / "p.toml")])
+    assert r.exit_code == 2
+    assert "has no JointState, Imu or Float32/64MultiArray topic with data to start a profile from" in r.output
+    assert not (tmp_path / "p.toml").exists()
