@@ -164,3 +164,23 @@ def test_web_serves_viewer(rec: Path) -> None:
     finally:
         proc.terminate()
         proc.wait(10)
+
+
+def test_default_rrd_beside_the_input(tmp_path: Path) -> None:
+    from proprio_logs.cli.view import default_rrd
+
+    assert default_rrd(tmp_path / "run.mcap") == tmp_path / "run.rrd"
+    bag2 = tmp_path / "run2"
+    bag2.mkdir()
+    assert default_rrd(bag2) == tmp_path / "run2.rrd"
+
+
+def test_has_display(monkeypatch: pytest.MonkeyPatch) -> None:
+    from proprio_logs.export.rerun import has_display
+
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert not has_display()
+    monkeypatch.setenv("WAYLAND_DISPLAY", "wayland-0")
+    assert has_display()

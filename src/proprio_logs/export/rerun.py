@@ -206,7 +206,8 @@ def log_heatmap(rec: rr.RecordingStream, frame: FusedFrame) -> None:
     rec.log(HEATMAP, rr.Tensor(z, dim_names=["attribute", step], value_range=(0.0, 1.0)), static=True)
     lines = [
         f"**Heatmap rows** (top to bottom): {len(frame.attributes)} fused attributes of profile "
-        f"`{frame.profile_name}`, {len(frame)} steps at {frame.rate_hz:g} Hz. Dark gaps = no value.",
+        f"`{frame.profile_name}`, {len(frame)} steps at {frame.rate_hz:g} Hz. Steps with no value (sensor "
+        "gaps) take the lowest colour; the predicted lane marks them `unknown`.",
         "",
         "| row | attribute | shown as |",
         "| ---: | --- | --- |",
