@@ -47,6 +47,8 @@ def test_multi_frame_file_has_a_recording_column(tmp_path, frames) -> None:
     assert back[1].df.equals(frames[1].df)
     with pytest.raises(FusionError, match=r"holds 2 recordings \(a 'recording' column\); read it with read_frames\(\)"):
         read_frame(out)
+    with pytest.raises(FusionError, match=r"appear more than once; give each recording once"):
+        write_frames([frames[0], frames[0]], tmp_path / "dup.parquet")
 
 
 def test_read_errors(tmp_path) -> None:

@@ -27,7 +27,7 @@ def _assert_same(a, b) -> None:
     assert a.warnings == b.warnings
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=50, deadline=None)
 @given(
     profile=st.sampled_from(sorted(PROFILES)),
     seed=st.integers(0, 2**31 - 1),

@@ -69,6 +69,10 @@ def write_frames(frames: Sequence[FusedFrame], path: Path | str) -> None:
                 f"write_frames: {f.source} has other attributes than {frames[0].source} "
                 f"(profiles {f.profile_name!r} and {frames[0].profile_name!r}); write them to separate files."
             )
+    sources = [f.source for f in frames]
+    dup = sorted({x for x in sources if sources.count(x) > 1})
+    if dup:
+        raise FusionError(f"write_frames: recordings {dup} appear more than once; give each recording once.")
     df = pl.concat([f.df.select(pl.lit(f.source).alias(RECORDING_COLUMN), pl.all()) for f in frames])
     _write(df.to_arrow(), MULTI_KEY, [_meta(f) for f in frames], Path(path))
 
