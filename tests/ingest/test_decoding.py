@@ -94,3 +94,14 @@ def test_out_of_order_and_duplicate_stamps_sorted_and_counted(tmp_path: Path) ->
         "joint (/j): 1 duplicate timestamps; the first reading of each was kept.",
     ]
     assert len(open_recording(path, profile(joints(["a"])), time_source="log").streams["joint"]) == 5
+
+
+def test_unset_header_stamps_fall_back_to_log_time(tmp_path: Path) -> None:
+    path = tmp_path / "z.mcap"
+    with RecordingWriter(path) as w:
+        for k in range(3):
+            w.write("/j", "sensor_msgs/JointState", T0 + k, {"header": {"stamp": {"sec": 0, "nanosec": 0}},
+                                                             "name": ["a"], "position": [1.0]})
+    rec = open_recording(path, profile(joints(["a"])))
+    np.testing.assert_array_equal(rec.streams["joint"].t_ns, T0 + np.arange(3))
+    assert rec.meta.warnings == ["joint (/j): every header stamp is zero (never set); log time was used."]

@@ -426,6 +426,8 @@ class RecordingWriter:
         """Write one message (see the class docstring)."""
         if self._closed:
             raise OutputError(f"RecordingWriter for {self.path} is closed.")
+        if "/msg/" not in msgtype and msgtype.count("/") == 1:
+            msgtype = msgtype.replace("/", "/msg/")  # accept the ROS 1 spelling too
         t_ns = int(t_ns)
         log_ns = t_ns if log_time_ns is None else int(log_time_ns)
         known = self._channels.get(topic)

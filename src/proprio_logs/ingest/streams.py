@@ -61,7 +61,12 @@ class Collector:
         return np.asarray(self.rows, dtype=np.float64).reshape(len(self.rows), len(self.fields))
 
     def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
+        pre: list[str] = []
+        if source is TimeSource.header and self.t_header and self.headerless == 0 and not any(self.t_header):
+            pre.append(f"{self.name} ({self.topic}): every header stamp is zero (never set); log time was used.")
+            source = TimeSource.log
         t, values, warnings = sort_dedupe(self.times(source), self.values(), f"{self.name} ({self.topic})")
+        warnings = pre + warnings
         if source is TimeSource.header and self.headerless and self.headerless < len(self.t_log):
             warnings.append(
                 f"{self.name} ({self.topic}): {self.headerless} of {len(self.t_log)} messages have no header; "
