@@ -121,7 +121,7 @@ def find_deviations(
     if lag_s is None:
         lag_s = DEFAULT_LAG_S
         if frame is not None and frame.lag_s is not None:
-            lag_s = max(lag_s, 2.0 * frame.lag_s)
+            lag_s = min(max(lag_s, 2.0 * frame.lag_s), 1.0)
     t = np.asarray(pred.t_ns, dtype=np.int64)
     step = _step_ns(t)
     commanded = np.asarray(pred.commanded, dtype=object)

@@ -1,9 +1,294 @@
-"""CLI: analyze (filled in by its stage's issue)."""
+"""CLI: ``proprio-logs label`` (what the body did, per step) and ``proprio-logs diff-control``
+(where it disagreed with the control). Thin: parse, call `proprio_logs.analyze`, print with rich."""
 
 from __future__ import annotations
 
+import json
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any
+
 import typer
+
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, warn
+
+EXIT_DEVIATIONS = 1
+
+RecordingsArg = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")]
+ModelOpt = Annotated[
+    Path | None,
+    typer.Option("--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile)."),
+]
+ProfileOpt = Annotated[
+    str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the model's, or the matching shipped one).")
+]
+
+
+def _default_output(rec: Path, suffix: str) -> Path:
+    """``<rec>.labels.parquet`` beside the input (for a rosbag2 folder: beside the folder)."""
+    rec = Path(rec)
+    stem = rec.name[: -len(rec.suffix)] if rec.suffix and not rec.is_dir() else rec.name
+    return rec.with_name(f"{stem}{suffix}")
+
+
+def _targets(recordings: list[Path], output: Path | None, suffix: str, force: bool) -> list[Path]:
+    """One checked output per recording: -o for one, ``-o DIR/<stem>...`` or beside each input."""
+    from proprio_logs._io import check_output
+    from proprio_logs.errors import OutputError
+
+    if output is not None and len(recordings) > 1 and not output.is_dir():
+        raise OutputError(
+            f"With {len(recordings)} recordings, -o must be an existing folder (one output per recording); got {output}."
+        )
+    if output is None:
+        targets = [_default_output(r, suffix) for r in recordings]
+    elif output.is_dir():
+        targets = [output / _default_output(r, suffix).name for r in recordings]
+    else:
+        targets = [output]
+    dup = sorted({t.name for t in targets if targets.count(t) > 1})
+    if dup:
+        raise OutputError(f"Recordings would share the output name(s) {dup}; label them separately.")
+    for t in targets:
+        check_output(t, inputs=recordings, force=force)
+    return targets
+
+
+@contextmanager
+def _progress(n: int, what: str) -> Iterator[Callable[[str], None]]:
+    """A rich progress bar on stderr for more than one file; yields ``advance(name)``."""
+    if n <= 1:
+        yield lambda name: None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn(f"[bold]{what}[/]"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        TextColumn("{task.description}"), console=err, transient=True,
+    ) as progress:
+        task = progress.add_task("", total=n)
+        yield lambda name: progress.update(task, advance=1, description=name)
+
+
+def _fail(path: Path, e: Exception) -> None:
+    err.print(f"[bold red]error:[/] {path}: {e}", highlight=False, soft_wrap=True)
+
+
+def _seconds(t_ns: int, t0_ns: int) -> str:
+    return f"{(t_ns - t0_ns) / 1e9:8.2f}"
+
+
+def _print_label_summary(res: Any, target: Path) -> None:
+    from rich.table import Table
+
+    from proprio_logs.analyze.label import summarize
+
+    s = summarize(res.predictions)
+    total = sum(s.seconds.values()) or 1.0
+    table = Table(title=f"{res.recording.meta.path.name}: predicted activity", title_justify="left")
+    table.add_column("activity")
+    table.add_column("seconds", justify="right")
+    table.add_column("share", justify="right")
+    for name, sec in s.seconds.items():
+        table.add_row(name, f"{sec:.1f}", f"{100 * sec / total:.1f}%")
+    out.print(table)
+    if s.agreement is not None:
+        out.print(f"agreement with the commanded activity: [bold]{100 * s.agreement:.1f}%[/] of {s.annotated_steps} annotated steps")
+    else:
+        out.print("no commanded activity in this recording (no annotations to compare with)")
+    if res.online and res.latency_ns is not None and len(res.latency_ns):
+        import numpy as np
+
+        lat = res.latency_ns / 1e3
+        out.print(
+            f"online: per-step latency median {np.median(lat):.0f} µs, p99 {np.percentile(lat, 99):.0f} µs, "
+            f"max {lat.max():.0f} µs over {len(lat)} steps; "
+            f"{'equal to' if res.batch_agrees else '[red]DIFFERENT from[/]'} the batch path "
+            f"(max |Δp| {res.batch_max_diff:.1e})"
+        )
+    out.print(f"wrote {target}")
+
+
+def _write_labels(res: Any, rec: Path, target: Path, force: bool) -> None:
+    from proprio_logs.export.mcap_annotate import copy_with_predictions
+    from proprio_logs.export.tables import write_predictions
+
+    if target.suffix.lower() == ".mcap":
+        copy_with_predictions(rec, target, res.predictions, force=force)
+    else:
+        write_predictions(res.predictions, target, inputs=[rec], force=force)
+
+
+@cli_errors
+def label_command(
+    recordings: RecordingsArg,
+    model: ModelOpt = None,
+    output: Annotated[
+        Path | None,
+        typer.Option("-o", "--output", help="Output .parquet, .csv or .mcap (a copy of the input with /activity/predicted); a folder for several recordings. Default <rec>.labels.parquet."),
+    ] = None,
+    online: Annotated[bool, typer.Option("--online", help="Run the streaming path (synchroniser + causal model, step by step) and report per-step latency.")] = False,
+    profile: ProfileOpt = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+) -> None:
+    """Label every grid step with the activity the body performed."""
+    from proprio_logs.analyze.label import label_recording
+    from proprio_logs.errors import OutputError, ProprioLogsError
+    from proprio_logs.export.tables import TABLE_SUFFIXES
+
+    suffix = ".labels.parquet"
+    if output is not None and not output.is_dir():
+        if output.suffix.lower() not in (*TABLE_SUFFIXES, ".mcap"):
+            raise OutputError(
+                f"Output {output} has extension {output.suffix or '(none)'!r}; expected .parquet, .csv or .mcap."
+            )
+    targets = _targets(recordings, output, suffix, force)
+    failed = 0
+    announced: set[Path] = set()
+    with _progress(len(recordings), "labelling") as advance:
+        for rec, target in zip(recordings, targets):
+            try:
+                if not rec.exists():
+                    raise ProprioLogsError(f"Recording {rec} does not exist.")
+                res = label_recording(rec, model=model, online=online, profile=profile)
+                if res.model_path not in announced:
+                    how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
+                    err.print(f"model: {res.model_path} ({how})", highlight=False)
+                    announced.add(res.model_path)
+                for w in res.warnings:
+                    warn(f"{rec}: {w}")
+                _write_labels(res, rec, target, force)
+                _print_label_summary(res, target)
+            except ProprioLogsError as e:
+                failed += 1
+                _fail(rec, e)
+            advance(rec.name)
+    if failed:
+        if len(recordings) > 1:
+            err.print(f"{failed} of {len(recordings)} recording(s) failed.")
+        raise typer.Exit(EXIT_ERROR)
+
+
+def _print_deviations(path: Path, devs: list, t0: int, physical: bool | None) -> None:
+    from rich.table import Table
+
+    if not devs:
+        out.print(f"{path.name}: no deviation between control and body")
+        return
+    table = Table(title=f"{path.name}: {len(devs)} deviation(s) (s from recording start)", title_justify="left")
+    for col in ("start", "end", "dur", "commanded", "observed", "sequence", "conf", "kind"):
+        table.add_column(col, justify="right" if col in ("start", "end", "dur", "conf") else "left")
+    colour = {"interference": "red", "ignored-command": "yellow", "stalled": "magenta"}
+    for d in devs:
+        table.add_row(
+            _seconds(d.start_ns, t0), _seconds(d.end_ns, t0), f"{d.duration_s:.1f}", d.commanded, d.observed,
+            " > ".join(d.observed_sequence), f"{d.confidence:.2f}", f"[{colour.get(d.kind, 'white')}]{d.kind}[/]",
+        )
+    out.print(table)
+
+
+def _deviation_records(path: Path, devs: list, t0: int) -> list[dict]:
+    return [
+        {
+            "recording": str(path),
+            "start_ns": d.start_ns,
+            "end_ns": d.end_ns,
+            "start_s": (d.start_ns - t0) / 1e9,
+            "end_s": (d.end_ns - t0) / 1e9,
+            "duration_s": d.duration_s,
+            "commanded": d.commanded,
+            "observed": d.observed,
+            "observed_sequence": list(d.observed_sequence),
+            "confidence": None if d.confidence != d.confidence else d.confidence,
+            "kind": d.kind,
+        }
+        for d in devs
+    ]
+
+
+@cli_errors
+def diff_control_command(
+    recordings: RecordingsArg,
+    model: ModelOpt = None,
+    min_duration: Annotated[float, typer.Option("--min-duration", help="Shortest reported disagreement, seconds.", min=0.0)] = 0.5,
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write the deviations as JSON ('-' for stdout).")] = None,
+    csv_out: Annotated[Path | None, typer.Option("--csv", help="Write the deviations as CSV.")] = None,
+    clean: Annotated[
+        Path | None,
+        typer.Option("--clean", help="Write the fused frame(s) with deviating steps marked invalid and unannotated (.parquet; a folder for several recordings), for training."),
+    ] = None,
+    physical: Annotated[bool, typer.Option("--physical/--no-physical", help="Add the physical cross-check (wheel odometry vs IMU vs command) where the robot has wheels.")] = True,
+    profile: ProfileOpt = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+) -> None:
+    """Find where the body disagreed with the commanded activity. Exit 0: none, 1: some, 2: errors."""
+    import polars as pl
+
+    from proprio_logs._io import atomic_path, check_output
+    from proprio_logs.analyze import diff_control
+    from proprio_logs.errors import ProprioLogsError
+    from proprio_logs.export.tables import deviations_frame
+
+    if json_out is not None and str(json_out) != "-":
+        check_output(json_out, inputs=recordings, force=force)
+    if csv_out is not None:
+        check_output(csv_out, inputs=recordings, force=force)
+    clean_targets = _targets(recordings, clean, ".clean.parquet", force) if clean is not None else None
+    failed = 0
+    found = 0
+    records: list[dict] = []
+    frames: list[pl.DataFrame] = []
+    announced: set[Path] = set()
+    quiet = json_out is not None and str(json_out) == "-"
+    with _progress(len(recordings), "checking") as advance:
+        for k, rec in enumerate(recordings):
+            try:
+                if not rec.exists():
+                    raise ProprioLogsError(f"Recording {rec} does not exist.")
+                res = diff_control(rec, model=model, min_duration_s=min_duration, physical=physical, profile=profile)
+                lab = res.label
+                if lab.model_path not in announced:
+                    how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"
+                    err.print(f"model: {lab.model_path} ({how})", highlight=False)
+                    announced.add(lab.model_path)
+                if physical and res.physical is None:
+                    err.print(f"{rec.name}: no wheel velocities or IMU orientation: physical cross-check skipped", highlight=False)
+                t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
+                if not quiet:
+                    _print_deviations(rec, res.deviations, t0, res.physical is not None)
+                found += len(res.deviations)
+                records += _deviation_records(rec, res.deviations, t0)
+                frames.append(deviations_frame(res.deviations, source=str(rec)))
+                if clean_targets is not None:
+                    from proprio_logs.fusion import write_frame
+
+                    write_frame(res.cleaned, clean_targets[k])
+                    err.print(f"wrote {clean_targets[k]} ({int((~res.cleaned.valid).sum() - (~lab.frame.valid).sum())} steps dropped)")
+            except ProprioLogsError as e:
+                failed += 1
+                _fail(rec, e)
+            advance(rec.name)
+    if json_out is not None:
+        text = json.dumps(records, indent=2)
+        if str(json_out) == "-":
+            typer.echo(text)
+        else:
+            with atomic_path(json_out) as tmp:
+                tmp.write_text(text + "\n")
+    if csv_out is not None:
+        table = pl.concat(frames) if frames else deviations_frame([])
+        with atomic_path(csv_out) as tmp:
+            table.write_csv(tmp)
+    if failed:
+        if len(recordings) > 1:
+            err.print(f"{failed} of {len(recordings)} recording(s) failed.")
+        raise typer.Exit(EXIT_ERROR)
+    if found:
+        raise typer.Exit(EXIT_DEVIATIONS)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to app."""
+    """Add ``label`` and ``diff-control`` to ``app``."""
+    app.command("label")(label_command)
+    app.command("diff-control")(diff_control_command)

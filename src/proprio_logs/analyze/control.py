@@ -1,0 +1,47 @@
+"""``diff-control`` as a function: label a recording, then find where the body disagreed with
+the control, from the classifier and (for wheeled robots) the physical cross-check."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
+from proprio_logs.analyze.label import LabelResult, label_recording
+from proprio_logs.analyze.physical import physical_deviations
+from proprio_logs.profiles import Profile
+from proprio_logs.types import Deviation, FusedFrame
+
+
+@dataclass(frozen=True)
+class DiffResult:
+    """``deviations``: the union of the classifier's (``classifier``) and the physical
+    cross-check's (``physical``; None where it could not run: no wheels, no IMU orientation).
+    ``cleaned``: the fused frame with the deviating steps dropped for training (`drop_deviations`)."""
+
+    label: LabelResult
+    deviations: list[Deviation]
+    classifier: list[Deviation]
+    physical: list[Deviation] | None
+    cleaned: FusedFrame
+
+
+def diff_control(
+    path: Path,
+    *,
+    model: Path | None = None,
+    min_duration_s: float = 0.5,
+    physical: bool = True,
+    profile: Profile | str | None = None,
+) -> DiffResult:
+    """Deviation segments of one recording (see `find_deviations` for the rules)."""
+    res = label_recording(path, model=model, profile=profile)
+    standing = res.profile.standing_class
+    cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
+    phys = (
+        physical_deviations(Path(path), res.recording, res.profile, res.predictions, min_duration_s=min_duration_s)
+        if physical
+        else None
+    )
+    devs = merge_deviations(cls, phys or [])
+    return DiffResult(res, devs, cls, phys, drop_deviations(res.frame, devs))

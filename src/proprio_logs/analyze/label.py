@@ -1,0 +1,210 @@
+"""Label every grid step of a recording with the activity the body performed.
+
+Batch path: ``open_recording -> fuse -> OnnxModel.predict``. Online path (``online=True``): the
+recording's readings are replayed in time order through `proprio_logs.fusion.StreamingFuser`
+and a causal model's `Stepper`, one reading at a time, as on the robot; it gives the same
+predictions as the batch path with the same causal model and measures the per-step latency.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.errors import ModelError, ProfileError
+from proprio_logs.profiles import Profile, load_profile, match_profile
+from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording
+
+
+@dataclass(frozen=True)
+class LabelResult:
+    """What `label_recording` produced.
+
+    ``latency_ns`` (online only): int64[n] per emitted grid step, wall time from the reading
+    that completed the step to its probabilities (fusion + model). ``batch_max_diff`` (online
+    only): largest |probability difference| to the batch path with the same model.
+    """
+
+    recording: Recording
+    frame: FusedFrame
+    predictions: Predictions
+    model_path: Path
+    profile: Profile
+    online: bool = False
+    latency_ns: np.ndarray | None = None
+    batch_max_diff: float | None = None
+    batch_agrees: bool | None = None
+    warnings: tuple[str, ...] = field(default=())
+
+
+def recording_profile(path: Path) -> Profile:
+    """The shipped profile whose topics the recording holds; `ProfileError` if none does."""
+    from proprio_logs.ingest import inspect
+
+    meta = inspect(path)
+    topics = {t: info.type for t, info in meta.topics.items()}
+    name = match_profile(topics)
+    if name is None:
+        raise ProfileError(
+            f"No shipped profile matches the topics of {path} ({', '.join(sorted(topics)) or 'none'}); "
+            "pass --profile with your robot's profile (start one with 'proprio-logs profile init')."
+        )
+    return load_profile(name)
+
+
+def resolve_model(
+    path: Path, *, model: Path | None = None, profile: Profile | str | None = None, online: bool = False
+) -> tuple[Path, Profile]:
+    """The model file and profile to label ``path`` with.
+
+    A named model decides the profile (its metadata names one) unless ``profile`` is given; without
+    one, the shipped model of the recording's profile: ``default`` (centred) offline, ``causal`` online.
+    """
+    from proprio_logs.learn.defaults import default_model_path
+    from proprio_logs.learn.inference import load_model
+
+    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
+    if model is not None:
+        if prof is None:
+            prof = load_profile(load_model(model).metadata.profile_name)
+        return Path(model), prof
+    if prof is None:
+        prof = recording_profile(Path(path))
+    variant = "causal" if online else "default"
+    found = default_model_path(prof.name, variant)
+    if found is None:
+        raise ModelError(
+            f"No shipped {variant} model for profile {prof.name!r} (expected models/{prof.name}"
+            f"{'-causal' if online else ''}.onnx); pass --model with a model trained by 'proprio-logs train'."
+        )
+    return found, prof
+
+
+def label_recording(
+    path: Path,
+    *,
+    model: Path | None = None,
+    online: bool = False,
+    profile: Profile | str | None = None,
+) -> LabelResult:
+    """Open, fuse and label one recording.
+
+    Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
+    profile, model for another profile, centred model with ``online``).
+    """
+    from proprio_logs.fusion import fuse
+    from proprio_logs.ingest import open_recording
+    from proprio_logs.learn.inference import load_model
+
+    path = Path(path)
+    model_path, prof = resolve_model(path, model=model, profile=profile, online=online)
+    onnx = load_model(model_path, prof)
+    if online and not onnx.metadata.causal:
+        onnx.stepper()  # raises the ModelError that says to use a causal model
+    rec = open_recording(path, prof)
+    warnings = list(rec.meta.warnings) + list(onnx.warnings)
+    frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
+    batch = onnx.predict(frame)
+    if not online:
+        return LabelResult(rec, frame, batch, model_path, prof, warnings=tuple(warnings + list(frame.warnings)))
+    sframe, pred, latency = _label_online(rec, prof, onnx, frame)
+    diff, agrees = _compare(batch, pred)
+    return LabelResult(
+        rec, sframe, pred, model_path, prof, online=True, latency_ns=latency,
+        batch_max_diff=diff, batch_agrees=agrees, warnings=tuple(warnings + list(sframe.warnings)),
+    )
+
+
+def _label_online(rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame) -> tuple[FusedFrame, Predictions, np.ndarray]:
+    """Replay the recording reading by reading through StreamingFuser and the model's Stepper."""
+    from proprio_logs.fusion import StreamingFuser
+    from proprio_logs.fusion.frame import build_frame, nominal_periods
+
+    names = [s.name for s in prof.sensors]
+    fuser = StreamingFuser(
+        prof,
+        periods_ns=nominal_periods(rec, prof),
+        rate_hz=onnx.metadata.rate_hz,
+        fields={n: rec.streams[n].fields for n in names},
+    )
+    stepper = onnx.stepper()
+    cols = np.array([prof.attributes.index(a) for a in onnx.metadata.attributes])
+    t_all = np.concatenate([rec.streams[n].t_ns for n in names])
+    who = np.concatenate([np.full(len(rec.streams[n]), k) for k, n in enumerate(names)])
+    row_in = np.concatenate([np.arange(len(rec.streams[n])) for n in names])
+    order = np.argsort(t_all, kind="stable")
+    values = [rec.streams[n].values for n in names]
+    t_rows: list[int] = []
+    x_rows: list[np.ndarray] = []
+    probs: list[np.ndarray | None] = []
+    lat: list[int] = []
+    clock = time.perf_counter_ns
+    for j in order.tolist():
+        k = int(who[j])
+        start = clock()
+        for r in fuser.push(names[k], int(t_all[j]), values[k][row_in[j]]):
+            p = stepper.push(r.values[cols], r.valid)
+            lat.append(clock() - start)
+            t_rows.append(r.t_ns)
+            x_rows.append(r.values)
+            probs.append(p)
+    n = len(t_rows)
+    x = np.vstack(x_rows) if n else np.zeros((0, len(prof.attributes)))
+    t = np.asarray(t_rows, dtype=np.int64)
+    frame = build_frame(
+        t, x, prof, recording=rec, rate_hz=onnx.metadata.rate_hz, trim_s=prof.trim_s,
+        warnings=list(fuser.warnings),
+    )
+    classes = onnx.metadata.classes
+    proba = np.full((n, len(classes)), np.nan, dtype=np.float32)
+    valid = np.zeros(n, dtype=bool)
+    for i, p in enumerate(probs):
+        if p is not None:
+            proba[i] = p
+            valid[i] = True
+    commanded = tuple(frame.df["commanded"].to_list())
+    pred = Predictions(t_ns=t, classes=classes, proba=proba, valid=valid, commanded=commanded, model=onnx.name)
+    return frame, pred, np.asarray(lat, dtype=np.int64)
+
+
+def _compare(batch: Predictions, online: Predictions) -> tuple[float, bool]:
+    """Largest |probability difference| on common steps, and whether labels and validity agree."""
+    common, ib, io = np.intersect1d(batch.t_ns, online.t_ns, return_indices=True)
+    if len(common) == 0:
+        return float("nan"), False
+    same_valid = bool((batch.valid[ib] == online.valid[io]).all())
+    both = batch.valid[ib] & online.valid[io]
+    diff = float(np.max(np.abs(batch.proba[ib][both] - online.proba[io][both]))) if both.any() else 0.0
+    same_labels = bool((batch.predicted[ib] == online.predicted[io]).all())
+    return diff, same_valid and same_labels and len(common) == len(batch) == len(online)
+
+
+@dataclass(frozen=True)
+class LabelSummary:
+    """Seconds per predicted activity (``unknown`` for invalid steps) and agreement with the command."""
+
+    seconds: dict[str, float]
+    agreement: float | None
+    """Fraction of valid, annotated steps where predicted == commanded; None without annotations."""
+    annotated_steps: int
+
+
+def summarize(pred: Predictions) -> LabelSummary:
+    """Time per predicted activity and agreement with the commanded activity."""
+    step_s = float(np.median(np.diff(pred.t_ns))) / 1e9 if len(pred) > 1 else 0.0
+    predicted = pred.predicted
+    labels, counts = np.unique(predicted.astype(str), return_counts=True)
+    order = [c for c in (*pred.classes, UNKNOWN) if c in labels]
+    seconds = {c: float(counts[list(labels).index(c)]) * step_s for c in order}
+    agreement = None
+    annotated = 0
+    if pred.commanded is not None:
+        cmd = np.asarray(pred.commanded, dtype=object)
+        has = pred.valid & np.array([c is not None for c in pred.commanded], dtype=bool)
+        annotated = int(has.sum())
+        if annotated:
+            agreement = float((predicted[has] == cmd[has]).mean())
+    return LabelSummary(seconds, agreement, annotated)

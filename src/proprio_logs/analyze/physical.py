@@ -1,0 +1,272 @@
+"""Physical cross-check of a wheeled base: wheel odometry against the IMU and against the command.
+
+The per-step classifier learns what commanded motion looks like; two failures leave signatures
+it may never have seen: a drag on a slick floor (the wheels keep turning as commanded and slip;
+only the IMU feels the body being pulled) and a blocked base (the wheels stall against an
+obstacle). Both are physics, checked here with what the recording holds:
+
+* **slip**: the base's velocity from the IMU (linear acceleration minus gravity, rotated with the
+  IMU's orientation, integrated) and its yaw rate (gyro) are compared with the motion the wheel
+  velocities imply. The wheel-to-body map ``A`` (3x3: wheel rad/s -> vx, vy m/s, wz rad/s) is
+  fitted on the recording itself by robust least squares, so no wheel geometry is assumed.
+  Integration drift and IMU bias are removed by a zero-phase 2nd-order high-pass on both sides
+  (a ramp passes a 2nd-order high-pass as zero); the residual ``HP(imu - A @ wheels)`` is the
+  slip velocity.
+* **stall**: a move is commanded but the wheels are (nearly) still.
+
+The findings become per-step pseudo-predictions (``standing`` where the wheels are still, the
+direction of the slip where the body moves otherwise than its wheels, the command elsewhere)
+that go through the same `find_deviations` as the classifier's, so lag and flicker rules hold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.analyze.deviations import find_deviations
+from proprio_logs.errors import ProprioLogsError
+from proprio_logs.profiles import JointStateSensor, Profile
+from proprio_logs.types import Deviation, Predictions, Recording
+
+GRAVITY = 9.80665
+SLIP_MS = 0.2
+"""Residual body speed (m/s) above which the body moves otherwise than its wheels."""
+SLIP_RADS = 0.25
+"""Residual yaw rate (rad/s) above which the body turns otherwise than its wheels."""
+IDLE_FRACTION = 0.08
+"""Wheels count as still below this fraction of their 95th-percentile speed (floor 0.05 rad/s)."""
+STILL_FRACTION = 0.2
+"""The base counts as still below this fraction of its typical moving speed (see `body_speed`)."""
+HIGHPASS_HZ = 0.05
+SMOOTH_S = 0.5
+DETREND_S = 21.0
+"""Running-median window (s) that removes the integrated IMU's drift; drags last under half of it."""
+"""Centred moving average of the residual (s): integrated IMU noise, not motion, lives above 2 Hz."""
+
+
+@dataclass(frozen=True)
+class BaseMotion:
+    """Physical signals on the prediction grid (float64[n] each, NaN where not computable)."""
+
+    t_ns: np.ndarray
+    wheel_speed: np.ndarray
+    """rad/s, Euclidean norm of the wheel velocities."""
+    idle_threshold: float
+    residual: np.ndarray
+    """float64[n, 3]: slip vx, vy (m/s, base frame) and wz (rad/s)."""
+    body: np.ndarray
+    """float64[n, 3]: the base's motion, wheel odometry plus slip (vx, vy m/s, wz rad/s)."""
+    fit: np.ndarray
+    """float64[3, n_wheels]: the fitted wheel-to-body map A."""
+
+
+def wheel_joints(profile: Profile) -> tuple[str, tuple[str, ...]] | None:
+    """``(joint-state topic, wheel joint names)`` of a profile, or None for a base without wheels.
+
+    Wheels are the joint names containing "wheel" in any JointState sensor of the profile (Pepper:
+    the wheel currents name them); their velocities are read from the topic of the profile's
+    position sensor (``/joint_states``).
+    """
+    js = [s for s in profile.sensors if isinstance(s, JointStateSensor)]
+    names = tuple(dict.fromkeys(n for s in js for n in s.names if "wheel" in n.lower()))
+    pos = [s for s in js if s.field == "position"]
+    if not names or not pos:
+        return None
+    return pos[0].topic, names
+
+
+def read_wheels(path: Path, profile: Profile) -> tuple[np.ndarray, np.ndarray] | None:
+    """Wheel velocities (t_ns int64[m], rad/s float64[m, k]) from the recording, or None.
+
+    Uses the JointState ``velocity`` field; differentiates ``position`` where velocities are absent.
+    """
+    from proprio_logs.ingest import open_recording
+
+    found = wheel_joints(profile)
+    if found is None:
+        return None
+    topic, names = found
+    for fld in ("velocity", "position"):
+        sensor = JointStateSensor("wheel", topic, fld, names, "w_", (-1.0,) * len(names), (1.0,) * len(names))
+        wp = replace(profile, name=f"{profile.name}-wheels", sensors=(sensor,), annotation=None)
+        try:
+            s = open_recording(path, wp).streams["wheel"]
+        except (ProprioLogsError, KeyError):
+            return None
+        v = s.values
+        ok = np.isfinite(v).all(axis=1)
+        if ok.sum() < 10:
+            continue
+        t, v = s.t_ns[ok], v[ok]
+        if fld == "position":
+            v = np.gradient(v, t.astype(np.float64) / 1e9, axis=0)
+        return t, v
+    return None
+
+
+def _quat_rotate_inv(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate world vectors ``v`` [n, 3] into the body frame of unit quaternions ``q`` [n, 4] (w, x, y, z)."""
+    w, x, y, z = (q[:, i] for i in range(4))
+    # rows of R (body -> world); R^T v takes world to body
+    r = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], 1)
+    return np.einsum("nji,nj->ni", r, v)
+
+
+def _interp(t: np.ndarray, ts: np.ndarray, v: np.ndarray) -> np.ndarray:
+    x = t.astype(np.float64)
+    xs = ts.astype(np.float64)
+    return np.stack([np.interp(x, xs, v[:, k], left=np.nan, right=np.nan) for k in range(v.shape[1])], 1)
+
+
+def base_motion(
+    t_ns: np.ndarray, recording: Recording, wheels: tuple[np.ndarray, np.ndarray], *, imu: str = "imu"
+) -> BaseMotion | None:
+    """Wheel speed and slip residual on the grid ``t_ns`` (None without a usable IMU stream)."""
+    from scipy.ndimage import median_filter
+    from scipy.signal import butter, sosfiltfilt
+
+    s = recording.streams.get(imu)
+    need = [f"linear_acceleration.{c}" for c in "xyz"] + [f"orientation.{c}" for c in "wxyz"] + ["angular_velocity.z"]
+    if s is None or any(f not in s.fields for f in need) or len(s) < 20 or len(t_ns) < 20:
+        return None
+    t = np.asarray(t_ns, dtype=np.int64)
+    acc = _interp(t, s.t_ns, np.stack([s.column(f"linear_acceleration.{c}") for c in "xyz"], 1))
+    q = _interp(t, s.t_ns, np.stack([s.column(f"orientation.{c}") for c in "wxyz"], 1))
+    gz = _interp(t, s.t_ns, s.column("angular_velocity.z")[:, None])[:, 0]
+    w = _interp(t, wheels[0], wheels[1])
+    ok = np.isfinite(acc).all(1) & np.isfinite(q).all(1) & np.isfinite(gz) & np.isfinite(w).all(1)
+    if ok.sum() < 20:
+        return None
+    idx = np.flatnonzero(ok)
+    lo, hi = idx[0], idx[-1] + 1  # the covered span; gaps inside are interpolated over
+    tt = t[lo:hi].astype(np.float64) / 1e9
+    fill = lambda a: np.stack([np.interp(tt, tt[ok[lo:hi]], a[lo:hi][ok[lo:hi], k]) for k in range(a.shape[1])], 1)  # noqa: E731
+    acc_, q_, w_ = fill(acc), fill(q), fill(w)
+    gz_ = fill(gz[:, None])[:, 0]
+    q_ /= np.linalg.norm(q_, axis=1, keepdims=True)
+    g = float(np.median(np.linalg.norm(acc_, axis=1))) or GRAVITY
+    lin = acc_ - _quat_rotate_inv(q_, np.tile([0.0, 0.0, g], (len(q_), 1)))
+    # Accelerometer bias: the median acceleration while the wheels are still (the base at rest;
+    # a drag at constant speed has no acceleration either), removed before integrating.
+    wheel_speed = np.linalg.norm(w_, axis=1)
+    rest = wheel_speed < max(0.05, IDLE_FRACTION * float(np.percentile(wheel_speed, 95)))
+    lin = lin - np.median(lin[rest] if rest.sum() >= 20 else lin, axis=0)
+    dt = np.diff(tt, prepend=tt[0])
+    vel = np.cumsum(lin[:, :2] * dt[:, None], axis=0)
+    y = np.column_stack([vel, gz_])
+    rate = 1.0 / float(np.median(np.diff(tt)))
+    sos = butter(2, HIGHPASS_HZ, btype="highpass", fs=rate, output="sos")
+    hy = sosfiltfilt(sos, y, axis=0)
+    hw = sosfiltfilt(sos, w_, axis=0)
+    # Fit on time derivatives (accelerations), only where the wheels clearly speed up or slow
+    # down (the moves' ramps): a drag or a slip moves the body while the wheels keep their
+    # speed, so it cannot bend the fit. Then refit without the worst-fitting third.
+    dy, dw = np.gradient(hy, axis=0), np.gradient(hw, axis=0)
+    mag = np.linalg.norm(dw, axis=1)
+    keep = mag > 0.2 * max(float(np.percentile(mag, 99)), 1e-9)
+    a_map = np.zeros((3, w_.shape[1]))
+    scale = np.array([SLIP_MS, SLIP_MS, SLIP_RADS])
+    for _ in range(2):
+        if keep.sum() < 3:
+            break
+        # truncated SVD: wheel patterns the recording barely excites (e.g. only forward moves) stay unfitted
+        a_map = np.linalg.lstsq(dw[keep], dy[keep], rcond=0.05)[0].T
+        err = (np.abs(dy - dw @ a_map.T) / scale).max(axis=1)
+        keep &= err <= np.percentile(err[keep], 67)
+    # Residual velocity, detrended by a long running median: integration drift and IMU bias are
+    # slow, a drag is shorter than half the window (no pre-ringing, unlike a high-pass).
+    raw = y - w_ @ a_map.T
+    size = max(3, int(round(DETREND_S * rate)) | 1)
+    res = raw - median_filter(raw, size=(size, 1), mode="nearest")
+    k = max(1, int(round(SMOOTH_S * rate)))
+    kernel = np.ones(k) / k
+    res = np.column_stack([np.convolve(np.pad(res[:, j], (k // 2, k - 1 - k // 2), mode="edge"), kernel, "valid") for j in range(3)])
+    residual = np.full((len(t), 3), np.nan)
+    residual[lo:hi] = res
+    body = np.full((len(t), 3), np.nan)
+    body[lo:hi] = w_ @ a_map.T + res
+    speed = np.full(len(t), np.nan)
+    speed[lo:hi] = np.linalg.norm(w_, axis=1)
+    idle = max(0.05, IDLE_FRACTION * float(np.nanpercentile(speed, 95)))
+    return BaseMotion(t, speed, idle, residual, body, a_map)
+
+
+def _normalisers(motion: BaseMotion) -> tuple[float, float]:
+    v = np.linalg.norm(motion.body[:, :2], axis=1)
+    w = np.abs(motion.body[:, 2])
+    vn = max(0.1, float(np.nanpercentile(v, 95))) if np.isfinite(v).any() else 0.1
+    wn = max(0.2, float(np.nanpercentile(w, 95))) if np.isfinite(w).any() else 0.2
+    return vn, wn
+
+
+def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray:
+    """object[n]: the activity the base performs per step, from physics alone.
+
+    ``standing`` where the wheels are still or the base moves at under `STILL_FRACTION` of its
+    typical speed (translation and rotation normalised by their 95th percentiles, floors 0.1 m/s
+    and 0.2 rad/s); else the dominant normalised component of the motion (vx: forward/backward,
+    vy: left/right, wz: rotate_ccw/rotate_cw). ``None`` where there is no physical signal.
+    """
+    vn, wn = _normalisers(motion)
+    b = motion.body
+    scores = np.column_stack([np.abs(b[:, 0]) / vn, np.abs(b[:, 1]) / vn, np.abs(b[:, 2]) / wn])
+    finite = np.isfinite(scores).all(1) & np.isfinite(motion.wheel_speed)
+    k = np.argmax(np.where(np.isfinite(scores), scores, -1.0), axis=1)
+    sign = b[np.arange(len(b)), k] > 0
+    names = np.array([["backward", "forward"], ["right", "left"], ["rotate_cw", "rotate_ccw"]], dtype=object)
+    labels = names[k, sign.astype(int)].astype(object)
+    speed = np.max(np.where(np.isfinite(scores), scores, 0.0), axis=1)
+    still = (motion.wheel_speed < motion.idle_threshold) & (np.linalg.norm(motion.residual[:, :2], axis=1) < SLIP_MS)
+    labels[finite & (still | (speed < STILL_FRACTION))] = standing
+    labels[~finite] = None
+    return labels
+
+
+def physical_predictions(pred: Predictions, motion: BaseMotion, *, standing: str = "standing") -> Predictions:
+    """Pseudo-predictions from physics (`body_labels`), on the grid of ``pred`` with its commands.
+    Steps without a physical signal, or whose label is not a class, are invalid."""
+    n = len(pred)
+    classes = pred.classes
+    labels = body_labels(motion, standing=standing)
+    valid = np.array([lab is not None and lab in classes for lab in labels], dtype=bool)
+    proba = np.full((n, len(classes)), np.nan, dtype=np.float32)
+    proba[valid] = 0.0
+    idx = np.array([classes.index(lab) if v else 0 for lab, v in zip(labels, valid)], dtype=np.int64)
+    proba[np.flatnonzero(valid), idx[valid]] = 1.0
+    return Predictions(pred.t_ns, classes, proba, valid, pred.commanded, model="physical cross-check")
+
+
+def physical_deviations(
+    path: Path,
+    recording: Recording,
+    profile: Profile,
+    pred: Predictions,
+    *,
+    min_duration_s: float = 0.5,
+) -> list[Deviation] | None:
+    """Deviations found by the physical cross-check, or None where the robot has no wheels or
+    the recording lacks wheel velocities or IMU orientation (nothing to check)."""
+    if pred.commanded is None or wheel_joints(profile) is None:
+        return None
+    wheels = read_wheels(path, profile)
+    if wheels is None:
+        return None
+    motion = base_motion(pred.t_ns, recording, wheels)
+    if motion is None:
+        return None
+    phys = physical_predictions(pred, motion, standing=profile.standing_class)
+    devs = find_deviations(phys, min_duration_s=min_duration_s, standing=profile.standing_class)
+    conf = pred.confidence
+    out = []
+    for d in devs:
+        inside = (pred.t_ns >= d.start_ns) & (pred.t_ns < d.end_ns) & pred.valid
+        c = float(np.nanmean(conf[inside])) if inside.any() else float("nan")
+        out.append(replace(d, confidence=c))
+    return out

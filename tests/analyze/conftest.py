@@ -1,0 +1,54 @@
+"""Analyze fixtures: short simulated Pepper recordings and small models trained once per session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from proprio_logs.profiles import load_profile
+
+
+@pytest.fixture(scope="session")
+def pepper():
+    return load_profile("pepper")
+
+
+@pytest.fixture(scope="session")
+def sims(tmp_path_factory) -> dict[str, Path]:
+    """name -> recording: a 60 s ``script`` (training), an ``interference`` on each floor."""
+    pytest.importorskip("mujoco")
+    from proprio_logs.sim.simulate import simulate
+
+    d = tmp_path_factory.mktemp("sims")
+    out = {
+        "script": simulate("pepper", "script", 11, d / "script.mcap", duration_s=60.0).path,
+        "grip": simulate("pepper", "interference", 12, d / "grip.mcap", floor="grip").path,
+        "slick": simulate("pepper", "interference", 13, d / "slick.mcap", floor="slick").path,
+    }
+    return {k: Path(v) for k, v in out.items()}
+
+
+@pytest.fixture(scope="session")
+def models_dir(sims, pepper, tmp_path_factory) -> Path:
+    """A models folder like the shipped one: ``pepper.onnx`` (centred TCN) and ``pepper-causal.onnx``
+    (the causal reference LSTM), trained briefly on the 60 s script."""
+    pytest.importorskip("torch")
+    from proprio_logs.fusion import fuse
+    from proprio_logs.ingest import open_recording
+    from proprio_logs.learn.artifact import save_model
+    from proprio_logs.learn.train import train
+
+    frame = fuse(open_recording(sims["script"], pepper), pepper)
+    d = tmp_path_factory.mktemp("models")
+    for kind, name in (("tcn", "pepper.onnx"), ("lstm-ref", "pepper-causal.onnx")):
+        r = train([frame], pepper, kind=kind, epochs=3, seed=0)
+        save_model(r.model, r.metadata, d / name)
+    return d
+
+
+@pytest.fixture()
+def shipped(models_dir, monkeypatch) -> Path:
+    """Make ``models_dir`` the shipped models folder for this test."""
+    monkeypatch.setenv("PROPRIO_LOGS_MODELS", str(models_dir))
+    return models_dir

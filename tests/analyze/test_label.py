@@ -1,0 +1,52 @@
+"""label_recording on simulated recordings: batch, online == batch, model choice, summary."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from proprio_logs.analyze.label import label_recording, summarize
+from proprio_logs.errors import ModelError
+
+pytestmark = pytest.mark.slow
+
+
+def test_batch_labels_every_grid_step_with_default_model(sims, shipped) -> None:
+    res = label_recording(sims["grip"])
+    assert res.model_path == shipped / "pepper.onnx"
+    p = res.predictions
+    assert len(p) == len(res.frame) and p.proba.shape == (len(p), 7)
+    assert np.array_equal(p.t_ns, res.frame.t_ns)
+    assert set(p.predicted[~p.valid]) <= {"unknown"}
+    assert np.isnan(p.proba[~p.valid]).all() and np.isfinite(p.proba[p.valid]).all()
+    assert (~p.valid).sum() >= 30  # the centred window (31 steps) cannot label the edges
+    assert p.commanded is not None and set(p.commanded) == {"standing", "forward"}
+    s = summarize(p)
+    assert sum(s.seconds.values()) == pytest.approx(len(p) / 10.0)
+    assert 0.0 <= s.agreement <= 1.0 and s.annotated_steps == int(p.valid.sum())
+
+
+def test_online_equals_batch_with_the_same_causal_model(sims, shipped) -> None:
+    causal = shipped / "pepper-causal.onnx"
+    res = label_recording(sims["grip"], online=True)
+    assert res.model_path == causal and res.online
+    batch = label_recording(sims["grip"], model=causal)
+    a, b = res.predictions, batch.predictions
+    assert np.array_equal(a.t_ns, b.t_ns)
+    assert np.array_equal(a.valid, b.valid)
+    assert list(a.predicted) == list(b.predicted)
+    np.testing.assert_allclose(a.proba[a.valid], b.proba[b.valid], atol=1e-5)
+    assert a.commanded == b.commanded
+    assert res.batch_agrees and res.batch_max_diff < 1e-5
+    assert res.latency_ns is not None and len(res.latency_ns) == len(a) and (res.latency_ns > 0).all()
+
+
+def test_online_refuses_a_centred_model(sims, shipped) -> None:
+    with pytest.raises(ModelError, match=r"is centred .* cannot run step by step; use a causal model"):
+        label_recording(sims["grip"], model=shipped / "pepper.onnx", online=True)
+
+
+def test_no_shipped_model_says_what_to_do(sims, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("PROPRIO_LOGS_MODELS", str(tmp_path))
+    with pytest.raises(ModelError, match=r"No shipped default model for profile 'pepper' .*pass --model"):
+        label_recording(sims["grip"])

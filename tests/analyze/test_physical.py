@@ -1,0 +1,61 @@
+"""The physical cross-check on simulated Pepper interference: slick floor (only the IMU feels the
+drag), grip floor (wheels back-driven); wheel-to-body map fitted from the recording."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from proprio_logs.analyze.physical import base_motion, physical_deviations, read_wheels, wheel_joints
+from proprio_logs.fusion import fuse
+from proprio_logs.ingest import open_recording, read_labels
+from proprio_logs.profiles import load_profile
+from proprio_logs.types import Predictions
+
+pytestmark = pytest.mark.slow
+
+
+def _truth_onset(path, start_ns) -> float:
+    """First ground-truth 'backward' (the drag), seconds from the recording start."""
+    gt = read_labels(path, "/ground_truth/activity")
+    k = gt.labels.index("backward")
+    return (int(gt.t_ns[k]) - start_ns) / 1e9
+
+
+def _no_model_predictions(frame, profile) -> Predictions:
+    n = len(frame)
+    return Predictions(frame.t_ns, profile.classes, np.full((n, 7), 1 / 7, np.float32), frame.valid,
+                       tuple(frame.df["commanded"].to_list()))
+
+
+@pytest.mark.parametrize("floor", ["slick", "grip"])
+def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> None:
+    path = sims[floor]
+    rec = open_recording(path, pepper)
+    frame = fuse(rec, pepper)
+    devs = physical_deviations(path, rec, pepper, _no_model_predictions(frame, pepper))
+    assert devs is not None
+    (d,) = devs
+    start = rec.meta.start_ns
+    assert (d.commanded, d.observed, d.kind) == ("forward", "backward", "interference")
+    assert abs((d.start_ns - start) / 1e9 - _truth_onset(path, start)) < 0.5
+    assert d.duration_s > 2.0
+
+
+def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -> None:
+    path = sims["slick"]
+    rec = open_recording(path, pepper)
+    frame = fuse(rec, pepper)
+    wheels = read_wheels(path, pepper)
+    assert wheels is not None and wheels[1].shape[1] == 3
+    m = base_motion(frame.t_ns, rec, wheels)
+    # wheels in profile order (FR, B, FL); forward: FR and FL turn opposite ways, the back wheel
+    # not at all; 0.07 m radius at +-60 deg -> vx ~0.04 m/s per rad/s of each
+    assert m.fit[0] == pytest.approx([0.04, 0.0, -0.04], abs=0.01)
+    backward = np.nanmin(m.residual[:, 0])
+    assert backward < -0.4  # the body goes backwards while its wheels say forwards
+
+
+def test_robot_without_wheels_is_not_checked() -> None:
+    assert wheel_joints(load_profile("nao")) is None
+    assert wheel_joints(load_profile("pepper")) == ("/joint_states", ("WheelFR", "WheelB", "WheelFL"))
