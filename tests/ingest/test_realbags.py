@@ -64,6 +64,9 @@ def test_cdr_test_bags_same_in_both_storages(real: Path) -> None:
         np.testing.assert_array_equal(recs[0].streams[name].t_ns, recs[1].streams[name].t_ns)
     assert len(recs[0].streams["b"]) == 3 and len(recs[0].streams["a"]) == 4
     assert recs[0].streams["b"].values[0, 0] == 123
+    lone = open_recording(base / "mcap" / "cdr_test" / "cdr_test_0.mcap", p)  # a storage file alone
+    assert lone.meta.format == "mcap-ros2"
+    np.testing.assert_array_equal(lone.streams["a"].values, recs[1].streams["a"].values)
 
 
 def test_wrong_rmw_is_listed_then_refused_clearly(real: Path) -> None:

@@ -50,9 +50,11 @@ def test_cut_in_summary_keeps_all_messages(tmp_path: Path, pepper_mcap: Path) ->
     assert "is truncated" in inspect(path).warnings[0]
 
 
-@pytest.mark.parametrize("fraction", [0.2, 0.6, 0.9])
-def test_zstd_cut_recovers_a_prefix_and_decodes(tmp_path: Path, readings: Readings, fraction: float) -> None:
-    src = write_readings(tmp_path / "z.mcap", readings, chunk_size=16384)
+@pytest.mark.parametrize(("compression", "fraction"), [("zstd", 0.2), ("zstd", 0.6), ("zstd", 0.9), ("lz4", 0.5)])
+def test_compressed_cut_recovers_a_prefix_and_decodes(
+    tmp_path: Path, readings: Readings, compression: str, fraction: float
+) -> None:
+    src = write_readings(tmp_path / "z.mcap", readings, chunk_size=16384, compression=compression)
     in_file_order = list(messages(src))  # written in time order: file order is log-time order
     path = cut_copy(src, tmp_path / "cut.mcap", int(src.stat().st_size * fraction))
     got = list(messages(path))
@@ -63,3 +65,17 @@ def test_zstd_cut_recovers_a_prefix_and_decodes(tmp_path: Path, readings: Readin
     joint = rec.streams["joint"]
     np.testing.assert_array_equal(joint.values, readings.joint[: len(joint)])
     assert any("is truncated" in w for w in rec.meta.warnings)
+
+
+def test_zstd_cut_inside_a_chunk_keeps_its_decompressible_prefix(tmp_path: Path) -> None:
+    from ._gen import make_readings
+
+    src = write_readings(tmp_path / "big.mcap", make_readings(30.0), chunk_size=1024 * 1024)
+    size = src.stat().st_size
+    cut = cut_copy(src, tmp_path / "cut.mcap", int(size * 0.8))
+    record_start = int(inspect(cut).warnings[0].split("inside the record at byte ")[1].split()[0])
+    at_chunk_start = cut_copy(src, tmp_path / "start.mcap", record_start)
+    n_complete_chunks = len(list(messages(at_chunk_start)))
+    got = list(messages(cut))
+    assert len(got) > n_complete_chunks + 100  # zstd blocks of the cut chunk were decompressed
+    assert got == list(messages(src))[: len(got)]

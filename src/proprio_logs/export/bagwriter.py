@@ -73,6 +73,7 @@ class _Types:
 
     def __init__(self, typestore: Any) -> None:
         self.ts = typestore
+        self._msgdefs: dict[tuple[str, int], str] = {}
 
     def fields(self, msgtype: str) -> list[tuple[str, Any]]:
         if msgtype not in self.ts.fielddefs:
@@ -158,7 +159,11 @@ class _Types:
         return cls(**kwargs)
 
     def msgdef(self, msgtype: str, ros_version: int) -> str:
-        return str(self.ts.generate_msgdef(msgtype, ros_version=ros_version)[0])
+        key = (msgtype, ros_version)
+        text = self._msgdefs.get(key)
+        if text is None:
+            text = self._msgdefs[key] = str(self.ts.generate_msgdef(msgtype, ros_version=ros_version)[0])
+        return text
 
     def dependencies(self, msgtype: str) -> list[str]:
         """``msgtype`` and every message type it uses, dependencies first."""

@@ -296,7 +296,6 @@ class McapSource:
         self._by_key: dict[tuple[int, int], Channel] = {}
         encodings = {c.encoding for c in self.channels()}
         self.format = format or (_FORMATS.get(next(iter(encodings)), "mcap") if len(encodings) == 1 else "mcap")
-        self._recovered: dict[int, int] = {}
 
     def channels(self) -> list[Channel]:
         if self._channels is None:
@@ -315,7 +314,7 @@ class McapSource:
             self._channels = out
         return self._channels
 
-    def truncation_warnings(self, counted: int | None = None) -> list[str]:
+    def truncation_warnings(self) -> list[str]:
         """Sentences for files that ended early (how much of each was recovered)."""
         out = []
         for f in self.files:
