@@ -46,10 +46,25 @@ def no_display(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(sys, "platform", "linux")
 
 
-def _has_model() -> bool:
+@pytest.fixture(scope="module")
+def model(sim_rec: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The shipped Pepper model, else a tiny one trained here on the recording (needs torch)."""
     from proprio_logs.learn.defaults import default_model_path
 
-    return default_model_path("pepper") is not None
+    shipped = default_model_path("pepper")
+    if shipped is not None:
+        return shipped
+    pytest.importorskip("torch")
+    from proprio_logs.fusion import fuse
+    from proprio_logs.ingest import open_recording
+    from proprio_logs.learn.artifact import save_model
+    from proprio_logs.learn.train import train
+    from proprio_logs.profiles import load_profile
+
+    prof = load_profile("pepper")
+    frame = fuse(open_recording(sim_rec, prof), prof)
+    result = train([frame], prof, kind="tcn", epochs=2, seed=0)
+    return save_model(result.model, result.metadata, tmp_path_factory.mktemp("model") / "tiny.onnx")
 
 
 def test_no_display_saves_beside_input_never_overwrites(rec: Path, no_display: None) -> None:
@@ -70,11 +85,9 @@ def test_no_display_saves_beside_input_never_overwrites(rec: Path, no_display: N
     assert runner.invoke(app, ["view", str(rec), "--no-labels", "--force"]).exit_code == 0
 
 
-def test_save_with_labels(rec: Path, tmp_path: Path) -> None:
-    if not _has_model():
-        pytest.skip("no shipped Pepper model in models/ yet")
+def test_save_with_labels(rec: Path, tmp_path: Path, model: Path) -> None:
     out = tmp_path / "v.rrd"
-    r = runner.invoke(app, ["view", str(rec), "--save", str(out)])
+    r = runner.invoke(app, ["view", str(rec), "--model", str(model), "--save", str(out)])
     assert r.exit_code == 0, r.output
     store = read_rrd(out)
     assert {"/activity/commanded", "/activity/predicted", "/prediction/probability", "/heatmap"} <= set(store)
@@ -97,9 +110,7 @@ def test_no_matching_model_says_why(rec: Path, tmp_path: Path) -> None:
     assert not any(e.startswith("/prediction") for e in store)
 
 
-def test_no_annotations_predictions_only(rec: Path, tmp_path: Path) -> None:
-    if not _has_model():
-        pytest.skip("no shipped Pepper model in models/ yet")
+def test_no_annotations_predictions_only(rec: Path, tmp_path: Path, model: Path) -> None:
     from mcap.reader import make_reader
     from mcap.writer import Writer
 
@@ -119,7 +130,7 @@ def test_no_annotations_predictions_only(rec: Path, tmp_path: Path) -> None:
             w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time, msg.sequence)
         w.finish()
     out = tmp_path / "v.rrd"
-    r = runner.invoke(app, ["view", str(bare), "--save", str(out)])
+    r = runner.invoke(app, ["view", str(bare), "--model", str(model), "--save", str(out)])
     assert r.exit_code == 0, r.output
     assert "showing predictions only" in r.output
     store = read_rrd(out)
