@@ -171,6 +171,7 @@ class McapFile:
     def _partial_chunk(body: bytes) -> Iterator[Any]:
         """Complete records of a chunk whose compressed data is cut short."""
         from mcap.data_stream import ReadDataStream
+        from mcap.opcode import Opcode
         from mcap.records import Channel as McapChannel
         from mcap.records import Message, Schema
 
@@ -202,11 +203,11 @@ class McapFile:
                 return
             body_stream = ReadDataStream(io.BytesIO(data[pos + 9 : pos + 9 + length]))
             try:
-                if opcode == 0x05:
+                if opcode == Opcode.MESSAGE:
                     yield Message.read(body_stream, length)
-                elif opcode == 0x04:
+                elif opcode == Opcode.CHANNEL:
                     yield McapChannel.read(body_stream)
-                elif opcode == 0x03:
+                elif opcode == Opcode.SCHEMA:
                     yield Schema.read(body_stream)
             except _mcap_errors():
                 return
