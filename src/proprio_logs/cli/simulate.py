@@ -1,9 +1,73 @@
-"""CLI: simulate (filled in by its stage's issue)."""
+"""CLI: ``proprio-logs simulate`` -- a physics-based recording of a Pepper-like or Nao-like robot."""
 
 from __future__ import annotations
 
+from enum import Enum
+from pathlib import Path
+from typing import Annotated
+
 import typer
+
+from proprio_logs.cli._common import cli_errors, out
+
+
+class Robot(str, Enum):
+    pepper = "pepper"
+    nao = "nao"
+
+
+class Scenario(str, Enum):
+    script = "script"
+    interference = "interference"
+    skipped_command = "skipped-command"
+    collision = "collision"
+
+
+class Floor(str, Enum):
+    grip = "grip"
+    slick = "slick"
+
+
+class Format(str, Enum):
+    mcap_ros2 = "mcap-ros2"
+    mcap_ros1 = "mcap-ros1"
+    mcap_json = "mcap-json"
+    mcap_protobuf = "mcap-protobuf"
+    bag = "bag"
+    rosbag2 = "rosbag2"
+    rosbag2_mcap = "rosbag2-mcap"
+
+
+@cli_errors
+def simulate_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="Recording to write (.mcap, .bag, or a rosbag2 folder).")],
+    robot: Annotated[Robot, typer.Option(help="Which robot model.")] = Robot.pepper,
+    scenario: Annotated[Scenario, typer.Option(help="What happens in the recording.")] = Scenario.script,
+    seed: Annotated[int, typer.Option(help="Random seed: same seed, same recording.")] = 0,
+    format: Annotated[Format, typer.Option("--format", help="Recording format.")] = Format.mcap_ros2,
+    floor: Annotated[Floor, typer.Option(help="Wheel-floor friction (Pepper): grip or slick.")] = Floor.grip,
+    duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
+) -> None:
+    """Simulate a recording in MuJoCo: the reference script, interference, a skipped command or a collision."""
+    from proprio_logs._io import check_output
+    from proprio_logs.sim import simulate
+
+    check_output(output, force=force)
+    res = simulate(
+        robot.value, scenario.value, seed, output, format=format.value, duration_s=duration, floor=floor.value
+    )
+    out.print(
+        f"wrote [bold]{res.path}[/] ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
+        f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s"
+    )
+    for topic, n in sorted(res.counts.items()):
+        out.print(f"  {topic:<24} {n:>7} messages")
+    for t, what in res.events:
+        if not what.startswith("annotation"):
+            out.print(f"  t = {t:7.2f} s  {what}")
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
+    app.command("simulate")(simulate_cmd)

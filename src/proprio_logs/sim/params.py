@@ -28,6 +28,10 @@ class Realism:
         noise: multiplier on every sensor noise level (1 = defaults below).
         drop_prob: probability that one reading of a stream is lost.
         jitter_s: standard deviation of the reading-time jitter, s.
+        settle_s: the script annotates "standing" this long after a move ended (uniform), s:
+            the controller reports completion only once the base has settled.
+        roughness: floor unevenness felt by the rolling base (N m of pitch/roll disturbance
+            per m/s of speed).
     """
 
     latency_s: tuple[float, float] = (0.05, 0.2)
@@ -39,6 +43,8 @@ class Realism:
     noise: float = 1.0
     drop_prob: float = 0.002
     jitter_s: float = 0.0008
+    settle_s: tuple[float, float] = (0.05, 0.35)
+    roughness: float = 25.0
 
 
 @dataclass(frozen=True)
@@ -54,8 +60,8 @@ class PepperParams:
     joint_friction_scale: float = 1.0
     floor_mu: float = 0.9  # wheel-floor friction coefficient
     traction_stiffness: float = 700.0  # N per m/s of slip before saturation
-    lean_gain: float = 0.12  # rad of hip lean per m/s of commanded velocity
-    head_turn_gain: float = 0.25  # rad of head yaw per rad/s of commanded yaw rate
+    lean_gain: float = 0.3  # rad of hip lean per m/s of commanded velocity
+    head_turn_gain: float = 0.3  # rad of head yaw per rad/s of commanded yaw rate
     com_shift: tuple[float, float] = (0.0, 0.0)  # m, base load distribution
     posture: tuple[float, ...] = ()  # per joint offset from the nominal rest posture, rad
 
@@ -66,6 +72,8 @@ class NaoParams:
 
     speed: float = 0.08  # m/s
     yaw_rate: float = 0.25  # rad/s
+    accel: float = 0.3  # m/s^2, gait start/stop
+    yaw_accel: float = 0.6  # rad/s^2
     step_period: float = 0.5  # s per step (one foot)
     step_height: float = 0.3  # rad of extra knee flexion of the swing leg
     arm_swing: float = 0.12  # rad of shoulder swing
@@ -85,8 +93,14 @@ def _spread(rng: np.random.Generator, value: float, rel: float) -> float:
     return float(value * (1.0 + rng.uniform(-rel, rel)))
 
 
-def draw_pepper(rng: np.random.Generator, n_joints: int, floor: str, realism: Realism) -> PepperParams:
-    """A Pepper instance: speeds, friction, floor and posture varied per recording."""
+def draw_pepper(
+    rng: np.random.Generator, posture_scale: tuple[float, ...], floor: str, realism: Realism
+) -> PepperParams:
+    """A Pepper instance: speeds, friction, floor and posture varied per recording.
+
+    ``posture_scale``: per joint, the fraction of ``realism.posture_sd`` it varies by (the
+    balancer holds the trunk closer to its posture than the arms)."""
+    n_joints = len(posture_scale)
     base = PepperParams()
     mu = rng.uniform(0.8, 1.1) if floor == "grip" else rng.uniform(0.10, 0.16)
     fv = realism.friction_var
@@ -103,7 +117,7 @@ def draw_pepper(rng: np.random.Generator, n_joints: int, floor: str, realism: Re
         lean_gain=_spread(rng, base.lean_gain, 0.3),
         head_turn_gain=_spread(rng, base.head_turn_gain, 0.3),
         com_shift=(float(rng.normal(0, 0.01)), float(rng.normal(0, 0.01))),
-        posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd, n_joints)),
+        posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd, n_joints) * np.asarray(posture_scale)),
     )
 
 

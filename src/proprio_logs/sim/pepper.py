@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
+from scipy.signal import butter, lfilter
 
 from proprio_logs.sim.params import PepperParams, Realism
 from proprio_logs.sim.pepper_model import (
@@ -122,6 +122,13 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
     wv = [int(model.jnt_dofadr[model.joint(w).id]) for w in WHEELS]
     r, big_r = WHEEL_RADIUS, WHEEL_DISTANCE
 
+    # Floor unevenness: band-limited (~12 Hz) pitch/roll torques, scaled by the rolling speed.
+    b, a_ = butter(2, 12.0 * 2 * TIMESTEP)
+    rough = lfilter(b, a_, rng.normal(0.0, 1.0, (n_steps, 2)), axis=0)
+    rough *= realism.roughness / max(float(rough.std()), 1e-9)
+    pitch_v = int(model.jnt_dofadr[model.joint("base_pitch").id])
+    roll_v = int(model.jnt_dofadr[model.joint("base_roll").id])
+
     drag = plan.drag
     d0 = int(drag.t_s / TIMESTEP) if drag else n_steps
     d1 = int((drag.t_s + drag.duration_s) / TIMESTEP) if drag else n_steps
@@ -151,6 +158,9 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
             qz += f * big_r
             qfrc[wv[k]] = -f * r
         qfrc[0], qfrc[1], qfrc[2] = qx, qy, qz
+        rolling = math.hypot(vx, vy) + abs(wz) * big_r
+        qfrc[pitch_v] = rough[i, 0] * rolling
+        qfrc[roll_v] = rough[i, 1] * rolling
         if d0 <= i < d1:
             if i == d0:
                 yaw0 = yaw

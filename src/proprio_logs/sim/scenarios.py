@@ -45,7 +45,8 @@ class ScenarioError(ProprioLogsError):
 @dataclass(frozen=True)
 class Command:
     """One annotated command. ``duration_s`` is how long the controller runs it (a move's
-    trapezoid, or the standing pause); the next annotation follows when it ends."""
+    trapezoid, or the standing pause); the next annotation follows when it ends (plus the
+    settle time for moves)."""
 
     t_s: float
     activity: str
@@ -100,6 +101,7 @@ def build_plan(
     accel: float,
     yaw_accel: float,
     latency_s: tuple[float, float],
+    settle_s: tuple[float, float] = (0.0, 0.0),
 ) -> Plan:
     """The command plan of ``scenario`` for ``robot`` ("pepper": 2 m moves, 5 repetitions;
     "nao": 1 m, 2 repetitions)."""
@@ -120,7 +122,7 @@ def build_plan(
         dur = trapezoid_duration(extent, yaw_rate if rot else speed, yaw_accel if rot else accel)
         c = Command(t, activity, dur, lat(), executed, extent)
         cmds.append(c)
-        t += c.latency_s + dur
+        t += c.latency_s + dur + float(rng.uniform(*settle_s))
 
     def add_stand(seconds: float) -> None:
         nonlocal t

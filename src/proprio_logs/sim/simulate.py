@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.profiles import JointStateSensor, load_profile
-from proprio_logs.sim.params import FLOORS, Realism, draw_nao, draw_pepper
+from proprio_logs.sim.params import FLOORS, NaoParams, PepperParams, Realism, draw_nao, draw_pepper
 from proprio_logs.sim.scenarios import SCENARIOS, Plan, ScenarioError, build_plan
 from proprio_logs.sim.streams import (
     ENCODER_STEP,
@@ -83,6 +83,52 @@ def _sensor(profile_name: str, name: str) -> JointStateSensor:
     return s
 
 
+def _rngs(seed: int) -> list[np.random.Generator]:
+    """Independent random streams of one seed: 0 robot instance, 1 plan, 2 physics extras
+    (posture wander, floor), 3 joints, 4 currents, 5 IMU."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(int(seed)).spawn(8)]
+
+
+def _posture_scale(names: tuple[str, ...]) -> tuple[float, ...]:
+    """The balancer holds the trunk (hip, knee) and head closer to their posture than the arms."""
+    return tuple(0.25 if j.startswith(("Hip", "Knee")) else 0.5 if j.startswith("Head") else 1.0 for j in names)
+
+
+def plan_scenario(
+    robot: str,
+    scenario: str,
+    seed: int,
+    *,
+    floor: str = "grip",
+    duration_s: float | None = None,
+    realism: Realism | None = None,
+) -> tuple[PepperParams | NaoParams, Plan]:
+    """The robot instance and command plan `simulate` would use, without simulating (cheap)."""
+    if robot not in ROBOTS:
+        raise ScenarioError(f"Unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}.")
+    if scenario not in SCENARIOS:
+        raise ScenarioError(f"Unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}.")
+    if floor not in FLOORS:
+        raise ScenarioError(f"Unknown floor {floor!r}; expected one of {', '.join(FLOORS)}.")
+    if robot == "nao" and scenario in ("interference", "collision"):
+        raise ScenarioError(
+            f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
+        )
+    realism = realism or Realism()
+    rs = _rngs(seed)
+    names = _sensor(robot, "joint").names
+    params: PepperParams | NaoParams
+    if robot == "pepper":
+        params = draw_pepper(rs[0], _posture_scale(names), floor, realism)
+    else:
+        params = draw_nao(rs[0], len(names), realism)
+    plan = build_plan(
+        robot, scenario, rs[1], speed=params.speed, yaw_rate=params.yaw_rate, accel=params.accel,
+        yaw_accel=params.yaw_accel, latency_s=realism.latency_s, settle_s=realism.settle_s,
+    )
+    return params, _truncate(plan, duration_s)
+
+
 def simulate(
     robot: str,
     scenario: str,
@@ -103,43 +149,28 @@ def simulate(
         duration_s: stop after this many seconds (quick tests); default the whole scenario.
         floor: ``"grip"`` or ``"slick"`` (wheel-floor friction; Pepper only).
         realism: the knobs; `Realism()` by default.
+
+    Raises:
+        ScenarioError: unknown robot, scenario or floor, or a scenario the robot lacks.
     """
     from proprio_logs.export.bagwriter import RecordingWriter
 
-    if robot not in ROBOTS:
-        raise ScenarioError(f"Unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}.")
-    if scenario not in SCENARIOS:
-        raise ScenarioError(f"Unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}.")
-    if floor not in FLOORS:
-        raise ScenarioError(f"Unknown floor {floor!r}; expected one of {', '.join(FLOORS)}.")
-    if robot == "nao" and scenario in ("interference", "collision"):
-        raise ScenarioError(
-            f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
-        )
     wall0 = time.perf_counter()
     realism = realism or Realism()
-    rs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(8)]
+    params, plan = plan_scenario(robot, scenario, seed, floor=floor, duration_s=duration_s, realism=realism)
+    rs = _rngs(seed)
     joint_s, current_s = _sensor(robot, "joint"), _sensor(robot, "current")
-
     if robot == "pepper":
         from proprio_logs.sim.pepper import run_pepper
         from proprio_logs.sim.pepper_model import SERVO, WHEEL_TORQUE_LIMIT, WHEELS, servo_kind
 
-        params = draw_pepper(rs[0], len(joint_s.names), floor, realism)
         limit = {j: SERVO[servo_kind(j)][2] for j in joint_s.names} | {w: WHEEL_TORQUE_LIMIT for w in WHEELS}
         joint_names = joint_s.names + WHEELS
     else:
         from proprio_logs.sim.nao import TORQUE_LIMIT, run_nao
 
-        params = draw_nao(rs[0], len(joint_s.names), realism)  # type: ignore[assignment]
         limit = {j: TORQUE_LIMIT[j] for j in joint_s.names}
         joint_names = joint_s.names
-    plan = build_plan(
-        robot, scenario, rs[1], speed=params.speed, yaw_rate=params.yaw_rate,
-        accel=getattr(params, "accel", 0.3), yaw_accel=getattr(params, "yaw_accel", 0.6),
-        latency_s=realism.latency_s,
-    )
-    plan = _truncate(plan, duration_s)
     p0 = time.perf_counter()
     if robot == "pepper":
         state = run_pepper(plan, params, realism, rs[2])  # type: ignore[arg-type]

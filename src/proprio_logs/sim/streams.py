@@ -145,7 +145,7 @@ def currents(
     per-motor offset, noise (absolute and proportional) and the sensor's quantisation."""
     n, j = tau.shape
     i = tau * amps_per_nm[None, :]
-    i = i + rng.normal(0, 0.02, j)[None, :] + rng.normal(0, 0.015 * realism.noise, (n, j)) * (1 + 2 * np.abs(i))
+    i = i + rng.normal(0, 0.04, j)[None, :] + rng.normal(0, 0.03 * realism.noise, (n, j)) * (1 + np.abs(i))
     return quantise(i, step[None, :])
 
 
