@@ -102,15 +102,18 @@ def view(
 
 
 def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels: bool):  # type: ignore[no-untyped-def]
-    """(Recording, FusedFrame, Predictions | None, deviations) of a file; says why labels are missing."""
+    """(Recording, FusedFrame, Predictions | None, deviations) of a file; says why labels are missing.
+
+    Deviations are those of ``diff-control`` (classifier and physical cross-check merged).
+    """
     from proprio_logs.errors import ModelError
 
     result = None
     if not no_labels:
-        from proprio_logs.analyze.label import label_recording
+        from proprio_logs.analyze.control import diff_control
 
         try:
-            result = label_recording(recording, model=model, profile=profile)
+            result = diff_control(recording, model=model, profile=profile)
         except ModelError as e:
             if model is not None:
                 raise
@@ -129,14 +132,11 @@ def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels
         for w in frame.warnings:
             warn(w)
         return rec, frame, None, []
-    for w in result.warnings:
+    label = result.label
+    for w in label.warnings:
         warn(w)
-    pred = result.predictions
-    devs: list = []
-    if pred.commanded is not None and any(c is not None for c in pred.commanded):
-        from proprio_logs.analyze.deviations import find_deviations
-
-        devs = find_deviations(pred, standing=result.profile.standing_class, frame=result.frame)
-    else:
+    pred = label.predictions
+    if pred.commanded is None or not any(c is not None for c in pred.commanded):
         warn(f"{recording} has no commanded activity (annotations): showing predictions only, no deviations.")
-    return result.recording, result.frame, pred, devs
+        return label.recording, label.frame, pred, []
+    return label.recording, label.frame, pred, list(result.deviations)

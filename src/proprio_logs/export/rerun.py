@@ -264,10 +264,8 @@ def deviation_text(d: Deviation, t0: int) -> str:
     """One sentence per deviation for the text log."""
     seq = " → ".join(d.observed_sequence) if len(d.observed_sequence) > 1 else d.observed
     a, b = (d.start_ns - t0) / 1e9, (d.end_ns - t0) / 1e9
-    return (
-        f"{d.kind} {a:.2f}–{b:.2f} s ({d.duration_s:.2f} s): commanded {d.commanded}, "
-        f"body did {seq} (confidence {d.confidence:.2f})"
-    )
+    conf = f" (confidence {d.confidence:.2f})" if np.isfinite(d.confidence) else ""
+    return f"{d.kind} {a:.2f}–{b:.2f} s ({d.duration_s:.2f} s): commanded {d.commanded}, body did {seq}{conf}"
 
 
 def log_deviations(rec: rr.RecordingStream, deviations: Sequence[Deviation], t0: int) -> None:
