@@ -113,13 +113,13 @@ def test_without_annotations_nothing_is_reported() -> None:
     assert find_deviations(replace(p, commanded=(None,) * len(p))) == []
 
 
-def test_merge_and_mask() -> None:
-    a = [Deviation(at(1), at(3), "forward", "backward", 0.8, "interference")]
-    b = [Deviation(at(2), at(4), "forward", "forward", 0.5, "interference"),
-         Deviation(at(6), at(7), "standing", "left", 0.5, "interference")]
-    m = merge_deviations(a, b)
-    assert [(d.start_ns, d.end_ns, d.observed) for d in m] == [(at(1), at(4), "backward"), (at(6), at(7), "left")]
-    t = np.array([at(0), at(1), at(3.9), at(4), at(6.5)])
+def test_merge_keeps_primary_and_non_overlapping_secondary_and_mask() -> None:
+    phys = [Deviation(at(2), at(4), "forward", "backward", 0.8, "interference")]
+    cls = [Deviation(at(1), at(3), "forward", "left", 0.5, "interference"),
+           Deviation(at(6), at(7), "standing", "left", 0.5, "interference")]
+    m = merge_deviations(phys, cls)
+    assert [(d.start_ns, d.end_ns, d.observed) for d in m] == [(at(2), at(4), "backward"), (at(6), at(7), "left")]
+    t = np.array([at(0), at(2), at(3.9), at(4), at(6.5)])
     assert deviation_mask(t, m).tolist() == [False, True, True, False, True]
 
 

@@ -15,8 +15,8 @@ from proprio_logs.types import Deviation, FusedFrame
 
 @dataclass(frozen=True)
 class DiffResult:
-    """``deviations``: the union of the classifier's (``classifier``) and the physical
-    cross-check's (``physical``; None where it could not run: no wheels, no IMU orientation).
+    """``deviations``: the physical cross-check's (``physical``; None where it could not run: no
+    wheels, no IMU orientation) plus the classifier's (``classifier``) that overlap none of them.
     ``cleaned``: the fused frame with the deviating steps dropped for training (`drop_deviations`)."""
 
     label: LabelResult
@@ -43,5 +43,5 @@ def diff_control(
         if physical
         else None
     )
-    devs = merge_deviations(cls, phys or [])
+    devs = merge_deviations(phys or [], cls)
     return DiffResult(res, devs, cls, phys, drop_deviations(res.frame, devs))

@@ -171,20 +171,17 @@ def find_deviations(
     return out
 
 
-def merge_deviations(a: list[Deviation], b: list[Deviation]) -> list[Deviation]:
-    """Union of two deviation lists: overlapping segments with the same command become one.
+def merge_deviations(primary: list[Deviation], secondary: list[Deviation]) -> list[Deviation]:
+    """``primary`` plus the ``secondary`` deviations that overlap none of them, in time order.
 
-    The earlier-listed source (``a``) keeps its ``observed`` and ``kind``; the span is the union.
+    Used with the physical cross-check as primary: where physics (wheels, IMU) saw a deviation,
+    its onset and span are measured, not learned; the classifier adds what physics cannot see.
     """
-    out = sorted(a, key=lambda d: d.start_ns)
-    for d in sorted(b, key=lambda d: d.start_ns):
-        for k, o in enumerate(out):
-            if o.commanded == d.commanded and d.start_ns < o.end_ns and o.start_ns < d.end_ns:
-                out[k] = replace(o, start_ns=min(o.start_ns, d.start_ns), end_ns=max(o.end_ns, d.end_ns))
-                break
-        else:
-            out.append(d)
-    return sorted(out, key=lambda d: d.start_ns)
+    kept = [
+        d for d in secondary
+        if not any(d.start_ns < p.end_ns and p.start_ns < d.end_ns for p in primary)
+    ]
+    return sorted([*primary, *kept], key=lambda d: d.start_ns)
 
 
 def deviation_mask(t_ns: np.ndarray, deviations: list[Deviation]) -> np.ndarray:

@@ -94,7 +94,10 @@ def _print_label_summary(res: Any, target: Path) -> None:
         table.add_row(name, f"{sec:.1f}", f"{100 * sec / total:.1f}%")
     out.print(table)
     if s.agreement is not None:
-        out.print(f"agreement with the commanded activity: [bold]{100 * s.agreement:.1f}%[/] of {s.annotated_steps} annotated steps")
+        out.print(
+            f"agreement with the commanded activity: [bold]{100 * s.agreement:.1f}%[/] of {s.annotated_steps} annotated steps",
+            soft_wrap=True,
+        )
     else:
         out.print("no commanded activity in this recording (no annotations to compare with)")
     if res.online and res.latency_ns is not None and len(res.latency_ns):
@@ -105,9 +108,10 @@ def _print_label_summary(res: Any, target: Path) -> None:
             f"online: per-step latency median {np.median(lat):.0f} µs, p99 {np.percentile(lat, 99):.0f} µs, "
             f"max {lat.max():.0f} µs over {len(lat)} steps; "
             f"{'equal to' if res.batch_agrees else '[red]DIFFERENT from[/]'} the batch path "
-            f"(max |Δp| {res.batch_max_diff:.1e})"
+            f"(max |Δp| {res.batch_max_diff:.1e})",
+            soft_wrap=True,
         )
-    out.print(f"wrote {target}")
+    out.print(f"wrote {target}", highlight=False, soft_wrap=True)
 
 
 def _write_labels(res: Any, rec: Path, target: Path, force: bool) -> None:
@@ -154,13 +158,13 @@ def label_command(
                 res = label_recording(rec, model=model, online=online, profile=profile)
                 if res.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
-                    err.print(f"model: {res.model_path} ({how})", highlight=False)
+                    err.print(f"model: {res.model_path} ({how})", highlight=False, soft_wrap=True)
                     announced.add(res.model_path)
                 for w in res.warnings:
                     warn(f"{rec}: {w}")
                 _write_labels(res, rec, target, force)
                 _print_label_summary(res, target)
-            except ProprioLogsError as e:
+            except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
                 _fail(rec, e)
             advance(rec.name)
@@ -174,7 +178,7 @@ def _print_deviations(path: Path, devs: list, t0: int, physical: bool | None) ->
     from rich.table import Table
 
     if not devs:
-        out.print(f"{path.name}: no deviation between control and body")
+        out.print(f"{path.name}: no deviation between control and body", soft_wrap=True)
         return
     table = Table(title=f"{path.name}: {len(devs)} deviation(s) (s from recording start)", title_justify="left")
     for col in ("start", "end", "dur", "commanded", "observed", "sequence", "conf", "kind"):
@@ -250,10 +254,10 @@ def diff_control_command(
                 lab = res.label
                 if lab.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"
-                    err.print(f"model: {lab.model_path} ({how})", highlight=False)
+                    err.print(f"model: {lab.model_path} ({how})", highlight=False, soft_wrap=True)
                     announced.add(lab.model_path)
                 if physical and res.physical is None:
-                    err.print(f"{rec.name}: no wheel velocities or IMU orientation: physical cross-check skipped", highlight=False)
+                    err.print(f"{rec.name}: no wheel velocities or IMU orientation: physical cross-check skipped", highlight=False, soft_wrap=True)
                 t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
                 if not quiet:
                     _print_deviations(rec, res.deviations, t0, res.physical is not None)
@@ -264,8 +268,9 @@ def diff_control_command(
                     from proprio_logs.fusion import write_frame
 
                     write_frame(res.cleaned, clean_targets[k])
-                    err.print(f"wrote {clean_targets[k]} ({int((~res.cleaned.valid).sum() - (~lab.frame.valid).sum())} steps dropped)")
-            except ProprioLogsError as e:
+                    dropped = int((~res.cleaned.valid).sum() - (~lab.frame.valid).sum())
+                    err.print(f"wrote {clean_targets[k]} ({dropped} steps dropped)", highlight=False, soft_wrap=True)
+            except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
                 _fail(rec, e)
             advance(rec.name)

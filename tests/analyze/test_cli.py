@@ -1,0 +1,138 @@
+"""`proprio-logs label` and `proprio-logs diff-control` end to end (typer CliRunner, real files)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import polars as pl
+import pytest
+from typer.testing import CliRunner
+
+from proprio_logs.cli import app
+from proprio_logs.export.mcap_annotate import PREDICTED_TOPIC
+from proprio_logs.ingest import messages, read_labels
+
+pytestmark = pytest.mark.slow
+
+runner = CliRunner()
+
+
+def _run(*args: str):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture()
+def rec(sims, tmp_path) -> Path:
+    p = tmp_path / "grip.mcap"
+    shutil.copy(sims["grip"], p)
+    return p
+
+
+def test_label_default_output_beside_input_and_summary(rec, shipped) -> None:
+    before = rec.read_bytes()
+    r = _run("label", rec)
+    assert r.exit_code == 0, r.output
+    out = rec.with_name("grip.labels.parquet")
+    df = pl.read_parquet(out)
+    assert df.columns[:3] == ["t_ns", "predicted", "confidence"]
+    assert [c for c in df.columns if c.startswith("p_")] == [f"p_{c}" for c in ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")]
+    assert set(df["predicted"]) <= {"standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw", "unknown"}
+    assert set(df.filter(~pl.col("valid"))["predicted"]) == {"unknown"}
+    assert set(df["commanded"].drop_nulls()) == {"standing", "forward"}
+    assert "pepper.onnx (shipped default for profile 'pepper')" in r.output
+    assert "agreement with the commanded activity" in r.output and "predicted activity" in r.output
+    assert rec.read_bytes() == before
+    # never overwritten without --force
+    r = _run("label", rec)
+    assert r.exit_code == 2 and "exists; pass --force to replace it" in r.output
+    assert _run("label", rec, "--force").exit_code == 0
+
+
+def test_label_csv_and_mcap_copy_reads_back(rec, shipped, tmp_path) -> None:
+    r = _run("label", rec, "-o", tmp_path / "l.csv")
+    assert r.exit_code == 0, r.output
+    csv = pl.read_csv(tmp_path / "l.csv")
+    r = _run("label", rec, "-o", tmp_path / "l.mcap")
+    assert r.exit_code == 0, r.output
+    ann = read_labels(tmp_path / "l.mcap", PREDICTED_TOPIC)
+    assert len(ann) == csv.height
+    assert list(ann.labels) == csv["predicted"].to_list()
+    assert ann.t_ns.tolist() == csv["t_ns"].to_list()
+    topics_in = {m.topic for m in messages(rec)}
+    copied = [m for m in messages(tmp_path / "l.mcap")]
+    assert {m.topic for m in copied} == topics_in | {PREDICTED_TOPIC}
+    assert len([m for m in copied if m.topic != PREDICTED_TOPIC]) == sum(1 for _ in messages(rec))
+    assert {m.encoding for m in copied if m.topic == PREDICTED_TOPIC} == {"json"}
+
+
+def test_label_online_equals_batch_and_reports_latency(rec, shipped, tmp_path) -> None:
+    r = _run("label", rec, "--online", "-o", tmp_path / "online.parquet")
+    assert r.exit_code == 0, r.output
+    assert "per-step latency median" in r.output and "equal to the batch path" in r.output
+    r = _run("label", rec, "--model", shipped / "pepper-causal.onnx", "-o", tmp_path / "batch.parquet")
+    assert r.exit_code == 0, r.output
+    a, b = pl.read_parquet(tmp_path / "online.parquet"), pl.read_parquet(tmp_path / "batch.parquet")
+    assert a["predicted"].to_list() == b["predicted"].to_list()
+    assert a["t_ns"].to_list() == b["t_ns"].to_list()
+    assert (a["confidence"] - b["confidence"]).abs().max() < 1e-5
+
+
+def test_label_many_files_one_bad_is_reported_and_skipped(rec, shipped, tmp_path) -> None:
+    bad = tmp_path / "broken.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\n garbage")
+    other = tmp_path / "other.mcap"
+    shutil.copy(rec, other)
+    r = _run("label", rec, bad, other)
+    assert r.exit_code == 2
+    assert rec.with_name("grip.labels.parquet").exists() and other.with_name("other.labels.parquet").exists()
+    assert not (tmp_path / "broken.labels.parquet").exists()
+    lines = [ln for ln in r.output.splitlines() if "broken.mcap" in ln]
+    assert len(lines) == 1 and lines[0].startswith("error:")
+    assert "1 of 3 recording(s) failed." in r.output
+
+
+def test_bad_inputs_give_one_line_and_exit_2(rec, shipped, tmp_path) -> None:
+    r = _run("label", tmp_path / "missing.mcap")
+    assert r.exit_code == 2
+    assert r.output.strip().splitlines() == [f"error: {tmp_path / 'missing.mcap'}: Recording {tmp_path / 'missing.mcap'} does not exist."]
+    r = _run("label", rec, "-o", tmp_path / "x.txt")
+    assert r.exit_code == 2 and "has extension '.txt'; expected .parquet, .csv or .mcap" in r.output
+    assert len(r.output.strip().splitlines()) == 1
+    r = _run("label", rec, "-o", rec, "--force")
+    assert r.exit_code == 2 and "is an input file; inputs are never overwritten" in r.output
+    r = _run("diff-control", tmp_path / "missing.mcap")
+    assert r.exit_code == 2 and "does not exist" in r.output
+    r = _run("label", rec, "--online", "--model", shipped / "pepper.onnx", "-o", tmp_path / "o.parquet")
+    assert r.exit_code == 2 and "cannot run step by step" in r.output and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("floor", ["grip", "slick"])
+def test_diff_control_finds_the_interference(sims, shipped, tmp_path, floor) -> None:
+    r = _run("diff-control", sims[floor], "--json", tmp_path / "d.json", "--csv", tmp_path / "d.csv")
+    assert r.exit_code == 1, r.output
+    devs = json.loads((tmp_path / "d.json").read_text())
+    gt = read_labels(sims[floor], "/ground_truth/activity")
+    start = next(m.log_time_ns for m in messages(sims[floor]))
+    onset = (int(gt.t_ns[list(gt.labels).index("backward")]) - start) / 1e9
+    hits = [d for d in devs if d["kind"] == "interference" and d["commanded"] == "forward" and abs(d["start_s"] - onset) < 0.5]
+    assert hits, (onset, devs)
+    assert hits[0]["observed"] != "forward" and hits[0]["duration_s"] > 1.0
+    csv = pl.read_csv(tmp_path / "d.csv")
+    assert csv.height == len(devs) and set(csv["kind"]) <= {"interference", "ignored-command", "stalled"}
+    assert "deviation(s)" in r.output
+
+
+def test_diff_control_clean_drops_contradicted_steps(sims, shipped, tmp_path) -> None:
+    from proprio_logs.fusion import read_frame
+
+    r = _run("diff-control", sims["slick"], "--clean", tmp_path / "clean.parquet", "--json", "-")
+    assert r.exit_code == 1, r.output
+    devs = json.loads(r.stdout[r.stdout.index("["):])
+    frame = read_frame(tmp_path / "clean.parquet")
+    t = frame.t_ns
+    for d in devs:
+        inside = (t >= d["start_ns"]) & (t < d["end_ns"])
+        assert not frame.valid[inside].any()
+        assert frame.df.filter(pl.Series(inside))["commanded"].null_count() == inside.sum()
