@@ -1,0 +1,47 @@
+"""Packaging promises: labelling needs no torch, --help loads no heavy library, errors are one line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from typer.testing import CliRunner
+
+from proprio_logs.cli import app
+
+HEAVY = ("torch", "rerun", "onnxruntime", "mujoco")
+
+
+def _modules_after(code: str) -> set[str]:
+    out = subprocess.run(
+        [sys.executable, "-c", f"{code}\nimport sys; print(' '.join(sys.modules))"],
+        check=True, capture_output=True, text=True,
+    ).stdout.split()
+    return {m.split(".")[0] for m in out}
+
+
+def test_help_imports_no_heavy_library():
+    loaded = _modules_after("from proprio_logs.cli import app")
+    assert not loaded & set(HEAVY), loaded & set(HEAVY)
+
+
+def test_labelling_and_viewing_do_not_import_torch():
+    loaded = _modules_after(
+        "import proprio_logs.ingest, proprio_logs.fusion, proprio_logs.learn, "
+        "proprio_logs.analyze.label, proprio_logs.export.rerun, proprio_logs.export.tables"
+    )
+    assert "torch" not in loaded
+    assert "onnxruntime" in loaded or "rerun" in loaded  # the imports above did real work
+
+
+def test_every_command_is_registered():
+    names = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
+    assert {"info", "profile", "simulate", "fuse", "train", "evaluate", "label", "diff-control", "view"} <= names
+
+
+def test_missing_file_is_one_line_and_exit_2(tmp_path):
+    result = CliRunner().invoke(app, ["info", str(tmp_path / "nope.mcap")])
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and "nope.mcap" in lines[0], result.output
