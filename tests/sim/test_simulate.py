@@ -90,7 +90,7 @@ def test_ground_truth_equals_command_outside_latency_windows(pepper20: SimResult
     changes = cmd.t_ns[1:]
     near = np.zeros(len(truth), dtype=bool)
     for tc in changes:
-        near |= (truth.t_ns > tc - 700_000_000) & (truth.t_ns < tc + 600_000_000)
+        near |= (truth.t_ns > tc - 1_100_000_000) & (truth.t_ns < tc + 1_000_000_000)
     assert (~near).sum() > 100
     assert np.all(commanded[~near] == actual[~near])
     assert {"standing", "rotate_cw"} <= set(actual)

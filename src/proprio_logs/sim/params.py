@@ -43,7 +43,7 @@ class Realism:
     noise: float = 1.0
     drop_prob: float = 0.002
     jitter_s: float = 0.0008
-    settle_s: tuple[float, float] = (0.05, 0.35)
+    settle_s: tuple[float, float] = (0.1, 0.5)
     roughness: float = 25.0
 
 
@@ -53,15 +53,15 @@ class PepperParams:
 
     speed: float = 0.35  # m/s, translation
     yaw_rate: float = 0.55  # rad/s, rotation
-    accel: float = 0.6  # m/s^2
-    yaw_accel: float = 1.2  # rad/s^2
+    accel: float = 0.3  # m/s^2 (NAOqi's default MaxAccXY)
+    yaw_accel: float = 0.75  # rad/s^2 (NAOqi's default MaxAccTheta)
     wheel_friction: float = 0.25  # N m, coulomb friction at the wheel (motor + gearbox)
     wheel_damping: float = 0.15  # N m s/rad
     joint_friction_scale: float = 1.0
     floor_mu: float = 0.9  # wheel-floor friction coefficient
     traction_stiffness: float = 700.0  # N per m/s of slip before saturation
-    lean_gain: float = 0.3  # rad of hip lean per m/s of commanded velocity
-    head_turn_gain: float = 0.3  # rad of head yaw per rad/s of commanded yaw rate
+    lean_gain: float = 0.4  # rad of hip lean per m/s of commanded velocity
+    head_turn_gain: float = 0.4  # rad of head yaw per rad/s of commanded yaw rate
     com_shift: tuple[float, float] = (0.0, 0.0)  # m, base load distribution
     posture: tuple[float, ...] = ()  # per joint offset from the nominal rest posture, rad
 
@@ -114,8 +114,8 @@ def draw_pepper(
         wheel_damping=_spread(rng, base.wheel_damping, fv),
         joint_friction_scale=_spread(rng, 1.0, fv),
         floor_mu=float(mu),
-        lean_gain=_spread(rng, base.lean_gain, 0.3),
-        head_turn_gain=_spread(rng, base.head_turn_gain, 0.3),
+        lean_gain=_spread(rng, base.lean_gain, 0.2),
+        head_turn_gain=_spread(rng, base.head_turn_gain, 0.2),
         com_shift=(float(rng.normal(0, 0.01)), float(rng.normal(0, 0.01))),
         posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd, n_joints) * np.asarray(posture_scale)),
     )

@@ -15,6 +15,7 @@ import numpy as np
 
 from proprio_logs.errors import ProprioLogsError
 
+JERK_S = 0.25  # s, width of the S-curve smoothing of commanded speed
 SCENARIOS = ("script", "interference", "skipped-command", "collision")
 
 # The reference sequence (thesis 5.2.1): activity and its extent (m, or rad for rotations).
@@ -171,6 +172,8 @@ def command_profile(
     """Commanded body twist float64[n, 3] (vx, vy m/s; wz rad/s) at times ``t`` (s).
 
     A command starts moving ``latency_s`` after its annotation; ignored commands stay at zero.
+    The trapezoid is jerk-limited by a `JERK_S` moving average (an S-curve, as a real base
+    controller drives it), which starts it gently and ends it up to `JERK_S` later.
     """
     out = np.zeros((len(t), 3))
     for c in plan.commands:
@@ -183,4 +186,9 @@ def command_profile(
             continue
         mag = trapezoid_speed(tau[live], c.extent, yaw_rate if rot else speed, yaw_accel if rot else accel)
         out[live] += mag[:, None] * np.asarray(DIRECTION[c.activity])[None, :]
+    if len(t) > 1:
+        k = max(1, int(round(JERK_S / (t[1] - t[0]))))
+        if k > 1:
+            box = np.ones(k) / k
+            out = np.stack([np.convolve(out[:, j], box, mode="full")[: len(t)] for j in range(3)], axis=1)
     return out
