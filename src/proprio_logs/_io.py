@@ -29,6 +29,12 @@ def check_output(out: Path, *, inputs: Iterable[Path] = (), force: bool = False)
     return out
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextlib.contextmanager
 def atomic_path(out: Path) -> Iterator[Path]:
     """Yield a temporary path beside ``out``; on success it is renamed onto ``out``.
@@ -41,6 +47,9 @@ def atomic_path(out: Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        if tmp_path.is_file():
+            # mkstemp creates 0600; an output gets the mode a plain open() would give it.
+            tmp_path.chmod(0o666 & ~_umask())
         os.replace(tmp_path, out)
     finally:
         with contextlib.suppress(FileNotFoundError):
