@@ -9,6 +9,11 @@ orphans the viewer when killed) as ``--headless`` on a free port, opens the file
 screenshot. Needs a Vulkan driver; on a machine without a GPU, Mesa's software one
 (Debian: ``apt-get install mesa-vulkan-drivers libvulkan1``). Also prints what every view
 reported (a view that failed to render lists an error there).
+
+The README's picture (docs/view_interference.png) is made with:
+
+    .venv/bin/proprio-logs view sample_logs/pepper_interference.mcap --save /tmp/pi.rrd
+    .venv/bin/python tools/screenshot.py /tmp/pi.rrd docs/view_interference.png --time 12 --settle 7
 """
 
 from __future__ import annotations
