@@ -25,6 +25,17 @@ def test_blur_a_little_longer_than_min_duration_inside_the_guard_is_not_reported
     assert find_deviations(make_predictions(cmd, pr)) == []
 
 
+def test_move_ending_early_before_the_next_annotation_is_not_reported() -> None:
+    # the body decelerates to a stop 0.7 s before the control annotates "standing"
+    cmd = [("standing", 3), ("left", 6), ("standing", 3)]
+    pr = [("standing", 3.2), ("left", 5.1), ("standing", 3.7)]
+    assert find_deviations(make_predictions(cmd, pr)) == []
+    # but a stop 1.2 s early is a stall
+    pr = [("standing", 3.2), ("left", 4.6), ("standing", 4.2)]
+    (d,) = find_deviations(make_predictions(cmd, pr))
+    assert (d.kind, d.start_ns) == ("stalled", at(7.8))
+
+
 def test_two_second_drag_is_reported_with_onset_and_kind() -> None:
     # the thesis experiment: forward, half-way dragged backwards for 2 s, then standing
     cmd = [("standing", 5), ("forward", 8), ("standing", 5)]

@@ -39,7 +39,7 @@ def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> N
     start = rec.meta.start_ns
     assert (d.commanded, d.observed, d.kind) == ("forward", "backward", "interference")
     assert abs((d.start_ns - start) / 1e9 - _truth_onset(path, start)) < 0.5
-    assert d.duration_s > 2.0
+    assert d.duration_s > 2.0  # the slip is held while the wheels keep turning
 
 
 def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -> None:

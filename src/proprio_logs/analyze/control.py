@@ -8,7 +8,7 @@ from pathlib import Path
 
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
-from proprio_logs.analyze.physical import physical_deviations
+from proprio_logs.analyze.physical import physical_check
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame
 
@@ -16,7 +16,8 @@ from proprio_logs.types import Deviation, FusedFrame
 @dataclass(frozen=True)
 class DiffResult:
     """``deviations``: the physical cross-check's (``physical``; None where it could not run: no
-    wheels, no IMU orientation) plus the classifier's (``classifier``) that overlap none of them.
+    wheels, no IMU orientation) plus the classifier's (``classifier``) that physics confirms
+    (`PhysicalCheck.confirms`) and that overlap none of them; without physics, the classifier's.
     ``cleaned``: the fused frame with the deviating steps dropped for training (`drop_deviations`)."""
 
     label: LabelResult
@@ -38,10 +39,15 @@ def diff_control(
     res = label_recording(path, model=model, profile=profile)
     standing = res.profile.standing_class
     cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
-    phys = (
-        physical_deviations(Path(path), res.recording, res.profile, res.predictions, min_duration_s=min_duration_s)
+    check = (
+        physical_check(Path(path), res.recording, res.profile, res.predictions, min_duration_s=min_duration_s)
         if physical
         else None
     )
-    devs = merge_deviations(phys or [], cls)
-    return DiffResult(res, devs, cls, phys, drop_deviations(res.frame, devs))
+    if check is None:
+        return DiffResult(res, cls, cls, None, drop_deviations(res.frame, cls))
+    # Cross-check: a classifier deviation stands only where physics also sees the base do other
+    # than commanded (or has no signal); physics' own deviations come first (measured onsets).
+    confirmed = [d for d in cls if check.confirms(d)]
+    devs = merge_deviations(check.deviations, confirmed)
+    return DiffResult(res, devs, cls, check.deviations, drop_deviations(res.frame, devs))

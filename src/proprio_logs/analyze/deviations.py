@@ -4,9 +4,11 @@ The method (thesis 5.3) reports a deviation when control and classifier disagree
 (0.5 s). Transitions alone disagree for ~50-200 ms (the robot starts moving after the
 annotation) and must not be reported, so:
 
-* disagreement inside ``lag_s`` after an annotation change does not count towards the minimum
-  duration (but a run that goes on past it starts where the disagreement started, so an
-  ignored command is reported from the command on);
+* disagreement inside ``lag_s`` after an annotation change (the start lag, and the previous
+  move still stopping) or before the next one (a move's deceleration ends just before the
+  next annotation) does not count towards the minimum duration; a run that goes on past the
+  guard still starts where the disagreement started, so an ignored command is reported from
+  the command on;
 * short agreement flickers (up to ``gap_s``) inside a disagreement are bridged;
 * a segment never spans a change of the commanded activity (each has one ``commanded``).
 
@@ -104,11 +106,11 @@ def find_deviations(
         pred: per-step predictions with ``commanded`` (without annotations there is nothing to
             compare: the result is empty). Invalid steps (``unknown``) are neither agreement
             nor disagreement; they may be bridged like flickers.
-        min_duration_s: shortest reported disagreement, not counting the ``lag_s`` guard.
+        min_duration_s: shortest reported disagreement, not counting the ``lag_s`` guards.
         standing: the profile's standing class.
         frame: the fused frame the predictions came from; its measured ``lag_s`` widens the
             guard when longer than the default.
-        lag_s: guard after an annotation change (default 0.5 s, or 2x the frame's measured lag
+        lag_s: guard after and before an annotation change (default 0.5 s, or 2x the frame's measured lag
             if larger).
         gap_s: longest agreement flicker bridged inside a disagreement.
 
@@ -143,12 +145,14 @@ def find_deviations(
                 merged[-1][1] = e
             else:
                 merged.append([s, e])
-        guard_end = t[a] + lag_ns
+        guard_end = int(t[a]) + lag_ns
+        # the next annotation's guard; the recording's end is no annotation change
+        guard_start = int(t[b - 1]) + step - lag_ns if b < n else int(t[b - 1]) + step
         for s, e in merged:
             i0, i1 = a + s, a + e  # [i0, i1) in the whole recording
-            counted_start = max(int(t[i0]), int(guard_end))
+            counted_start = max(int(t[i0]), guard_end)
             end = int(t[i1 - 1]) + step
-            if end - counted_start < min_ns:
+            if min(end, guard_start) - counted_start < min_ns:
                 continue
             seg_valid = valid[i0:i1] & (predicted[i0:i1] != cmd)
             labels = predicted[i0:i1][seg_valid]

@@ -32,18 +32,26 @@ from proprio_logs.profiles import JointStateSensor, Profile
 from proprio_logs.types import Deviation, Predictions, Recording
 
 GRAVITY = 9.80665
-SLIP_MS = 0.2
-"""Residual body speed (m/s) above which the body moves otherwise than its wheels."""
-SLIP_RADS = 0.25
-"""Residual yaw rate (rad/s) above which the body turns otherwise than its wheels."""
+SLIP_MS = 0.3
+"""Slip speed (m/s) above which the IMU overrules the wheels; a drag slips 0.6-0.8 m/s."""
+SLIP_RADS = 0.3
+"""Residual yaw rate (rad/s) above which the gyro overrules the wheels (the gyro does not drift)."""
+WHEEL_SLOW_FRACTION = 0.3
+"""Wheels creeping under this fraction of their typical speed may be a stalled base (see below)."""
 IDLE_FRACTION = 0.08
 """Wheels count as still below this fraction of their 95th-percentile speed (floor 0.05 rad/s)."""
 STILL_FRACTION = 0.2
-"""The base counts as still below this fraction of its typical moving speed (see `body_speed`)."""
+"""The base counts as still below this fraction of its typical moving speed (see `body_labels`)."""
 HIGHPASS_HZ = 0.05
+IMPULSE_MS2 = 2.0
+"""Unexplained base acceleration (m/s^2) that marks a jolt: someone grabs or pushes the base."""
+LEAK_S = 2.0
+"""Time constant (s) over which an integrated slip velocity is forgotten (unless held)."""
+STEADY_RADS2 = 0.5
+"""Wheels whose speed changes slower than this (rad/s^2) turn steadily: a slip is held."""
 SMOOTH_S = 0.5
 DETREND_S = 21.0
-"""Running-median window (s) that removes the integrated IMU's drift; drags last under half of it."""
+"""Running-median window (s) that removes the gyro's bias from the yaw residual."""
 """Centred moving average of the residual (s): integrated IMU noise, not motion, lives above 2 Hz."""
 
 
@@ -155,9 +163,9 @@ def base_motion(
     lin = acc_ - _quat_rotate_inv(q_, np.tile([0.0, 0.0, g], (len(q_), 1)))
     # Accelerometer bias: the median acceleration while the wheels are still (the base at rest;
     # a drag at constant speed has no acceleration either), removed before integrating.
-    wheel_speed = np.linalg.norm(w_, axis=1)
-    rest = wheel_speed < max(0.05, IDLE_FRACTION * float(np.percentile(wheel_speed, 95)))
-    lin = lin - np.median(lin[rest] if rest.sum() >= 20 else lin, axis=0)
+    wspeed = np.linalg.norm(w_, axis=1)
+    at_rest = wspeed < max(0.05, IDLE_FRACTION * float(np.percentile(wspeed, 95)))
+    lin = lin - np.median(lin[at_rest] if at_rest.sum() >= 20 else lin, axis=0)
     dt = np.diff(tt, prepend=tt[0])
     vel = np.cumsum(lin[:, :2] * dt[:, None], axis=0)
     y = np.column_stack([vel, gz_])
@@ -166,11 +174,19 @@ def base_motion(
     hy = sosfiltfilt(sos, y, axis=0)
     hw = sosfiltfilt(sos, w_, axis=0)
     # Fit on time derivatives (accelerations), only where the wheels clearly speed up or slow
-    # down (the moves' ramps): a drag or a slip moves the body while the wheels keep their
-    # speed, so it cannot bend the fit. Then refit without the worst-fitting third.
+    # down (the moves' ramps) and away from jolts (|acceleration| > IMPULSE_MS2, which no
+    # commanded ramp reaches): a drag moves the body while the wheels keep their speed, so it
+    # cannot bend the fit. Then refit without the worst-fitting third.
     dy, dw = np.gradient(hy, axis=0), np.gradient(hw, axis=0)
     mag = np.linalg.norm(dw, axis=1)
-    keep = mag > 0.2 * max(float(np.percentile(mag, 99)), 1e-9)
+    jolted = np.convolve((np.linalg.norm(lin[:, :2], axis=1) > IMPULSE_MS2).astype(float),
+                         np.ones(2 * int(rate) + 1), "same") > 0
+    # after a jolt the base's motion is unknown until its wheels next stop (a drag, its release)
+    since_jolt = np.maximum.accumulate(np.where(jolted, np.arange(len(jolted)), -1))
+    since_rest = np.maximum.accumulate(np.where(at_rest, np.arange(len(at_rest)), -1))
+    jolted |= (since_jolt >= 0) & (since_jolt > since_rest)
+    calm = mag[~jolted] if (~jolted).sum() >= 20 else mag
+    keep = (mag > 0.2 * max(float(np.percentile(calm, 99)), 1e-9)) & ~jolted
     a_map = np.zeros((3, w_.shape[1]))
     scale = np.array([SLIP_MS, SLIP_MS, SLIP_RADS])
     for _ in range(2):
@@ -180,11 +196,27 @@ def base_motion(
         a_map = np.linalg.lstsq(dw[keep], dy[keep], rcond=0.05)[0].T
         err = (np.abs(dy - dw @ a_map.T) / scale).max(axis=1)
         keep &= err <= np.percentile(err[keep], 67)
-    # Residual velocity, detrended by a long running median: integration drift and IMU bias are
-    # slow, a drag is shorter than half the window (no pre-ringing, unlike a high-pass).
-    raw = y - w_ @ a_map.T
+    # Slip velocity: the base's acceleration that the wheels do not explain, integrated only
+    # around jolts above IMPULSE_MS2 (a grab, a push: several m/s^2; a clean recording's
+    # unexplained acceleration, from sampling and tilt, stays under ~1.3 m/s^2), so sensor
+    # error cannot drift. Yaw: the gyro against the wheels'
+    # yaw rate, bias removed by a running median (the gyro needs no integration).
+    a_res = lin[:, :2] - np.gradient(w_ @ a_map[:2].T, tt, axis=0)
+    jolt = np.linalg.norm(a_res, axis=1) > IMPULSE_MS2
+    reach = max(1, int(round(0.3 * rate)))
+    near = np.convolve(jolt.astype(float), np.ones(2 * reach + 1), "same") > 0
+    a_res[~near] = 0.0
+    # Hold the slip while the wheels turn at a steady speed (a drag at constant speed leaves no
+    # trace in the IMU until it ends); forget it when they change speed (LEAK_S) or rest (4x faster).
+    steady = ~at_rest & (np.abs(np.gradient(wspeed, tt)) < STEADY_RADS2)
+    decay = np.where(steady, 1.0, np.exp(-dt / np.where(at_rest, 0.25 * LEAK_S, LEAK_S)))
+    v_res = np.zeros_like(a_res)
+    for i in range(1, len(a_res)):  # a first-order recursion (scipy.signal.lfilter needs a fixed dt)
+        v_res[i] = v_res[i - 1] * decay[i] + a_res[i] * dt[i]
+    yaw = gz_ - w_ @ a_map[2]
     size = max(3, int(round(DETREND_S * rate)) | 1)
-    res = raw - median_filter(raw, size=(size, 1), mode="nearest")
+    yaw = yaw - median_filter(yaw, size=size, mode="nearest")
+    res = np.column_stack([v_res, yaw])
     k = max(1, int(round(SMOOTH_S * rate)))
     kernel = np.ones(k) / k
     res = np.column_stack([np.convolve(np.pad(res[:, j], (k // 2, k - 1 - k // 2), mode="edge"), kernel, "valid") for j in range(3)])
@@ -198,33 +230,52 @@ def base_motion(
     return BaseMotion(t, speed, idle, residual, body, a_map)
 
 
-def _normalisers(motion: BaseMotion) -> tuple[float, float]:
-    v = np.linalg.norm(motion.body[:, :2], axis=1)
-    w = np.abs(motion.body[:, 2])
-    vn = max(0.1, float(np.nanpercentile(v, 95))) if np.isfinite(v).any() else 0.1
-    wn = max(0.2, float(np.nanpercentile(w, 95))) if np.isfinite(w).any() else 0.2
+def _normalisers(v: np.ndarray) -> tuple[float, float]:
+    """Typical moving speeds (95th percentiles; floors 0.1 m/s, 0.2 rad/s) of motions v [n, 3]."""
+    lin = np.linalg.norm(v[:, :2], axis=1)
+    rot = np.abs(v[:, 2])
+    vn = max(0.1, float(np.nanpercentile(lin, 95))) if np.isfinite(lin).any() else 0.1
+    wn = max(0.2, float(np.nanpercentile(rot, 95))) if np.isfinite(rot).any() else 0.2
     return vn, wn
 
 
 def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray:
-    """object[n]: the activity the base performs per step, from physics alone.
+    """object[n]: the activity the base performs per step, from physics alone (None: no signal).
 
-    ``standing`` where the wheels are still or the base moves at under `STILL_FRACTION` of its
-    typical speed (translation and rotation normalised by their 95th percentiles, floors 0.1 m/s
-    and 0.2 rad/s); else the dominant normalised component of the motion (vx: forward/backward,
-    vy: left/right, wz: rotate_ccw/rotate_cw). ``None`` where there is no physical signal.
+    The wheels' odometry says what the base does unless the IMU strongly disagrees (a slip
+    above `SLIP_MS` / `SLIP_RADS`: then the IMU-corrected motion). ``standing`` where the wheels
+    are still (and nothing drags the base), or where they creep (under `WHEEL_SLOW_FRACTION` of
+    their typical speed) while the base is slow (`STILL_FRACTION`) or was jolted (a stalled base
+    against an obstacle), or where a slip leaves the base still. Otherwise the dominant
+    normalised component of the motion: vx forward/backward, vy left/right, wz rotate_ccw/cw.
     """
-    vn, wn = _normalisers(motion)
-    b = motion.body
-    scores = np.column_stack([np.abs(b[:, 0]) / vn, np.abs(b[:, 1]) / vn, np.abs(b[:, 2]) / wn])
-    finite = np.isfinite(scores).all(1) & np.isfinite(motion.wheel_speed)
-    k = np.argmax(np.where(np.isfinite(scores), scores, -1.0), axis=1)
-    sign = b[np.arange(len(b)), k] > 0
+    res = motion.residual
+    wheel = motion.body - res
+    vn, wn = _normalisers(wheel)
+    norm = np.array([vn, vn, wn])
+
+    def speed(v: np.ndarray) -> np.ndarray:
+        return np.maximum(np.linalg.norm(v[:, :2], axis=1) / vn, np.abs(v[:, 2]) / wn)
+
+    finite = np.isfinite(motion.body).all(1) & np.isfinite(motion.wheel_speed)
+    body = np.where(finite[:, None], motion.body, 0.0)
+    wheel = np.where(finite[:, None], wheel, 0.0)
+    res = np.where(finite[:, None], res, 0.0)
+    slip = (np.linalg.norm(res[:, :2], axis=1) > SLIP_MS) | (np.abs(res[:, 2]) > SLIP_RADS)
+    moving = np.where(slip[:, None], body, wheel)
+    scores = np.abs(moving) / norm
+    k = np.argmax(scores, axis=1)
+    sign = moving[np.arange(len(moving)), k] > 0
     names = np.array([["backward", "forward"], ["right", "left"], ["rotate_cw", "rotate_ccw"]], dtype=object)
     labels = names[k, sign.astype(int)].astype(object)
-    speed = np.max(np.where(np.isfinite(scores), scores, 0.0), axis=1)
-    still = (motion.wheel_speed < motion.idle_threshold) & (np.linalg.norm(motion.residual[:, :2], axis=1) < SLIP_MS)
-    labels[finite & (still | (speed < STILL_FRACTION))] = standing
+    idle = motion.wheel_speed < motion.idle_threshold
+    creeping = ~idle & (speed(wheel) < WHEEL_SLOW_FRACTION)
+    still = (
+        (idle & ~slip)
+        | (creeping & (slip | (speed(body) < STILL_FRACTION)))  # a stalled base: its jolt is the impact
+        | (slip & (speed(body) < STILL_FRACTION))
+    )
+    labels[still] = standing
     labels[~finite] = None
     return labels
 
@@ -243,16 +294,35 @@ def physical_predictions(pred: Predictions, motion: BaseMotion, *, standing: str
     return Predictions(pred.t_ns, classes, proba, valid, pred.commanded, model="physical cross-check")
 
 
-def physical_deviations(
+@dataclass(frozen=True)
+class PhysicalCheck:
+    """What the cross-check found: ``deviations``, the per-step physical labels as
+    ``predictions`` (invalid where there is no signal) and the underlying ``motion``."""
+
+    deviations: list[Deviation]
+    predictions: Predictions
+    motion: BaseMotion
+
+    def confirms(self, d: Deviation, *, min_fraction: float = 0.5) -> bool:
+        """Whether physics also sees the body do other than commanded over ``d``'s span (on at
+        least ``min_fraction`` of the steps it has a signal for); True where it has none."""
+        p = self.predictions
+        inside = (p.t_ns >= d.start_ns) & (p.t_ns < d.end_ns) & p.valid
+        if not inside.any():
+            return True
+        return bool((p.predicted[inside] != d.commanded).mean() >= min_fraction)
+
+
+def physical_check(
     path: Path,
     recording: Recording,
     profile: Profile,
     pred: Predictions,
     *,
     min_duration_s: float = 0.5,
-) -> list[Deviation] | None:
-    """Deviations found by the physical cross-check, or None where the robot has no wheels or
-    the recording lacks wheel velocities or IMU orientation (nothing to check)."""
+) -> PhysicalCheck | None:
+    """Run the cross-check on the grid of ``pred``; None where the robot has no wheels or the
+    recording lacks wheel velocities or IMU orientation (nothing to check)."""
     if pred.commanded is None or wheel_joints(profile) is None:
         return None
     wheels = read_wheels(path, profile)
@@ -269,4 +339,19 @@ def physical_deviations(
         inside = (pred.t_ns >= d.start_ns) & (pred.t_ns < d.end_ns) & pred.valid
         c = float(np.nanmean(conf[inside])) if inside.any() else float("nan")
         out.append(replace(d, confidence=c))
-    return out
+    return PhysicalCheck(out, phys, motion)
+
+
+def physical_deviations(
+    path: Path,
+    recording: Recording,
+    profile: Profile,
+    pred: Predictions,
+    *,
+    min_duration_s: float = 0.5,
+) -> list[Deviation] | None:
+    """Deviations found by the physical cross-check (`physical_check`), or None where it cannot run.
+
+    ``confidence`` of each is the classifier's mean confidence over its span."""
+    check = physical_check(path, recording, profile, pred, min_duration_s=min_duration_s)
+    return None if check is None else check.deviations

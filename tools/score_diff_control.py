@@ -1,0 +1,165 @@
+"""Score ``diff-control`` against the simulator's ground truth (issue 6's bar).
+
+Simulates held-out Pepper recordings (seeds never used for training) with injected events
+(interference on a grip and a slick floor, skipped commands, collisions) and clean ``script``
+recordings, runs `proprio_logs.analyze.diff_control` on each, and compares with the truth:
+
+* truth events: maximal runs where ``/ground_truth/activity`` (what the body did) differs from
+  the commanded activity for at least 1 s; onset = start. (The ground truth calls a ramping-up
+  body "standing" for up to ~0.5 s after each command: latency plus acceleration; that is a
+  transition, not an event. The injected events last 3 s or more.)
+* an event is found when a reported deviation starts within ``--tolerance`` (0.5 s) of its onset;
+* a false alarm is a reported deviation that overlaps no truth event (on clean recordings: any).
+
+Also runs on ``sample_logs/*.mcap`` (when present) and lists what each shows.
+
+    .venv/bin/python tools/score_diff_control.py [--model M] [--out DIR] [--json FILE]
+
+Exit status 0 when the bar is met (every event found, no deviation on clean recordings).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+EVENT_SETS = [  # (scenario, floor, seed): 10 held-out recordings with events
+    ("interference", "grip", 7001), ("interference", "grip", 7002), ("interference", "grip", 7003),
+    ("interference", "slick", 7004), ("interference", "slick", 7005), ("interference", "slick", 7006),
+    ("skipped-command", "grip", 7007), ("skipped-command", "grip", 7008),
+    ("collision", "grip", 7009), ("collision", "grip", 7010),
+]
+CLEAN_SEEDS = list(range(7101, 7111))  # 10 held-out clean script recordings
+
+
+def truth_events(path: Path, min_s: float = 1.0) -> list[tuple[int, int, str, str]]:
+    """``(start_ns, end_ns, commanded, actual)`` runs where the ground truth differs from the command."""
+    from proprio_logs.fusion.labels import labels_on_grid
+    from proprio_logs.ingest import read_labels
+
+    gt = read_labels(path, "/ground_truth/activity")
+    cmd = read_labels(path, "/activity/commanded")
+    t = np.arange(int(gt.t_ns[0]), int(gt.t_ns[-1]), 100_000_000, dtype=np.int64)
+    g = labels_on_grid(gt, t)
+    c = labels_on_grid(cmd, t)
+    diff = np.array([a is not None and b is not None and a != b for a, b in zip(g, c)])
+    out = []
+    i = 0
+    while i < len(t):
+        if not diff[i]:
+            i += 1
+            continue
+        j = i
+        while j < len(t) and diff[j] and c[j] == c[i]:
+            j += 1
+        if (j - i) * 0.1 >= min_s - 1e-9:
+            vals, counts = np.unique(np.asarray(g[i:j], dtype=str), return_counts=True)
+            out.append((int(t[i]), int(t[j - 1]) + 100_000_000, str(c[i]), str(vals[np.argmax(counts)])))
+        i = j
+    return out
+
+
+def score_one(path: Path, model: Path | None, tolerance_s: float) -> dict:
+    from proprio_logs.analyze import diff_control
+
+    t = time.perf_counter()
+    res = diff_control(path, model=model)
+    seconds = time.perf_counter() - t
+    t0 = int(res.label.recording.meta.start_ns or res.label.predictions.t_ns[0])
+    truth = truth_events(path)
+    tol = int(tolerance_s * 1e9)
+    events = []
+    for s, e, c, a in truth:
+        match = [d for d in res.deviations if abs(d.start_ns - s) <= tol]
+        events.append({
+            "onset_s": (s - t0) / 1e9, "end_s": (e - t0) / 1e9, "commanded": c, "actual": a,
+            "found": bool(match),
+            "onset_error_s": min(((d.start_ns - s) / 1e9 for d in match), key=abs) if match else None,
+            "kind": match[0].kind if match else None,
+        })
+    false = [
+        d for d in res.deviations
+        if not any(d.start_ns < e and s < d.end_ns for s, e, _, _ in truth)
+    ]
+    return {
+        "recording": str(path),
+        "events": events,
+        "deviations": [
+            {"start_s": (d.start_ns - t0) / 1e9, "end_s": (d.end_ns - t0) / 1e9, "commanded": d.commanded,
+             "observed": d.observed, "kind": d.kind, "sequence": list(d.observed_sequence)}
+            for d in res.deviations
+        ],
+        "false_alarms": len(false),
+        "physical_checked": res.physical is not None,
+        "model": str(res.label.model_path),
+        "seconds": seconds,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--model", type=Path, default=None, help="model .onnx (default: the shipped pepper model)")
+    ap.add_argument("--out", type=Path, default=Path("/tmp/score_diff_control"), help="folder for the simulated recordings")
+    ap.add_argument("--json", type=Path, default=None, help="write every result as JSON")
+    ap.add_argument("--tolerance", type=float, default=0.5, help="onset tolerance, seconds")
+    ap.add_argument("--skip-samples", action="store_true", help="do not run on sample_logs/")
+    args = ap.parse_args(argv)
+
+    from proprio_logs.sim.simulate import simulate
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, list[dict]] = {"events": [], "clean": [], "samples": []}
+    for scenario, floor, seed in EVENT_SETS:
+        p = args.out / f"{scenario}-{floor}-{seed}.mcap"
+        if not p.exists():
+            simulate("pepper", scenario, seed, p, floor=floor)
+        r = score_one(p, args.model, args.tolerance)
+        r["scenario"] = f"{scenario}/{floor}"
+        results["events"].append(r)
+        for ev in r["events"]:
+            how = "MISSED" if not ev["found"] else f"found ({ev['onset_error_s']:+.2f} s, {ev['kind']})"
+            print(f"{p.name:34s} event {ev['commanded']:>10s}->{ev['actual']:<10s} at {ev['onset_s']:7.2f} s: {how}")
+        print(f"{p.name:34s} false alarms: {r['false_alarms']}")
+    for seed in CLEAN_SEEDS:
+        p = args.out / f"script-{seed}.mcap"
+        if not p.exists():
+            simulate("pepper", "script", seed, p)
+        r = score_one(p, args.model, args.tolerance)
+        results["clean"].append(r)
+        print(f"{p.name:34s} clean: {len(r['deviations'])} deviation(s) {r['deviations'] if r['deviations'] else ''}")
+    if not args.skip_samples:
+        for p in sorted((ROOT / "sample_logs").glob("*.mcap")):
+            try:
+                r = score_one(p, None, args.tolerance)
+            except Exception as e:  # a sample of another robot without a shipped model, say
+                print(f"sample {p.name}: {type(e).__name__}: {e}")
+                continue
+            results["samples"].append(r)
+            devs = ", ".join(f"{d['kind']} {d['commanded']}->{d['observed']} at {d['start_s']:.1f}-{d['end_s']:.1f} s" for d in r["deviations"])
+            found = sum(e["found"] for e in r["events"])
+            print(f"sample {p.name}: {len(r['deviations'])} deviation(s) [{devs}]; truth events found {found}/{len(r['events'])}")
+
+    ev = [e for r in results["events"] for e in r["events"]]
+    found = sum(e["found"] for e in ev)
+    errs = [abs(e["onset_error_s"]) for e in ev if e["found"]]
+    clean_devs = sum(len(r["deviations"]) for r in results["clean"])
+    false = sum(r["false_alarms"] for r in results["events"])
+    print()
+    print(f"events found: {found}/{len(ev)} (onset |error| median {np.median(errs) if errs else float('nan'):.2f} s, "
+          f"max {max(errs) if errs else float('nan'):.2f} s); false alarms on event recordings: {false}")
+    print(f"clean script recordings with a deviation: {sum(1 for r in results['clean'] if r['deviations'])}/{len(results['clean'])} "
+          f"({clean_devs} deviation(s))")
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+    return 0 if found == len(ev) and clean_devs == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
