@@ -7,7 +7,7 @@ Per robot it trains the default centred TCN, its causal variant and the referenc
 attributes, plus per-sensor-group ablations of each, and reports the held-out table.
 
     .venv/bin/python tools/train_default_models.py [--robots pepper,nao] [--cache ~/.cache/proprio-logs/sim]
-        [--simulate-only] [--no-ablation]
+        [--simulate-only] [--groups combined,joint,current,imu] [--kinds tcn,tcn-causal,lstm-ref]
 """
 
 from __future__ import annotations
@@ -64,7 +64,8 @@ def main() -> int:
     ap.add_argument("--cache", type=Path, default=Path.home() / ".cache" / "proprio-logs" / "sim")
     ap.add_argument("--out", type=Path, default=ROOT / "models")
     ap.add_argument("--simulate-only", action="store_true")
-    ap.add_argument("--no-ablation", action="store_true")
+    ap.add_argument("--groups", default="combined,joint,current,imu", help="input groups (ablation); 'combined' writes the model files")
+    ap.add_argument("--kinds", default="tcn,tcn-causal,lstm-ref")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     robots = [r.strip() for r in args.robots.split(",") if r.strip()]
@@ -86,12 +87,14 @@ def main() -> int:
         paths = simulate_all(robot, args.cache)
         profile, frames = frames_for(robot, paths, args.cache)
         tr, te = frames[:N_TRAIN], frames[N_TRAIN:]
+        old = results.get(robot, {}).get("rows", [])
         rows = []
-        groups = ablation_groups(profile)
+        wanted_groups = args.groups.split(",")
+        groups = {g: a for g, a in ablation_groups(profile).items() if g in wanted_groups}
         for kind, fname in VARIANTS:
+            if kind not in args.kinds.split(","):
+                continue
             for gname, attrs in groups.items():
-                if args.no_ablation and gname != "combined":
-                    continue
                 t0 = time.perf_counter()
                 res = train(tr, profile, kind=kind, attributes=attrs, seed=args.seed)
                 secs = time.perf_counter() - t0
@@ -104,6 +107,7 @@ def main() -> int:
                     "per_class": ev.all.per_class_accuracy,
                 }
                 rows.append(row)
+                results_file.parent.mkdir(parents=True, exist_ok=True)
                 print(f"{robot:6s} {kind:10s} {gname:16s} acc {100 * ev.all.accuracy:6.2f}  core {100 * ev.core.accuracy:6.2f}  "
                       f"F1 {100 * ev.all.macro_f1:6.2f}  ({secs:.0f} s, {len(res.history)} ep)", flush=True)
                 if gname == "combined":
@@ -114,6 +118,8 @@ def main() -> int:
                                      "per_class_accuracy": ev.all.per_class_accuracy, "coverage": ev.coverage},
                     })
                     save_model(res.model, meta, args.out / fname.format(r=robot))
+        done = {(r["kind"], r["group"]) for r in rows}
+        rows += [r for r in old if (r["kind"], r["group"]) not in done]
         results[robot] = {"train": [Path(f.source).name for f in tr], "test": [Path(f.source).name for f in te], "rows": rows}
         results_file.write_text(json.dumps(results, indent=1, sort_keys=True))
     write_readme(results, args.out / "README.md")

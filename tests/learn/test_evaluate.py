@@ -44,7 +44,7 @@ def parquet_frames(pepper, tmp_path_factory):
 def test_train_and_evaluate_cli(parquet_frames, tmp_path):
     model = tmp_path / "m.onnx"
     r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--model", "tcn",
-                            "--epochs", "3", "--val", str(parquet_frames[1]), "--trim", "0.5", "-o", str(model)])
+                            "--epochs", "6", "--val", str(parquet_frames[1]), "--trim", "0.5", "-o", str(model)])
     assert r.exit_code == 0, r.output
     assert "val acc" in r.output and f"wrote {model}" in r.output.replace("\n", "")
     preds = tmp_path / "preds"
@@ -72,7 +72,7 @@ def test_train_and_evaluate_cli(parquet_frames, tmp_path):
     cm = np.array(ev["all"]["confusion"])
     assert cm.sum() == ok.height and np.trace(cm) == int((ok["predicted"] == ok["commanded"]).sum())
     assert ev["coverage"] == pytest.approx(ok.height / df.filter(pl.col("commanded").is_not_null()).height)
-    assert ev["all"]["accuracy"] > 0.5  # well above chance (1/7) after 3 epochs on 90 s
+    assert ev["all"]["accuracy"] > 0.5  # well above chance (1/7) after 6 epochs on 90 s
     pngs = sorted(p.name for p in plots.iterdir())
     assert pngs == ["m-confusion-core.png", "m-confusion.png"]
     assert (plots / "m-confusion.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

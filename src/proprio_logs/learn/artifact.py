@@ -7,6 +7,7 @@ the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata p
 from __future__ import annotations
 
 import io
+import os
 import warnings
 from pathlib import Path
 
@@ -60,6 +61,9 @@ def save_model(model, metadata: ModelMetadata, path: Path) -> Path:
     blob = to_onnx_bytes(model, metadata)
     with atomic_path(Path(path)) as tmp:
         tmp.write_bytes(blob)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # a model is for sharing, not a private temp file
     return Path(path)
 
 

@@ -80,7 +80,8 @@ class HausdorffNN:
 
     def predict(self, sequences: Sequence[np.ndarray]) -> np.ndarray:
         """object[n] class of the nearest centroid per sequence."""
-        return np.asarray(self.classes_, dtype=object)[self.distances(sequences).argmin(axis=1)]
+        d = self.distances(sequences)
+        return np.asarray(self.classes_, dtype=object)[d.argmin(axis=1)]
 
 
 def segments(frame, attributes: tuple[str, ...], *, min_steps: int = 3, trim_steps: int = 0) -> tuple[list[np.ndarray], list[str]]:

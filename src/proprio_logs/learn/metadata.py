@@ -25,14 +25,18 @@ class ModelKind:
     causal: bool
     epochs: int
     description: str
+    augment: tuple[float, float] = (0.0, 0.0)
+    """Training noise per value and per-window offset, in scaled units (see `train.train`)."""
+    cosine: bool = False
+    """Cosine learning-rate decay over the epochs (else Adam's constant rate, as in the method)."""
 
 
 MODEL_KINDS: dict[str, ModelKind] = {
     k.name: k
     for k in (
         ModelKind("lstm-ref", 5, True, 20, "the reference method's network: LSTM(32)-BN-LSTM(32)-BN-Dense, 5 steps up to t"),
-        ModelKind("tcn", 31, False, 30, "dilated temporal convolutions over 31 steps centred at t (offline labelling)"),
-        ModelKind("tcn-causal", 31, True, 30, "the same network over the 31 steps up to t (online use)"),
+        ModelKind("tcn", 31, False, 30, "dilated temporal convolutions over 31 steps centred at t (offline labelling)", (0.1, 0.3), True),
+        ModelKind("tcn-causal", 31, True, 30, "the same network over the 31 steps up to t (online use)", (0.1, 0.3), True),
     )
 }
 

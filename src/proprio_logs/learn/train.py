@@ -90,6 +90,7 @@ def train(
     exclude_near_transition: bool = False,
     trim_s: float | None = None,
     patience: int = 6,
+    augment: tuple[float, float] | None = None,
     on_epoch: Callable[[EpochLog], None] | None = None,
 ) -> TrainResult:
     """Train a ``kind`` network on ``frames`` (one per recording) for ``profile``.
@@ -97,7 +98,9 @@ def train(
     ``attributes`` default to all of the profile's; ``exclude_near_transition`` drops target
     steps flagged ``near_transition`` (the method's trimming). With ``val_frames`` the best
     epoch by validation accuracy is kept and training stops after ``patience`` epochs without
-    improvement. Reproducible for a seed on one machine (one thread, deterministic kernels).
+    improvement. ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
+    Gaussian constant per window and attribute, against sensor noise and the per-recording
+    bias and drift a model would otherwise memorise (default: the kind's). Reproducible for a seed on one machine (one thread, deterministic kernels).
     """
     import torch
     from torch import nn
@@ -140,8 +143,10 @@ def train(
         xvs = torch.from_numpy(((xv - mean) / scale).astype(np.float32))
         yvs = torch.from_numpy(yv)
 
+    noise, offset = spec.augment if augment is None else augment
     net = build(kind, len(attributes), len(classes))
     opt = torch.optim.Adam(net.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if spec.cosine else None
     ce = nn.CrossEntropyLoss()
     history: list[EpochLog] = []
     best: tuple[float, float] | None = None
@@ -158,7 +163,10 @@ def train(
             b = perm[i : i + batch_size]
             if len(b) < 2:  # BatchNorm needs two samples
                 continue
-            logits = net(xs[b])
+            xb = xs[b]
+            if noise or offset:  # per-step noise and a per-window constant bias (scaled units)
+                xb = xb + noise * torch.randn(xb.shape, generator=rng) + offset * torch.randn((len(b), 1, xb.shape[2]), generator=rng)
+            logits = net(xb)
             loss = ce(logits, ys[b]) + net.penalty()
             opt.zero_grad()
             loss.backward()
@@ -166,6 +174,8 @@ def train(
             total += float(loss.detach()) * len(b)
             correct += int((logits.argmax(1) == ys[b]).sum())
             seen += len(b)
+        if sched is not None:
+            sched.step()
         val_acc = val_loss = None
         if val_frames and len(xvs):
             net.eval()
@@ -211,6 +221,7 @@ def train(
             "epochs": len(history),
             "best_epoch": best_epoch,
             "batch_size": batch_size,
+            "augment": {"noise": noise, "offset": offset},
             "exclude_near_transition": exclude_near_transition,
             "trim_s": trim_s,
             "n_windows": int(len(x)),
