@@ -76,7 +76,7 @@ def main() -> int:
 
     from proprio_logs.learn.artifact import save_model, to_onnx_bytes
     from proprio_logs.learn.evaluate import ablation_groups, evaluate
-    from proprio_logs.learn.inference import OnnxModel, _session
+    from proprio_logs.learn.inference import OnnxModel, _session, load_model
     from proprio_logs.learn.train import train
 
     results = {}
@@ -103,7 +103,7 @@ def main() -> int:
                 row = {
                     "kind": kind, "group": gname, "n_attributes": len(attrs), "train_s": round(secs, 1),
                     "epochs": len(res.history), "accuracy": ev.all.accuracy, "accuracy_core": ev.core.accuracy,
-                    "macro_f1": ev.all.macro_f1, "coverage": ev.coverage,
+                    "accuracy_near": ev.near.accuracy, "macro_f1": ev.all.macro_f1, "coverage": ev.coverage,
                     "per_class": ev.all.per_class_accuracy,
                 }
                 rows.append(row)
@@ -118,6 +118,14 @@ def main() -> int:
                                      "per_class_accuracy": ev.all.per_class_accuracy, "coverage": ev.coverage},
                     })
                     save_model(res.model, meta, args.out / fname.format(r=robot))
+        for kind, fname in VARIANTS:  # re-score the shipped files (inference only) for every column
+            f = args.out / fname.format(r=robot)
+            if f.exists() and not any(r["kind"] == kind and r["group"] == "combined" for r in rows):
+                ev, _ = evaluate(load_model(f, profile), te)
+                for r in old:
+                    if r["kind"] == kind and r["group"] == "combined":
+                        r.update(accuracy=ev.all.accuracy, accuracy_core=ev.core.accuracy, accuracy_near=ev.near.accuracy,
+                                 macro_f1=ev.all.macro_f1, coverage=ev.coverage, per_class=ev.all.per_class_accuracy)
         done = {(r["kind"], r["group"]) for r in rows}
         rows += [r for r in old if (r["kind"], r["group"]) not in done]
         results[robot] = {"train": [Path(f.source).name for f in tr], "test": [Path(f.source).name for f in te], "rows": rows}
@@ -149,11 +157,13 @@ def write_readme(results: dict, path: Path) -> None:
     ]
     for robot, res in results.items():
         lines += [f"## {robot}", "", f"Train: {', '.join(res['train'])}. Held out: {', '.join(res['test'])}.", ""]
-        lines += ["| input | model | accuracy % | core % | macro-F1 % | training s | published % |", "| --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+        lines += ["| input | model | accuracy % | core % | near transitions % | macro-F1 % | training s | published % |",
+                  "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for r in sorted(res["rows"], key=lambda r: (list(PUBLISHED_ORDER).index(r["group"]) if r["group"] in PUBLISHED_ORDER else 99, r["kind"] != "tcn", r["kind"])):
             pub = PUBLISHED.get(robot, {}).get(r["group"]) if r["kind"] == "lstm-ref" else None
+            near = f"{100 * r['accuracy_near']:.2f}" if "accuracy_near" in r else "-"
             lines.append(
-                f"| {r['group']} | {names[r['kind']]} | {100 * r['accuracy']:.2f} | {100 * r['accuracy_core']:.2f} | "
+                f"| {r['group']} | {names[r['kind']]} | {100 * r['accuracy']:.2f} | {100 * r['accuracy_core']:.2f} | {near} | "
                 f"{100 * r['macro_f1']:.2f} | {r['train_s']:.0f} | {f'{pub:.2f}' if pub else ''} |"
             )
         lines.append("")

@@ -65,6 +65,9 @@ def test_train_and_evaluate_cli(parquet_frames, tmp_path):
     core = ok.filter(~pl.col("near_transition"))
     assert ev["core"]["n"] == core.height
     assert ev["core"]["accuracy"] == pytest.approx((core["predicted"] == core["commanded"]).mean())
+    near = ok.filter(pl.col("near_transition"))
+    assert ev["near"]["n"] == near.height == ev["all"]["n"] - ev["core"]["n"]
+    assert ev["near"]["accuracy"] == pytest.approx((near["predicted"] == near["commanded"]).mean())
     for c in ev["classes"]:
         sub = ok.filter(pl.col("commanded") == c)
         if sub.height:
@@ -79,7 +82,7 @@ def test_train_and_evaluate_cli(parquet_frames, tmp_path):
     # the human tables
     r = runner.invoke(app, ["evaluate", str(model), str(parquet_frames[2])])
     assert r.exit_code == 0, r.output
-    assert "macro-F1" in r.output and "Confusion, all steps" in r.output
+    assert "macro-F1" in r.output and "Confusion, all steps" in r.output and "near transitions" in r.output
 
 
 def test_cli_errors(parquet_frames, tmp_path):

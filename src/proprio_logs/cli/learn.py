@@ -126,6 +126,8 @@ def _scores_table(ev, title: str):
     t.add_section()
     t.add_row("[bold]overall", str(ev.all.n), f"[bold]{_pct(ev.all.accuracy)}", str(ev.core.n), f"[bold]{_pct(ev.core.accuracy)}")
     t.add_row("macro-F1", "", _pct(ev.all.macro_f1), "", _pct(ev.core.macro_f1))
+    if ev.near is not None:
+        t.add_row("near transitions", str(ev.near.n), _pct(ev.near.accuracy), "", "")
     return t
 
 
@@ -134,7 +136,7 @@ def _confusion_table(scores, classes, title: str):
 
     short = {c: c.replace("rotate_", "rot_") for c in classes}
     t = Table(title=title, title_justify="left")
-    t.add_column("commanded \\ predicted")
+    t.add_column("commanded ↓ predicted →", no_wrap=True)
     for c in classes:
         t.add_column(short[c], justify="right")
     for i, c in enumerate(classes):
@@ -223,11 +225,11 @@ def evaluate_cmd(
         from rich.table import Table
 
         t = Table(title=f"Ablation ({md.kind}, trained on {len(train_recs or [])} recordings, tested on {len(frames)})", title_justify="left")
-        for col, just in (("input", "left"), ("attributes", "right"), ("acc % (all)", "right"), ("acc % (core)", "right"), ("macro-F1 % (all)", "right"), ("published %", "right")):
+        for col, just in (("input", "left"), ("attributes", "right"), ("acc % (all)", "right"), ("acc % (core)", "right"), ("acc % (near transitions)", "right"), ("macro-F1 % (all)", "right"), ("published %", "right")):
             t.add_column(col, justify=just)
         for r in rows:
             e = r.evaluation
-            t.add_row(r.group, str(r.n_attributes), _pct(e.all.accuracy), _pct(e.core.accuracy), _pct(e.all.macro_f1), f"{r.published:.2f}" if r.published else "-")
+            t.add_row(r.group, str(r.n_attributes), _pct(e.all.accuracy), _pct(e.core.accuracy), _pct(e.near.accuracy if e.near else None), _pct(e.all.macro_f1), f"{r.published:.2f}" if r.published else "-")
         out.print(t)
 
 

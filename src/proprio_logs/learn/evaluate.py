@@ -9,6 +9,7 @@ in ``coverage``.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+import dataclasses
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -38,7 +39,7 @@ class Scores:
 
 @dataclass(frozen=True)
 class Evaluation:
-    """One model on a set of recordings; ``core`` excludes near-transition steps."""
+    """One model on a set of recordings; ``core`` excludes near-transition steps, ``near`` has only them."""
 
     model: str
     classes: tuple[str, ...]
@@ -46,6 +47,7 @@ class Evaluation:
     core: Scores
     coverage: float
     recordings: list[dict] = field(default_factory=list)
+    near: Scores | None = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -114,6 +116,7 @@ def evaluate_predictions(
         core=score(y_true[~near_all], y_pred[~near_all], classes),
         coverage=covered / labelled if labelled else float("nan"),
         recordings=per_rec,
+        near=score(y_true[near_all], y_pred[near_all], classes),
     )
 
 
@@ -191,7 +194,7 @@ def ablation(
         blob = to_onnx_bytes(res.model, res.metadata)
         m = OnnxModel(_session(blob, f"{kind}[{name}]"), res.metadata)
         ev, _ = evaluate(m, test_frames)
-        ev = Evaluation(f"{kind}[{name}]", ev.classes, ev.all, ev.core, ev.coverage, ev.recordings)
+        ev = dataclasses.replace(ev, model=f"{kind}[{name}]")
         rows.append(AblationRow(name, len(attrs), ev, PUBLISHED.get(profile.name, {}).get(name)))
     return rows
 
