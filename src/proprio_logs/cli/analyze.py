@@ -76,7 +76,7 @@ def _fail(path: Path, e: Exception) -> None:
 
 
 def _seconds(t_ns: int, t0_ns: int) -> str:
-    return f"{(t_ns - t0_ns) / 1e9:8.2f}"
+    return f"{(t_ns - t0_ns) / 1e9:.2f}"
 
 
 def _print_label_summary(res: Any, target: Path) -> None:
@@ -181,13 +181,16 @@ def _print_deviations(path: Path, devs: list, t0: int, physical: bool | None) ->
         out.print(f"{path.name}: no deviation between control and body", soft_wrap=True)
         return
     table = Table(title=f"{path.name}: {len(devs)} deviation(s) (s from recording start)", title_justify="left")
-    for col in ("start", "end", "dur", "commanded", "observed", "sequence", "conf", "kind"):
-        table.add_column(col, justify="right" if col in ("start", "end", "dur", "conf") else "left")
+    seq = any(d.observed_sequence not in ((), (d.observed,)) for d in devs)
+    for col in ("start", "end", "dur", "commanded", "observed", "conf", "kind", *(("sequence",) if seq else ())):
+        right = col in ("start", "end", "dur", "conf")
+        table.add_column(col, justify="right" if right else "left", no_wrap=col != "sequence", overflow="fold")
     colour = {"interference": "red", "ignored-command": "yellow", "stalled": "magenta"}
     for d in devs:
         table.add_row(
             _seconds(d.start_ns, t0), _seconds(d.end_ns, t0), f"{d.duration_s:.1f}", d.commanded, d.observed,
-            " > ".join(d.observed_sequence), f"{d.confidence:.2f}", f"[{colour.get(d.kind, 'white')}]{d.kind}[/]",
+            f"{d.confidence:.2f}", f"[{colour.get(d.kind, 'white')}]{d.kind}[/]",
+            *((">".join(d.observed_sequence),) if seq else ()),
         )
     out.print(table)
 

@@ -1,0 +1,66 @@
+"""diff-control and label on the shipped sample_logs/ with the shipped models (skipped until both exist)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from proprio_logs.cli import app
+from proprio_logs.ingest import read_labels
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLE_LOGS = ROOT / "sample_logs"
+MODELS = ROOT / "models"
+
+pytestmark = pytest.mark.slow
+
+runner = CliRunner()
+
+
+def _sample(name: str) -> Path:
+    p = SAMPLE_LOGS / name
+    if not p.exists() or not (MODELS / "pepper.onnx").exists():
+        pytest.skip(f"{p} or models/pepper.onnx not there yet")
+    return p
+
+
+def _truth_onsets(path: Path, start_s: float) -> list[tuple[float, str, str]]:
+    """(onset s, commanded, actual) of ground-truth runs >= 1 s that differ from the command."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    from score_diff_control import truth_events
+
+    return [((s / 1e9) - start_s, c, a) for s, _, c, a in truth_events(path)]
+
+
+@pytest.mark.parametrize("name", ["pepper_interference.mcap", "pepper_skipped_command.mcap"])
+def test_sample_events_show_in_diff_control(name, tmp_path) -> None:
+    path = _sample(name)
+    r = runner.invoke(app, ["diff-control", str(path), "--json", str(tmp_path / "d.json")])
+    assert r.exit_code == 1, r.output
+    devs = json.loads((tmp_path / "d.json").read_text())
+    start = (int(devs[0]["start_ns"]) - devs[0]["start_s"] * 1e9) / 1e9
+    truth = _truth_onsets(path, start)
+    assert truth
+    for onset, commanded, _ in truth:
+        assert any(abs(d["start_s"] - onset) <= 0.5 and d["commanded"] == commanded for d in devs), (onset, devs)
+
+
+def test_sample_script_has_no_deviation() -> None:
+    path = _sample("pepper_script.mcap")
+    r = runner.invoke(app, ["diff-control", str(path)])
+    assert r.exit_code == 0, r.output
+    assert "no deviation between control and body" in r.output
+
+
+def test_sample_label_mcap_copy_reads_back(tmp_path) -> None:
+    path = _sample("pepper_interference.mcap")
+    out = tmp_path / "labelled.mcap"
+    r = runner.invoke(app, ["label", str(path), "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    ann = read_labels(out, "/activity/predicted")
+    assert len(ann) > 100 and set(ann.labels) <= {"standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw", "unknown"}
