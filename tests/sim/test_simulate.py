@@ -145,7 +145,7 @@ def test_collision_stops_the_base_while_the_wheels_push(tmp_path: Path) -> None:
     cur = open_recording(res.path, _wheels("effort")).streams["wheel"]
     tc = (cur.t_ns - res.t0_ns) / 1e9
     sel = (tc > fwd.t_s + fwd.duration_s - 2.0) & (tc < fwd.t_s + fwd.duration_s)
-    assert np.abs(cur.values[sel, :2]).min() > 3.0  # front wheel motors at their limit (~3.6 A)
+    assert np.median(np.abs(cur.values[sel, :2]), axis=0).min() > 3.2  # front wheel motors at their limit (3.6 A)
 
 
 def test_same_seed_same_recording(tmp_path: Path) -> None:

@@ -28,6 +28,7 @@ from proprio_logs.sim.pepper_model import (
 )
 from proprio_logs.sim.scenarios import Plan, command_profile
 
+LEAN_SAT = 0.25  # the lean is ~full from a quarter of cruise speed on
 LOG_EVERY = 2  # log the state every 2 physics steps (250 Hz), enough for 50 Hz streams
 
 
@@ -73,9 +74,12 @@ def posture_targets(
     walk *= realism.posture_wander_sd / max(float(walk.std()), 1e-9)
     wander = np.stack([np.interp(t, coarse_t, walk[:, k]) for k in range(len(names))], axis=1)
     target = rest[None, :] + wander
-    # Balancer: first-order lag (0.35 s) of the commanded twist.
-    a = math.exp(-(t[1] - t[0]) / 0.35)
-    lagged = lfilter([1 - a], [1.0, -a], cmd, axis=0)
+    # Balancer: leans into the commanded motion as soon as it starts (saturating at LEAN_SAT of
+    # the cruise speed), through a first-order lag of 0.25 s.
+    a = math.exp(-(t[1] - t[0]) / 0.25)
+    sat = np.array([p.speed, p.speed, p.yaw_rate]) * LEAN_SAT
+    lean = np.tanh(cmd / sat[None, :]) * np.array([p.speed, p.speed, p.yaw_rate])[None, :]
+    lagged = lfilter([1 - a], [1.0, -a], lean, axis=0)
     idx = {j: k for k, j in enumerate(names)}
     target[:, idx["HipPitch"]] += p.lean_gain * lagged[:, 0]
     target[:, idx["HipRoll"]] -= p.lean_gain * lagged[:, 1]

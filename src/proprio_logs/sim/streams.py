@@ -145,7 +145,7 @@ def currents(
     per-motor offset, noise (absolute and proportional) and the sensor's quantisation."""
     n, j = tau.shape
     i = tau * amps_per_nm[None, :]
-    i = i + rng.normal(0, 0.04, j)[None, :] + rng.normal(0, 0.03 * realism.noise, (n, j)) * (1 + np.abs(i))
+    i = i + rng.normal(0, 0.06, j)[None, :] + rng.normal(0, 0.05 * realism.noise, (n, j)) * (1 + np.abs(i))
     return quantise(i, step[None, :])
 
 
@@ -154,7 +154,7 @@ def string_message(topic: str, t0_ns: int, t_s: float, text: str) -> Outgoing:
     return Outgoing(t_ns, topic, "std_msgs/msg/String", t_ns, {"data": text})
 
 
-def twist_messages(topic: str, t0_ns: int, t: np.ndarray, twist: np.ndarray, frame_id: str = "odom") -> list[Outgoing]:
+def twist_messages(topic: str, t0_ns: int, t: np.ndarray, twist: np.ndarray, frame_id: str = "world") -> list[Outgoing]:
     """geometry_msgs/TwistStamped (vx, vy, wz from float64[n, 3])."""
     t_ns = _to_ns(t0_ns, t)
     return [
