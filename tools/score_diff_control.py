@@ -13,7 +13,7 @@ recordings, runs `proprio_logs.analyze.diff_control` on each, and compares with 
 
 Also runs on ``sample_logs/*.mcap`` (when present) and lists what each shows.
 
-    .venv/bin/python tools/score_diff_control.py [--model M] [--out DIR] [--json FILE]
+    .venv/bin/python tools/score_diff_control.py [--model M] [--out DIR] [--json FILE] [--no-physical]
 
 Exit status 0 when the bar is met (every event found, no deviation on clean recordings).
 """
@@ -66,11 +66,11 @@ def truth_events(path: Path, min_s: float = 1.0) -> list[tuple[int, int, str, st
     return out
 
 
-def score_one(path: Path, model: Path | None, tolerance_s: float) -> dict:
+def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool = True) -> dict:
     from proprio_logs.analyze import diff_control
 
     t = time.perf_counter()
-    res = diff_control(path, model=model)
+    res = diff_control(path, model=model, physical=physical)
     seconds = time.perf_counter() - t
     t0 = int(res.label.recording.meta.start_ns or res.label.predictions.t_ns[0])
     truth = truth_events(path)
@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write every result as JSON")
     ap.add_argument("--tolerance", type=float, default=0.5, help="onset tolerance, seconds")
     ap.add_argument("--skip-samples", action="store_true", help="do not run on sample_logs/")
+    ap.add_argument("--no-physical", action="store_true", help="the classifier alone (no physical cross-check)")
     args = ap.parse_args(argv)
 
     from proprio_logs.sim.simulate import simulate
@@ -120,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         p = args.out / f"{scenario}-{floor}-{seed}.mcap"
         if not p.exists():
             simulate("pepper", scenario, seed, p, floor=floor)
-        r = score_one(p, args.model, args.tolerance)
+        r = score_one(p, args.model, args.tolerance, not args.no_physical)
         r["scenario"] = f"{scenario}/{floor}"
         results["events"].append(r)
         for ev in r["events"]:
@@ -131,13 +132,13 @@ def main(argv: list[str] | None = None) -> int:
         p = args.out / f"script-{seed}.mcap"
         if not p.exists():
             simulate("pepper", "script", seed, p)
-        r = score_one(p, args.model, args.tolerance)
+        r = score_one(p, args.model, args.tolerance, not args.no_physical)
         results["clean"].append(r)
         print(f"{p.name:34s} clean: {len(r['deviations'])} deviation(s) {r['deviations'] if r['deviations'] else ''}")
     if not args.skip_samples:
         for p in sorted((ROOT / "sample_logs").glob("*.mcap")):
             try:
-                r = score_one(p, None, args.tolerance)
+                r = score_one(p, None, args.tolerance, not args.no_physical)
             except Exception as e:  # a sample of another robot without a shipped model, say
                 print(f"sample {p.name}: {type(e).__name__}: {e}")
                 continue

@@ -259,8 +259,13 @@ def diff_control_command(
                     how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"
                     err.print(f"model: {lab.model_path} ({how})", highlight=False, soft_wrap=True)
                     announced.add(lab.model_path)
-                if physical and res.physical is None:
-                    err.print(f"{rec.name}: no wheel velocities or IMU orientation: physical cross-check skipped", highlight=False, soft_wrap=True)
+                if lab.predictions.commanded is None:
+                    warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")
+                elif physical and res.physical is None:
+                    err.print(
+                        f"{rec.name}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped",
+                        highlight=False, soft_wrap=True,
+                    )
                 t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
                 if not quiet:
                     _print_deviations(rec, res.deviations, t0, res.physical is not None)
