@@ -16,7 +16,7 @@ def pepper():
 
 @pytest.fixture(scope="session")
 def sims(tmp_path_factory) -> dict[str, Path]:
-    """name -> recording: a 60 s ``script`` (training), an ``interference`` on each floor."""
+    """name -> recording: a 60 s ``script`` (training), an ``interference`` on each floor, a ``collision``."""
     pytest.importorskip("mujoco")
     from proprio_logs.sim.simulate import simulate
 
@@ -25,6 +25,7 @@ def sims(tmp_path_factory) -> dict[str, Path]:
         "script": simulate("pepper", "script", 11, d / "script.mcap", duration_s=60.0).path,
         "grip": simulate("pepper", "interference", 12, d / "grip.mcap", floor="grip").path,
         "slick": simulate("pepper", "interference", 13, d / "slick.mcap", floor="slick").path,
+        "collision": simulate("pepper", "collision", 14, d / "collision.mcap").path,
     }
     return {k: Path(v) for k, v in out.items()}
 

@@ -42,6 +42,21 @@ def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> N
     assert d.duration_s > 2.0  # the slip is held while the wheels keep turning
 
 
+def test_collision_is_a_stall_from_the_impact_on(sims, pepper) -> None:
+    path = sims["collision"]
+    rec = open_recording(path, pepper)
+    frame = fuse(rec, pepper)
+    devs = physical_deviations(path, rec, pepper, _no_model_predictions(frame, pepper))
+    assert devs is not None and len(devs) >= 1
+    d = devs[0]
+    assert (d.commanded, d.observed, d.kind) == ("forward", "standing", "stalled")
+    gt = read_labels(path, "/ground_truth/activity")
+    labels = list(gt.labels)
+    first_move = labels.index("forward")
+    impact = int(gt.t_ns[first_move + labels[first_move:].index("standing")])
+    assert abs(d.start_ns - impact) / 1e9 < 0.5
+
+
 def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -> None:
     path = sims["slick"]
     rec = open_recording(path, pepper)

@@ -140,13 +140,16 @@ def base_motion(
     from scipy.ndimage import median_filter
     from scipy.signal import butter, sosfiltfilt
 
+    from proprio_logs.fusion.preprocess import quaternion_signs
+
     s = recording.streams.get(imu)
     need = [f"linear_acceleration.{c}" for c in "xyz"] + [f"orientation.{c}" for c in "wxyz"] + ["angular_velocity.z"]
     if s is None or any(f not in s.fields for f in need) or len(s) < 20 or len(t_ns) < 20:
         return None
     t = np.asarray(t_ns, dtype=np.int64)
     acc = _interp(t, s.t_ns, np.stack([s.column(f"linear_acceleration.{c}") for c in "xyz"], 1))
-    q = _interp(t, s.t_ns, np.stack([s.column(f"orientation.{c}") for c in "wxyz"], 1))
+    q_raw = np.stack([s.column(f"orientation.{c}") for c in "wxyz"], 1)
+    q = _interp(t, s.t_ns, q_raw * quaternion_signs(q_raw)[:, None])  # q and -q: the same rotation
     gz = _interp(t, s.t_ns, s.column("angular_velocity.z")[:, None])[:, 0]
     w = _interp(t, wheels[0], wheels[1])
     ok = np.isfinite(acc).all(1) & np.isfinite(q).all(1) & np.isfinite(gz) & np.isfinite(w).all(1)
