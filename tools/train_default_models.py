@@ -126,12 +126,36 @@ def main() -> int:
                     if r["kind"] == kind and r["group"] == "combined":
                         r.update(accuracy=ev.all.accuracy, accuracy_core=ev.core.accuracy, accuracy_near=ev.near.accuracy,
                                  macro_f1=ev.all.macro_f1, coverage=ev.coverage, per_class=ev.all.per_class_accuracy)
+        res_h = hausdorff_segments(profile, tr, te)
+        print(f"{robot:6s} hausdorff-nn segments: {res_h['accuracy']:.4f} of {res_h['n']}", flush=True)
         done = {(r["kind"], r["group"]) for r in rows}
         rows += [r for r in old if (r["kind"], r["group"]) not in done]
-        results[robot] = {"train": [Path(f.source).name for f in tr], "test": [Path(f.source).name for f in te], "rows": rows}
+        results[robot] = {"train": [Path(f.source).name for f in tr], "test": [Path(f.source).name for f in te], "rows": rows, "hausdorff": res_h}
         results_file.write_text(json.dumps(results, indent=1, sort_keys=True))
     write_readme(results, args.out / "README.md")
     return 0
+
+
+def hausdorff_segments(profile, tr, te) -> dict:
+    """Experiment-1 style: classify whole command segments (0.5 s trimmed at both ends) by nearest centroid."""
+    import numpy as np
+
+    from proprio_logs.fusion.datasets import fit_scaler
+    from proprio_logs.learn.hausdorff import HausdorffNN, segments
+
+    attrs = tuple(profile.attributes)
+    sc = fit_scaler(tr, attrs)
+    def segs(frames):
+        xs, ys = [], []
+        for f in frames:
+            s, y = segments(f, attrs, trim_steps=5)
+            xs += [sc.transform(a) for a in s]
+            ys += y
+        return xs, ys
+    xtr, ytr = segs(tr)
+    xte, yte = segs(te)
+    pred = HausdorffNN().fit(xtr, ytr).predict(xte)
+    return {"n": len(yte), "accuracy": float(np.mean(pred == np.asarray(yte, dtype=object)))}
 
 
 def write_readme(results: dict, path: Path) -> None:
@@ -167,6 +191,31 @@ def write_readme(results: dict, path: Path) -> None:
                 f"{100 * r['macro_f1']:.2f} | {r['train_s']:.0f} | {f'{pub:.2f}' if pub else ''} |"
             )
         lines.append("")
+        if "hausdorff" in res:
+            h = res["hausdorff"]
+            lines += [
+                f"hausdorff-nn (method, experiment 1: nearest class centroid under the Hausdorff distance) on whole "
+                f"command segments of the held-out recordings, 0.5 s trimmed at both ends: {100 * h['accuracy']:.1f}% of "
+                f"{h['n']} segments.",
+                "",
+            ]
+        by = {(r["kind"], r["group"]): r for r in res["rows"]}
+        d, ref = by.get(("tcn", "combined")), by.get(("lstm-ref", "combined"))
+        if d and ref and "accuracy_near" in d and "accuracy_near" in ref:
+            lines += [
+                f"Near transitions (within 0.5 s of a command change) the default labels "
+                f"{100 * d['accuracy_near']:.1f}% of steps right, lstm-ref {100 * ref['accuracy_near']:.1f}%: TCNs see 3 s "
+                "of context around or before t, lstm-ref 0.5 s.",
+                "",
+            ]
+        j = by.get(("lstm-ref", "joint"))
+        if j and j["accuracy"] < 0.5:
+            lines += [
+                f"Joint states alone give {100 * j['accuracy']:.1f}% (lstm-ref) where the method measured "
+                f"{PUBLISHED.get(robot, {}).get('joint', float('nan')):.2f}% on the real robot: the simulated joints barely "
+                "respond to base motion, so this row says more about the simulator than about the method.",
+                "",
+            ]
     path.write_text("\n".join(lines))
 
 

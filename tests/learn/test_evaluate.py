@@ -106,3 +106,20 @@ def test_ablation_groups(pepper):
     assert len(g["combined"]) == 50 and len(g["joint"]) == 17 and len(g["current"]) == 20 and len(g["imu"]) == 13
     assert g["angular_velocity"] == ("BaseAngularVelocityX", "BaseAngularVelocityY", "BaseAngularVelocityZ")
     assert len(g["acceleration"]) == 6 and len(g["imu+current"]) == 33
+
+
+@pytest.mark.slow
+def test_ablation_cli(parquet_frames, tmp_path):
+    model = tmp_path / "ref.onnx"
+    r = runner.invoke(app, ["train", str(parquet_frames[0]), "-p", "pepper", "-m", "lstm-ref", "--epochs", "1", "-o", str(model)])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["evaluate", str(model), str(parquet_frames[2]), "--ablation", "--train", str(parquet_frames[0]),
+                            "--train", str(parquet_frames[1]), "--epochs", "1", "--json"])
+    assert r.exit_code == 0, r.output
+    rows = json.loads(r.stdout)["ablation"]
+    assert [x["group"] for x in rows] == ["combined", "joint", "current", "imu", "imu+current", "acceleration", "angular_velocity", "orientation"]
+    assert [x["n_attributes"] for x in rows] == [50, 17, 20, 13, 33, 6, 3, 4]
+    assert rows[0]["published"] == 97.12 and rows[1]["published"] == 94.32 and rows[5]["published"] is None
+    assert all(0 <= x["evaluation"]["all"]["accuracy"] <= 1 for x in rows)
+    r = runner.invoke(app, ["evaluate", str(model), str(parquet_frames[2]), "--ablation"])
+    assert r.exit_code == 2 and "--ablation needs training recordings: pass them with --train REC" in r.stderr

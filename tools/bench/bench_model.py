@@ -68,7 +68,7 @@ def main() -> None:
         batch = (time.perf_counter() - t0) / reps / len(x) * 1e6
         table.add_row(kind, f"{params:,}", f"{per_epoch:.2f}", f"{res.n_train / per_epoch:,.0f}", f"{single:.1f}",
                       f"{step_us:.1f}", f"{batch:.2f}")
-    Console().print(table)
+    Console(width=160).print(table)
 
 
 if __name__ == "__main__":
