@@ -76,7 +76,7 @@ def main() -> int:
 
     from proprio_logs.learn.artifact import save_model, to_onnx_bytes
     from proprio_logs.learn.evaluate import ablation_groups, evaluate
-    from proprio_logs.learn.inference import OnnxModel, _session, load_model
+    from proprio_logs.learn.inference import load_model, model_from_bytes
     from proprio_logs.learn.train import train
 
     results = {}
@@ -98,7 +98,7 @@ def main() -> int:
                 t0 = time.perf_counter()
                 res = train(tr, profile, kind=kind, attributes=attrs, seed=args.seed)
                 secs = time.perf_counter() - t0
-                m = OnnxModel(_session(to_onnx_bytes(res.model, res.metadata), kind), res.metadata)
+                m = model_from_bytes(to_onnx_bytes(res.model, res.metadata), kind)
                 ev, _ = evaluate(m, te)
                 row = {
                     "kind": kind, "group": gname, "n_attributes": len(attrs), "train_s": round(secs, 1),

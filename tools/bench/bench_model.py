@@ -28,7 +28,7 @@ def main() -> None:
 
     from proprio_logs.learn import data
     from proprio_logs.learn.artifact import to_onnx_bytes
-    from proprio_logs.learn.inference import OnnxModel, _session
+    from proprio_logs.learn.inference import model_from_bytes
     from proprio_logs.learn.synthetic import synthetic_frame
     from proprio_logs.learn.train import train
     from proprio_logs.profiles import load_profile
@@ -43,7 +43,7 @@ def main() -> None:
         res = train(frames, profile, kind=kind, epochs=args.epochs, seed=0)
         per_epoch = float(np.median([h.seconds for h in res.history]))
         params = sum(p.numel() for p in res.model.net.parameters())
-        m = OnnxModel(_session(to_onnx_bytes(res.model, res.metadata), kind), res.metadata)
+        m = model_from_bytes(to_onnx_bytes(res.model, res.metadata), kind)
         x, _ = data.windows(test, m.metadata.attributes, m.metadata.window, m.metadata.mode)
         one = x[:1]
         for _ in range(50):

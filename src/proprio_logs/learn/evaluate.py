@@ -181,7 +181,7 @@ def ablation(
     Reproduces the method's study (joint / current / IMU / combined, and the IMU's parts).
     """
     from proprio_logs.learn.artifact import to_onnx_bytes
-    from proprio_logs.learn.inference import OnnxModel, _session
+    from proprio_logs.learn.inference import model_from_bytes
     from proprio_logs.learn.train import train
 
     rows = []
@@ -191,8 +191,7 @@ def ablation(
         if on_group:
             on_group(name)
         res = train(train_frames, profile, kind=kind, attributes=attrs, seed=seed, epochs=epochs, on_epoch=on_epoch)
-        blob = to_onnx_bytes(res.model, res.metadata)
-        m = OnnxModel(_session(blob, f"{kind}[{name}]"), res.metadata)
+        m = model_from_bytes(to_onnx_bytes(res.model, res.metadata), f"{kind}[{name}]")
         ev, _ = evaluate(m, test_frames)
         ev = dataclasses.replace(ev, model=f"{kind}[{name}]")
         rows.append(AblationRow(name, len(attrs), ev, PUBLISHED.get(profile.name, {}).get(name)))

@@ -146,6 +146,22 @@ class Stepper:
 
 
 
+def _metadata(session, name: str) -> ModelMetadata:
+    props = session.get_modelmeta().custom_metadata_map
+    if METADATA_KEY not in props:
+        raise ModelError(
+            f"{name} is an ONNX model without proprio-logs metadata (property {METADATA_KEY!r}); "
+            "only models written by 'proprio-logs train' can be used."
+        )
+    return ModelMetadata.from_json(props[METADATA_KEY], source=name)
+
+
+def model_from_bytes(blob: bytes, name: str = "model") -> OnnxModel:
+    """An `OnnxModel` from serialised ONNX (a model trained in this process, never written)."""
+    session = _session(blob, name)
+    return OnnxModel(session, _metadata(session, name))
+
+
 def load_model(path: Path | str, profile=None) -> OnnxModel:
     """Open a ``.onnx`` model written by ``proprio-logs train`` and validate it.
 
@@ -157,13 +173,7 @@ def load_model(path: Path | str, profile=None) -> OnnxModel:
     if not path.is_file():
         raise ModelError(f"Model file {path} does not exist; train one with 'proprio-logs train' or pick a shipped one in models/.")
     session = _session(str(path), str(path))
-    props = session.get_modelmeta().custom_metadata_map
-    if METADATA_KEY not in props:
-        raise ModelError(
-            f"{path} is an ONNX model without proprio-logs metadata (property {METADATA_KEY!r}); "
-            "only models written by 'proprio-logs train' can be used."
-        )
-    meta = ModelMetadata.from_json(props[METADATA_KEY], source=str(path))
+    meta = _metadata(session, str(path))
     warnings: list[str] = []
     if profile is not None:
         if meta.profile_name != profile.name:
