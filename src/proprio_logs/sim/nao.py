@@ -39,8 +39,13 @@ def gait_targets(
     rel = cmd / np.array([p.speed, p.speed, p.yaw_rate])[None, :]
     env = np.clip(_lag(np.abs(rel).max(axis=1), dt, 0.25), 0.0, 1.0)  # gait envelope 0..1
     dirn = _lag(np.sign(rel) * (np.abs(rel) > 0.05), dt, 0.2)  # smoothed direction
-    phase = 2 * math.pi * np.cumsum(np.where(env > 0.02, 1.0, 0.0)) * dt / (2 * p.step_period)
+    # Irregular steps: the step rate and the step size wander (+-10%, +-25%) from step to step.
+    knots = np.arange(0.0, t[-1] + 2 * p.step_period, p.step_period)
+    rate = 1.0 + 0.1 * np.interp(t, knots, rng.uniform(-1, 1, len(knots)))
+    size = 1.0 + 0.25 * np.interp(t, knots, rng.uniform(-1, 1, len(knots)))
+    phase = 2 * math.pi * np.cumsum(np.where(env > 0.02, rate, 0.0)) * dt / (2 * p.step_period)
     s, c = np.sin(phase), np.cos(phase)
+    env = env * size
     swing_l, swing_r = np.clip(s, 0, None) * env, np.clip(-s, 0, None) * env
 
     rest = np.array([REST[j] for j in names]) + np.asarray(p.posture)
@@ -78,7 +83,7 @@ def gait_targets(
         0.04 * env * s,
         0.05 * fx + 0.01 * env,
     ], axis=1)
-    stance = np.stack([0.5 - 0.5 * env * s, 0.5 + 0.5 * env * s], axis=1)
+    stance = np.stack([0.5 - 0.5 * np.minimum(env, 1) * s, 0.5 + 0.5 * np.minimum(env, 1) * s], axis=1)
     return tq, torso, np.stack([vxw, vyw, cmd[:, 2]], axis=1), np.clip(stance, 0, 1)
 
 

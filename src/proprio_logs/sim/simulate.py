@@ -35,6 +35,7 @@ from proprio_logs.sim.truth import actual_activity
 ROBOTS = ("pepper", "nao")
 # Native stream rates (thesis table: joints, IMU, currents), Hz.
 RATES = {"pepper": (50.0, 10.0, 10.0), "nao": (20.0, 20.0, 30.0)}
+IMU_GRADE = {"pepper": 1.0, "nao": 3.0}  # Nao's torso IMU is the noisier part
 IMU_TOPIC = {"pepper": ("/imu/base", "base_link"), "nao": ("/imu/torso", "torso")}
 T0_NS = 1_767_225_600_000_000_000  # 2026-01-01T00:00:00Z: recordings start here + seed hours
 COMMAND_TOPIC = "/activity/commanded"
@@ -204,7 +205,7 @@ def simulate(
     # IMU.
     ti = reading_times(rs[5], end, r_imu, realism)
     raw = sample(state.t, np.concatenate([state.quat, state.gyro, state.acc], axis=1), ti)
-    q, g, a = imu_imperfections(rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism)
+    q, g, a = imu_imperfections(rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism, grade=IMU_GRADE[robot])
     topic, frame = IMU_TOPIC[robot]
     msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
 

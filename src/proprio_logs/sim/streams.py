@@ -109,11 +109,13 @@ def imu_messages(
 
 
 def imu_imperfections(
-    rng: np.random.Generator, t: np.ndarray, quat: np.ndarray, gyro: np.ndarray, acc: np.ndarray, realism: Realism
+    rng: np.random.Generator, t: np.ndarray, quat: np.ndarray, gyro: np.ndarray, acc: np.ndarray, realism: Realism,
+    *, grade: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Noise, constant bias and random-walk drift on gyro and accelerometer; the orientation
-    gets a slowly drifting heading error and small tilt noise. Returns (quat, gyro, acc)."""
-    n, s = len(t), realism.noise
+    gets a slowly drifting heading error and small tilt noise. ``grade`` multiplies the noise
+    (a cheaper IMU: > 1). Returns (quat, gyro, acc)."""
+    n, s = len(t), realism.noise * grade
     dt = np.diff(t, prepend=t[0])
     gyro_drift = np.cumsum(rng.normal(0, 3e-4, (n, 3)) * np.sqrt(np.maximum(dt, 1e-6))[:, None], axis=0)
     g = gyro + rng.normal(0, 0.004, 3) + gyro_drift + rng.normal(0, 0.006 * s, (n, 3))
