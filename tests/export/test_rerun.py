@@ -145,7 +145,7 @@ def test_deviations_lane_and_events(store: dict, full: tuple) -> None:
     assert ev.num_rows == 2
     assert ev.column("TextLog:level").to_pylist() == [["WARN"], ["WARN"]]
     text = ev.column("TextLog:text").to_pylist()[0][0]
-    assert text == "interference 6.00–8.50 s (2.50 s): commanded forward, body did left (confidence 0.88)"
+    assert text == "interference: commanded forward, body did left; 6.00–8.50 s (2.50 s, confidence 0.88)"
 
 
 def test_probabilities_and_confidence(store: dict, full: tuple) -> None:

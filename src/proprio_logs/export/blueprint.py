@@ -90,9 +90,15 @@ def blueprint(
     if sensor_views:
         bottom.append(rrb.Tabs(*sensor_views, name="Raw sensors"))
     if deviations:
-        bottom.append(rrb.TextLogView(origin=EVENTS, name="Deviations"))
+        bottom.append(
+            rrb.TextLogView(
+                origin=EVENTS,
+                name="Deviations",
+                columns=rrb.TextLogColumns(text_log_columns=["Body"]),  # entity and level say nothing here
+            )
+        )
     if bottom:
-        rows.append(rrb.Horizontal(*bottom, column_shares=[3, 1][: len(bottom)]))
+        rows.append(rrb.Horizontal(*bottom, column_shares=[5, 2][: len(bottom)]))
         shares.append(3)
     return rrb.Blueprint(
         rrb.Vertical(*rows, row_shares=shares),

@@ -264,8 +264,8 @@ def deviation_text(d: Deviation, t0: int) -> str:
     """One sentence per deviation for the text log."""
     seq = " → ".join(d.observed_sequence) if len(d.observed_sequence) > 1 else d.observed
     a, b = (d.start_ns - t0) / 1e9, (d.end_ns - t0) / 1e9
-    conf = f" (confidence {d.confidence:.2f})" if np.isfinite(d.confidence) else ""
-    return f"{d.kind} {a:.2f}–{b:.2f} s ({d.duration_s:.2f} s): commanded {d.commanded}, body did {seq}{conf}"
+    conf = f", confidence {d.confidence:.2f}" if np.isfinite(d.confidence) else ""
+    return f"{d.kind}: commanded {d.commanded}, body did {seq}; {a:.2f}–{b:.2f} s ({d.duration_s:.2f} s{conf})"
 
 
 def log_deviations(rec: rr.RecordingStream, deviations: Sequence[Deviation], t0: int) -> None:
