@@ -45,3 +45,19 @@ def test_missing_file_is_one_line_and_exit_2(tmp_path):
     assert "Traceback" not in result.output
     lines = [line for line in result.output.splitlines() if line.strip()]
     assert len(lines) == 1 and "nope.mcap" in lines[0], result.output
+
+
+def test_unexpected_errors_are_one_line_not_a_traceback(monkeypatch, tmp_path):
+    import proprio_logs.cli.info as info_cli
+
+    def boom(*a, **k):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr("proprio_logs.ingest.summary.summarize", boom)
+    monkeypatch.delenv("PROPRIO_LOGS_DEBUG", raising=False)
+    rec = tmp_path / "r.mcap"
+    rec.write_bytes(b"")
+    result = CliRunner().invoke(app, ["info", str(rec)])
+    assert result.exit_code == 2, (info_cli, result.output)
+    assert "unexpected ZeroDivisionError: division by zero. This is a bug in proprio-logs" in result.output
+    assert "Traceback" not in result.output

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import typer
+from typer.exceptions import TyperException
 from rich.console import Console
 
 from proprio_logs.errors import ProprioLogsError
@@ -20,7 +22,11 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def cli_errors(fn: F) -> F:
-    """Turn a `ProprioLogsError` into one line on stderr and exit status 2 (never a traceback)."""
+    """Turn a `ProprioLogsError` into one line on stderr and exit status 2 (never a traceback).
+
+    Any other exception is a bug, but still reaches the user as one line (exit 2);
+    ``PROPRIO_LOGS_DEBUG=1`` re-raises it for the traceback.
+    """
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -28,6 +34,17 @@ def cli_errors(fn: F) -> F:
             return fn(*args, **kwargs)
         except ProprioLogsError as e:
             err.print(f"[bold red]error:[/] {e}", highlight=False, soft_wrap=True)
+            raise typer.Exit(EXIT_ERROR) from None
+        except (typer.Exit, typer.Abort, TyperException):  # exits and usage errors pass through
+            raise
+        except Exception as e:  # noqa: BLE001 (a bug must still not greet the user with a traceback)
+            if os.environ.get("PROPRIO_LOGS_DEBUG"):
+                raise
+            err.print(
+                f"[bold red]error:[/] unexpected {type(e).__name__}: {e}. This is a bug in proprio-logs; "
+                "rerun with PROPRIO_LOGS_DEBUG=1 for the traceback and report it.",
+                highlight=False, soft_wrap=True,
+            )
             raise typer.Exit(EXIT_ERROR) from None
 
     return wrapper  # type: ignore[return-value]

@@ -77,7 +77,7 @@ class McapFile:
         self._fh.seek(0)
         try:
             summary = make_reader(self._fh).get_summary()
-        except _mcap_errors():
+        except (*_mcap_errors(), OSError):  # OSError: too short to hold a footer
             return False
         if summary is None:
             return False
@@ -350,7 +350,13 @@ class McapSource:
     def decoder(self, channel: Channel) -> Callable[[bytes], Any]:
         f = self.files[channel.key[0]]
         mcap_channel = f.channels()[channel.key[1]]
-        dec = f.decoder(mcap_channel)
+        try:
+            dec = f.decoder(mcap_channel)
+        except Exception as err:  # noqa: BLE001 (a schema the support packages cannot parse is bad input)
+            raise RecordingError(
+                f"{f.path} is corrupt or mislabelled: the schema of topic {channel.topic} "
+                f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {err})."
+            ) from err
         if dec is None:
             raise UnsupportedFormatError(
                 f"Topic {channel.topic} in {f.path} uses message encoding {channel.encoding!r} "
