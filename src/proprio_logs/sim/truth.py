@@ -19,7 +19,7 @@ def body_twist(twist_world: np.ndarray, yaw: np.ndarray) -> np.ndarray:
 
 
 def actual_activity(
-    twist_world: np.ndarray, yaw: np.ndarray, *, speed: float, yaw_rate: float, threshold: float = 0.3
+    twist_world: np.ndarray, yaw: np.ndarray, *, speed: float, yaw_rate: float, threshold: float = 0.15
 ) -> np.ndarray:
     """Activity label per row (object array of class names) from the true twist."""
     b = body_twist(twist_world, yaw)
