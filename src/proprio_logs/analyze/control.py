@@ -34,9 +34,10 @@ def diff_control(
     min_duration_s: float = 0.5,
     physical: bool = True,
     profile: Profile | str | None = None,
+    time_source: str | None = None,
 ) -> DiffResult:
     """Deviation segments of one recording (see `find_deviations` for the rules)."""
-    res = label_recording(path, model=model, profile=profile)
+    res = label_recording(path, model=model, profile=profile, time_source=time_source)
     standing = res.profile.standing_class
     cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
     check = (

@@ -89,8 +89,11 @@ def label_recording(
     model: Path | None = None,
     online: bool = False,
     profile: Profile | str | None = None,
+    time_source: str | None = None,
 ) -> LabelResult:
     """Open, fuse and label one recording.
+
+    ``time_source`` (``header``/``log``/``publish``) overrides the profile's clock choice.
 
     Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
     profile, model for another profile, centred model with ``online``).
@@ -104,7 +107,7 @@ def label_recording(
     onnx = load_model(model_path, prof)
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
-    rec = open_recording(path, prof)
+    rec = open_recording(path, prof, time_source=time_source)
     warnings = list(rec.meta.warnings) + list(onnx.warnings)
     frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
     batch = onnx.predict(frame)

@@ -12,6 +12,7 @@ from typing import Annotated, Any
 import typer
 
 from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, warn
+from proprio_logs.types import TimeSource as TimeSourceOpt
 
 EXIT_DEVIATIONS = 1
 
@@ -135,6 +136,7 @@ def label_command(
     online: Annotated[bool, typer.Option("--online", help="Run the streaming path (synchroniser + causal model, step by step) and report per-step latency.")] = False,
     profile: ProfileOpt = None,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+    time_source: Annotated[TimeSourceOpt | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
 ) -> None:
     """Label every grid step with the activity the body performed."""
     from proprio_logs.analyze.label import label_recording
@@ -155,7 +157,8 @@ def label_command(
             try:
                 if not rec.exists():
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
-                res = label_recording(rec, model=model, online=online, profile=profile)
+                res = label_recording(rec, model=model, online=online, profile=profile,
+                                      time_source=time_source.value if time_source else None)
                 if res.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
                     err.print(f"model: {res.model_path} ({how})", highlight=False, soft_wrap=True)
@@ -228,6 +231,7 @@ def diff_control_command(
     physical: Annotated[bool, typer.Option("--physical/--no-physical", help="Add the physical cross-check (wheel odometry vs IMU vs command) where the robot has wheels.")] = True,
     profile: ProfileOpt = None,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+    time_source: Annotated[TimeSourceOpt | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
 ) -> None:
     """Find where the body disagreed with the commanded activity. Exit 0: none, 1: some, 2: errors."""
     import polars as pl
@@ -253,7 +257,8 @@ def diff_control_command(
             try:
                 if not rec.exists():
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
-                res = diff_control(rec, model=model, min_duration_s=min_duration, physical=physical, profile=profile)
+                res = diff_control(rec, model=model, min_duration_s=min_duration, physical=physical, profile=profile,
+                                   time_source=time_source.value if time_source else None)
                 lab = res.label
                 if lab.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from proprio_logs.cli._common import cli_errors, err, out, warn
+from proprio_logs.types import TimeSource
 
 
 def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
@@ -49,6 +50,7 @@ def fuse_command(
     trim: Annotated[float | None, typer.Option("--trim", help="Seconds around a label change marked near_transition (default: the profile's).", min=0.0)] = None,
     one_file: Annotated[bool, typer.Option("--one-file", help="Write all recordings into one file with a 'recording' column.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+    time_source: Annotated[TimeSource | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
 ) -> None:
     """Fuse recordings onto one equidistant grid: scaled attributes, valid flag, commanded label."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -66,7 +68,7 @@ def fuse_command(
         for k, path in enumerate(recordings):
             progress.update(task, description=f"fusing {path.name}")
             prof = _profile_for(path, profile)
-            rec = open_recording(path, prof)
+            rec = open_recording(path, prof, time_source=time_source)
             frame = fuse(rec, prof, rate_hz=rate, max_gap_factor=max_gap_factor, trim_s=trim)
             for w in (*rec.meta.warnings, *frame.warnings):
                 warn(f"{path.name}: {w}")
