@@ -144,16 +144,22 @@ def test_save_and_web_exclude_each_other(rec: Path, tmp_path: Path) -> None:
     assert "--save and --web exclude each other" in r.output
 
 
-def _free_port() -> int:
+def _free_ports(n: int) -> list[int]:
+    """``n`` distinct free ports (all held open while choosing, so none repeats)."""
     import socket
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+    socks = [socket.socket() for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind(("127.0.0.1", 0))
+        return [int(s.getsockname()[1]) for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 def test_web_serves_viewer(rec: Path) -> None:
-    web, grpc = _free_port(), _free_port()
+    web, grpc = _free_ports(2)
     exe = Path(sys.executable).parent / "proprio-logs"
     env = dict(os.environ, RERUN_ANALYTICS="0")
     cmd = [str(exe), "view", str(rec), "--no-labels", "--web", "--web-port", str(web), "--grpc-port", str(grpc)]
