@@ -59,6 +59,8 @@ class OnnxModel:
             )
         if len(x) == 0:
             return np.zeros((0, len(m.classes)), np.float32)
+        if len(x) <= BATCH:
+            return self._session.run(None, {self._input: x})[0]
         out = [self._session.run(None, {self._input: x[i : i + BATCH]})[0] for i in range(0, len(x), BATCH)]
         return np.concatenate(out).astype(np.float32, copy=False)
 
