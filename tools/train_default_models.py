@@ -102,7 +102,7 @@ def main() -> int:
                 ev, _ = evaluate(m, te)
                 row = {
                     "kind": kind, "group": gname, "n_attributes": len(attrs), "train_s": round(secs, 1),
-                    "epochs": len(res.history), "accuracy": ev.all.accuracy, "accuracy_core": ev.core.accuracy,
+                    "epochs": len(res.history), "train_accuracy": res.history[-1].train_accuracy, "accuracy": ev.all.accuracy, "accuracy_core": ev.core.accuracy,
                     "accuracy_near": ev.near.accuracy, "macro_f1": ev.all.macro_f1, "coverage": ev.coverage,
                     "per_class": ev.all.per_class_accuracy,
                 }
@@ -130,9 +130,11 @@ def main() -> int:
         print(f"{robot:6s} hausdorff-nn segments: {res_h['accuracy']:.4f} of {res_h['n']}", flush=True)
         done = {(r["kind"], r["group"]) for r in rows}
         rows += [r for r in old if (r["kind"], r["group"]) not in done]
+        if results_file.exists():  # another robot may have been trained in parallel meanwhile
+            results = json.loads(results_file.read_text())
         results[robot] = {"train": [Path(f.source).name for f in tr], "test": [Path(f.source).name for f in te], "rows": rows, "hausdorff": res_h}
         results_file.write_text(json.dumps(results, indent=1, sort_keys=True))
-    write_readme(results, args.out / "README.md")
+    write_readme(json.loads(results_file.read_text()), args.out / "README.md")
     return 0
 
 
@@ -208,6 +210,19 @@ def write_readme(results: dict, path: Path) -> None:
                 f"Near transitions (within 0.5 s of a command change) the default labels "
                 f"{100 * d['accuracy_near']:.1f}% of steps right, lstm-ref {100 * ref['accuracy_near']:.1f}%: TCNs see 3 s "
                 "of context around or before t, lstm-ref 0.5 s.",
+                "",
+            ]
+        if robot == "pepper" and ref and "train_accuracy" in ref:
+            lines += [
+                f"lstm-ref fits its training recordings ({100 * ref['train_accuracy']:.1f}% in the last epoch) but "
+                f"scores {100 * ref['accuracy']:.1f}% held out: the recipe is the method's (checked against Keras: bias "
+                "regulariser per batch, Adam 1e-3, BatchNorm in eval mode), and the gap is per-recording posture and "
+                "gravity offsets (arm joints and currents, BaseLinearAccelerationLowZ: the spread of recording means is "
+                "2-4x the spread within one) that the training StandardScaler cannot remove, so 7 recordings let the "
+                "LSTM tell recordings apart instead of motions. Subtracting each recording's own mean before scaling "
+                "(a diagnostic, not shipped: it needs the whole recording) lifted Pepper lstm-ref from 86.6% to 94.6% "
+                "(core 99.0%) in one run. A random forest "
+                "on the same windows (`tools/check_realism.py`) ignores those attributes and is not affected.",
                 "",
             ]
         j = by.get(("lstm-ref", "joint"))

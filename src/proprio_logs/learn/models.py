@@ -30,15 +30,12 @@ class LstmRef(nn.Module):
         self.bn2 = nn.BatchNorm1d(hidden, eps=1e-3, momentum=0.01)
         self.fc = nn.Linear(hidden, n_classes)
         for lstm in (self.lstm1, self.lstm2):
-            for name, p in lstm.named_parameters():
-                if name.startswith("weight_ih"):
-                    for chunk in p.data.chunk(4, 0):
-                        nn.init.xavier_uniform_(chunk)
-                elif name.startswith("weight_hh"):
-                    for chunk in p.data.chunk(4, 0):
-                        nn.init.orthogonal_(chunk)
-                elif name.startswith("bias"):
-                    nn.init.zeros_(p)
+            # Keras initialises the whole (d, 4*units) kernel at once (Glorot fan-out 4*units) and
+            # the whole (units, 4*units) recurrent kernel orthogonally; torch stores both transposed.
+            nn.init.xavier_uniform_(lstm.weight_ih_l0)
+            nn.init.orthogonal_(lstm.weight_hh_l0)
+            nn.init.zeros_(lstm.bias_ih_l0)
+            nn.init.zeros_(lstm.bias_hh_l0)
             lstm.bias_ih_l0.data[hidden : 2 * hidden] = 1.0  # torch gate order i, f, g, o
         nn.init.xavier_uniform_(self.fc.weight)
         nn.init.zeros_(self.fc.bias)
@@ -50,7 +47,11 @@ class LstmRef(nn.Module):
         return self.fc(self.bn2(h[:, -1]))
 
     def penalty(self) -> torch.Tensor:
-        """0.05 * (|b|_1 + |b|_2^2) over each LSTM's effective bias (Keras keeps one bias; torch two)."""
+        """0.05 * (|b|_1 + |b|_2^2) over each LSTM's effective bias (Keras keeps one bias; torch two).
+
+        Added once to every batch's mean cross-entropy, as Keras adds regularisation losses: never
+        scaled by the number of batches or windows.
+        """
         total = torch.zeros(())
         for lstm in (self.lstm1, self.lstm2):
             b = lstm.bias_ih_l0 + lstm.bias_hh_l0

@@ -145,7 +145,7 @@ def train(
 
     noise, offset = spec.augment if augment is None else augment
     net = build(kind, len(attributes), len(classes))
-    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    opt = torch.optim.Adam(net.parameters(), lr=lr, eps=1e-7 if kind == "lstm-ref" else 1e-8)  # Keras Adam eps 1e-7
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if spec.cosine else None
     ce = nn.CrossEntropyLoss()
     history: list[EpochLog] = []
