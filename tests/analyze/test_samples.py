@@ -64,3 +64,33 @@ def test_sample_label_mcap_copy_reads_back(tmp_path) -> None:
     assert r.exit_code == 0, r.output
     ann = read_labels(out, "/activity/predicted")
     assert len(ann) > 100 and set(ann.labels) <= {"standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw", "unknown"}
+
+
+def test_wheels_come_from_the_labelling_pass(monkeypatch):
+    """diff_control decodes the wheel streams with the labelled ones: no second read of the file."""
+    import proprio_logs.analyze.physical as physical
+    from proprio_logs.analyze.control import diff_control
+
+    path = _sample("pepper_interference.mcap")
+
+    def second_read(*a, **k):
+        raise AssertionError("the recording was read a second time for its wheels")
+
+    monkeypatch.setattr(physical, "read_wheels", second_read)
+    res = diff_control(path)
+    assert set(res.label.extra_streams) == set(physical.WHEEL_STREAMS)
+    assert set(res.label.recording.streams) == {"joint", "imu", "current"}
+    assert res.physical and res.deviations[0].kind == "interference"
+
+
+def test_extra_sensors_the_file_lacks_do_not_stop_labelling():
+    from proprio_logs.analyze.label import label_recording
+    from proprio_logs.profiles import JointStateSensor
+
+    path = _sample("pepper_interference.mcap")
+    missing = JointStateSensor("ghost", "/no_such_topic", "position", ("A",), "g_", (0.0,), (1.0,))
+    res = label_recording(path, extra_sensors=lambda p: (missing,))
+    plain = label_recording(path)
+    assert res.extra_streams == {}
+    assert (res.predictions.predicted == plain.predictions.predicted).all()
+    assert res.recording.streams.keys() == plain.recording.streams.keys()

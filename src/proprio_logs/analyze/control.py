@@ -3,14 +3,14 @@ the control, from the classifier and (for wheeled robots) the physical cross-che
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
-from proprio_logs.analyze.physical import physical_check
+from proprio_logs.analyze.physical import physical_check, wheel_sensors
 from proprio_logs.profiles import Profile
-from proprio_logs.types import Deviation, FusedFrame
+from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
 
 
 @dataclass(frozen=True)
@@ -37,11 +37,13 @@ def diff_control(
     time_source: str | None = None,
 ) -> DiffResult:
     """Deviation segments of one recording (see `find_deviations` for the rules)."""
-    res = label_recording(path, model=model, profile=profile, time_source=time_source)
+    res = label_recording(path, model=model, profile=profile, time_source=time_source,
+                          extra_sensors=wheel_sensors if physical else None)
     standing = res.profile.standing_class
     cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
     check = (
-        physical_check(Path(path), res.recording, res.profile, res.predictions, min_duration_s=min_duration_s)
+        physical_check(Path(path), _with(res.recording, res.extra_streams), res.profile, res.predictions,
+                       min_duration_s=min_duration_s)
         if physical
         else None
     )
@@ -52,3 +54,7 @@ def diff_control(
     confirmed = [d for d in cls if check.confirms(d)]
     devs = merge_deviations(check.deviations, confirmed)
     return DiffResult(res, devs, cls, check.deviations, drop_deviations(res.frame, devs))
+
+
+def _with(recording: Recording, extra: dict[str, Stream]) -> Recording:
+    return replace(recording, streams={**recording.streams, **extra}) if extra else recording

@@ -9,14 +9,15 @@ predictions as the batch path with the same causal model and measures the per-st
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from proprio_logs.errors import ModelError, ProfileError
-from proprio_logs.profiles import Profile, load_profile, match_profile
-from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording
+from proprio_logs.profiles import Profile, Sensor, load_profile, match_profile
+from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stream
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,8 @@ class LabelResult:
     batch_max_diff: float | None = None
     batch_agrees: bool | None = None
     warnings: tuple[str, ...] = field(default=())
+    extra_streams: dict[str, Stream] = field(default_factory=dict)
+    """Streams of ``extra_sensors`` decoded in the same pass (not fused, not in ``recording``)."""
 
 
 def recording_profile(path: Path) -> Profile:
@@ -90,16 +93,19 @@ def label_recording(
     online: bool = False,
     profile: Profile | str | None = None,
     time_source: str | None = None,
+    extra_sensors: Callable[[Profile], Sequence[Sensor]] | None = None,
 ) -> LabelResult:
     """Open, fuse and label one recording.
 
     ``time_source`` (``header``/``log``/``publish``) overrides the profile's clock choice.
+    ``extra_sensors(profile)``: sensors to decode in the same pass over the file for later
+    checks (e.g. wheel velocities); returned in ``extra_streams``. Where the recording cannot
+    give them, they are left out and the recording is read for the profile's sensors alone.
 
     Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
     profile, model for another profile, centred model with ``online``).
     """
     from proprio_logs.fusion import fuse
-    from proprio_logs.ingest import open_recording
     from proprio_logs.learn.inference import load_model
 
     path = Path(path)
@@ -107,18 +113,40 @@ def label_recording(
     onnx = load_model(model_path, prof)
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
-    rec = open_recording(path, prof, time_source=time_source)
+    rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source)
     warnings = list(rec.meta.warnings) + list(onnx.warnings)
     frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
     batch = onnx.predict(frame)
     if not online:
-        return LabelResult(rec, frame, batch, model_path, prof, warnings=tuple(warnings + list(frame.warnings)))
+        return LabelResult(rec, frame, batch, model_path, prof, warnings=tuple(warnings + list(frame.warnings)),
+                           extra_streams=extra)
     sframe, pred, latency = _label_online(rec, prof, onnx, frame)
     diff, agrees = _compare(batch, pred)
     return LabelResult(
         rec, sframe, pred, model_path, prof, online=True, latency_ns=latency,
         batch_max_diff=diff, batch_agrees=agrees, warnings=tuple(warnings + list(sframe.warnings)),
+        extra_streams=extra,
     )
+
+
+def _open(
+    path: Path, prof: Profile, extra: Sequence[Sensor], time_source: str | None
+) -> tuple[Recording, dict[str, Stream]]:
+    """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only."""
+    from proprio_logs.errors import ProprioLogsError
+    from proprio_logs.ingest import open_recording
+
+    if extra:
+        try:
+            both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source)
+        except ProprioLogsError:
+            pass  # an extra the file lacks must not stop labelling: read the profile's alone
+        else:
+            own = {s.name for s in prof.sensors}
+            streams = {k: v for k, v in both.streams.items() if k in own}
+            extras = {k: v for k, v in both.streams.items() if k not in own}
+            return replace(both, streams=streams), extras
+    return open_recording(path, prof, time_source=time_source), {}
 
 
 def _label_online(rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame) -> tuple[FusedFrame, Predictions, np.ndarray]:

@@ -86,33 +86,57 @@ def wheel_joints(profile: Profile) -> tuple[str, tuple[str, ...]] | None:
     return pos[0].topic, names
 
 
-def read_wheels(path: Path, profile: Profile) -> tuple[np.ndarray, np.ndarray] | None:
-    """Wheel velocities (t_ns int64[m], rad/s float64[m, k]) from the recording, or None.
+WHEEL_STREAMS = ("wheel_velocity", "wheel_position")
+
+
+def wheel_sensors(profile: Profile) -> tuple[JointStateSensor, ...]:
+    """Sensors that decode the wheel velocities and positions (stream names `WHEEL_STREAMS`).
+
+    Added to a profile's own sensors they come out of the same pass over the recording as the
+    labelled streams (`label_recording(..., extra_sensors=...)`); empty for a base without wheels.
+    """
+    found = wheel_joints(profile)
+    if found is None:
+        return ()
+    topic, names = found
+    unit = ((-1.0,) * len(names), (1.0,) * len(names))
+    return tuple(
+        JointStateSensor(name, topic, fld, names, f"{name}_", *unit)  # type: ignore[arg-type]
+        for name, fld in zip(WHEEL_STREAMS, ("velocity", "position"))
+    )
+
+
+def wheels_from(recording: Recording) -> tuple[np.ndarray, np.ndarray] | None:
+    """Wheel velocities (t_ns int64[m], rad/s float64[m, k]) from a recording's wheel streams.
 
     Uses the JointState ``velocity`` field; differentiates ``position`` where velocities are absent.
     """
-    from proprio_logs.ingest import open_recording
-
-    found = wheel_joints(profile)
-    if found is None:
-        return None
-    topic, names = found
-    for fld in ("velocity", "position"):
-        sensor = JointStateSensor("wheel", topic, fld, names, "w_", (-1.0,) * len(names), (1.0,) * len(names))
-        wp = replace(profile, name=f"{profile.name}-wheels", sensors=(sensor,), annotation=None)
-        try:
-            s = open_recording(path, wp).streams["wheel"]
-        except (ProprioLogsError, KeyError):
-            return None
-        v = s.values
-        ok = np.isfinite(v).all(axis=1)
+    for name in WHEEL_STREAMS:
+        s = recording.streams.get(name)
+        if s is None:
+            continue
+        ok = np.isfinite(s.values).all(axis=1)
         if ok.sum() < 10:
             continue
-        t, v = s.t_ns[ok], v[ok]
-        if fld == "position":
+        t, v = s.t_ns[ok], s.values[ok]
+        if name == "wheel_position":
             v = np.gradient(v, t.astype(np.float64) / 1e9, axis=0)
         return t, v
     return None
+
+
+def read_wheels(path: Path, profile: Profile) -> tuple[np.ndarray, np.ndarray] | None:
+    """`wheels_from` a recording file, decoding only its wheel streams; None without wheels."""
+    from proprio_logs.ingest import open_recording
+
+    sensors = wheel_sensors(profile)
+    if not sensors:
+        return None
+    wp = replace(profile, name=f"{profile.name}-wheels", sensors=sensors, annotation=None)
+    try:
+        return wheels_from(open_recording(path, wp))
+    except ProprioLogsError:
+        return None
 
 
 def _quat_rotate_inv(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -325,10 +349,14 @@ def physical_check(
     min_duration_s: float = 0.5,
 ) -> PhysicalCheck | None:
     """Run the cross-check on the grid of ``pred``; None where the robot has no wheels or the
-    recording lacks wheel velocities or IMU orientation (nothing to check)."""
+    recording lacks wheel velocities or IMU orientation (nothing to check).
+
+    The wheel streams are taken from ``recording`` when it holds them (decoded in the labelling
+    pass, see `wheel_sensors`), else read from ``path``."""
     if pred.commanded is None or wheel_joints(profile) is None:
         return None
-    wheels = read_wheels(path, profile)
+    has_wheels = any(n in recording.streams for n in WHEEL_STREAMS)
+    wheels = wheels_from(recording) if has_wheels else read_wheels(path, profile)
     if wheels is None:
         return None
     motion = base_motion(pred.t_ns, recording, wheels)
