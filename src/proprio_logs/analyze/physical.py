@@ -28,8 +28,14 @@ import numpy as np
 
 from proprio_logs.analyze.deviations import find_deviations
 from proprio_logs.errors import ProprioLogsError
-from proprio_logs.profiles import JointStateSensor, Profile
+from proprio_logs.profiles import BASE_TWIST, JointStateSensor, Profile
 from proprio_logs.types import Deviation, Predictions, Recording
+
+_AXIS_LABELS = np.array(
+    [[next(c for c, t in BASE_TWIST.items() if t[axis] == sign) for sign in (-1.0, 1.0)] for axis in range(3)],
+    dtype=object,
+)
+"""[axis (vx, vy, wz), sign (-, +)] -> the activity moving the base that way."""
 
 GRAVITY = 9.80665
 SLIP_MS = 0.3
@@ -293,8 +299,7 @@ def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray
     scores = np.abs(moving) / norm
     k = np.argmax(scores, axis=1)
     sign = moving[np.arange(len(moving)), k] > 0
-    names = np.array([["backward", "forward"], ["right", "left"], ["rotate_cw", "rotate_ccw"]], dtype=object)
-    labels = names[k, sign.astype(int)].astype(object)
+    labels = _AXIS_LABELS[k, sign.astype(int)].astype(object)
     idle = motion.wheel_speed < motion.idle_threshold
     creeping = ~idle & (speed(wheel) < WHEEL_SLOW_FRACTION)
     still = (

@@ -10,18 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from proprio_logs.profiles import BASE_TWIST
 from proprio_logs.types import FusedFrame
 
-# Per class: (vx, vy, wz) of the base; wheel currents and IMU follow from it.
-_MOTION = {
-    "standing": (0.0, 0.0, 0.0),
-    "forward": (1.0, 0.0, 0.0),
-    "backward": (-1.0, 0.0, 0.0),
-    "left": (0.0, 1.0, 0.0),
-    "right": (0.0, -1.0, 0.0),
-    "rotate_cw": (0.0, 0.0, -1.0),
-    "rotate_ccw": (0.0, 0.0, 1.0),
-}
 
 
 def synthetic_frame(
@@ -40,7 +31,7 @@ def synthetic_frame(
     rng = np.random.default_rng(seed)
     rate = float(profile.rate_hz)
     dt = 1.0 / rate
-    classes = [c for c in profile.classes if c in _MOTION] or list(profile.classes)
+    classes = [c for c in profile.classes if c in BASE_TWIST] or list(profile.classes)
     moving = [c for c in classes if c != "standing"]
     # command script: alternate standing and a random move
     cmd: list[str] = []
@@ -49,7 +40,7 @@ def synthetic_frame(
         cmd += [str(rng.choice(moving))] * int(rng.uniform(*move_s) * rate)
     cmd = cmd[:n_steps]
     t = np.arange(n_steps) * dt
-    target = np.array([_MOTION.get(c, (0.0, 0.0, 0.0)) for c in cmd])
+    target = np.array([BASE_TWIST.get(c, (0.0, 0.0, 0.0)) for c in cmd])
     # body: command delayed by 50-200 ms then first-order ramp (tau 0.3 s), at 100 Hz
     fine = 10
     tf = np.arange(n_steps * fine) * dt / fine

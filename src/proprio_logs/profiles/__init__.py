@@ -7,6 +7,7 @@ on load and raises `ProfileError` with the offending key.
 """
 
 from proprio_logs.profiles.model import (
+    BASE_TWIST,
     AnnotationSpec,
     FieldsSensor,
     ImuOutput,
@@ -24,6 +25,7 @@ from proprio_logs.profiles.loader import (
 )
 
 __all__ = [
+    "BASE_TWIST",
     "AnnotationSpec",
     "FieldsSensor",
     "ImuOutput",

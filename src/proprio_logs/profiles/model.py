@@ -7,6 +7,17 @@ import json
 from dataclasses import asdict, dataclass, field
 from typing import Literal, Union
 
+BASE_TWIST: dict[str, tuple[float, float, float]] = {
+    "standing": (0.0, 0.0, 0.0),
+    "forward": (1.0, 0.0, 0.0),
+    "backward": (-1.0, 0.0, 0.0),
+    "left": (0.0, 1.0, 0.0),
+    "right": (0.0, -1.0, 0.0),
+    "rotate_cw": (0.0, 0.0, -1.0),
+    "rotate_ccw": (0.0, 0.0, 1.0),
+}
+"""Unit base twist (vx, vy, wz; ROS axes: x forward, y left, z up) of the standard activity classes."""
+
 VECTOR_SUFFIXES = ("X", "Y", "Z")
 QUATERNION_SUFFIXES = ("W", "X", "Y", "Z")
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from proprio_logs.errors import ProprioLogsError
+from proprio_logs.profiles import BASE_TWIST
 
 JERK_S = 0.25  # s, width of the S-curve smoothing of commanded speed
 SCENARIOS = ("script", "interference", "skipped-command", "collision")
@@ -27,16 +28,6 @@ SCRIPT = (
     ("backward", 1.0),
     ("left", 1.0),
 )
-# Body twist direction (vx, vy, wz) per activity, ROS convention (x forward, y left, z up).
-DIRECTION = {
-    "standing": (0.0, 0.0, 0.0),
-    "forward": (1.0, 0.0, 0.0),
-    "backward": (-1.0, 0.0, 0.0),
-    "left": (0.0, 1.0, 0.0),
-    "right": (0.0, -1.0, 0.0),
-    "rotate_cw": (0.0, 0.0, -1.0),
-    "rotate_ccw": (0.0, 0.0, 1.0),
-}
 
 
 class ScenarioError(ProprioLogsError):
@@ -185,7 +176,7 @@ def command_profile(
         if not live.any():
             continue
         mag = trapezoid_speed(tau[live], c.extent, yaw_rate if rot else speed, yaw_accel if rot else accel)
-        out[live] += mag[:, None] * np.asarray(DIRECTION[c.activity])[None, :]
+        out[live] += mag[:, None] * np.asarray(BASE_TWIST[c.activity])[None, :]
     if len(t) > 1:
         k = max(1, int(round(JERK_S / (t[1] - t[0]))))
         if k > 1:
