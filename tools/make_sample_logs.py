@@ -13,6 +13,7 @@ from pathlib import Path
 from rich.console import Console
 
 from proprio_logs.sim import SimResult, simulate
+from proprio_logs.sim.params import Realism
 from proprio_logs.sim.simulate import plan_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,11 +32,12 @@ def _what(res: SimResult) -> str:
     if res.scenario in ("script", "skipped-command"):
         reps = 5 if res.robot == "pepper" else 2
         dist = "2 m" if res.robot == "pepper" else "1 m"
+        lo, hi = Realism().latency_s if res.robot == "pepper" else Realism().gait_latency_s
         text = (
             f"{reps} x (rotate_cw 360 deg, forward {dist}, right {dist}, rotate_ccw 360 deg, backward {dist}, "
             f"left {dist}), 2.5 s standing after each; first command ({moves[0].activity}) annotated at "
             f"{moves[0].t_s:.2f} s, last ({moves[-1].activity}) at {moves[-1].t_s:.2f} s; motion starts "
-            "50-200 ms after each annotation."
+            f"{1000 * lo:.0f}-{1000 * hi:.0f} ms after each annotation."
         )
         skipped = [c for c in plan.commands if not c.executed]
         if skipped:

@@ -65,8 +65,11 @@ def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -
     assert wheels is not None and wheels[1].shape[1] == 3
     m = base_motion(frame.t_ns, rec, wheels)
     # wheels in profile order (FR, B, FL); forward: FR and FL turn opposite ways, the back wheel
-    # not at all; 0.07 m radius at +-60 deg -> vx ~0.04 m/s per rad/s of each
-    assert m.fit[0] == pytest.approx([0.04, 0.0, -0.04], abs=0.01)
+    # not at all; 0.07 m radius at +-60 deg -> vx ~0.04 m/s per rad/s of each. One forward move
+    # only excites that wheel pattern, so the fit is pinned along it (others are unidentifiable).
+    forward_pattern = np.array([1.0, 0.0, -1.0])
+    assert float(m.fit[0] @ forward_pattern) == pytest.approx(0.08, abs=0.015)
+    assert abs(float(m.fit[1] @ forward_pattern)) < 0.015  # no sideways motion from it
     backward = np.nanmin(m.residual[:, 0])
     assert backward < -0.4  # the body goes backwards while its wheels say forwards
 

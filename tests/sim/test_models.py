@@ -12,7 +12,7 @@ mujoco = pytest.importorskip("mujoco")
 from proprio_logs.profiles import load_profile  # noqa: E402
 from proprio_logs.sim import SCENARIOS, ScenarioError, simulate  # noqa: E402
 from proprio_logs.sim.nao_model import nao_mjcf  # noqa: E402
-from proprio_logs.sim.params import PepperParams  # noqa: E402
+from proprio_logs.sim.params import PepperParams, Realism, unit_biases  # noqa: E402
 from proprio_logs.sim.pepper_model import WHEELS, pepper_mjcf  # noqa: E402
 from proprio_logs.sim.scenarios import command_profile  # noqa: E402
 from proprio_logs.sim.simulate import plan_scenario  # noqa: E402
@@ -52,9 +52,17 @@ def test_script_plan_is_the_reference_sequence(robot: str, reps: int, extent: fl
     assert [c.activity for c in moves] == seq * reps
     assert all(c.extent == pytest.approx(extent) for c in moves if not c.activity.startswith("rotate"))
     assert all(c.extent == pytest.approx(2 * math.pi) for c in moves if c.activity.startswith("rotate"))
-    assert all(0.05 <= c.latency_s <= 0.2 for c in moves)
+    lo, hi = Realism().latency_s if robot == "pepper" else Realism().gait_latency_s
+    assert all(lo <= c.latency_s <= hi for c in moves)
+    assert robot == "pepper" or min(c.latency_s for c in moves) > 0.2  # a biped starts later
     stands = [c for c in plan.commands if c.activity == "standing"]
     assert all(c.duration_s == pytest.approx(2.5) for c in stands)
+    # "standing" is annotated as the blocking move returns: within the settle time of its end.
+    cmds = list(plan.commands)
+    for c, after in zip(cmds, cmds[1:], strict=False):
+        if c.activity != "standing":
+            assert after.activity == "standing"
+            assert 0.0 <= after.t_s - (c.t_s + c.latency_s + c.duration_s) <= Realism().settle_s[1] + 1e-9
     classes = set(load_profile(robot).classes)
     assert {c.activity for c in plan.commands} <= classes
     if robot == "pepper":
@@ -70,6 +78,25 @@ def test_seeds_vary_speed_and_floor_but_are_deterministic() -> None:
     assert abs(a.speed / 0.35 - 1) <= 0.1
     slick, _ = plan_scenario("pepper", "script", 1, floor="slick")
     assert slick.floor_mu < 0.2 < a.floor_mu
+
+
+def test_recordings_of_one_unit_share_its_sensor_biases() -> None:
+    """The method recorded all ten sessions on one robot: its IMU biases, current offsets and
+    load distribution are the unit's, drifting a little per session; another unit differs."""
+    rngs = [np.random.default_rng(s) for s in range(3)]
+    same = [unit_biases("pepper", 20, Realism(), r) for r in rngs[:2]]
+    other = unit_biases("pepper", 20, Realism(unit=1), rngs[2])
+    for field in ("gyro", "acc", "current"):
+        a, b = (getattr(u, field) for u in same)
+        spread_within = np.abs(a - b).mean()
+        assert spread_within > 0  # the session drift exists
+        assert np.abs(a - getattr(other, field)).mean() > 2 * spread_within
+    assert unit_biases("nao", 25, Realism(), np.random.default_rng(0)).current.shape == (25,)
+    pa, _ = plan_scenario("pepper", "script", 1)
+    pb, _ = plan_scenario("pepper", "script", 2)
+    pc, _ = plan_scenario("pepper", "script", 1, realism=Realism(unit=3))
+    d_same = np.hypot(*np.subtract(pa.com_shift, pb.com_shift))
+    assert d_same < np.hypot(*np.subtract(pa.com_shift, pc.com_shift))
 
 
 def test_skipped_command_is_annotated_but_not_driven() -> None:

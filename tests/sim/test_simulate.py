@@ -178,3 +178,8 @@ def test_cli_simulate(tmp_path: Path) -> None:
     again = runner.invoke(app, ["simulate", "-o", str(out), "--duration", "3"])
     assert again.exit_code == 2
     assert "exists; pass --force to replace it" in again.output
+    # Another unit: same seed and plan, other sensor biases, so other bytes.
+    other = tmp_path / "unit1.mcap"
+    r = runner.invoke(app, ["simulate", "--seed", "4", "--unit", "1", "-o", str(other), "--duration", "3"])
+    assert r.exit_code == 0, r.output
+    assert other.read_bytes() != out.read_bytes()

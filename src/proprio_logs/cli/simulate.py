@@ -47,15 +47,20 @@ def simulate_cmd(
     format: Annotated[Format, typer.Option("--format", help="Recording format.")] = Format.mcap_ros2,
     floor: Annotated[Floor, typer.Option(help="Wheel-floor friction (Pepper): grip or slick.")] = Floor.grip,
     duration: Annotated[float | None, typer.Option(help="Stop after this many seconds.")] = None,
+    unit: Annotated[
+        int, typer.Option(min=0, help="Which simulated robot: recordings of one unit share its sensor biases.")
+    ] = 0,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
 ) -> None:
     """Simulate a recording in MuJoCo: the reference script, interference, a skipped command or a collision."""
     from proprio_logs._io import check_output
     from proprio_logs.sim import simulate
+    from proprio_logs.sim.params import Realism
 
     check_output(output, force=force)
     res = simulate(
-        robot.value, scenario.value, seed, output, format=format.value, duration_s=duration, floor=floor.value
+        robot.value, scenario.value, seed, output, format=format.value, duration_s=duration, floor=floor.value,
+        realism=Realism(unit=unit),
     )
     out.print(
         f"wrote [bold]{res.path}[/] ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "

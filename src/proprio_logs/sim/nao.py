@@ -75,13 +75,24 @@ def gait_targets(
     vyw = sw_ * cmd[:, 0] + cw * cmd[:, 1]
     x, y = np.cumsum(vxw) * dt, np.cumsum(vyw) * dt
     sway = -0.012 * env * s  # towards the stance foot
+    # Each step lands a little differently: the torso rocks by a random roll/pitch per step and
+    # drops by a random jolt at each foot strike (every half gait cycle), felt by the IMU only
+    # while walking and independent of the direction.
+    gait = np.clip(env, 0.0, 1.0)
+    strikes = phase / math.pi
+    k = np.floor(strikes).astype(np.int64)
+    n_steps_ = int(k.max()) + 2
+    rock = rng.normal(0.0, p.rock, (n_steps_, 2))
+    frac = strikes - k
+    wobble = (rock[k] * (1 - frac)[:, None] + rock[k + 1] * frac[:, None]) * gait[:, None]
+    jolt = p.jolt * rng.uniform(0.5, 1.5, n_steps_)[k] * np.clip(1.0 - frac / 0.15, 0.0, None) * gait
     torso = np.stack([
         x - sw_ * sway,
         y + cw * sway,
-        -0.006 * env * np.abs(s),
+        -0.006 * env * np.abs(s) - jolt,
         yaw,
-        0.04 * env * s,
-        0.05 * fx + 0.01 * env,
+        0.04 * env * s + wobble[:, 0],
+        p.lean * fx + 0.01 * env + wobble[:, 1],
     ], axis=1)
     stance = np.stack([0.5 - 0.5 * np.minimum(env, 1) * s, 0.5 + 0.5 * np.minimum(env, 1) * s], axis=1)
     return tq, torso, np.stack([vxw, vyw, cmd[:, 2]], axis=1), np.clip(stance, 0, 1)

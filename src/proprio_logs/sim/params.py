@@ -3,10 +3,14 @@
 `Realism` holds the knobs (defaults keep the learning task hard but learnable, see
 ``tools/check_realism.py``); `draw_pepper` / `draw_nao` turn a seed into one robot-and-floor
 instance, so ten seeds give ten recordings that differ as ten real sessions would.
+`unit_biases` draws what belongs to the physical robot rather than to a session (its IMU
+biases, current-sensor offsets, load distribution): the method recorded all ten sessions on one
+robot, so recordings of one ``Realism.unit`` share them, up to a small drift per session.
 """
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -19,32 +23,71 @@ class Realism:
     """How far a simulated recording departs from an ideal one.
 
     Attributes:
-        latency_s: motion starts this long after the annotation (uniform, per command), s.
+        latency_s: motion starts this long after the annotation (uniform, per command), s: the
+            method measured 50-200 ms on Pepper.
+        gait_latency_s: the same for a biped (Nao), whose walk engine shifts its weight onto
+            one foot before the first step: later and less predictable than a wheeled base.
         speed_var: relative spread of the commanded speeds per recording (uniform +-).
         accel_var: relative spread of the commanded accelerations per recording.
-        posture_sd: spread of the resting posture per recording and joint, rad.
+        posture_sd: spread of the resting posture per recording and joint, rad: the servos'
+            steady-state error under gravity; the calibration is the unit's and does not change.
         posture_wander_sd: slow random wander of the posture during a recording, rad.
         friction_var: relative spread of joint and wheel friction per recording.
         noise: multiplier on every sensor noise level (1 = defaults below).
         drop_prob: probability that one reading of a stream is lost.
         jitter_s: standard deviation of the reading-time jitter, s.
         settle_s: the script annotates "standing" this long after a move ended (uniform), s:
-            the controller reports completion only once the base has settled.
+            the blocking move call returns when the trajectory ends, and the script publishes
+            straight away (the method: annotation sent "immediately" around the blocking call).
         roughness: floor unevenness felt by the rolling base (N m of pitch/roll disturbance
             per m/s of speed).
+        unit: which physical robot; recordings of one unit share its `UnitBiases`.
+        session_drift: per-recording change of the unit's biases, as a fraction of their spread
+            (warm-up and temperature between sessions).
     """
 
     latency_s: tuple[float, float] = (0.05, 0.2)
+    gait_latency_s: tuple[float, float] = (0.2, 0.6)
     speed_var: float = 0.10
     accel_var: float = 0.20
-    posture_sd: float = 0.04
+    posture_sd: float = 0.01
     posture_wander_sd: float = 0.015
     friction_var: float = 0.25
     noise: float = 1.0
     drop_prob: float = 0.002
     jitter_s: float = 0.0008
-    settle_s: tuple[float, float] = (0.1, 0.5)
+    settle_s: tuple[float, float] = (0.0, 0.05)
     roughness: float = 25.0
+    unit: int = 0
+    session_drift: float = 0.2
+
+
+@dataclass(frozen=True)
+class UnitBiases:
+    """Constant errors of one physical robot (SI units): IMU gyro float64[3] (rad/s) and
+    accelerometer float64[3] (m/s^2) biases, current-sensor offsets float64[J] (A) in the
+    profile's current order, and the base's load distribution (m, Pepper)."""
+
+    gyro: np.ndarray
+    acc: np.ndarray
+    current: np.ndarray
+    com_shift: tuple[float, float]
+
+
+def unit_biases(robot: str, n_currents: int, realism: Realism, rng: np.random.Generator) -> UnitBiases:
+    """The biases of ``realism.unit`` of ``robot``, drifted for one session by ``rng``.
+
+    The unit's own values come from a generator seeded by (robot, unit) alone, so they are the
+    same in every recording of that unit; ``rng`` (the recording's) adds the session drift."""
+    unit_rng = np.random.default_rng([zlib.crc32(robot.encode()), int(realism.unit)])
+    sd = {"gyro": 0.004, "acc": 0.05, "current": 0.06, "com": 0.01}
+    d = realism.session_drift
+
+    def draw(key: str, n: int) -> np.ndarray:
+        return unit_rng.normal(0.0, sd[key], n) + rng.normal(0.0, d * sd[key], n)
+
+    gyro, acc, current, com = draw("gyro", 3), draw("acc", 3), draw("current", n_currents), draw("com", 2)
+    return UnitBiases(gyro, acc, current, (float(com[0]), float(com[1])))
 
 
 @dataclass(frozen=True)
@@ -77,6 +120,9 @@ class NaoParams:
     step_period: float = 0.5  # s per step (one foot)
     step_height: float = 0.3  # rad of extra knee flexion of the swing leg
     arm_swing: float = 0.12  # rad of shoulder swing
+    lean: float = 0.015  # rad of torso pitch per unit of forward gait (the walk engine keeps it upright)
+    rock: float = 0.05  # rad, sd of the torso's step-to-step roll/pitch wobble (uneven foot placement)
+    jolt: float = 0.004  # m, mean torso drop at each foot strike (the impact the IMU feels)
     joint_friction_scale: float = 1.0
     posture: tuple[float, ...] = ()
 
@@ -94,7 +140,8 @@ def _spread(rng: np.random.Generator, value: float, rel: float) -> float:
 
 
 def draw_pepper(
-    rng: np.random.Generator, posture_scale: tuple[float, ...], floor: str, realism: Realism
+    rng: np.random.Generator, posture_scale: tuple[float, ...], floor: str, realism: Realism,
+    com_shift: tuple[float, float] = (0.0, 0.0),
 ) -> PepperParams:
     """A Pepper instance: speeds, friction, floor and posture varied per recording.
 
@@ -116,7 +163,7 @@ def draw_pepper(
         floor_mu=float(mu),
         lean_gain=_spread(rng, base.lean_gain, 0.2),
         head_turn_gain=_spread(rng, base.head_turn_gain, 0.2),
-        com_shift=(float(rng.normal(0, 0.01)), float(rng.normal(0, 0.01))),
+        com_shift=com_shift,
         posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd, n_joints) * np.asarray(posture_scale)),
     )
 
@@ -131,6 +178,9 @@ def draw_nao(rng: np.random.Generator, n_joints: int, realism: Realism) -> NaoPa
         step_period=_spread(rng, base.step_period, 0.08),
         step_height=_spread(rng, base.step_height, 0.15),
         arm_swing=_spread(rng, base.arm_swing, 0.3),
+        lean=_spread(rng, base.lean, 0.3),
+        rock=_spread(rng, base.rock, 0.3),
+        jolt=_spread(rng, base.jolt, 0.3),
         joint_friction_scale=_spread(rng, 1.0, realism.friction_var),
         posture=tuple(float(x) for x in rng.normal(0.0, realism.posture_sd * 0.5, n_joints)),
     )

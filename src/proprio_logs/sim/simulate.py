@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.profiles import JointStateSensor, load_profile
-from proprio_logs.sim.params import FLOORS, NaoParams, PepperParams, Realism, draw_nao, draw_pepper
+from proprio_logs.sim.params import FLOORS, NaoParams, PepperParams, Realism, UnitBiases, draw_nao, draw_pepper, unit_biases
 from proprio_logs.sim.scenarios import SCENARIOS, Plan, ScenarioError, build_plan
 from proprio_logs.sim.streams import (
     ENCODER_STEP,
@@ -86,13 +86,17 @@ def _sensor(profile_name: str, name: str) -> JointStateSensor:
 
 def _rngs(seed: int) -> list[np.random.Generator]:
     """Independent random streams of one seed: 0 robot instance, 1 plan, 2 physics extras
-    (posture wander, floor), 3 joints, 4 currents, 5 IMU."""
+    (posture wander, floor), 3 joints, 4 currents, 5 IMU, 6 the session's drift of the unit's biases."""
     return [np.random.default_rng(s) for s in np.random.SeedSequence(int(seed)).spawn(8)]
 
 
 def _posture_scale(names: tuple[str, ...]) -> tuple[float, ...]:
     """The balancer holds the trunk (hip, knee) and head closer to their posture than the arms."""
     return tuple(0.25 if j.startswith(("Hip", "Knee")) else 0.5 if j.startswith("Head") else 1.0 for j in names)
+
+
+def _biases(robot: str, seed: int, realism: Realism) -> UnitBiases:
+    return unit_biases(robot, len(_sensor(robot, "current").names), realism, _rngs(seed)[6])
 
 
 def plan_scenario(
@@ -120,12 +124,13 @@ def plan_scenario(
     names = _sensor(robot, "joint").names
     params: PepperParams | NaoParams
     if robot == "pepper":
-        params = draw_pepper(rs[0], _posture_scale(names), floor, realism)
+        params = draw_pepper(rs[0], _posture_scale(names), floor, realism, _biases(robot, seed, realism).com_shift)
     else:
         params = draw_nao(rs[0], len(names), realism)
     plan = build_plan(
         robot, scenario, rs[1], speed=params.speed, yaw_rate=params.yaw_rate, accel=params.accel,
-        yaw_accel=params.yaw_accel, latency_s=realism.latency_s, settle_s=realism.settle_s,
+        yaw_accel=params.yaw_accel, latency_s=realism.latency_s if robot == "pepper" else realism.gait_latency_s,
+        settle_s=realism.settle_s,
     )
     return params, _truncate(plan, duration_s)
 
@@ -160,6 +165,7 @@ def simulate(
     realism = realism or Realism()
     params, plan = plan_scenario(robot, scenario, seed, floor=floor, duration_s=duration_s, realism=realism)
     rs = _rngs(seed)
+    biases = _biases(robot, seed, realism)
     joint_s, current_s = _sensor(robot, "joint"), _sensor(robot, "current")
     if robot == "pepper":
         from proprio_logs.sim.pepper import run_pepper
@@ -200,12 +206,14 @@ def simulate(
     amps_per_nm = 0.9 * hi / np.array([limit[c] for c in cnames])
     step = (np.array(current_s.hi) - np.array(current_s.lo)) / 1024
     tau = sample(state.t, state.tau[:, [state.joints[c] for c in cnames]], tc)
-    msgs += joint_state_messages("/joint_currents", t0, tc, cnames, rs[4], effort=currents(rs[4], tau, amps_per_nm, step, realism))
+    msgs += joint_state_messages("/joint_currents", t0, tc, cnames, rs[4], effort=currents(rs[4], tau, amps_per_nm, step, realism, offset=biases.current))
 
     # IMU.
     ti = reading_times(rs[5], end, r_imu, realism)
     raw = sample(state.t, np.concatenate([state.quat, state.gyro, state.acc], axis=1), ti)
-    q, g, a = imu_imperfections(rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism, grade=IMU_GRADE[robot])
+    q, g, a = imu_imperfections(
+        rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism, gyro_bias=biases.gyro, acc_bias=biases.acc, grade=IMU_GRADE[robot]
+    )
     topic, frame = IMU_TOPIC[robot]
     msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
 

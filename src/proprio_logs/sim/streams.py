@@ -110,16 +110,16 @@ def imu_messages(
 
 def imu_imperfections(
     rng: np.random.Generator, t: np.ndarray, quat: np.ndarray, gyro: np.ndarray, acc: np.ndarray, realism: Realism,
-    *, grade: float = 1.0,
+    *, gyro_bias: np.ndarray, acc_bias: np.ndarray, grade: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Noise, constant bias and random-walk drift on gyro and accelerometer; the orientation
-    gets a slowly drifting heading error and small tilt noise. ``grade`` multiplies the noise
-    (a cheaper IMU: > 1). Returns (quat, gyro, acc)."""
+    """Noise, the unit's constant bias and random-walk drift on gyro and accelerometer; the
+    orientation gets a slowly drifting heading error and small tilt noise. ``grade`` multiplies
+    the noise (a cheaper IMU: > 1). Returns (quat, gyro, acc)."""
     n, s = len(t), realism.noise * grade
     dt = np.diff(t, prepend=t[0])
     gyro_drift = np.cumsum(rng.normal(0, 3e-4, (n, 3)) * np.sqrt(np.maximum(dt, 1e-6))[:, None], axis=0)
-    g = gyro + rng.normal(0, 0.004, 3) + gyro_drift + rng.normal(0, 0.006 * s, (n, 3))
-    a = acc + rng.normal(0, 0.05, 3) + rng.normal(0, 0.04 * s, (n, 3))
+    g = gyro + gyro_bias + gyro_drift + rng.normal(0, 0.006 * s, (n, 3))
+    a = acc + acc_bias + rng.normal(0, 0.04 * s, (n, 3))
     yaw_err = rng.normal(0, 0.001) * t + np.cumsum(rng.normal(0, 2e-4, n))
     half = yaw_err / 2
     dq = np.stack([np.cos(half), np.zeros(n), np.zeros(n), np.sin(half)], axis=1)
@@ -141,13 +141,14 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def currents(
-    rng: np.random.Generator, tau: np.ndarray, amps_per_nm: np.ndarray, step: np.ndarray, realism: Realism
+    rng: np.random.Generator, tau: np.ndarray, amps_per_nm: np.ndarray, step: np.ndarray, realism: Realism,
+    *, offset: np.ndarray,
 ) -> np.ndarray:
-    """Motor currents (A) float64[n, J] from actuator torques: proportional, signed, plus a
-    per-motor offset, noise (absolute and proportional) and the sensor's quantisation."""
+    """Motor currents (A) float64[n, J] from actuator torques: proportional, signed, plus the
+    unit's per-motor ``offset``, noise (absolute and proportional) and the sensor's quantisation."""
     n, j = tau.shape
     i = tau * amps_per_nm[None, :]
-    i = i + rng.normal(0, 0.06, j)[None, :] + rng.normal(0, 0.05 * realism.noise, (n, j)) * (1 + np.abs(i))
+    i = i + offset[None, :] + rng.normal(0, 0.05 * realism.noise, (n, j)) * (1 + np.abs(i))
     return quantise(i, step[None, :])
 
 
