@@ -94,3 +94,22 @@ def test_extra_sensors_the_file_lacks_do_not_stop_labelling():
     assert res.extra_streams == {}
     assert (res.predictions.predicted == plain.predictions.predicted).all()
     assert res.recording.streams.keys() == plain.recording.streams.keys()
+
+
+def test_label_reports_the_body_check_where_the_body_was_dragged(tmp_path) -> None:
+    """`label` alone would say "forward" through the drag (its classifier learnt commanded
+    motion); the physical cross-check's finding is printed under its summary, at the drag."""
+    path = _sample("pepper_interference.mcap")
+    r = runner.invoke(app, ["label", str(path), "-o", str(tmp_path / "l.parquet")])
+    assert r.exit_code == 0, r.output
+    line = next(ln for ln in r.output.splitlines() if ln.startswith("body check:"))
+    assert "body backward, commanded forward (interference" in line
+    start_s = float(line.split()[2].split("-")[0])
+    from proprio_logs.ingest import inspect
+
+    onset, commanded, _ = _truth_onsets(path, inspect(path).start_ns / 1e9)[0]
+    assert commanded == "forward" and abs(start_s - onset) <= 0.5
+    quiet = runner.invoke(app, ["label", str(path), "-o", str(tmp_path / "q.parquet"), "--no-physical"])
+    assert quiet.exit_code == 0 and "body check" not in quiet.output
+    clean = runner.invoke(app, ["label", str(_sample("pepper_script.mcap")), "-o", str(tmp_path / "c.parquet")])
+    assert clean.exit_code == 0 and "body check" not in clean.output

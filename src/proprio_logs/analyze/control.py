@@ -8,7 +8,7 @@ from pathlib import Path
 
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
-from proprio_logs.analyze.physical import physical_check, wheel_sensors
+from proprio_logs.analyze.physical import PhysicalCheck, physical_check, wheel_sensors
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
 
@@ -41,12 +41,7 @@ def diff_control(
                           extra_sensors=wheel_sensors if physical else None)
     standing = res.profile.standing_class
     cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
-    check = (
-        physical_check(Path(path), _with(res.recording, res.extra_streams), res.profile, res.predictions,
-                       min_duration_s=min_duration_s)
-        if physical
-        else None
-    )
+    check = body_check(path, res, min_duration_s=min_duration_s) if physical else None
     if check is None:
         return DiffResult(res, cls, cls, None, drop_deviations(res.frame, cls))
     # Cross-check: a classifier deviation stands only where physics also sees the base do other
@@ -54,6 +49,13 @@ def diff_control(
     confirmed = [d for d in cls if check.confirms(d)]
     devs = merge_deviations(check.deviations, confirmed)
     return DiffResult(res, devs, cls, check.deviations, drop_deviations(res.frame, devs))
+
+
+def body_check(path: Path, res: LabelResult, *, min_duration_s: float = 0.5) -> PhysicalCheck | None:
+    """The physical cross-check on a labelled recording (wheel streams from ``res.extra_streams``
+    when the labelling pass decoded them, see `wheel_sensors`); None where it cannot run."""
+    return physical_check(Path(path), _with(res.recording, res.extra_streams), res.profile, res.predictions,
+                          min_duration_s=min_duration_s)
 
 
 def _with(recording: Recording, extra: dict[str, Stream]) -> Recording:

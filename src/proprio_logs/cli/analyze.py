@@ -137,9 +137,12 @@ def label_command(
     profile: ProfileOpt = None,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
     time_source: Annotated[TimeSourceOpt | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
+    physical: Annotated[bool, typer.Option("--physical/--no-physical", help="Report where wheel odometry and the IMU show the body doing other than commanded (wheeled robots).")] = True,
 ) -> None:
     """Label every grid step with the activity the body performed."""
+    from proprio_logs.analyze.control import body_check
     from proprio_logs.analyze.label import label_recording
+    from proprio_logs.analyze.physical import wheel_sensors
     from proprio_logs.errors import OutputError, ProprioLogsError
     from proprio_logs.export.tables import TABLE_SUFFIXES
 
@@ -158,7 +161,8 @@ def label_command(
                 if not rec.exists():
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
                 res = label_recording(rec, model=model, online=online, profile=profile,
-                                      time_source=time_source.value if time_source else None)
+                                      time_source=time_source.value if time_source else None,
+                                      extra_sensors=wheel_sensors if physical else None)
                 if res.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
                     err.print(f"model: {res.model_path} ({how})", highlight=False, soft_wrap=True)
@@ -167,6 +171,10 @@ def label_command(
                     warn(f"{rec}: {w}")
                 _write_labels(res, rec, target, force)
                 _print_label_summary(res, target)
+                if physical:
+                    check = body_check(rec, res)
+                    if check is not None and check.deviations:
+                        _print_body_check(rec, check.deviations, int(res.recording.meta.start_ns or res.predictions.t_ns[0]))
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
                 _fail(rec, e)
@@ -175,6 +183,21 @@ def label_command(
         if len(recordings) > 1:
             err.print(f"{failed} of {len(recordings)} recording(s) failed.")
         raise typer.Exit(EXIT_ERROR)
+
+
+def _print_body_check(path: Path, devs: list, t0: int) -> None:
+    """The physical cross-check's findings under `label`'s summary: where the body did other
+    than commanded the classifier's labels can be wrong (it learnt commanded motion only)."""
+    for d in devs:
+        out.print(
+            f"[bold red]body check:[/] {_seconds(d.start_ns, t0)}-{_seconds(d.end_ns, t0)} s: body "
+            f"[bold]{d.observed}[/], commanded {d.commanded} ({d.kind}, from wheel odometry against the IMU)",
+            soft_wrap=True,
+        )
+    out.print(
+        f"the labels above are the classifier's alone; [bold]proprio-logs diff-control {path}[/] weighs both",
+        highlight=False, soft_wrap=True,
+    )
 
 
 def _print_deviations(path: Path, devs: list, t0: int, physical: bool | None) -> None:
