@@ -77,3 +77,27 @@ def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -
 def test_robot_without_wheels_is_not_checked() -> None:
     assert wheel_joints(load_profile("nao")) is None
     assert wheel_joints(load_profile("pepper")) == ("/joint_states", ("WheelFR", "WheelB", "WheelFL"))
+
+
+def test_a_profile_with_its_own_class_names_gets_them_from_its_twist_table(sims, pepper) -> None:
+    """The same drag, with the classes renamed in a profile's [twist] table: the cross-check
+    reports it in that profile's names, and a direction the profile lacks gives no label."""
+    from dataclasses import replace
+
+    from proprio_logs.analyze.physical import axis_labels
+
+    names = {"standing": "idle", "forward": "drive", "backward": "reverse", "left": "strafe_l",
+             "right": "strafe_r", "rotate_cw": "turn_r", "rotate_ccw": "turn_l"}
+    mine = replace(pepper, classes=tuple(names[c] for c in pepper.classes), standing_class="idle",
+                   twist=tuple((names[c], t) for c, t in pepper.base_twist.items()))
+    path = sims["grip"]
+    rec = open_recording(path, pepper)
+    frame = fuse(rec, pepper)
+    base = _no_model_predictions(frame, pepper)
+    pred = replace(base, classes=mine.classes,
+                   commanded=tuple(names.get(c, c) if c is not None else None for c in base.commanded))
+    devs = physical_deviations(path, rec, mine, pred)
+    assert devs is not None and len(devs) == 1
+    assert (devs[0].commanded, devs[0].observed, devs[0].kind) == ("drive", "reverse", "interference")
+    lab = axis_labels({"idle": (0, 0, 0), "drive": (1, 0, 0), "turn_l": (0, 0, 2)})
+    assert lab.tolist() == [[None, "drive"], [None, None], [None, "turn_l"]]

@@ -77,3 +77,21 @@ def test_profile_init_without_sensor_topics(tmp_path: Path) -> None:
     assert r.exit_code == 2
     assert "has no JointState, Imu or Float32/64MultiArray topic with data to start a profile from" in r.output
     assert not (tmp_path / "p.toml").exists()
+
+
+def test_profile_draft_with_its_own_classes_offers_a_twist_table() -> None:
+    """Classes not named like the standard ones get a commented [twist] table to fill in; filled
+    in, it loads as the profile's base twist for the physical cross-check."""
+    from proprio_logs.ingest.profile_draft import _profile_dict, to_toml
+    from proprio_logs.profiles.loader import parse_profile
+
+    sensors = [{"name": "joint", "kind": "joint_state", "topic": "/joint_states", "field": "position",
+                "names": ["a"], "prefix": "j_", "lo": [-1.0], "hi": [1.0]}]
+    text = to_toml(_profile_dict("r", ["idle", "drive", "forward"], sensors, None), Path("x.mcap"))
+    assert "# [twist]" in text and "# drive = [0.0, 0.0, 0.0]" in text and "# forward =" not in text
+    filled = text.replace("# [twist]", "[twist]").replace("# idle = [0.0, 0.0, 0.0]", "idle = [0, 0, 0]").replace(
+        "# drive = [0.0, 0.0, 0.0]", "drive = [1, 0, 0]")
+    prof = parse_profile(tomllib.loads(filled))
+    assert prof.base_twist == {"idle": (0.0, 0.0, 0.0), "drive": (1.0, 0.0, 0.0), "forward": (1.0, 0.0, 0.0)}
+    std = to_toml(_profile_dict("r", ["standing", "forward"], sensors, None), Path("x.mcap"))
+    assert "[twist]" not in std

@@ -113,6 +113,9 @@ def test_hash_follows_content_not_path(tmp_path):
         (lambda d: d.update(rate_hz=0), "'rate_hz' must be a positive number (Hz), got 0"),
         (lambda d: d["sensors"][0].update(index=[0, 1]), "'sensors[0].index' must be a list of 17 non-negative integers"),
         (lambda d: d["sensors"][2].update(prefix="j_", names=d["sensors"][0]["names"] + ["A", "B", "C"]), "attribute names must be unique"),
+        (lambda d: d.update(twist={"sideways": [0, 1, 0]}), "'twist.sideways' must be a key among the classes"),
+        (lambda d: d.update(twist={"forward": [1, 0]}), "'twist.forward' must be [vx, vy, wz]: three numbers"),
+        (lambda d: d.update(twist=[1, 0, 0]), "'twist' must be a table of class = [vx, vy, wz]"),
     ],
 )
 def test_invalid_profiles_say_what_is_wrong(edit, message):
@@ -145,3 +148,19 @@ def test_match_profile_by_topics():
     nao = {"/joint_states": "JointState", "/joint_currents": "JointState", "/imu/torso": "Imu"}
     assert match_profile(nao) == "nao"
     assert match_profile({"/chatter": "String"}) is None
+
+
+def test_twist_table_names_the_base_motion_of_any_class_set():
+    """Standard class names get the standard twist without a table; a profile with its own
+    names declares [twist], which changes the hash (a profile without one keeps its old hash)."""
+    pepper = load_profile("pepper")
+    assert pepper.twist == () and pepper.base_twist["rotate_cw"] == (0.0, 0.0, -1.0)
+    assert "twist" not in pepper.to_dict()
+    d = _pepper_dict()
+    d["classes"] = ["idle", "drive", "reverse", "spin_left"]
+    d["standing_class"] = "idle"
+    d["twist"] = {"idle": [0, 0, 0], "drive": [0.5, 0, 0], "reverse": [-0.5, 0, 0], "spin_left": [0, 0, 1.2]}
+    mine = parse_profile(d)
+    assert mine.base_twist["drive"] == (0.5, 0.0, 0.0) and mine.hash != pepper.hash
+    d.pop("twist")
+    assert parse_profile(d).base_twist == {}  # no standard names: nothing to check against

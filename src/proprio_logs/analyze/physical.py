@@ -21,6 +21,7 @@ that go through the same `find_deviations` as the classifier's, so lag and flick
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -31,11 +32,21 @@ from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST, JointStateSensor, Profile
 from proprio_logs.types import Deviation, Predictions, Recording
 
-_AXIS_LABELS = np.array(
-    [[next(c for c, t in BASE_TWIST.items() if t[axis] == sign) for sign in (-1.0, 1.0)] for axis in range(3)],
-    dtype=object,
-)
-"""[axis (vx, vy, wz), sign (-, +)] -> the activity moving the base that way."""
+def axis_labels(twist: dict[str, tuple[float, float, float]]) -> np.ndarray:
+    """object[3, 2]: [axis (vx, vy, wz), sign (-, +)] -> the class whose unit twist points that
+    way (within 30 degrees), None where the profile has no such class."""
+    out = np.full((3, 2), None, dtype=object)
+    for axis in range(3):
+        for k, sign in enumerate((-1.0, 1.0)):
+            best, best_cos = None, math.cos(math.radians(30))
+            for name, t in twist.items():
+                v = np.asarray(t, dtype=np.float64)
+                n = float(np.linalg.norm(v))
+                cos = sign * v[axis] / n if n > 0 else 0.0
+                if cos >= best_cos:
+                    best, best_cos = name, cos
+            out[axis, k] = best
+    return out
 
 GRAVITY = 9.80665
 SLIP_MS = 0.3
@@ -272,7 +283,9 @@ def _normalisers(v: np.ndarray) -> tuple[float, float]:
     return vn, wn
 
 
-def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray:
+def body_labels(
+    motion: BaseMotion, *, standing: str = "standing", twist: dict[str, tuple[float, float, float]] | None = None
+) -> np.ndarray:
     """object[n]: the activity the base performs per step, from physics alone (None: no signal).
 
     The wheels' odometry says what the base does unless the IMU strongly disagrees (a slip
@@ -280,7 +293,9 @@ def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray
     are still (and nothing drags the base), or where they creep (under `WHEEL_SLOW_FRACTION` of
     their typical speed) while the base is slow (`STILL_FRACTION`) or was jolted (a stalled base
     against an obstacle), or where a slip leaves the base still. Otherwise the dominant
-    normalised component of the motion: vx forward/backward, vy left/right, wz rotate_ccw/cw.
+    normalised component of the motion, named by the class whose ``twist`` points that way
+    (default `BASE_TWIST`: vx forward/backward, vy left/right, wz rotate_ccw/cw; None where the
+    profile has no class for it).
     """
     res = motion.residual
     wheel = motion.body - res
@@ -299,7 +314,7 @@ def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray
     scores = np.abs(moving) / norm
     k = np.argmax(scores, axis=1)
     sign = moving[np.arange(len(moving)), k] > 0
-    labels = _AXIS_LABELS[k, sign.astype(int)].astype(object)
+    labels = axis_labels(BASE_TWIST if twist is None else twist)[k, sign.astype(int)].astype(object)
     idle = motion.wheel_speed < motion.idle_threshold
     creeping = ~idle & (speed(wheel) < WHEEL_SLOW_FRACTION)
     still = (
@@ -312,12 +327,15 @@ def body_labels(motion: BaseMotion, *, standing: str = "standing") -> np.ndarray
     return labels
 
 
-def physical_predictions(pred: Predictions, motion: BaseMotion, *, standing: str = "standing") -> Predictions:
+def physical_predictions(
+    pred: Predictions, motion: BaseMotion, *, standing: str = "standing",
+    twist: dict[str, tuple[float, float, float]] | None = None,
+) -> Predictions:
     """Pseudo-predictions from physics (`body_labels`), on the grid of ``pred`` with its commands.
     Steps without a physical signal, or whose label is not a class, are invalid."""
     n = len(pred)
     classes = pred.classes
-    labels = body_labels(motion, standing=standing)
+    labels = body_labels(motion, standing=standing, twist=twist)
     valid = np.array([lab is not None and lab in classes for lab in labels], dtype=bool)
     proba = np.full((n, len(classes)), np.nan, dtype=np.float32)
     proba[valid] = 0.0
@@ -367,7 +385,7 @@ def physical_check(
     motion = base_motion(pred.t_ns, recording, wheels)
     if motion is None:
         return None
-    phys = physical_predictions(pred, motion, standing=profile.standing_class)
+    phys = physical_predictions(pred, motion, standing=profile.standing_class, twist=profile.base_twist)
     devs = find_deviations(phys, min_duration_s=min_duration_s, standing=profile.standing_class)
     conf = pred.confidence
     out = []

@@ -24,6 +24,7 @@ from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.fields import get
 from proprio_logs.ingest.recording import open_recording, read_labels
 from proprio_logs.profiles.loader import parse_profile
+from proprio_logs.profiles.model import BASE_TWIST
 
 DEFAULT_CLASSES = ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")
 
@@ -169,6 +170,11 @@ def to_toml(d: dict[str, Any], source: Path) -> str:
             lines.append(f"{k} = {_value(v)}")
     if "annotation" in d:
         lines += ["", "[annotation]"] + [f"{k} = {_value(v)}" for k, v in d["annotation"].items()]
+    own = [c for c in d["classes"] if c not in BASE_TWIST]
+    if own:
+        lines += ["", "# For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
+                  "# each class commands; classes named like the standard ones (forward, left, rotate_ccw...) need none.",
+                  "# [twist]"] + [f"# {c} = [0.0, 0.0, 0.0]" for c in own]
     for s in d["sensors"]:
         lines += ["", "[[sensors]]"]
         for k, v in s.items():

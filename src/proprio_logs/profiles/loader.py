@@ -170,6 +170,24 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
     raise c.fail("kind", "one of 'joint_state', 'imu', 'fields'")
 
 
+def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, tuple[float, float, float]], ...]:
+    """The optional ``[twist]`` table: class = [vx, vy, wz], the unit base twist it commands."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, Mapping) or not raw:
+        raise _Ctx({"twist": raw}, "", source).fail("twist", "a table of class = [vx, vy, wz]")
+    c = _Ctx(raw, "twist.", source)
+    out = []
+    for name, v in raw.items():
+        if name not in classes:
+            raise c.fail(name, f"a key among the classes {list(classes)}")
+        ok = isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        if not ok:
+            raise c.fail(name, "[vx, vy, wz]: three numbers (m/s, m/s, rad/s; any scale)")
+        out.append((str(name), (float(v[0]), float(v[1]), float(v[2]))))
+    return tuple(out)
+
+
 def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile:
     """Validate a profile given as a parsed TOML table."""
     c = _Ctx(data, "", source)
@@ -198,6 +216,7 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile
     standing = c.get("standing_class", str, "one of the classes", classes[0])
     if standing not in classes:
         raise c.fail("standing_class", f"one of the classes {list(classes)}")
+    twist = _twist(data.get("twist"), classes, source)
     profile = Profile(
         name=c.get("name", str, "the profile's name"),
         rate_hz=float(rate),
@@ -209,6 +228,7 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile
         max_gap_factor=float(c.get("max_gap_factor", (int, float), "a number >= 1", 3.0)),
         trim_s=float(c.get("trim_s", (int, float), "a number of seconds >= 0", 0.5)),
         standing_class=standing,
+        twist=twist,
         source=source,
     )
     attrs = profile.attributes

@@ -153,7 +153,16 @@ class Profile:
     max_gap_factor: float = 3.0
     trim_s: float = 0.5
     standing_class: str = "standing"
+    twist: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    """Per class, the unit base twist (vx, vy, wz) it commands, for the physical cross-check
+    (classes named like the standard ones need no entry, see `base_twist`)."""
     source: str = field(default="", compare=False)
+
+    @property
+    def base_twist(self) -> dict[str, tuple[float, float, float]]:
+        """class -> unit base twist: the profile's ``[twist]`` table, and `BASE_TWIST` for the
+        classes it leaves out that are named like the standard ones."""
+        return {c: BASE_TWIST[c] for c in self.classes if c in BASE_TWIST} | dict(self.twist)
 
     @property
     def attributes(self) -> tuple[str, ...]:
@@ -191,6 +200,8 @@ class Profile:
     def to_dict(self) -> dict:
         d = asdict(self)
         d.pop("source")
+        if not d["twist"]:  # profiles without a [twist] table keep the hash they had before it existed
+            d.pop("twist")
         return d
 
     @property
