@@ -8,9 +8,9 @@ Pepper), not 100%: if it does, the simulation is too clean to be a fair test.
 
     .venv/bin/python tools/check_realism.py [--robot pepper|nao] [--cache DIR] [--trees 200]
 
-Measured 2026-12-14 with the default knobs (60 trees), test accuracy %, thesis figure in ():
-pepper: all 96.89 (97.12), joint 91.41 (94.32), imu 87.69 (86.24), current 96.81 (94.78);
-nao: all 96.72 (90.19), joint 88.96 (90.76), imu 97.51 (79.24), current 82.21 (79.75).
+Measured 2026-12-14 with the default knobs (one robot unit, 60 trees), test accuracy %, thesis figure in ():
+pepper: all 97.91 (97.12), joint 93.67 (94.32), imu 89.70 (86.24), current 97.52 (94.78);
+nao: all 95.27 (90.19), joint 94.85 (90.76), imu 80.96 (79.24), current 91.25 (79.75).
 """
 
 from __future__ import annotations

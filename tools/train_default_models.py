@@ -212,17 +212,28 @@ def write_readme(results: dict, path: Path) -> None:
                 "of context around or before t, lstm-ref 0.5 s.",
                 "",
             ]
-        if robot == "pepper" and ref and "train_accuracy" in ref:
+        if robot == "pepper" and ref and "train_accuracy" in ref and "accuracy_near" in ref:
             lines += [
-                f"lstm-ref fits its training recordings ({100 * ref['train_accuracy']:.1f}% in the last epoch) but "
-                f"scores {100 * ref['accuracy']:.1f}% held out: the recipe is the method's (checked against Keras: bias "
-                "regulariser per batch, Adam 1e-3, BatchNorm in eval mode), and the gap is per-recording posture and "
-                "gravity offsets (arm joints and currents, BaseLinearAccelerationLowZ: the spread of recording means is "
-                "2-4x the spread within one) that the training StandardScaler cannot remove, so 7 recordings let the "
-                "LSTM tell recordings apart instead of motions. Subtracting each recording's own mean before scaling "
-                "(a diagnostic, not shipped: it needs the whole recording) lifted Pepper lstm-ref from 86.6% to 94.6% "
-                "(core 99.0%) in one run. A random forest "
-                "on the same windows (`tools/check_realism.py`) ignores those attributes and is not affected.",
+                f"lstm-ref (the method's recipe, checked against Keras: bias regulariser per batch, Adam 1e-3, "
+                f"BatchNorm in eval mode) fits its training recordings at {100 * ref['train_accuracy']:.1f}% and scores "
+                f"{100 * ref['accuracy']:.1f}% held out, {100 * ref['accuracy_core']:.1f}% away from command changes "
+                f"and {100 * ref['accuracy_near']:.1f}% near them. Most of its gap to the method's 97.12% is at the "
+                "changes: its causal 5-step window (0.5 s up to t) must wait for a jerk-limited start (NAOqi's default "
+                "MaxJerkXY) to show after the 50-200 ms latency. With every recording drawing its own IMU biases and "
+                "current offsets (as if each session were a new robot) and a 0.04 rad posture spread, lstm-ref scored "
+                "86.6%: the method recorded all ten sessions on one robot, and the simulator now does too "
+                "(`Realism.unit`).",
+                "",
+            ]
+        pep = {(r["kind"], r["group"]): r for r in results.get("pepper", {}).get("rows", [])}
+        if robot == "nao" and pep:
+            cmp_ = [(names[k], 100 * by[(k, "combined")]["accuracy"], 100 * pep[(k, "combined")]["accuracy"])
+                    for k in ("tcn", "tcn-causal", "lstm-ref") if (k, "combined") in by and (k, "combined") in pep]
+            lines += [
+                "Nao against Pepper, all sensors: " + "; ".join(f"{n} {a:.2f}% vs {b:.2f}%" for n, a, b in cmp_) + ". "
+                "The biped starts walking 0.2-0.6 s after its command (Pepper: 50-200 ms) and its torso rocks and "
+                "jolts from step to step, so online models lose most; the centred default sees the whole start and "
+                "stays close to its label-noise floor on both robots.",
                 "",
             ]
         j = by.get(("lstm-ref", "joint"))

@@ -30,12 +30,10 @@ def test_shipped_model(robot, variant):
 
 @pytest.mark.slow
 def test_pepper_default_on_a_fresh_held_out_recording(tmp_path):
-    """Measured, not read from metadata: a simulated script with a seed no model was trained on.
-
-    Away from command changes the default must be near perfect and beat lstm-ref everywhere;
-    over all steps the issue's 99% bar is not met by the current simulator (stops annotated
-    0.1-0.5 s after the body stopped make ~1 step per transition ambiguous): this pins the
-    level actually shipped, see models/README.md.
+    """Measured, not read from metadata: a whole simulated script (5 min) with a seed no model
+    was trained on. The issue's bar: the default labels at least 99% of all steps right,
+    transitions included; lstm-ref lands near the method's 97% (within 7 points here: its causal
+    0.5 s window pays at every start), and the default beats it most near transitions.
     """
     sim = pytest.importorskip("proprio_logs.sim")
     path, ref_path = default_model_path("pepper"), default_model_path("pepper", "lstm-ref")
@@ -46,15 +44,15 @@ def test_pepper_default_on_a_fresh_held_out_recording(tmp_path):
     from proprio_logs.learn.evaluate import evaluate
 
     profile = load_profile("pepper")
-    res = sim.simulate("pepper", "script", 4242, tmp_path / "held_out.mcap", duration_s=120.0)
+    res = sim.simulate("pepper", "script", 4242, tmp_path / "held_out.mcap")
     frame = fuse(open_recording(res.path, profile), profile)
     default, _ = evaluate(load_model(path, profile), [frame])
     ref, _ = evaluate(load_model(ref_path, profile), [frame])
-    assert default.core.n > 800
+    assert default.all.n > 3000
+    assert default.all.accuracy >= 0.99
     assert default.core.accuracy >= 0.995
-    assert default.all.accuracy >= 0.97
-    assert default.all.accuracy > ref.all.accuracy + 0.03
-    assert default.near is not None and ref.near is not None and default.near.accuracy > ref.near.accuracy
+    assert 0.9712 - 0.07 <= ref.all.accuracy < default.all.accuracy - 0.03
+    assert default.near is not None and ref.near is not None and default.near.accuracy > ref.near.accuracy + 0.1
 
 
 def test_unknown_profile_or_variant(tmp_path, monkeypatch):
