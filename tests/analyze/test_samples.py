@@ -113,3 +113,17 @@ def test_label_reports_the_body_check_where_the_body_was_dragged(tmp_path) -> No
     assert quiet.exit_code == 0 and "body check" not in quiet.output
     clean = runner.invoke(app, ["label", str(_sample("pepper_script.mcap")), "-o", str(tmp_path / "c.parquet")])
     assert clean.exit_code == 0 and "body check" not in clean.output
+
+
+def test_a_failing_body_check_leaves_the_labels_and_warns(tmp_path, monkeypatch) -> None:
+    import proprio_logs.analyze.control as control
+    from proprio_logs.errors import ProprioLogsError
+
+    def broken(*a, **k):
+        raise ProprioLogsError("IMU orientation is all NaN")
+
+    monkeypatch.setattr(control, "body_check", broken)
+    out = tmp_path / "l.parquet"
+    r = runner.invoke(app, ["label", str(_sample("pepper_interference.mcap")), "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert out.is_file() and "physical cross-check skipped: IMU orientation is all NaN" in r.output

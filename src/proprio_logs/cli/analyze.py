@@ -172,7 +172,11 @@ def label_command(
                 _write_labels(res, rec, target, force)
                 _print_label_summary(res, target)
                 if physical:
-                    check = body_check(rec, res)
+                    try:
+                        check = body_check(rec, res)
+                    except ProprioLogsError as e:  # the labels are written: an optional check must not fail them
+                        warn(f"{rec}: physical cross-check skipped: {e}")
+                        check = None
                     if check is not None and check.deviations:
                         _print_body_check(rec, check.deviations, int(res.recording.meta.start_ns or res.predictions.t_ns[0]))
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
