@@ -105,3 +105,30 @@ def test_unset_header_stamps_fall_back_to_log_time(tmp_path: Path) -> None:
     rec = open_recording(path, profile(joints(["a"])))
     np.testing.assert_array_equal(rec.streams["joint"].t_ns, T0 + np.arange(3))
     assert rec.meta.warnings == ["joint (/j): every header stamp is zero (never set); log time was used."]
+
+
+def _imu_profile() -> Profile:
+    return profile({"name": "imu", "kind": "imu", "topic": "/imu", "outputs": [
+        {"field": "angular_velocity", "name": "Gyro"}, {"field": "orientation", "name": "Orientation"}]})
+
+
+@pytest.mark.parametrize("fmt", ["mcap-ros2", "bag", "mcap-json"])
+def test_imu_parts_without_an_estimate_are_nan_not_zero(tmp_path: Path, fmt: str) -> None:
+    """A driver without an orientation estimate sets orientation_covariance[0] = -1 (the message
+    definition, REP 145), often with an all-zero quaternion: NaN, and a warning, not zeros."""
+    path = tmp_path / ("i.bag" if fmt == "bag" else "i.mcap")
+    with RecordingWriter(path, format=fmt) as w:
+        for k in range(4):
+            flagged = k < 2  # covariance flag; reading 2 has only the zero quaternion; reading 3 is fine
+            q = {"w": 0.0, "x": 0.0, "y": 0.0, "z": 0.0} if k < 3 else {"w": 1.0, "x": 0.0, "y": 0.0, "z": 0.0}
+            msg = {"header": {"stamp": {"sec": 1, "nanosec": k}}, "orientation": q,
+                   "orientation_covariance": [-1.0 if flagged else 0.0] + [0.0] * 8,
+                   "angular_velocity": {"x": float(k), "y": 0.0, "z": 0.0}}
+            w.write("/imu", "sensor_msgs/msg/Imu", T0 + k, msg)
+    rec = open_recording(path, _imu_profile())
+    s = rec.streams["imu"]
+    q = s.values[:, [s.fields.index(f"orientation.{c}") for c in "wxyz"]]
+    assert np.isnan(q[:3]).all() and q[3].tolist() == [1.0, 0.0, 0.0, 0.0]
+    np.testing.assert_array_equal(s.column("angular_velocity.x"), [0.0, 1.0, 2.0, 3.0])  # other parts kept
+    (w_,) = [m for m in rec.meta.warnings if "no orientation" in m]
+    assert w_.startswith("imu (/imu): 3 of 4 readings give no orientation (orientation_covariance[0] = -1")

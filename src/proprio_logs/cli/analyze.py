@@ -99,6 +99,8 @@ def _print_label_summary(res: Any, target: Path) -> None:
             f"agreement with the commanded activity: [bold]{100 * s.agreement:.1f}%[/] of {s.annotated_steps} annotated steps",
             soft_wrap=True,
         )
+    elif res.predictions.commanded is not None and any(c is not None for c in res.predictions.commanded):
+        out.print("no labelled step has a commanded activity to compare with (every annotated step is unknown)")
     else:
         out.print("no commanded activity in this recording (no annotations to compare with)")
     if res.online and res.latency_ns is not None and len(res.latency_ns):

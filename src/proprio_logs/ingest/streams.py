@@ -9,6 +9,7 @@ in warnings. A columnar fast path only has to fill the same lists (or arrays) pe
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -189,12 +190,59 @@ class PathCollector(Collector):
         return out
 
 
+class ImuCollector(PathCollector):
+    """``sensor_msgs/Imu`` components, with the message's own "no estimate" markers honoured.
+
+    The message definition (and REP 145) says a driver without an estimate for a part sets
+    element 0 of that part's covariance to -1; many IMUs without a filter publish orientation so,
+    often as an all-zero quaternion. Those values are NaN here, not zeros a model would trust,
+    and a warning counts them.
+    """
+
+    _PARTS = ("angular_velocity", "linear_acceleration", "orientation")
+
+    def __init__(self, sensor: ImuSensor, where: str) -> None:
+        super().__init__(sensor.name, sensor.topic, sensor.raw_fields, where)
+        self._cols = {f: [k for k, c in enumerate(self.fields) if c.startswith(f + ".")] for f in self._PARTS}
+        self._cols = {f: c for f, c in self._cols.items() if c}
+        self._cov = {f: getter(f"{f}_covariance[0]") for f in self._cols}
+        self.missing = dict.fromkeys(self._cols, 0)
+
+    def row(self, msg: Any) -> Any:
+        out = super().row(msg)
+        for f, cols in self._cols.items():
+            try:
+                none = float(self._cov[f](msg)) == -1.0
+            except (AttributeError, IndexError, KeyError, TypeError, ValueError):
+                none = False  # encodings without covariances (JSON, protobuf) say nothing
+            if not none and f == "orientation":
+                none = all(out[k] == 0.0 for k in cols)  # not a rotation: no estimate either
+            if none:
+                self.missing[f] += 1
+                for k in cols:
+                    out[k] = math.nan
+        return out
+
+    def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
+        stream, warnings = super().finish(source)
+        n = len(self.rows)
+        for f, k in self.missing.items():
+            if k:
+                warnings.append(
+                    f"{self.name} ({self.topic}): {k} of {n} readings give no {f} ({f}_covariance[0] = -1"
+                    f"{' or an all-zero quaternion' if f == 'orientation' else ''}: the driver has no estimate); "
+                    f"those values are NaN, so steps that need them stay unknown. A profile whose IMU outputs leave "
+                    f"{f} out, and a model trained on it, label them."
+                )
+        return stream, warnings
+
+
 def collector_for(sensor: Sensor, profile_name: str) -> Collector:
     where = f"sensor {sensor.name!r} of profile {profile_name!r}"
     if isinstance(sensor, JointStateSensor):
         return JointStateCollector(sensor, profile_name)
     if isinstance(sensor, ImuSensor):
-        return PathCollector(sensor.name, sensor.topic, sensor.raw_fields, where)
+        return ImuCollector(sensor, where)
     if isinstance(sensor, FieldsSensor):
         return PathCollector(sensor.name, sensor.topic, sensor.paths, where)
     raise TypeError(sensor)
