@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
@@ -61,3 +62,30 @@ def test_unexpected_errors_are_one_line_not_a_traceback(monkeypatch, tmp_path):
     assert result.exit_code == 2, (info_cli, result.output)
     assert "unexpected ZeroDivisionError: division by zero. This is a bug in proprio-logs" in result.output
     assert "Traceback" not in result.output
+
+
+@pytest.mark.slow
+def test_a_wheel_install_finds_the_shipped_models(tmp_path):
+    """Built as a wheel and installed (not editable), the package still finds models/: they
+    travel as data files to <prefix>/share/proprio-logs/models."""
+    import sysconfig
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / "models" / "pepper.onnx").is_file():
+        pytest.skip("no shipped models")
+    whl_dir, env = tmp_path / "whl", tmp_path / "env"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(root),
+                    "-w", str(whl_dir)], check=True, capture_output=True)
+    (wheel,) = whl_dir.glob("proprio_logs-*.whl")
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(env)], check=True)
+    py = env / "bin" / "python"
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", "--no-index",
+                    str(wheel)], check=True, capture_output=True)
+    deps = sysconfig.get_path("purelib")  # numpy, onnxruntime... from this environment, not the editable package
+    code = ("import proprio_logs.learn.defaults as d; print(d.default_model_path('pepper')); "
+            "import proprio_logs; print(proprio_logs.__file__)")
+    out = subprocess.run([str(py), "-c", code], check=True, capture_output=True, text=True, cwd=tmp_path,
+                         env={"PYTHONPATH": deps, "PATH": "/usr/bin:/bin"}).stdout.split()
+    assert out[0] == str(env / "share" / "proprio-logs" / "models" / "pepper.onnx")
+    assert out[1].startswith(str(env)) and Path(out[0]).read_bytes() == (root / "models" / "pepper.onnx").read_bytes()

@@ -1,8 +1,10 @@
-"""Where the shipped default models lie (``models/`` at the repository root)."""
+"""Where the shipped default models lie: ``models/`` of a source checkout, or the wheel's copy
+under ``<prefix>/share/proprio-logs/models``."""
 
 from __future__ import annotations
 
 import os
+import sysconfig
 from pathlib import Path
 
 VARIANTS = {"default": "{p}.onnx", "causal": "{p}-causal.onnx", "lstm-ref": "{p}-lstm-ref.onnx"}
@@ -10,12 +12,23 @@ VARIANTS = {"default": "{p}.onnx", "causal": "{p}-causal.onnx", "lstm-ref": "{p}
 MODELS_DIR_ENV = "PROPRIO_LOGS_MODELS"
 
 
+def checkout_models_dir() -> Path:
+    """``models/`` beside ``src/`` when running from a source checkout (editable install)."""
+    return Path(__file__).resolve().parents[3] / "models"
+
+
+def installed_models_dir() -> Path:
+    """Where a wheel install puts the models (pyproject's ``data-files``)."""
+    return Path(sysconfig.get_path("data")) / "share" / "proprio-logs" / "models"
+
+
 def models_dir() -> Path:
-    """``$PROPRIO_LOGS_MODELS`` if set, else ``models/`` of the source checkout."""
+    """``$PROPRIO_LOGS_MODELS`` if set, else the checkout's ``models/``, else the installed copy."""
     env = os.environ.get(MODELS_DIR_ENV)
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[3] / "models"
+    checkout = checkout_models_dir()
+    return checkout if checkout.is_dir() else installed_models_dir()
 
 
 def default_model_path(profile_name: str, variant: str = "default") -> Path | None:
