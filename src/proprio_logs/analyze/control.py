@@ -3,6 +3,7 @@ the control, from the classifier and (for wheeled robots) the physical cross-che
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -35,10 +36,12 @@ def diff_control(
     physical: bool = True,
     profile: Profile | str | None = None,
     time_source: str | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> DiffResult:
-    """Deviation segments of one recording (see `find_deviations` for the rules)."""
+    """Deviation segments of one recording (see `find_deviations` for the rules); ``progress``
+    as for `label_recording`."""
     res = label_recording(path, model=model, profile=profile, time_source=time_source,
-                          extra_sensors=wheel_sensors if physical else None)
+                          extra_sensors=wheel_sensors if physical else None, progress=progress)
     standing = res.profile.standing_class
     cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
     check = body_check(path, res, min_duration_s=min_duration_s) if physical else None

@@ -94,6 +94,7 @@ def label_recording(
     profile: Profile | str | None = None,
     time_source: str | None = None,
     extra_sensors: Callable[[Profile], Sequence[Sensor]] | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> LabelResult:
     """Open, fuse and label one recording.
 
@@ -101,6 +102,7 @@ def label_recording(
     ``extra_sensors(profile)``: sensors to decode in the same pass over the file for later
     checks (e.g. wheel velocities); returned in ``extra_streams``. Where the recording cannot
     give them, they are left out and the recording is read for the profile's sensors alone.
+    ``progress(done, total)``: messages decoded (see `proprio_logs.ingest.open_recording`).
 
     Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
     profile, model for another profile, centred model with ``online``).
@@ -113,7 +115,7 @@ def label_recording(
     onnx = load_model(model_path, prof)
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
-    rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source)
+    rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source, progress)
     warnings = list(rec.meta.warnings) + list(onnx.warnings)
     frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
     batch = onnx.predict(frame)
@@ -130,7 +132,8 @@ def label_recording(
 
 
 def _open(
-    path: Path, prof: Profile, extra: Sequence[Sensor], time_source: str | None
+    path: Path, prof: Profile, extra: Sequence[Sensor], time_source: str | None,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> tuple[Recording, dict[str, Stream]]:
     """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only."""
     from proprio_logs.errors import ProprioLogsError
@@ -138,7 +141,8 @@ def _open(
 
     if extra:
         try:
-            both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source)
+            both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source,
+                                  progress=progress)
         except ProprioLogsError:
             pass  # an extra the file lacks must not stop labelling: read the profile's alone
         else:
@@ -146,7 +150,7 @@ def _open(
             streams = {k: v for k, v in both.streams.items() if k in own}
             extras = {k: v for k, v in both.streams.items() if k not in own}
             return replace(both, streams=streams), extras
-    return open_recording(path, prof, time_source=time_source), {}
+    return open_recording(path, prof, time_source=time_source, progress=progress), {}
 
 
 def _label_online(rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame) -> tuple[FusedFrame, Predictions, np.ndarray]:

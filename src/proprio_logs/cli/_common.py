@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import functools
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 import typer
@@ -52,3 +53,41 @@ def cli_errors(fn: F) -> F:
 
 def warn(message: str) -> None:
     err.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+
+
+class Tracker:
+    """What `progress_bar` yields: ``advance(name)`` after each file, ``reading(name)`` for the
+    ``progress(done, total)`` callback of one file's decoding pass."""
+
+    def __init__(self, progress: Any, task: Any) -> None:
+        self._progress, self._task = progress, task
+
+    def advance(self, name: str) -> None:
+        if self._task is not None:
+            self._progress.update(self._task, advance=1, description=name)
+
+    def reading(self, name: str) -> Callable[[int, int | None], None]:
+        task = None
+
+        def update(done: int, total: int | None) -> None:
+            nonlocal task
+            if task is None:
+                task = self._progress.add_task(f"reading {name}", total=total, what="messages")
+            self._progress.update(task, completed=done, total=total)
+            if total is not None and done >= total:
+                self._progress.remove_task(task)
+
+        return update
+
+
+@contextmanager
+def progress_bar(n: int, what: str) -> Iterator[Tracker]:
+    """Rich progress on stderr (gone when done): messages decoded per file, files done of ``n``."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("[bold]{task.description}[/]"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("{task.fields[what]}"), TimeElapsedColumn(), console=err, transient=True,
+    ) as progress:
+        task = progress.add_task(what, total=n, what="recordings") if n > 1 else None
+        yield Tracker(progress, task)

@@ -4,14 +4,12 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, progress_bar, warn
 from proprio_logs.types import TimeSource as TimeSourceOpt
 
 EXIT_DEVIATIONS = 1
@@ -54,22 +52,6 @@ def _targets(recordings: list[Path], output: Path | None, suffix: str, force: bo
     for t in targets:
         check_output(t, inputs=recordings, force=force)
     return targets
-
-
-@contextmanager
-def _progress(n: int, what: str) -> Iterator[Callable[[str], None]]:
-    """A rich progress bar on stderr for more than one file; yields ``advance(name)``."""
-    if n <= 1:
-        yield lambda name: None
-        return
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    with Progress(
-        TextColumn(f"[bold]{what}[/]"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        TextColumn("{task.description}"), console=err, transient=True,
-    ) as progress:
-        task = progress.add_task("", total=n)
-        yield lambda name: progress.update(task, advance=1, description=name)
 
 
 def _fail(path: Path, e: Exception) -> None:
@@ -157,14 +139,15 @@ def label_command(
     targets = _targets(recordings, output, suffix, force)
     failed = 0
     announced: set[Path] = set()
-    with _progress(len(recordings), "labelling") as advance:
+    with progress_bar(len(recordings), "labelling") as track:
         for rec, target in zip(recordings, targets):
             try:
                 if not rec.exists():
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
                 res = label_recording(rec, model=model, online=online, profile=profile,
                                       time_source=time_source.value if time_source else None,
-                                      extra_sensors=wheel_sensors if physical else None)
+                                      extra_sensors=wheel_sensors if physical else None,
+                                      progress=track.reading(rec.name))
                 if res.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
                     err.print(f"model: {res.model_path} ({how})", highlight=False, soft_wrap=True)
@@ -184,7 +167,7 @@ def label_command(
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
                 _fail(rec, e)
-            advance(rec.name)
+            track.advance(rec.name)
     if failed:
         if len(recordings) > 1:
             err.print(f"{failed} of {len(recordings)} recording(s) failed.")
@@ -281,13 +264,14 @@ def diff_control_command(
     frames: list[pl.DataFrame] = []
     announced: set[Path] = set()
     quiet = json_out is not None and str(json_out) == "-"
-    with _progress(len(recordings), "checking") as advance:
+    with progress_bar(len(recordings), "checking") as track:
         for k, rec in enumerate(recordings):
             try:
                 if not rec.exists():
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
                 res = diff_control(rec, model=model, min_duration_s=min_duration, physical=physical, profile=profile,
-                                   time_source=time_source.value if time_source else None)
+                                   time_source=time_source.value if time_source else None,
+                                   progress=track.reading(rec.name))
                 lab = res.label
                 if lab.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"
@@ -315,7 +299,7 @@ def diff_control_command(
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
                 _fail(rec, e)
-            advance(rec.name)
+            track.advance(rec.name)
     if json_out is not None:
         text = json.dumps(records, indent=2)
         if str(json_out) == "-":

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err, out, warn
+from proprio_logs.cli._common import cli_errors, err, out, progress_bar, warn
 
 
 def default_rrd(recording: Path) -> Path:
@@ -113,7 +113,8 @@ def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels
         from proprio_logs.analyze.control import diff_control
 
         try:
-            result = diff_control(recording, model=model, profile=profile)
+            with progress_bar(1, "viewing") as track:
+                result = diff_control(recording, model=model, profile=profile, progress=track.reading(recording.name))
         except ModelError as e:
             if model is not None:
                 raise
@@ -125,7 +126,8 @@ def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels
         from proprio_logs.profiles import load_profile
 
         prof = load_profile(profile) if profile is not None else recording_profile(recording)
-        rec = open_recording(recording, prof)
+        with progress_bar(1, "viewing") as track:
+            rec = open_recording(recording, prof, progress=track.reading(recording.name))
         for w in rec.meta.warnings:
             warn(w)
         frame = fuse(rec, prof)

@@ -257,6 +257,14 @@ class McapFile:
             if ch is not None:
                 yield ch, m
 
+    def message_count(self, topics: set[str]) -> int | None:
+        """From the summary's statistics; None without them (a damaged or summary-less file)."""
+        stats = self._summary.statistics if self._summary is not None and self._summary_ok else None
+        if stats is None:
+            return None
+        chans = self._summary.channels
+        return sum(int(n) for cid, n in stats.channel_message_counts.items() if cid in chans and chans[cid].topic in topics)
+
     def decoder(self, channel: Any) -> Callable[[bytes], Any] | None:
         enc = channel.message_encoding
         if enc == "json":
@@ -346,6 +354,10 @@ class McapSource:
         else:
             for f in self.files:
                 yield from one(f)
+
+    def message_count(self, topics: set[str]) -> int | None:
+        counts = [f.message_count(topics) for f in self.files]
+        return None if any(c is None for c in counts) else sum(c for c in counts if c is not None)
 
     def decoder(self, channel: Channel) -> Callable[[bytes], Any]:
         f = self.files[channel.key[0]]

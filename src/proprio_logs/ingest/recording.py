@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -52,14 +52,25 @@ def _topic_info(topic: str, ch: Channel | None, log_ns: np.ndarray) -> TopicInfo
     )
 
 
-def _decode(src: Source, handlers: dict[str, list[Any]]) -> dict[str, list[int]]:
+Progress = Callable[[int, "int | None"], None]
+"""``progress(done, total)``: messages decoded so far, and how many there are (None: unknown)."""
+
+PROGRESS_EVERY = 2048
+
+
+def _decode(src: Source, handlers: dict[str, list[Any]], progress: Progress | None = None) -> dict[str, list[int]]:
     """One pass over the topics of ``handlers``: decode each message once, feed every handler.
 
     Returns the log times per topic (for TopicInfo).
     """
     decoders: dict[Any, Any] = {}
     log_times: dict[str, list[int]] = {t: [] for t in handlers}
+    total = src.message_count(set(handlers)) if progress is not None else None
+    done = 0
     for ch, log_ns, pub_ns, _seq, data in src.raw(set(handlers), ordered=False):
+        done += 1
+        if progress is not None and done % PROGRESS_EVERY == 0:
+            progress(done, total)
         dec = decoders.get(ch.key)
         if dec is None:
             dec = decoders[ch.key] = src.decoder(ch)
@@ -73,6 +84,8 @@ def _decode(src: Source, handlers: dict[str, list[Any]]) -> dict[str, list[int]]
         for h in handlers[ch.topic]:
             h.add(msg, log_ns, pub_ns, ch.type)
         log_times[ch.topic].append(log_ns)
+    if progress is not None:
+        progress(done, done)
     return log_times
 
 
@@ -95,6 +108,7 @@ def open_recording(
     profile: Profile | str | None = None,
     *,
     time_source: TimeSource | str | None = None,
+    progress: Progress | None = None,
 ) -> Recording:
     """Decode the profile's sensors of a recording into columnar streams, plus annotations.
 
@@ -103,6 +117,7 @@ def open_recording(
     from ``time_source`` (default: the profile's, normally the header stamp, else log time),
     sorted and de-duplicated. Annotations come from the profile's annotation topic (empty if
     the recording has none). Only the profile's topics are read; memory is their arrays.
+    ``progress(done, total)`` is called every `PROGRESS_EVERY` decoded messages and at the end.
     """
     path = Path(path)
     src = open_source(path)
@@ -127,7 +142,7 @@ def open_recording(
         if prof.annotation is not None and prof.annotation.topic in topics:
             labels = LabelCollector(prof.annotation.topic, prof.annotation.field)
             handlers.setdefault(labels.topic, []).append(labels)
-        log_times = _decode(src, handlers)
+        log_times = _decode(src, handlers, progress)
         warnings = _source_warnings(src)
         streams = {}
         for c in collectors:

@@ -76,6 +76,14 @@ class RosbagsSource:
     def channels(self) -> list[Channel]:
         return list(self._channels)
 
+    def message_count(self, topics: set[str]) -> int | None:
+        """From the bag's index (rosbag1 chunk info, rosbag2 metadata)."""
+        conns = self._reader.connections if self.format == "bag" else [c for st, _ in self._storages for c in st.connections]
+        try:
+            return sum(int(c.msgcount) for c in conns if c.topic in topics)
+        except (AttributeError, TypeError, ValueError):
+            return None
+
     def raw(self, topics: set[str] | None = None, *, ordered: bool = True) -> Iterator[RawTuple]:
         try:
             if self.format == "bag":
