@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, out, warn
+from proprio_logs.cli._common import cli_errors, out, progress_bar, warn
 
 Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.", exists=True)]
 
@@ -31,6 +31,18 @@ def _attributes(profile, sensors: str | None) -> tuple[str, ...] | None:
             )
         chosen.update(groups[name])
     return tuple(a for a in profile.attributes if a in chosen)
+
+
+def _load_frames(paths: list[Path], prof, what: str, **kw: Any) -> list:
+    """`load_frames` file by file under a rich bar: messages read per file, files done."""
+    from proprio_logs.learn.data import load_frames
+
+    frames: list = []
+    with progress_bar(len(paths), what) as track:
+        for p in paths:
+            frames += load_frames([p], prof, progress=track.reading(Path(p).name), **kw)
+            track.advance(Path(p).name)
+    return frames
 
 
 def _epoch_progress(total: int, label: str):
@@ -69,7 +81,6 @@ def train_cmd(
 ) -> None:
     """Train an activity model on recordings (split by file) and write it as one .onnx file."""
     from proprio_logs._io import check_output
-    from proprio_logs.learn.data import load_frames
     from proprio_logs.learn.metadata import model_kind
     from proprio_logs.profiles import load_profile
 
@@ -78,9 +89,8 @@ def train_cmd(
     val = list(val or [])
     check_output(output, inputs=[*recordings, *val], force=force)
     attrs = _attributes(prof, sensors)
-    with out.status("fusing recordings"):
-        frames = load_frames(recordings, prof, trim_s=trim if trim > 0 else None)
-        val_frames = load_frames(val, prof) if val else []
+    frames = _load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None)
+    val_frames = _load_frames(val, prof, "fusing validation") if val else []
     for f in frames + val_frames:
         for w in f.warnings:
             warn(f"{Path(f.source).name}: {w}")
@@ -158,7 +168,7 @@ def evaluate_cmd(
 ) -> None:
     """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition steps."""
     from proprio_logs.errors import ModelError
-    from proprio_logs.learn.data import load_frames, near_transition
+    from proprio_logs.learn.data import near_transition
     from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
     from proprio_logs.learn.inference import load_model
     from proprio_logs.profiles import load_profile
@@ -176,9 +186,7 @@ def evaluate_cmd(
     for d in (plots, predictions):
         if d is not None:
             d.mkdir(parents=True, exist_ok=True)
-    status = out.status("fusing recordings") if not as_json else _null()
-    with status:
-        frames = load_frames(recordings, prof)
+    frames = _load_frames(recordings, prof, "fusing")
     ev, preds = evaluate(m, frames)
     if predictions is not None:
         from proprio_logs._io import atomic_path
@@ -196,7 +204,7 @@ def evaluate_cmd(
     if ablation:
         from proprio_logs.learn.evaluate import ablation as run_ablation
 
-        train_frames = load_frames(list(train_recs or []), prof)
+        train_frames = _load_frames(list(train_recs or []), prof, "fusing training")
         if as_json:
             rows = run_ablation(train_frames, frames, prof, kind=m.metadata.kind, seed=seed, epochs=epochs)
         else:
@@ -231,14 +239,6 @@ def evaluate_cmd(
             e = r.evaluation
             t.add_row(r.group, str(r.n_attributes), _pct(e.all.accuracy), _pct(e.core.accuracy), _pct(e.near.accuracy if e.near else None), _pct(e.all.macro_f1), f"{r.published:.2f}" if r.published else "-")
         out.print(t)
-
-
-class _null:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *a):
-        return False
 
 
 def register(app: typer.Typer) -> None:

@@ -6,7 +6,7 @@ input at step t for every stage).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -43,10 +43,14 @@ def near_transition(frame: FusedFrame) -> np.ndarray:
     return frame.df["near_transition"].fill_null(False).to_numpy().astype(bool)
 
 
-def load_frames(paths: Sequence[Path], profile, *, trim_s: float | None = None) -> list[FusedFrame]:
+def load_frames(
+    paths: Sequence[Path], profile, *, trim_s: float | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
+) -> list[FusedFrame]:
     """Fuse each recording (or read a fused ``.parquet``) with ``profile``; one frame per file.
 
-    ``trim_s`` sets how far around a change of ``commanded`` a step is ``near_transition``.
+    ``trim_s`` sets how far around a change of ``commanded`` a step is ``near_transition``;
+    ``progress`` goes to `proprio_logs.ingest.open_recording` (one bar: pass one path per call).
     """
     from proprio_logs.fusion import fuse, read_frame
     from proprio_logs.ingest import open_recording
@@ -64,7 +68,7 @@ def load_frames(paths: Sequence[Path], profile, *, trim_s: float | None = None) 
             if trim_s is not None:
                 frame = _retrim(frame, trim_s)
         else:
-            frame = fuse(open_recording(p, profile), profile, trim_s=trim_s)
+            frame = fuse(open_recording(p, profile, progress=progress), profile, trim_s=trim_s)
         frames.append(frame)
     return frames
 
