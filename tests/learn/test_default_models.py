@@ -60,3 +60,26 @@ def test_unknown_profile_or_variant(tmp_path, monkeypatch):
     assert default_model_path("pepper") is None
     with pytest.raises(ValueError, match="variant must be one of default, causal, lstm-ref"):
         default_model_path("pepper", "gru")
+
+
+@pytest.mark.slow
+def test_pepper_default_on_another_robot_unit(tmp_path):
+    """The shipped models learnt one simulated robot (unit 0), as the method did. On another
+    unit (other IMU biases, current offsets, load) the default, trained with per-window offset
+    augmentation, must still label 97% of steps; lstm-ref, which memorises the biases, drops."""
+    sim = pytest.importorskip("proprio_logs.sim")
+    path, ref_path = default_model_path("pepper"), default_model_path("pepper", "lstm-ref")
+    if path is None or ref_path is None:
+        pytest.skip("no shipped pepper models")
+    from proprio_logs.fusion import fuse
+    from proprio_logs.ingest import open_recording
+    from proprio_logs.learn.evaluate import evaluate
+    from proprio_logs.sim.params import Realism
+
+    profile = load_profile("pepper")
+    res = sim.simulate("pepper", "script", 5001, tmp_path / "unit1.mcap", realism=Realism(unit=1))
+    frame = fuse(open_recording(res.path, profile), profile)
+    default, _ = evaluate(load_model(path, profile), [frame])
+    ref, _ = evaluate(load_model(ref_path, profile), [frame])
+    assert default.all.accuracy >= 0.97 and default.core.accuracy >= 0.99
+    assert ref.all.accuracy < default.all.accuracy - 0.05
