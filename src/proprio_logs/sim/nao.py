@@ -1,10 +1,11 @@
 """Nao physics (less faithful than Pepper): a scripted gait under position servos.
 
-The torso follows the commanded path (with the gait's lateral sway, bob and lean) through
-stiff torso servos; the legs run a scripted step pattern per direction (stride in hip pitch for
-forward/backward, in hip roll for sideways, hip yaw-pitch for turns) and the arms swing; each
-stance foot is pushed up with its share of the body weight, so leg torques (currents) and the
-torso IMU show the gait. Not a balance controller: nothing here can fall over.
+The torso follows the commanded path (with the gait's lateral sway, bob, lean, per-step rocking
+and foot-strike jolts) through stiff torso servos; the legs run a scripted step pattern per
+direction (stride in hip pitch for forward/backward, in hip roll for sideways, hip yaw-pitch for
+turns) and the arms swing; each stance foot is pushed up with its share of the body weight, so
+leg torques (currents) and the torso IMU show the gait. Not a balance controller: nothing here
+can fall over.
 """
 
 from __future__ import annotations
