@@ -127,3 +127,17 @@ def test_a_failing_body_check_leaves_the_labels_and_warns(tmp_path, monkeypatch)
     r = runner.invoke(app, ["label", str(_sample("pepper_interference.mcap")), "-o", str(out)])
     assert r.exit_code == 0, r.output
     assert out.is_file() and "physical cross-check skipped: IMU orientation is all NaN" in r.output
+
+
+def test_label_says_why_steps_are_unknown(tmp_path) -> None:
+    """The centred default needs its whole window: (window - 1) steps at the recording's edges
+    have none, and the summary says so (not a sensor gap)."""
+    from proprio_logs.learn import default_model_path, load_model
+
+    path = _sample("pepper_interference.mcap")
+    md = load_model(default_model_path("pepper")).metadata
+    r = runner.invoke(app, ["label", str(path), "-o", str(tmp_path / "l.parquet")])
+    assert r.exit_code == 0, r.output
+    edge_s = (md.window - 1) / md.rate_hz
+    assert f"unknown: {edge_s:.1f} s without a full model window" in r.output
+    assert "sensor value missing" not in r.output
