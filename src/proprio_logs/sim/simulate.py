@@ -95,10 +95,6 @@ def _posture_scale(names: tuple[str, ...]) -> tuple[float, ...]:
     return tuple(0.25 if j.startswith(("Hip", "Knee")) else 0.5 if j.startswith("Head") else 1.0 for j in names)
 
 
-def _biases(robot: str, seed: int, realism: Realism) -> UnitBiases:
-    return unit_biases(robot, len(_sensor(robot, "current").names), realism, _rngs(seed)[6])
-
-
 def plan_scenario(
     robot: str,
     scenario: str,
@@ -109,6 +105,14 @@ def plan_scenario(
     realism: Realism | None = None,
 ) -> tuple[PepperParams | NaoParams, Plan]:
     """The robot instance and command plan `simulate` would use, without simulating (cheap)."""
+    params, plan, _ = _instance(robot, scenario, seed, floor, duration_s, realism or Realism())
+    return params, plan
+
+
+def _instance(
+    robot: str, scenario: str, seed: int, floor: str, duration_s: float | None, realism: Realism
+) -> tuple[PepperParams | NaoParams, Plan, UnitBiases]:
+    """`plan_scenario`'s instance and plan, plus the unit's sensor biases for this session."""
     if robot not in ROBOTS:
         raise ScenarioError(f"Unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}.")
     if scenario not in SCENARIOS:
@@ -119,12 +123,12 @@ def plan_scenario(
         raise ScenarioError(
             f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
         )
-    realism = realism or Realism()
     rs = _rngs(seed)
     names = _sensor(robot, "joint").names
+    biases = unit_biases(robot, len(_sensor(robot, "current").names), realism, rs[6])
     params: PepperParams | NaoParams
     if robot == "pepper":
-        params = draw_pepper(rs[0], _posture_scale(names), floor, realism, _biases(robot, seed, realism).com_shift)
+        params = draw_pepper(rs[0], _posture_scale(names), floor, realism, biases.com_shift)
     else:
         params = draw_nao(rs[0], len(names), realism)
     plan = build_plan(
@@ -132,7 +136,7 @@ def plan_scenario(
         yaw_accel=params.yaw_accel, latency_s=realism.latency_s if robot == "pepper" else realism.gait_latency_s,
         settle_s=realism.settle_s,
     )
-    return params, _truncate(plan, duration_s)
+    return params, _truncate(plan, duration_s), biases
 
 
 def simulate(
@@ -163,9 +167,8 @@ def simulate(
 
     wall0 = time.perf_counter()
     realism = realism or Realism()
-    params, plan = plan_scenario(robot, scenario, seed, floor=floor, duration_s=duration_s, realism=realism)
+    params, plan, biases = _instance(robot, scenario, seed, floor, duration_s, realism)
     rs = _rngs(seed)
-    biases = _biases(robot, seed, realism)
     joint_s, current_s = _sensor(robot, "joint"), _sensor(robot, "current")
     if robot == "pepper":
         from proprio_logs.sim.pepper import run_pepper
