@@ -62,8 +62,8 @@ class RosbagsSource:
         self._channels: list[Channel] = []
         self._conn_channel: dict[int, Channel] = {}
         self._msgtype: dict[Any, str] = {}
-        conns = self._reader.connections if format == "bag" else [c for s, _ in self._storages for c in s.connections]
-        for conn in conns:
+        self._conns = self._reader.connections if format == "bag" else [c for s, _ in self._storages for c in s.connections]
+        for conn in self._conns:
             ext = conn.ext
             encoding = "ros1" if format == "bag" else getattr(ext, "serialization_format", "cdr")
             ch = Channel(
@@ -78,9 +78,8 @@ class RosbagsSource:
 
     def message_count(self, topics: set[str]) -> int | None:
         """From the bag's index (rosbag1 chunk info, rosbag2 metadata)."""
-        conns = self._reader.connections if self.format == "bag" else [c for st, _ in self._storages for c in st.connections]
         try:
-            return sum(int(c.msgcount) for c in conns if c.topic in topics)
+            return sum(int(c.msgcount) for c in self._conns if c.topic in topics)
         except (AttributeError, TypeError, ValueError):
             return None
 

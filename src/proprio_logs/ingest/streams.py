@@ -203,8 +203,8 @@ class ImuCollector(PathCollector):
 
     def __init__(self, sensor: ImuSensor, where: str) -> None:
         super().__init__(sensor.name, sensor.topic, sensor.raw_fields, where)
-        self._cols = {f: [k for k, c in enumerate(self.fields) if c.startswith(f + ".")] for f in self._PARTS}
-        self._cols = {f: c for f, c in self._cols.items() if c}
+        cols = {f: [k for k, c in enumerate(self.fields) if c.startswith(f + ".")] for f in self._PARTS}
+        self._cols = {f: c for f, c in cols.items() if c}
         self._cov = {f: getter(f"{f}_covariance[0]") for f in self._cols}
         self.missing = dict.fromkeys(self._cols, 0)
 
