@@ -12,12 +12,16 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from proprio_logs.errors import ModelError, ProfileError
 from proprio_logs.profiles import Profile, Sensor, load_profile, match_profile
 from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stream
+
+if TYPE_CHECKING:
+    from proprio_logs.ingest.recording import Progress
 
 
 @dataclass(frozen=True)
@@ -94,7 +98,7 @@ def label_recording(
     profile: Profile | str | None = None,
     time_source: str | None = None,
     extra_sensors: Callable[[Profile], Sequence[Sensor]] | None = None,
-    progress: Callable[[int, int | None], None] | None = None,
+    progress: Progress | None = None,
 ) -> LabelResult:
     """Open, fuse and label one recording.
 
@@ -133,7 +137,7 @@ def label_recording(
 
 def _open(
     path: Path, prof: Profile, extra: Sequence[Sensor], time_source: str | None,
-    progress: Callable[[int, int | None], None] | None = None,
+    progress: Progress | None = None,
 ) -> tuple[Recording, dict[str, Stream]]:
     """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only."""
     from proprio_logs.errors import ProprioLogsError
@@ -225,10 +229,16 @@ class LabelSummary:
     agreement: float | None
     """Fraction of valid, annotated steps where predicted == commanded; None without annotations."""
     annotated_steps: int
+    unknown_no_window_s: float = 0.0
+    """Of the unknown time: steps whose fused row is valid but the model's window is not whole
+    (recording edges, next to gaps). Counted only when ``summarize`` is given the frame."""
+    unknown_missing_s: float = 0.0
+    """Of the unknown time: steps whose fused row misses a sensor value."""
 
 
-def summarize(pred: Predictions) -> LabelSummary:
-    """Time per predicted activity and agreement with the commanded activity."""
+def summarize(pred: Predictions, frame: FusedFrame | None = None) -> LabelSummary:
+    """Time per predicted activity and agreement with the commanded activity; with the fused
+    ``frame`` of the same grid, why the unknown steps are unknown."""
     step_s = float(np.median(np.diff(pred.t_ns))) / 1e9 if len(pred) > 1 else 0.0
     predicted = pred.predicted
     labels, counts = np.unique(predicted.astype(str), return_counts=True)
@@ -242,4 +252,8 @@ def summarize(pred: Predictions) -> LabelSummary:
         annotated = int(has.sum())
         if annotated:
             agreement = float((predicted[has] == cmd[has]).mean())
-    return LabelSummary(seconds, agreement, annotated)
+    no_window = missing = 0.0
+    if frame is not None and len(frame) == len(pred) and np.array_equal(frame.t_ns, pred.t_ns):
+        no_window = float((frame.valid & ~pred.valid).sum()) * step_s
+        missing = float((~frame.valid).sum()) * step_s
+    return LabelSummary(seconds, agreement, annotated, no_window, missing)

@@ -62,22 +62,15 @@ def _seconds(t_ns: int, t0_ns: int) -> str:
     return f"{(t_ns - t0_ns) / 1e9:.2f}"
 
 
-def _explain_unknown(res: Any) -> None:
-    """Why steps are unknown: a sensor value missing on the grid, or no full model window."""
-    import numpy as np
-
-    pred, frame = res.predictions, res.frame
-    if pred.valid.all() or len(frame) != len(pred) or not np.array_equal(frame.t_ns, pred.t_ns):
-        return
-    step_s = float(np.median(np.diff(pred.t_ns))) / 1e9 if len(pred) > 1 else 0.0
-    missing = int((~frame.valid).sum())
-    window = int((frame.valid & ~pred.valid).sum())
+def _explain_unknown(s: Any) -> None:
+    """Why steps are unknown: no full model window, or a sensor value missing on the grid."""
     parts = []
-    if window:
-        parts.append(f"{window * step_s:.1f} s without a full model window (recording edges, next to gaps)")
-    if missing:
-        parts.append(f"{missing * step_s:.1f} s with a sensor value missing on the grid")
-    out.print("unknown: " + "; ".join(parts), soft_wrap=True)
+    if s.unknown_no_window_s:
+        parts.append(f"{s.unknown_no_window_s:.1f} s without a full model window (recording edges, next to gaps)")
+    if s.unknown_missing_s:
+        parts.append(f"{s.unknown_missing_s:.1f} s with a sensor value missing on the grid")
+    if parts:
+        out.print("unknown: " + "; ".join(parts), soft_wrap=True)
 
 
 def _print_label_summary(res: Any, target: Path) -> None:
@@ -85,7 +78,7 @@ def _print_label_summary(res: Any, target: Path) -> None:
 
     from proprio_logs.analyze.label import summarize
 
-    s = summarize(res.predictions)
+    s = summarize(res.predictions, res.frame)
     total = sum(s.seconds.values()) or 1.0
     table = Table(title=f"{res.recording.meta.path.name}: predicted activity", title_justify="left")
     table.add_column("activity")
@@ -94,7 +87,7 @@ def _print_label_summary(res: Any, target: Path) -> None:
     for name, sec in s.seconds.items():
         table.add_row(name, f"{sec:.1f}", f"{100 * sec / total:.1f}%")
     out.print(table)
-    _explain_unknown(res)
+    _explain_unknown(s)
     if s.agreement is not None:
         out.print(
             f"agreement with the commanded activity: [bold]{100 * s.agreement:.1f}%[/] of {s.annotated_steps} annotated steps",
