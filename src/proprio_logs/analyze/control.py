@@ -3,15 +3,18 @@ the control, from the classifier and (for wheeled robots) the physical cross-che
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
 from proprio_logs.analyze.physical import PhysicalCheck, physical_check, wheel_sensors
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
+
+if TYPE_CHECKING:
+    from proprio_logs.ingest.recording import Progress
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,7 @@ def diff_control(
     physical: bool = True,
     profile: Profile | str | None = None,
     time_source: str | None = None,
-    progress: Callable[[int, int | None], None] | None = None,
+    progress: Progress | None = None,
 ) -> DiffResult:
     """Deviation segments of one recording (see `find_deviations` for the rules); ``progress``
     as for `label_recording`."""

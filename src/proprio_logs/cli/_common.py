@@ -6,13 +6,16 @@ import functools
 import os
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import typer
 from typer.exceptions import TyperException
 from rich.console import Console
 
 from proprio_logs.errors import ProprioLogsError
+
+if TYPE_CHECKING:
+    from proprio_logs.ingest.recording import Progress as ReadProgress
 
 out = Console()
 err = Console(stderr=True)
@@ -66,7 +69,7 @@ class Tracker:
         if self._task is not None:
             self._progress.update(self._task, advance=1, description=name)
 
-    def reading(self, name: str) -> Callable[[int, int | None], None]:
+    def reading(self, name: str) -> ReadProgress:
         task = None
 
         def update(done: int, total: int | None) -> None:

@@ -6,13 +6,17 @@ input at step t for every stage).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from proprio_logs.errors import ModelError
 from proprio_logs.types import FusedFrame
+
+if TYPE_CHECKING:
+    from proprio_logs.ingest.recording import Progress
 
 
 def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
@@ -45,7 +49,7 @@ def near_transition(frame: FusedFrame) -> np.ndarray:
 
 def load_frames(
     paths: Sequence[Path], profile, *, trim_s: float | None = None,
-    progress: Callable[[int, int | None], None] | None = None,
+    progress: Progress | None = None,
 ) -> list[FusedFrame]:
     """Fuse each recording (or read a fused ``.parquet``) with ``profile``; one frame per file.
 
