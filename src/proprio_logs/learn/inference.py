@@ -17,6 +17,11 @@ from proprio_logs.types import FusedFrame, Predictions
 BATCH = 4096
 
 
+def _first_few(names: list[str], k: int = 5) -> str:
+    """``a, b, c, d, e and 3 more``: a list of names short enough for an error message."""
+    return ", ".join(names[:k]) + (f" and {len(names) - k} more" if len(names) > k else "")
+
+
 def _session(source: str | bytes, name: str):
     import onnxruntime as ort
 
@@ -76,8 +81,7 @@ class OnnxModel:
         missing = [a for a in m.attributes if a not in frame.attributes]
         if missing:
             raise ModelError(
-                f"Model {self.name} needs attributes the frame lacks: {', '.join(missing[:5])}"
-                f"{f' and {len(missing) - 5} more' if len(missing) > 5 else ''}."
+                f"Model {self.name} needs attributes the frame lacks: {_first_few(missing)}."
             )
         if abs(frame.rate_hz - m.rate_hz) > 1e-9:
             raise ModelError(
@@ -186,8 +190,8 @@ def load_model(path: Path | str, profile=None) -> OnnxModel:
         missing = [a for a in meta.attributes if a not in profile.attributes]
         if missing:
             raise ModelError(
-                f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {', '.join(missing[:5])}"
-                f"{f' and {len(missing) - 5} more' if len(missing) > 5 else ''}; retrain it with this profile."
+                f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {_first_few(missing)}; "
+                "retrain it with this profile."
             )
         if tuple(meta.classes) != tuple(profile.classes):
             raise ModelError(
