@@ -26,14 +26,20 @@ def _tool():  # type: ignore[no-untyped-def]
     return mod
 
 
-@pytest.mark.slow
-def test_viewer_renders_the_recording(tmp_path: Path) -> None:
-    from PIL import Image
-
-    tool = _tool()
-    reason = tool.vulkan_missing()
+@pytest.fixture
+def tool():  # type: ignore[no-untyped-def]
+    """tools/screenshot.py as a module; skips where no Vulkan driver can run the headless viewer."""
+    mod = _tool()
+    reason = mod.vulkan_missing()
     if reason:
         pytest.skip(f"no Vulkan for the headless viewer: {reason}")
+    return mod
+
+
+@pytest.mark.slow
+def test_viewer_renders_the_recording(tool, tmp_path: Path) -> None:
+    from PIL import Image
+
     rec = make_recording(tmp_path / "in.mcap")
     frame = make_frame()
     rrd = save_rrd(tmp_path / "view.rrd", rec, frame, make_predictions(frame), make_deviations())
@@ -66,14 +72,10 @@ def test_viewer_renders_the_recording(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_spawn_viewer_streams_into_a_running_viewer(tmp_path: Path) -> None:
+def test_spawn_viewer_streams_into_a_running_viewer(tool, tmp_path: Path) -> None:
     """The default `view` path (native viewer) against a headless viewer already on the port."""
     from proprio_logs.export.rerun import spawn_viewer
 
-    tool = _tool()
-    reason = tool.vulkan_missing()
-    if reason:
-        pytest.skip(f"no Vulkan for the headless viewer: {reason}")
     rec = make_recording(tmp_path / "in.mcap")
     frame = make_frame()
     try:
