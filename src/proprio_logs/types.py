@@ -110,6 +110,8 @@ class RecordingMeta:
     """Where a recording came from and what went wrong reading it.
 
     ``warnings`` are sentences for the user (dropped duplicates, recovered truncated file, ...).
+    ``copied`` counts, per sensor, the messages whose fields were copied by byte layout instead
+    of decoded one by one (the columnar fast path; the values are the same either way).
     """
 
     path: Path
@@ -118,6 +120,7 @@ class RecordingMeta:
     start_ns: int | None = None
     end_ns: int | None = None
     warnings: list[str] = field(default_factory=list)
+    copied: dict[str, int] = field(default_factory=dict)
 
     @property
     def duration_s(self) -> float:

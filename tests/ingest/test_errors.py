@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import re
+
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from proprio_logs.errors import ProfileError, RecordingError, TopicError, UnsupportedFormatError
@@ -40,8 +43,21 @@ def test_corrupt_mcap_and_bag(tmp_path: Path, pepper_mcap: Path) -> None:
     blob[mid : mid + 64] = b"\xff" * 64
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(bytes(blob))
-    with pytest.raises(RecordingError, match=r"bad\.mcap is corrupt: .*; try `mcap recover` on it\.$"):
-        open_recording(bad, "pepper")
+    rec = open_recording(bad, "pepper")
+    whole = open_recording(pepper_mcap, "pepper")
+    skipped = [w for w in rec.meta.warnings if "is corrupt" in w]
+    assert len(skipped) == 1
+    assert re.search(r"bad\.mcap: the chunk at byte \d+ \(log time [\d.]+-[\d.]+ s\) is corrupt \(.+\); "
+                     r"skipped it and its \d+ messages; the rest of the file was read\.$", skipped[0])
+    lost = int(re.search(r"its (\d+) messages", skipped[0]).group(1))
+    got = sum(len(s) for s in rec.streams.values()) + len(rec.annotations.t_ns)
+    want = sum(len(s) for s in whole.streams.values()) + len(whole.annotations.t_ns)
+    assert 0 < want - got <= lost
+    for name, s in rec.streams.items():  # what was read is what the intact file holds at those times
+        w = whole.streams[name]
+        at = np.searchsorted(w.t_ns, s.t_ns)
+        np.testing.assert_array_equal(w.t_ns[at], s.t_ns)
+        np.testing.assert_array_equal(w.values[at], s.values)
     bag = tmp_path / "bad.bag"
     bag.write_bytes(b"#ROSBAG V2.0\n" + b"\x07" * 200)
     with pytest.raises(RecordingError, match=r"bad\.bag is not a readable ROS bag \(.*\); is the file complete\?$"):

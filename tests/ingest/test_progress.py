@@ -24,7 +24,8 @@ def test_progress_counts_the_profile_topics_against_the_index_total(tmp_path: Pa
     expected = 2 * len(r.joint_t) + len(r.imu_t) + len(r.labels_t)
     assert len(rec.streams["joint"]) == len(r.joint_t)
     assert calls[-1] == (expected, expected)
-    assert [d for d, _ in calls[:-1]] == list(range(50, expected + 1, 50))
+    done = [d for d, _ in calls[:-1]]  # reported per batch, once PROGRESS_EVERY more are done
+    assert done and all(b - a >= 50 for a, b in zip([0, *done], done)) and done[-1] <= expected
     assert all(t == expected for _, t in calls[:-1])  # the index knew the total up front
 
 

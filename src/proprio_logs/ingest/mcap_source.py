@@ -24,7 +24,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
+from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
+from proprio_logs.ingest.mcap_chunks import chunk_batches
 from proprio_logs.ingest.source import Channel, RawTuple
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -95,28 +99,30 @@ class McapFile:
     def scan(self, topics: set[str] | None = None) -> _Scan:
         """One sequential pass: schemas, channels, the messages of ``topics`` (None: all) in file
         order, the count of all messages and where the file was cut. Structure is cached."""
+        from mcap.records import Message
+
+        scan = _Scan(size=self.size)
+        for rec in self._records(scan):
+            if isinstance(rec, Message):
+                ch = scan.channels.get(rec.channel_id)
+                if topics is None or (ch is not None and ch.topic in topics):
+                    scan.messages.append(rec)
+        return scan
+
+    def _records(self, scan: _Scan) -> Iterator[Any]:
+        """Schema, Channel and Message records in file order (chunks opened), filling ``scan``'s
+        schemas, channels, count and cut; a cut tail is recovered, a damaged chunk skipped with a
+        warning. Memory: one chunk."""
         from mcap.records import Channel as McapChannel
         from mcap.records import Chunk, Footer, Message, Schema
         from mcap.stream_reader import StreamReader, breakup_chunk
 
-        scan = _Scan(size=self.size)
         self._fh.seek(0)
         reader = StreamReader(self._fh, emit_chunks=True, record_size_limit=self.size)
         good_end = 8
-
-        def take(rec: Any) -> None:
-            if isinstance(rec, Schema):
-                scan.schemas[rec.id] = rec
-            elif isinstance(rec, McapChannel):
-                scan.channels[rec.id] = rec
-            elif isinstance(rec, Message):
-                scan.count += 1
-                ch = scan.channels.get(rec.channel_id)
-                if topics is None or (ch is not None and ch.topic in topics):
-                    scan.messages.append(rec)
-
         records = reader.records
         footer_seen = False
+        skipped: list[str] = []
         while True:
             try:
                 rec = next(records)
@@ -125,33 +131,43 @@ class McapFile:
             except _mcap_errors() as err:
                 if footer_seen:
                     break  # the closing magic is damaged: every record was read
-                self._recover_tail(scan, good_end, take, err)
+                yield from self._recover_tail(scan, good_end, err)
                 break
-            good_end = reader._stream.count  # noqa: SLF001 (absolute offset after the record)
+            start, good_end = good_end, reader._stream.count  # noqa: SLF001 (absolute offset after the record)
             if isinstance(rec, Chunk):
                 try:
                     chunk_records = breakup_chunk(rec, validate_crc=True)
-                except _mcap_errors() as err:
-                    raise RecordingError(
-                        f"{self.path} is corrupt: the chunk ending at byte {good_end} cannot be "
-                        f"decompressed ({err}); try `mcap recover` on it."
-                    ) from err
-                for r in chunk_records:
-                    take(r)
+                except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own types)
+                    skipped.append(
+                        f"{self.path}: the chunk at byte {start} (log time {rec.message_start_time / 1e9:.3f}-"
+                        f"{rec.message_end_time / 1e9:.3f} s) is corrupt ({type(err).__name__}: {err}); skipped "
+                        f"it and its messages; the rest of the file was read."
+                    )
+                    continue
             else:
-                take(rec)
+                chunk_records = [rec]
+            for r in chunk_records:
+                if isinstance(r, Schema):
+                    scan.schemas[r.id] = r
+                elif isinstance(r, McapChannel):
+                    scan.channels[r.id] = r
+                elif isinstance(r, Message):
+                    scan.count += 1
+                    yield r
             if isinstance(rec, Footer):
                 footer_seen = True
         if self._scan is None:
             self._scan = _Scan(scan.schemas, scan.channels, [], scan.count, scan.truncated_at, scan.size)
-        return scan
+            self.warnings += skipped
 
     def _structure(self) -> _Scan:
         return self._scan if self._scan is not None else self.scan(set())
 
-    def _recover_tail(self, scan: _Scan, good_end: int, take: Callable[[Any], None], err: BaseException) -> None:
+    def _recover_tail(self, scan: _Scan, good_end: int, err: BaseException) -> Iterator[Any]:
         """The record starting at ``good_end`` failed: truncation (recover) or corruption (raise)."""
         from mcap.opcode import Opcode
+        from mcap.records import Channel as McapChannel
+        from mcap.records import Message, Schema
 
         self._fh.seek(good_end)
         head = self._fh.read(9)
@@ -162,10 +178,16 @@ class McapFile:
                     f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({err}); "
                     f"try `mcap recover` on it."
                 ) from err
-            if opcode == Opcode.CHUNK:
-                for rec in self._partial_chunk(self._fh.read()):
-                    take(rec)
         scan.truncated_at = good_end
+        if len(head) == 9 and opcode == Opcode.CHUNK:
+            for rec in self._partial_chunk(self._fh.read()):
+                if isinstance(rec, Schema):
+                    scan.schemas[rec.id] = rec
+                elif isinstance(rec, McapChannel):
+                    scan.channels[rec.id] = rec
+                elif isinstance(rec, Message):
+                    scan.count += 1
+                    yield rec
 
     @staticmethod
     def _partial_chunk(body: bytes) -> Iterator[Any]:
@@ -257,6 +279,33 @@ class McapFile:
             if ch is not None:
                 yield ch, m
 
+    def batches(self, topics: set[str] | None) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """``(channel id, log ns, publish ns, buffer, data starts, data sizes)`` in file order:
+        per chunk from the index where the summary is complete, else from one sequential pass
+        in groups of `BAG_BATCH` messages per channel. Memory: a chunk (or a group)."""
+        if self._summary_ok:
+            chans = self._summary.channels
+            wanted = {cid for cid, c in chans.items() if topics is None or c.topic in topics}
+            yield from chunk_batches(self._fh, self._summary, wanted, self.path, self.warnings)
+            return
+        pending: dict[int, list[Any]] = {}
+        scan = _Scan(size=self.size)
+        for rec in self._records(scan):
+            ch = scan.channels.get(rec.channel_id)
+            if ch is None or (topics is not None and ch.topic not in topics):
+                continue
+            group = pending.setdefault(rec.channel_id, [])
+            group.append(rec)
+            if len(group) >= BAG_BATCH:
+                yield self._group(rec.channel_id, pending.pop(rec.channel_id))
+        for cid, group in pending.items():
+            yield self._group(cid, group)
+
+    @staticmethod
+    def _group(cid: int, msgs: list[Any]) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        b = batch_of(None, [m.log_time for m in msgs], [m.publish_time for m in msgs], [m.data for m in msgs])  # type: ignore[arg-type]
+        return cid, b.log_ns, b.pub_ns, b.buf, b.start, b.size
+
     def message_count(self, topics: set[str]) -> int | None:
         """From the summary's statistics; None without them (a damaged or summary-less file)."""
         stats = self._summary.statistics if self._summary is not None and self._summary_ok else None
@@ -323,10 +372,11 @@ class McapSource:
             self._channels = out
         return self._channels
 
-    def truncation_warnings(self) -> list[str]:
-        """Sentences for files that ended early (how much of each was recovered)."""
+    def file_warnings(self) -> list[str]:
+        """Sentences for damaged files: chunks skipped, files that ended early (how much was recovered)."""
         out = []
         for f in self.files:
+            out += f.warnings
             cut = f.truncated_at
             if cut is not None:
                 n = f.recovered_count
@@ -354,6 +404,15 @@ class McapSource:
         else:
             for f in self.files:
                 yield from one(f)
+
+    def batches(self, topics: set[str] | None = None) -> Iterator[RawBatch]:
+        """Undecoded messages of ``topics`` per chunk and channel, file by file (see `McapFile.batches`)."""
+        self.channels()
+        for f in self.files:
+            for cid, log_ns, pub_ns, buf, start, size in f.batches(topics):
+                c = self._by_key.get((f.index, cid))
+                if c is not None:
+                    yield RawBatch(c, log_ns, pub_ns, buf, start, size)
 
     def message_count(self, topics: set[str]) -> int | None:
         counts = [f.message_count(topics) for f in self.files]

@@ -39,9 +39,9 @@ def _first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
     src = open_source(path)
     try:
         first: dict[str, Any] = {}
-        for ch, _log, _pub, _seq, data in src.raw(topics, ordered=False):
-            if ch.topic not in first:
-                first[ch.topic] = src.decoder(ch)(data)
+        for batch in src.batches(topics):
+            if batch.channel.topic not in first:
+                first[batch.channel.topic] = src.decoder(batch.channel)(batch.data(0))
                 if len(first) == len(topics):
                     break
         return first

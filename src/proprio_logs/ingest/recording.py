@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import ProfileError, RecordingError, TopicError
+from proprio_logs.ingest.columnar import ChannelReader, MessageDecoder
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.mcap_source import McapSource
 from proprio_logs.ingest.source import Channel, Source
@@ -30,7 +31,7 @@ def _time_source(value: TimeSource | str | None, profile: Profile | None) -> Tim
 def _source_warnings(src: Source) -> list[str]:
     out = list(src.warnings)
     if isinstance(src, McapSource):
-        out += src.truncation_warnings()
+        out += src.file_warnings()
     return out
 
 
@@ -58,35 +59,51 @@ Progress = Callable[[int, "int | None"], None]
 PROGRESS_EVERY = 2048
 
 
-def _decode(src: Source, handlers: dict[str, list[Any]], progress: Progress | None = None) -> dict[str, list[int]]:
-    """One pass over the topics of ``handlers``: decode each message once, feed every handler.
+def _decode(
+    src: Source, handlers: dict[str, list[Any]], progress: Progress | None = None, *, fast_path: bool = True
+) -> tuple[dict[str, list[np.ndarray]], dict[str, int]]:
+    """One pass over the topics of ``handlers``, batch by batch: each collector's rows come from
+    a `ChannelReader` (fields copied by layout where messages share one, else decoded by the
+    library); a message decoded for one handler is not decoded again for another.
 
-    Returns the log times per topic (for TopicInfo).
+    Returns the log times per topic (for TopicInfo) and, per collector name, how many messages
+    were copied by layout.
     """
-    decoders: dict[Any, Any] = {}
-    log_times: dict[str, list[int]] = {t: [] for t in handlers}
+    decoders: dict[Any, MessageDecoder] = {}
+    readers: dict[tuple[Any, int], ChannelReader] = {}
+    log_times: dict[str, list[np.ndarray]] = {t: [] for t in handlers}
     total = src.message_count(set(handlers)) if progress is not None else None
-    done = 0
-    for ch, log_ns, pub_ns, _seq, data in src.raw(set(handlers), ordered=False):
-        done += 1
-        if progress is not None and done % PROGRESS_EVERY == 0:
-            progress(done, total)
+    done = reported = 0
+    for batch in src.batches(set(handlers)):
+        ch = batch.channel
         dec = decoders.get(ch.key)
         if dec is None:
-            dec = decoders[ch.key] = src.decoder(ch)
-        try:
-            msg = dec(data)
-        except Exception as err:  # noqa: BLE001 (any decoder failure on bad bytes is bad input)
-            raise RecordingError(
-                f"{src_name(src)} is corrupt or mislabelled: a message on {ch.topic} (log time {log_ns} ns) "
-                f"cannot be decoded as {ch.type or 'its schema'} ({type(err).__name__}: {err})."
-            ) from err
+            dec = decoders[ch.key] = MessageDecoder(src.decoder(ch), src_name(src))
+        decoded: dict[int, Any] = {}
         for h in handlers[ch.topic]:
-            h.add(msg, log_ns, pub_ns, ch.type)
-        log_times[ch.topic].append(log_ns)
+            if isinstance(h, LabelCollector):
+                for i in range(len(batch)):
+                    msg = decoded.get(i)
+                    if msg is None:
+                        msg = decoded[i] = dec(i, batch)
+                    h.add(msg, int(batch.log_ns[i]), int(batch.pub_ns[i]), ch.type)
+                continue
+            reader = readers.get((ch.key, id(h)))
+            if reader is None:
+                reader = readers[(ch.key, id(h))] = ChannelReader(h, dec, fast=fast_path)
+            stamp, header, rows = reader.read(batch, decoded)
+            h.extend(ch.type, stamp, header, batch.log_ns, batch.pub_ns, rows)
+        log_times[ch.topic].append(batch.log_ns)
+        done += len(batch)
+        if progress is not None and done - reported >= PROGRESS_EVERY:
+            reported = done
+            progress(done, total)
     if progress is not None:
         progress(done, done)
-    return log_times
+    copied: dict[str, int] = {}
+    for r in readers.values():
+        copied[r.collector.name] = copied.get(r.collector.name, 0) + r.copied
+    return log_times, copied
 
 
 def _resolve_profile(profile: Profile | str | Path | None, topics: dict[str, str], path: Path) -> Profile:
@@ -109,6 +126,7 @@ def open_recording(
     *,
     time_source: TimeSource | str | None = None,
     progress: Progress | None = None,
+    fast_path: bool = True,
 ) -> Recording:
     """Decode the profile's sensors of a recording into columnar streams, plus annotations.
 
@@ -118,6 +136,8 @@ def open_recording(
     sorted and de-duplicated. Annotations come from the profile's annotation topic (empty if
     the recording has none). Only the profile's topics are read; memory is their arrays.
     ``progress(done, total)`` is called every `PROGRESS_EVERY` decoded messages and at the end.
+    ``fast_path=False`` decodes every message with the library decoder instead of copying fixed
+    layouts by offset (for checking: the arrays are the same).
     """
     path = Path(path)
     src = open_source(path)
@@ -142,7 +162,7 @@ def open_recording(
         if prof.annotation is not None and prof.annotation.topic in topics:
             labels = LabelCollector(prof.annotation.topic, prof.annotation.field)
             handlers.setdefault(labels.topic, []).append(labels)
-        log_times = _decode(src, handlers, progress)
+        log_times, copied = _decode(src, handlers, progress, fast_path=fast_path)
         warnings = _source_warnings(src)
         streams = {}
         for c in collectors:
@@ -153,8 +173,8 @@ def open_recording(
                 warnings.append(f"{c.name} ({c.topic}): the topic has no messages.")
         annotations = _finish_labels(labels, ts, warnings) if labels else Annotations.empty()
         chans = {c.topic: c for c in src.channels()}
-        meta = RecordingMeta(path=path, format=src.format, warnings=warnings)
-        meta.topics = {t: _topic_info(t, chans.get(t), np.asarray(v, dtype=np.int64)) for t, v in log_times.items()}
+        meta = RecordingMeta(path=path, format=src.format, warnings=warnings, copied=copied)
+        meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in log_times.items()}
         starts = [int(s.t_ns[0]) for s in streams.values() if len(s)]
         ends = [int(s.t_ns[-1]) for s in streams.values() if len(s)]
         meta.start_ns = min(starts) if starts else None
@@ -162,6 +182,10 @@ def open_recording(
         return Recording(streams=streams, annotations=annotations, meta=meta)
     finally:
         src.close()
+
+
+def _joined(parts: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
 
 def _finish_labels(c: LabelCollector, ts: TimeSource, warnings: list[str]) -> Annotations:
@@ -208,11 +232,11 @@ def inspect(path: Path | str, *, topics: Iterable[str] | None = None) -> Recordi
         for c in src.channels():
             chans.setdefault(c.topic, c)
         wanted = set(topics) if topics is not None else None
-        log_times: dict[str, list[int]] = {t: [] for t in chans if wanted is None or t in wanted}
-        for ch, log_ns, _pub, _seq, _data in src.raw(wanted, ordered=False):
-            log_times.setdefault(ch.topic, []).append(log_ns)
+        log_times: dict[str, list[np.ndarray]] = {t: [] for t in chans if wanted is None or t in wanted}
+        for batch in src.batches(wanted):
+            log_times.setdefault(batch.channel.topic, []).append(batch.log_ns)
         meta = RecordingMeta(path=path, format=src.format, warnings=_source_warnings(src))
-        meta.topics = {t: _topic_info(t, chans.get(t), np.asarray(v, dtype=np.int64)) for t, v in sorted(log_times.items())}
+        meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in sorted(log_times.items())}
         for t, c in chans.items():
             if c.encoding not in ("cdr", "ros1", "json", "protobuf") and t in meta.topics:
                 meta.warnings.append(f"Topic {t} uses message encoding {c.encoding!r}, which proprio-logs cannot decode.")

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
+from proprio_logs.ingest.batch import RawBatch, batches_from_raw
 from proprio_logs.ingest.source import Channel, RawTuple
 
 
@@ -105,6 +106,10 @@ class RosbagsSource:
             raise
         except Exception as err:
             raise RecordingError(f"{self.path} is corrupt: reading its messages failed ({err}).") from err
+
+    def batches(self, topics: set[str] | None = None) -> Iterator[RawBatch]:
+        """Messages in bag order, a few thousand per channel joined into one buffer each."""
+        return batches_from_raw(self.raw(topics, ordered=False))
 
     def _storage_iter(self, storage: Any, conns: list[Any], compressed: bool) -> Iterator[RawTuple]:
         if compressed:

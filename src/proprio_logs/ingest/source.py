@@ -3,14 +3,18 @@
 A `Source` is one opened recording. Raw first, decode second: `raw()` yields undecoded
 messages (optionally only some topics, optionally in log-time order) and `decoder(channel)`
 returns the callable that turns a message's bytes into an object with attribute or key access.
-A columnar fast path can replace ``raw() + decoder()`` for a channel without touching callers.
+`batches()` gives the same messages per channel as numpy columns over the bytes they lie in
+(an MCAP chunk, or a few thousand bag messages), in file order: what the columnar decoder reads.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
+
+if TYPE_CHECKING:
+    from proprio_logs.ingest.batch import RawBatch
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,8 @@ class Source(Protocol):
     def channels(self) -> list[Channel]: ...
 
     def raw(self, topics: set[str] | None = None, *, ordered: bool = True) -> Iterator[RawTuple]: ...
+
+    def batches(self, topics: set[str] | None = None) -> Iterator[RawBatch]: ...
 
     def decoder(self, channel: Channel) -> Callable[[bytes], Any]: ...
 

@@ -1,10 +1,12 @@
-"""Collect decoded messages of one sensor into a columnar `Stream`.
+"""Collect one sensor's readings into a columnar `Stream`.
 
-A collector keeps per-message times (header stamp, log, publish) and value rows in Python
-lists and builds numpy arrays once in `finish`; memory is that of the sensor's own arrays.
-Times are then chosen (header by default, falling back to log time for messages without a
-header), sorted, and de-duplicated (first reading of a timestamp kept), and both are counted
-in warnings. A columnar fast path only has to fill the same lists (or arrays) per channel.
+A collector receives its readings a batch at a time (`extend`): header stamps, log and
+publish times and value rows as arrays, filled by `columnar.ChannelReader` either by copying
+fields by layout or, message by message, through the collector's own ``row`` (the library
+path); `plan` tells the reader which fields make a row, `build` turns copied columns into rows
+with the same rules as ``row``. `finish` then chooses the times (header by default, falling
+back to log time for messages without a header), sorts, and de-duplicates them (first reading
+of a timestamp kept), counting both in warnings. Memory is that of the sensor's own arrays.
 """
 
 from __future__ import annotations
@@ -16,9 +18,14 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import TopicError
+from proprio_logs.ingest.columnar import Plan
 from proprio_logs.ingest.fields import get, getter, stamp_ns
 from proprio_logs.profiles.model import FieldsSensor, ImuSensor, JointStateSensor, Sensor
 from proprio_logs.types import Stream, TimeSource
+
+
+def _floats(cols: list[np.ndarray]) -> np.ndarray:
+    return np.column_stack(cols).astype(np.float64, copy=False)
 
 
 class Collector:
@@ -27,50 +34,50 @@ class Collector:
     def __init__(self, name: str, topic: str, fields: tuple[str, ...], where: str) -> None:
         self.name, self.topic, self.fields, self.where = name, topic, fields, where
         self.type = ""
-        self.t_header: list[int] = []
-        self.t_log: list[int] = []
-        self.t_pub: list[int] = []
-        self.rows: list[Any] = []
+        self._parts: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.count = 0
         self.headerless = 0
         self.warnings: list[str] = []
 
-    def add(self, msg: Any, log_ns: int, pub_ns: int, msgtype: str) -> None:
+    def extend(self, msgtype: str, stamp: np.ndarray, header: np.ndarray, log_ns: np.ndarray,
+               pub_ns: np.ndarray, rows: np.ndarray) -> None:
+        """Append a batch: ``stamp`` is the header stamp where ``header``, else the log time."""
         if not self.type:
             self.type = msgtype
-        stamp = stamp_ns(msg)
-        if stamp is None:
-            self.headerless += 1
-            stamp = log_ns
-        self.t_header.append(stamp)
-        self.t_log.append(log_ns)
-        self.t_pub.append(pub_ns)
-        self.rows.append(self.row(msg))
+        self._parts.append((stamp, log_ns, pub_ns, rows))
+        self.count += len(stamp)
+        self.headerless += len(header) - int(np.count_nonzero(header))
 
     def row(self, msg: Any) -> Any:
         raise NotImplementedError
 
+    def plan(self, msg: Any) -> Plan | None:
+        """The fields that make ``msg``'s row, for the columnar path (None: decode such messages)."""
+        return None
+
+    def _column(self, k: int, dtype: type) -> np.ndarray:
+        if not self._parts:
+            return np.zeros((0, len(self.fields)) if k == 3 else 0, dtype=dtype)
+        return np.concatenate([p[k] for p in self._parts]).astype(dtype, copy=False)
+
     def times(self, source: TimeSource) -> np.ndarray:
-        if source is TimeSource.log:
-            return np.asarray(self.t_log, dtype=np.int64)
-        if source is TimeSource.publish:
-            return np.asarray(self.t_pub, dtype=np.int64)
-        return np.asarray(self.t_header, dtype=np.int64)
+        k = {TimeSource.log: 1, TimeSource.publish: 2}.get(source, 0)
+        return self._column(k, np.int64)
 
     def values(self) -> np.ndarray:
-        if not self.rows:
-            return np.zeros((0, len(self.fields)), dtype=np.float64)
-        return np.asarray(self.rows, dtype=np.float64).reshape(len(self.rows), len(self.fields))
+        return self._column(3, np.float64).reshape(self.count, len(self.fields))
 
     def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
         pre: list[str] = []
-        if source is TimeSource.header and self.t_header and self.headerless == 0 and not any(self.t_header):
+        if source is TimeSource.header and self.count and self.headerless == 0 and not self.times(source).any():
             pre.append(f"{self.name} ({self.topic}): every header stamp is zero (never set); log time was used.")
             source = TimeSource.log
         t, values, warnings = sort_dedupe(self.times(source), self.values(), f"{self.name} ({self.topic})")
+        self._parts = []
         warnings = pre + warnings
-        if source is TimeSource.header and self.headerless and self.headerless < len(self.t_log):
+        if source is TimeSource.header and self.headerless and self.headerless < self.count:
             warnings.append(
-                f"{self.name} ({self.topic}): {self.headerless} of {len(self.t_log)} messages have no header; "
+                f"{self.name} ({self.topic}): {self.headerless} of {self.count} messages have no header; "
                 f"their log time was used."
             )
         stream = Stream(name=self.name, topic=self.topic, source_type=self.type, t_ns=t, values=values, fields=self.fields)
@@ -158,6 +165,34 @@ class JointStateCollector(Collector):
             return out
         return values[idx]
 
+    def plan(self, msg: Any) -> Plan | None:
+        field = self.sensor.field
+        try:
+            n = len(get(msg, field))
+            names = tuple(get(msg, "name")) if self._fixed is None else None
+        except (AttributeError, TypeError):
+            return None
+        if n == 0:
+            return None
+        if names is not None:
+            if n < len(names):
+                return None
+            try:
+                idx = self._index(names)
+            except TopicError:
+                return None  # the per-message path raises it, with the message's names
+        else:
+            idx = self._fixed
+            if int(idx.max()) >= n:
+                return None
+        getters = tuple((lambda m, k=int(k): get(m, field)[k]) for k in idx)
+        fixed = self._fixed is not None
+
+        def key(m: Any) -> Any:
+            return len(get(m, field)), None if fixed else tuple(get(m, "name"))
+
+        return Plan(getters, key, _floats)
+
     def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
         if self.empty:
             self.warnings.append(
@@ -188,6 +223,18 @@ class PathCollector(Collector):
                     f"{path!r}, which {self.where} reads ({type(err).__name__}: {err})."
                 ) from None
         return out
+
+    def plan(self, msg: Any) -> Plan | None:
+        try:
+            for g in self._getters:
+                float(g(msg))
+        except (AttributeError, IndexError, KeyError, TypeError, ValueError):
+            return None
+        return Plan(tuple(self._getters), _no_key, _floats)
+
+
+def _no_key(msg: Any) -> None:
+    return None
 
 
 class ImuCollector(PathCollector):
@@ -223,9 +270,36 @@ class ImuCollector(PathCollector):
                     out[k] = math.nan
         return out
 
+    def plan(self, msg: Any) -> Plan | None:
+        base = super().plan(msg)
+        if base is None:
+            return None
+        parts = []
+        for f in self._cols:
+            try:
+                float(self._cov[f](msg))
+                parts.append(f)
+            except (AttributeError, IndexError, KeyError, TypeError, ValueError):
+                pass  # as in `row`: no covariance, no marker
+        k = len(self.fields)
+
+        def build(cols: list[np.ndarray]) -> np.ndarray:
+            out = _floats(cols[:k])
+            covs = dict(zip(parts, cols[k:]))
+            for f, c in self._cols.items():
+                none = covs[f].astype(np.float64) == -1.0 if f in covs else np.zeros(len(out), dtype=bool)
+                if f == "orientation":
+                    none |= (out[:, c] == 0.0).all(axis=1)
+                if none.any():
+                    self.missing[f] += int(np.count_nonzero(none))
+                    out[np.ix_(none, c)] = math.nan
+            return out
+
+        return Plan(base.getters + tuple(self._cov[f] for f in parts), _no_key, build)
+
     def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
         stream, warnings = super().finish(source)
-        n = len(self.rows)
+        n = self.count
         for f, k in self.missing.items():
             if k:
                 warnings.append(

@@ -1,0 +1,167 @@
+"""An indexed MCAP's messages, chunk by chunk, as numpy columns over each decompressed chunk.
+
+The summary (mcap's reader) says where every chunk and its message indexes are; a chunk is
+read with mcap's `Chunk` record, decompressed with zstandard/lz4 and checked against its CRC.
+Where each message record starts comes from the chunk's MessageIndex records (or, for
+writers that leave them out, a walk over the record headers), and the Message record's fixed
+head (opcode 1, length 8, channel id 2, sequence 4, log time 8, publish time 8, then the data:
+``mcap.records.Message``) is read for all of them at once. Memory is one chunk at a time.
+
+A chunk that cannot be read (its compressed data or CRC is damaged, its records run past its
+end) is skipped with a warning saying what it held, as ``mcap recover`` does; the other chunks
+are still read.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+from collections.abc import Iterator
+from typing import Any, BinaryIO
+
+import numpy as np
+
+MESSAGE = 0x05
+CHUNK = 0x06
+MESSAGE_INDEX = 0x07
+HEAD = 31
+"""Bytes from a Message record's opcode to its data."""
+
+_INDEX_ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
+
+
+class BadChunk(Exception):
+    """A chunk that cannot be read; its text says why."""
+
+
+def decompress(chunk: Any) -> bytes:
+    """A `mcap.records.Chunk`'s records, decompressed and CRC-checked (BadChunk otherwise)."""
+    try:
+        if chunk.compression == "zstd":
+            import zstandard
+
+            data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+        elif chunk.compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(chunk.data)
+        elif chunk.compression == "":
+            data = chunk.data
+        else:
+            raise BadChunk(f"unknown compression {chunk.compression!r}")
+    except BadChunk:
+        raise
+    except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own error types)
+        raise BadChunk(f"its {chunk.compression} data cannot be decompressed ({type(err).__name__}: {err})") from err
+    if len(data) != chunk.uncompressed_size:
+        raise BadChunk(f"it decompresses to {len(data)} bytes, not the {chunk.uncompressed_size} its header says")
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise BadChunk("its CRC does not match its data")
+    return bytes(data)
+
+
+def walk(data: bytes, wanted: set[int]) -> dict[int, list[int]]:
+    """Offsets of the Message records of ``wanted`` channels, by a walk over record headers."""
+    out: dict[int, list[int]] = {}
+    pos, n = 0, len(data)
+    while pos < n:
+        if pos + 9 > n:
+            raise BadChunk(f"a record header at byte {pos} of its data is cut off")
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        if pos + 9 + length > n:
+            raise BadChunk(f"the record at byte {pos} of its data runs past the chunk's end")
+        if opcode == MESSAGE:
+            if length < HEAD - 9:
+                raise BadChunk(f"the message at byte {pos} of its data is too short")
+            cid = struct.unpack_from("<H", data, pos + 9)[0]
+            if cid in wanted:
+                out.setdefault(cid, []).append(pos)
+        pos += 9 + length
+    return out
+
+
+def _indexed(blob: bytes, base: int, offsets: dict[int, int], wanted: set[int]) -> dict[int, np.ndarray] | None:
+    """Record offsets from the MessageIndex records after the chunk (None where they disagree)."""
+    out = {}
+    for cid in sorted(wanted & offsets.keys()):
+        rel = offsets[cid] - base
+        if rel < 0 or rel + 15 > len(blob):
+            return None
+        opcode, length, channel, records = struct.unpack_from("<BQHI", blob, rel)
+        if opcode != MESSAGE_INDEX or channel != cid or records % 16 or rel + 15 + records > len(blob):
+            return None
+        entries = np.frombuffer(blob, dtype=_INDEX_ENTRY, count=records // 16, offset=rel + 15)
+        out[cid] = np.sort(entries["offset"].astype(np.int64), kind="stable")
+    return out
+
+
+def _heads(buf: np.ndarray, offs: np.ndarray, cid: int) -> tuple[np.ndarray, ...] | None:
+    """(log, publish, data start, data size) of the Message records at ``offs``, or None where
+    any of them is not a whole message of channel ``cid``."""
+    if len(offs) and (offs.min() < 0 or offs.max() + HEAD > len(buf)):
+        return None
+    head = buf[offs[:, None] + np.arange(HEAD)[None, :]]
+    length = head[:, 1:9].copy().view("<u8")[:, 0]
+    ok = (head[:, 0] == MESSAGE) & (head[:, 9:11].copy().view("<u2")[:, 0] == cid)
+    ok &= (length >= HEAD - 9) & (offs + 9 + length.astype(np.int64) <= len(buf))
+    if not ok.all():
+        return None
+    log = head[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
+    pub = head[:, 23:31].copy().view("<u8")[:, 0].astype(np.int64)
+    return log, pub, offs + HEAD, length.astype(np.int64) - (HEAD - 9)
+
+
+def chunk_batches(
+    fh: BinaryIO, summary: Any, wanted: set[int], path: object, warnings: list[str]
+) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """``(channel id, log ns, publish ns, chunk bytes, data starts, data sizes)`` per chunk and
+    wanted channel, chunks in the summary's order, messages in record order."""
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Chunk
+
+    for ci in summary.chunk_indexes:
+        mio = ci.message_index_offsets
+        if mio and not wanted & mio.keys():
+            continue
+        fh.seek(ci.chunk_start_offset)
+        blob = fh.read(ci.chunk_length + ci.message_index_length)
+        try:
+            if len(blob) < ci.chunk_length or ci.chunk_length < 9 or blob[0] != CHUNK:
+                raise BadChunk("the file holds no chunk record where its index says")
+            (length,) = struct.unpack_from("<Q", blob, 1)
+            if 9 + length > ci.chunk_length:
+                raise BadChunk("its record is longer than its index says")
+            chunk = Chunk.read(ReadDataStream(io.BytesIO(blob[9 : 9 + length])))
+            data = decompress(chunk)
+            buf = np.frombuffer(data, dtype=np.uint8)
+            offsets = _indexed(blob, ci.chunk_start_offset, mio, wanted) if mio else None
+            heads = None
+            if offsets is not None:
+                heads = {cid: _heads(buf, o, cid) for cid, o in offsets.items()}
+            if heads is None or any(h is None for h in heads.values()):
+                found = walk(data, wanted)
+                heads = {cid: _heads(buf, np.asarray(o, dtype=np.int64), cid) for cid, o in sorted(found.items())}
+        except (BadChunk, EOFError, struct.error, ValueError, UnicodeDecodeError, MemoryError) as err:
+            warnings.append(_skipped(path, ci, blob, err))
+            continue
+        for cid, h in heads.items():
+            if h is not None and len(h[0]):
+                yield (cid, h[0], h[1], buf, h[2], h[3])
+
+
+def _skipped(path: object, ci: Any, blob: bytes, err: BaseException) -> str:
+    """The warning for a skipped chunk: where, which times, how many messages (from its index)."""
+    count = 0
+    try:
+        for off in ci.message_index_offsets.values():
+            count += struct.unpack_from("<I", blob, off - ci.chunk_start_offset + 11)[0] // 16
+        held = f"its {count} messages"
+    except struct.error:
+        held = "its messages"
+    start, end = ci.message_start_time / 1e9, ci.message_end_time / 1e9
+    return (
+        f"{path}: the chunk at byte {ci.chunk_start_offset} (log time {start:.3f}-{end:.3f} s) is corrupt "
+        f"({err}); skipped it and {held if ci.message_index_offsets else 'its messages'}; the rest of the "
+        f"file was read."
+    )
