@@ -23,7 +23,7 @@ import numpy as np
 
 from proprio_logs.errors import OutputError
 
-__all__ = ["FORMATS", "RecordingWriter", "to_builtin"]
+__all__ = ["FORMATS", "MessageEncoder", "RecordingWriter", "to_builtin"]
 
 FORMATS = ("mcap-ros2", "mcap-ros1", "mcap-json", "mcap-protobuf", "bag", "rosbag2", "rosbag2-mcap")
 
@@ -183,10 +183,12 @@ class _Types:
         return order
 
 
-def _json_schema(types: _Types, msgtype: str) -> dict[str, Any]:
+def _json_schema(types: _Types, msgtype: str, *, nullable_floats: bool = False) -> dict[str, Any]:
     def of(desc: Any) -> dict[str, Any]:
         kind, sub = desc
         if kind == 1:
+            if nullable_floats and sub[0] in ("float32", "float64"):
+                return {"type": ["number", "null"]}
             return {"type": _JSON_TYPES.get(sub[0], "integer")}
         if kind == 2:
             return obj(sub)
@@ -203,6 +205,61 @@ def _json_schema(types: _Types, msgtype: str) -> dict[str, Any]:
         }
 
     return obj(msgtype)
+
+
+def _json_safe(value: Any) -> Any:
+    """Plain values with NaN as None: JSON has no NaN, and a null reads back as missing."""
+    if isinstance(value, float):
+        return None if value != value else value
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    return value
+
+
+class MessageEncoder:
+    """Schemas and message bytes for one MCAP message encoding, as `RecordingWriter` makes them.
+
+    For writers that copy a recording's own records and add a few channels (the annotated
+    copies): ``cdr`` (ROS 2: ``ros2msg`` schemas, ``std_msgs/msg/String`` names), ``ros1``
+    (``ros1msg``, ``std_msgs/String``) or ``json`` (``jsonschema``; NaN written as null, so
+    float fields accept null). Serialisation is the rosbags typestores' (ROS 2 Humble, ROS 1
+    Noetic), never hand-written. ``msgtype`` is given in ROS 2 form, ``msg`` as for
+    `RecordingWriter.write`.
+    """
+
+    SCHEMA_ENCODINGS: ClassVar[dict[str, str]] = {"cdr": "ros2msg", "ros1": "ros1msg", "json": "jsonschema"}
+
+    def __init__(self, encoding: str) -> None:
+        if encoding not in self.SCHEMA_ENCODINGS:
+            raise OutputError(f"Unknown message encoding {encoding!r}; expected one of {', '.join(self.SCHEMA_ENCODINGS)}.")
+        self.encoding = encoding
+        self._types = _Types(_typestore(encoding == "ros1"))
+
+    @property
+    def typestore(self) -> Any:
+        """The rosbags typestore that defines the types (for the rosbags writers' connections)."""
+        return self._types.ts
+
+    def schema(self, msgtype: str) -> tuple[str, str, bytes]:
+        """``(schema name, schema encoding, schema data)`` of ``msgtype`` in this encoding."""
+        if self.encoding == "json":
+            text = json.dumps(_json_schema(self._types, msgtype, nullable_floats=True))
+            return msgtype, "jsonschema", text.encode()
+        if self.encoding == "ros1":
+            return _ros1_name(msgtype), "ros1msg", self._types.msgdef(msgtype, 1).encode()
+        return msgtype, "ros2msg", self._types.msgdef(msgtype, 2).encode()
+
+    def encode(self, msgtype: str, msg: Mapping[str, Any]) -> bytes:
+        """One message's bytes; `OutputError` for an unknown type or field."""
+        norm = self._types.normalise(msgtype, msg, msgtype)
+        if self.encoding == "json":
+            return json.dumps(_json_safe(to_builtin(norm)), separators=(",", ":"), allow_nan=False).encode()
+        obj = self._types.build(msgtype, norm)
+        if self.encoding == "ros1":
+            return bytes(self._types.ts.serialize_ros1(obj, msgtype))
+        return bytes(self._types.ts.serialize_cdr(obj, msgtype))
 
 
 class _ProtoTypes:
