@@ -1,17 +1,16 @@
-"""Predictions tables (.parquet/.csv) and the MCAP copy with an /activity/predicted channel."""
+"""Predictions tables (.parquet/.csv) and the MCAP copy's errors (its content: tests/export/test_annotated.py)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
+import polars as pl
 import pytest
-from mcap.reader import make_reader
 
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.bagwriter import RecordingWriter
-from proprio_logs.export.mcap_annotate import PREDICTED_TOPIC, copy_with_predictions
+from proprio_logs.export.mcap_annotate import copy_with_predictions
 from proprio_logs.export.tables import read_predictions, write_predictions
 
 from ._synth import T0, make_predictions
@@ -37,6 +36,17 @@ def test_table_round_trip(tmp_path: Path, pred, suffix: str) -> None:
         assert back.model == "synthetic"
 
 
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_table_invalid_steps_are_nulls_not_nan(tmp_path: Path, pred, suffix: str) -> None:
+    out = write_predictions(pred, tmp_path / f"x.labels{suffix}")
+    df = pl.read_parquet(out) if suffix == ".parquet" else pl.read_csv(out)
+    floats = ["confidence", *(f"p_{c}" for c in pred.classes)]
+    assert df.select(pl.col(floats).null_count()).row(0) == (2,) * len(floats)
+    assert df.select(pl.col(floats).is_nan().sum()).row(0) == (0,) * len(floats)
+    assert df.filter(pl.col("p_forward").is_null())["valid"].to_list() == [False, False]
+    assert df["p_forward"].mean() == pytest.approx(float(np.nanmean(pred.proba[:, 1])))
+
+
 def test_table_refuses_existing_input_and_bad_extension(tmp_path: Path, pred) -> None:
     out = write_predictions(pred, tmp_path / "a.parquet")
     with pytest.raises(OutputError, match=r"exists; pass --force to replace it"):
@@ -48,58 +58,15 @@ def test_table_refuses_existing_input_and_bad_extension(tmp_path: Path, pred) ->
         write_predictions(pred, tmp_path / "a.txt")
 
 
-def _small_mcap(path: Path, n: int = 30) -> Path:
-    with RecordingWriter(path) as w:
-        for i in range(n):
-            t = T0 + i * 100_000_000
-            w.write("/activity/commanded", "std_msgs/msg/String", t, {"data": "forward"})
-            w.write("/joint_states", "sensor_msgs/msg/JointState", t + 5_000_000, {
-                "header": {"stamp": {"sec": t // 10**9, "nanosec": t % 10**9}, "frame_id": ""},
-                "name": ["HeadYaw"], "position": [0.1 * i], "velocity": [], "effort": [],
-            })
-    return path
-
-
-def test_mcap_copy_adds_channel_and_keeps_everything(tmp_path: Path, pred) -> None:
-    src = _small_mcap(tmp_path / "rec.mcap")
-    before = src.read_bytes()
-    dst = copy_with_predictions(src, tmp_path / "rec.labels.mcap", pred)
-    assert src.read_bytes() == before
-    with open(src, "rb") as f:
-        orig = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages(log_time_order=True)]
-    with open(dst, "rb") as f:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        got = [(s.name if s else None, c.topic, m.log_time, m.data) for s, c, m in reader.iter_messages(log_time_order=True)]
-    copied = [(t, lt, d) for _, t, lt, d in got if t != PREDICTED_TOPIC]
-    assert sorted(copied) == sorted(orig)
-    preds = [(s, lt, json.loads(d)) for s, t, lt, d in got if t == PREDICTED_TOPIC]
-    assert len(preds) == len(pred)
-    assert all(s == "proprio_logs.PredictedActivity" for s, _, _ in preds)
-    assert [lt for _, lt, _ in preds] == pred.t_ns.tolist()
-    first, last = preds[0][2], preds[-1][2]
-    assert first["data"] == "unknown" and first["confidence"] is None and first["valid"] is False
-    assert last["data"] == "forward" and last["commanded"] == "forward"
-    assert last["probabilities"]["forward"] == pytest.approx(0.9)
-    (ch,) = [c for c in summary.channels.values() if c.topic == PREDICTED_TOPIC]
-    assert ch.message_encoding == "json"
-    schema = summary.schemas[ch.schema_id]
-    assert schema.encoding == "jsonschema"
-    assert "unknown" in json.loads(schema.data)["properties"]["data"]["enum"]
-    # labelling the labelled copy again replaces the channel instead of stacking a second one
-    again = copy_with_predictions(dst, tmp_path / "again.mcap", pred)
-    with open(again, "rb") as f:
-        topics = [c.topic for c in make_reader(f).get_summary().channels.values()]
-    assert topics.count(PREDICTED_TOPIC) == 1
-
-
 def test_mcap_copy_errors(tmp_path: Path, pred) -> None:
-    src = _small_mcap(tmp_path / "rec.mcap")
+    src = tmp_path / "rec.mcap"
+    with RecordingWriter(src) as w:
+        w.write("/activity/commanded", "std_msgs/msg/String", T0, {"data": "forward"})
     with pytest.raises(OutputError, match="is an input file"):
         copy_with_predictions(src, src, pred, force=True)
     bag = tmp_path / "rec.bag"
     bag.write_bytes(b"x")
-    with pytest.raises(OutputError, match=r"not an \.mcap file; write \.parquet or \.csv instead"):
+    with pytest.raises(OutputError, match=r"not an \.mcap file, so it cannot be copied as one; copy a bag with"):
         copy_with_predictions(bag, tmp_path / "o.mcap", pred)
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"not an mcap at all")

@@ -1,93 +1,77 @@
-"""A copy of an MCAP recording with the predicted activity added as a new channel.
+"""A copy of an MCAP recording with the activity channels added (see `activity_channels`).
 
 Every record of the input (schemas, channels, messages, attachments, metadata) is copied
-unchanged; the predictions go on ``/activity/predicted`` as JSON messages with a JSON-schema
-schema (``jsonschema`` encoding), so Foxglove and ``proprio_logs.ingest.read_labels`` show them.
-Each message holds the predicted class in ``data`` (what ``read_labels`` reads by default),
-``confidence``, ``probabilities`` per class, ``commanded``, ``valid`` and ``t_ns``; log and
-publish time are the grid step's time. The input is read, never modified; the output is written
-to a temporary file beside it and renamed.
+unchanged (ids may be renumbered), and the header profile is kept. The added channels use the
+input's own encoding, because a ``ros2`` profile promises CDR on every channel and a ``ros1``
+profile ROS 1 serialisation: ROS readers (mcap_ros2, mcap_ros1, rosbags) refuse or fail on a
+file with one foreign channel. A profile-less input whose channels are all CDR (or all ROS 1)
+gets that encoding; any other input (JSON, protobuf, mixed) gets JSON channels. Channels of the
+added topics already in the input are replaced, so labelling a labelled copy does not stack
+them. The input is read, never modified; the output is written beside the target and renamed.
 """
 
 from __future__ import annotations
 
-import json
-import math
-from collections.abc import Iterator
+import heapq
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-
-import numpy as np
-
 from proprio_logs._io import atomic_path, check_output
 from proprio_logs.errors import OutputError, RecordingError
-from proprio_logs.types import UNKNOWN, Predictions
+from proprio_logs.export.activity_channels import PREDICTED_TOPIC, TOPICS, EncodedChannel, activity_channels
+from proprio_logs.types import Deviation, Predictions
 
-PREDICTED_TOPIC = "/activity/predicted"
-SCHEMA_NAME = "proprio_logs.PredictedActivity"
+__all__ = ["PREDICTED_TOPIC", "copy_with_predictions", "mcap_encoding"]
 
-
-def prediction_schema(classes: tuple[str, ...]) -> dict:
-    """The JSON schema of one ``/activity/predicted`` message."""
-    labels = [*classes, UNKNOWN]
-    return {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": SCHEMA_NAME,
-        "description": "Activity the body performed at one grid step, as labelled by proprio-logs.",
-        "type": "object",
-        "properties": {
-            "data": {"type": "string", "enum": labels, "description": "predicted activity"},
-            "confidence": {"type": ["number", "null"], "description": "probability of the predicted class"},
-            "probabilities": {
-                "type": "object",
-                "properties": {c: {"type": ["number", "null"]} for c in classes},
-            },
-            "commanded": {"type": ["string", "null"], "description": "commanded activity at this step"},
-            "valid": {"type": "boolean", "description": "every sensor had a reading for this step"},
-            "t_ns": {"type": "integer", "description": "grid time, nanoseconds"},
-            "model": {"type": "string"},
-        },
-        "required": ["data", "confidence", "valid", "t_ns"],
-    }
+_PROFILE_ENCODING = {"ros2": "cdr", "ros1": "ros1"}
 
 
-def _num(x: float) -> float | None:
-    return None if math.isnan(x) else round(float(x), 6)
+def _channel_encodings(src: Path) -> set[str]:
+    """Message encodings of the input's channels: from the summary, else from a pass over the records."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from mcap.records import Channel
+    from mcap.stream_reader import StreamReader
+
+    with open(src, "rb") as f:
+        try:
+            summary = make_reader(f).get_summary()
+        except (McapError, ValueError, EOFError):
+            summary = None
+        if summary is not None and summary.channels:
+            return {c.message_encoding for c in summary.channels.values() if c.topic not in TOPICS}
+        f.seek(0)
+        return {r.message_encoding for r in StreamReader(f, record_size_limit=1 << 31).records
+                if isinstance(r, Channel) and r.topic not in TOPICS}
 
 
-def prediction_messages(pred: Predictions) -> Iterator[tuple[int, bytes]]:
-    """``(t_ns, JSON bytes)`` per grid step, in time order."""
-    predicted = pred.predicted
-    conf = pred.confidence
-    commanded = pred.commanded or (None,) * len(pred)
-    proba = np.asarray(pred.proba, dtype=np.float64)
-    for i, t in enumerate(np.asarray(pred.t_ns, dtype=np.int64).tolist()):
-        msg = {
-            "data": str(predicted[i]),
-            "confidence": _num(conf[i]),
-            "probabilities": {c: _num(proba[i, k]) for k, c in enumerate(pred.classes)},
-            "commanded": commanded[i],
-            "valid": bool(pred.valid[i]),
-            "t_ns": t,
-            "model": pred.model,
-        }
-        yield t, json.dumps(msg, separators=(",", ":")).encode()
+def mcap_encoding(profile: str, src: Path) -> str:
+    """The message encoding the added channels take in a copy of ``src`` (header ``profile``)."""
+    if profile in _PROFILE_ENCODING:
+        return _PROFILE_ENCODING[profile]
+    found = _channel_encodings(src)
+    return found.pop() if found in ({"cdr"}, {"ros1"}) else "json"
+
+
+def merged(channels: Sequence[EncodedChannel]) -> Iterator[tuple[int, int, bytes]]:
+    """``(t_ns, channel index, data)`` of every added message, in time order."""
+    tagged = [[(t, k, d) for t, d in ch.messages] for k, ch in enumerate(channels)]
+    return heapq.merge(*tagged, key=lambda m: (m[0], m[1]))
 
 
 def copy_with_predictions(
     src: Path,
     dst: Path,
     predictions: Predictions,
+    deviations: Sequence[Deviation] | None = None,
     *,
-    topic: str = PREDICTED_TOPIC,
     force: bool = False,
 ) -> Path:
-    """Copy MCAP ``src`` to ``dst`` with ``predictions`` on a new JSON channel ``topic``.
-
-    An existing channel of that topic in ``src`` is replaced (its messages are not copied), so
-    labelling a labelled copy again does not stack two prediction channels.
+    """Copy MCAP ``src`` to ``dst`` with the activity channels of ``predictions`` (and of
+    ``deviations``, if given) added, in the input's encoding; returns ``dst``.
 
     Raises:
-        OutputError: ``dst`` is ``src``, exists without ``force``, or its folder is missing.
+        OutputError: ``dst`` is ``src``, exists without ``force``, or its folder is missing;
+            ``src`` is no .mcap file.
         RecordingError: ``src`` is not an MCAP file or cannot be read.
     """
     from mcap.exceptions import McapError
@@ -99,11 +83,9 @@ def copy_with_predictions(
     check_output(dst, inputs=[src], force=force)
     if src.is_dir() or src.suffix.lower() != ".mcap":
         raise OutputError(
-            f"An .mcap output is a copy of an MCAP input, but {src} is not an .mcap file; "
-            "write .parquet or .csv instead."
+            f"{src} is not an .mcap file, so it cannot be copied as one; copy a bag with "
+            "proprio_logs.export.annotated.write_annotated, or write .parquet or .csv instead."
         )
-    pending = prediction_messages(predictions)
-    nxt = next(pending, None)
     schema_ids: dict[int, int] = {}
     channel_ids: dict[int, int] = {}
     skipped: set[int] = set()
@@ -111,17 +93,29 @@ def copy_with_predictions(
         with open(src, "rb") as fin, atomic_path(dst) as tmp, open(tmp, "wb") as fout:
             reader = StreamReader(fin, record_size_limit=1 << 31)
             writer: Writer | None = None
-            pred_channel = 0
+            added: list[EncodedChannel] = []
+            added_ids: list[int] = []
+            pending: Iterator[tuple[int, int, bytes]] = iter(())
+            nxt: tuple[int, int, bytes] | None = None
 
             def start(profile: str) -> Writer:
-                nonlocal pred_channel
+                nonlocal added, added_ids, pending, nxt
                 w = Writer(fout)
                 w.start(profile=profile, library="proprio-logs")
-                sid = w.register_schema(
-                    SCHEMA_NAME, "jsonschema", json.dumps(prediction_schema(predictions.classes)).encode()
-                )
-                pred_channel = w.register_channel(topic, "json", sid, {"generator": "proprio-logs label"})
+                added = activity_channels(predictions, deviations, encoding=mcap_encoding(profile, src))
+                for ch in added:
+                    sid = w.register_schema(ch.schema_name, ch.schema_encoding, ch.schema)
+                    added_ids.append(w.register_channel(ch.topic, ch.message_encoding, sid, ch.metadata))
+                pending = merged(added)
+                nxt = next(pending, None)
                 return w
+
+            def flush(until: int | None) -> None:
+                nonlocal nxt
+                assert writer is not None
+                while nxt is not None and (until is None or nxt[0] <= until):
+                    writer.add_message(added_ids[nxt[1]], nxt[0], nxt[2], nxt[0])
+                    nxt = next(pending, None)
 
             for rec in reader.records:
                 if isinstance(rec, Header):
@@ -135,7 +129,7 @@ def copy_with_predictions(
                 elif isinstance(rec, Channel):
                     if rec.id in channel_ids or rec.id in skipped:
                         continue
-                    if rec.topic == topic:
+                    if rec.topic in TOPICS:
                         skipped.add(rec.id)
                         continue
                     channel_ids[rec.id] = writer.register_channel(
@@ -144,9 +138,7 @@ def copy_with_predictions(
                 elif isinstance(rec, Message):
                     if rec.channel_id in skipped:
                         continue
-                    while nxt is not None and nxt[0] <= rec.log_time:
-                        writer.add_message(pred_channel, nxt[0], nxt[1], nxt[0])
-                        nxt = next(pending, None)
+                    flush(rec.log_time)
                     writer.add_message(channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
                 elif isinstance(rec, Attachment):
                     writer.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
@@ -154,9 +146,7 @@ def copy_with_predictions(
                     writer.add_metadata(rec.name, dict(rec.metadata))
             if writer is None:
                 raise RecordingError(f"{src} holds no MCAP records; expected an MCAP recording.")
-            while nxt is not None:
-                writer.add_message(pred_channel, nxt[0], nxt[1], nxt[0])
-                nxt = next(pending, None)
+            flush(None)
             writer.finish()
     except (McapError, KeyError, ValueError, EOFError) as err:
         raise RecordingError(

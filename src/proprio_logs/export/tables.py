@@ -1,8 +1,10 @@
 """Predictions and deviations as tables: Parquet (polars) or CSV, chosen by the file's extension.
 
 Columns of a predictions table: ``t_ns`` (int64 ns), ``predicted``, ``confidence``, one
-``p_<class>`` per class (float32, NaN on invalid steps), ``commanded`` (null without
+``p_<class>`` per class (float32, null on invalid steps), ``commanded`` (null without
 annotations), ``valid``. The model name and class list go into the Parquet file metadata too.
+Invalid steps are nulls, not NaN: polars and pyarrow count a NaN as a value (``null_count``,
+``drop_nulls``, ``mean`` would all include it), a null as missing.
 """
 
 from __future__ import annotations
@@ -64,7 +66,13 @@ def write_predictions(
     _suffix(path)
     check_output(path, inputs=inputs, force=force)
     meta = {_META_KEY: json.dumps({"classes": list(pred.classes), "model": pred.model})}
-    return write_table(pred.to_polars(), path, metadata=meta)
+    return write_table(predictions_frame(pred), path, metadata=meta)
+
+
+def predictions_frame(pred: Predictions) -> pl.DataFrame:
+    """`Predictions.to_polars` with null instead of NaN where a step has no probability."""
+    df = pred.to_polars()
+    return df.with_columns(pl.col(pl.Float32, pl.Float64).fill_nan(None))
 
 
 def read_predictions(path: Path) -> Predictions:
@@ -97,7 +105,7 @@ def read_predictions(path: Path) -> Predictions:
     return Predictions(
         t_ns=df["t_ns"].to_numpy().astype(np.int64),
         classes=classes,
-        proba=df.select([f"p_{c}" for c in classes]).to_numpy().astype(np.float32),
+        proba=df.select(pl.col([f"p_{c}" for c in classes]).cast(pl.Float32).fill_null(float("nan"))).to_numpy(),
         valid=df["valid"].to_numpy().astype(bool),
         commanded=None if all(c is None for c in commanded) else tuple(commanded),
         model=model,
