@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
-from proprio_logs.export.mcap_annotate import PREDICTED_TOPIC
+from proprio_logs.export.activity_channels import DEVIATION_TOPIC, PREDICTED_TOPIC, PROBABILITIES_TOPIC
 from proprio_logs.ingest import messages, read_labels
 
 pytestmark = pytest.mark.slow
@@ -62,9 +62,9 @@ def test_label_csv_and_mcap_copy_reads_back(rec, shipped, tmp_path) -> None:
     assert ann.t_ns.tolist() == csv["t_ns"].to_list()
     topics_in = {m.topic for m in messages(rec)}
     copied = [m for m in messages(tmp_path / "l.mcap")]
-    assert {m.topic for m in copied} == topics_in | {PREDICTED_TOPIC}
-    assert len([m for m in copied if m.topic != PREDICTED_TOPIC]) == sum(1 for _ in messages(rec))
-    assert {m.encoding for m in copied if m.topic == PREDICTED_TOPIC} == {"json"}
+    assert {m.topic for m in copied} == topics_in | {PREDICTED_TOPIC, PROBABILITIES_TOPIC, DEVIATION_TOPIC}
+    assert len([m for m in copied if m.topic in topics_in]) == sum(1 for _ in messages(rec))
+    assert {m.encoding for m in copied if m.topic == PREDICTED_TOPIC} == {"cdr"}  # the input's, not JSON
 
 
 def test_label_online_equals_batch_and_reports_latency(rec, shipped, tmp_path) -> None:
@@ -98,7 +98,7 @@ def test_bad_inputs_give_one_line_and_exit_2(rec, shipped, tmp_path) -> None:
     assert r.exit_code == 2
     assert r.output.strip().splitlines() == [f"error: {tmp_path / 'missing.mcap'}: Recording {tmp_path / 'missing.mcap'} does not exist."]
     r = _run("label", rec, "-o", tmp_path / "x.txt")
-    assert r.exit_code == 2 and "has extension '.txt'; expected .parquet, .csv or .mcap" in r.output
+    assert r.exit_code == 2 and "has extension '.txt'; expected .parquet, .csv, .mcap, .bag or a rosbag2 folder" in r.output
     assert len(r.output.strip().splitlines()) == 1
     r = _run("label", rec, "-o", rec, "--force")
     assert r.exit_code == 2 and "is an input file; inputs are never overwritten" in r.output

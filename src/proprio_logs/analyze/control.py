@@ -45,16 +45,24 @@ def diff_control(
     as for `label_recording`."""
     res = label_recording(path, model=model, profile=profile, time_source=time_source,
                           extra_sensors=wheel_sensors if physical else None, progress=progress)
+    check = body_check(path, res, min_duration_s=min_duration_s) if physical else None
+    devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
+    return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
+
+
+def weigh_deviations(
+    res: LabelResult, check: PhysicalCheck | None, *, min_duration_s: float = 0.5
+) -> tuple[list[Deviation], list[Deviation]]:
+    """``(deviations, classifier's)`` of a labelled recording, as `diff_control` reports them;
+    ``check`` None (no physical cross-check): the classifier's alone."""
     standing = res.profile.standing_class
     cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
-    check = body_check(path, res, min_duration_s=min_duration_s) if physical else None
     if check is None:
-        return DiffResult(res, cls, cls, None, drop_deviations(res.frame, cls))
+        return cls, cls
     # Cross-check: a classifier deviation stands only where physics also sees the base do other
     # than commanded (or has no signal); physics' own deviations come first (measured onsets).
     confirmed = [d for d in cls if check.confirms(d)]
-    devs = merge_deviations(check.deviations, confirmed)
-    return DiffResult(res, devs, cls, check.deviations, drop_deviations(res.frame, devs))
+    return merge_deviations(check.deviations, confirmed), cls
 
 
 def body_check(path: Path, res: LabelResult, *, min_duration_s: float = 0.5) -> PhysicalCheck | None:

@@ -42,7 +42,7 @@ def _targets(recordings: list[Path], output: Path | None, suffix: str, force: bo
         )
     if output is None:
         targets = [_default_output(r, suffix) for r in recordings]
-    elif output.is_dir():
+    elif output.is_dir() and not (output / "metadata.yaml").is_file():  # a folder of outputs, not a rosbag2 output
         targets = [output / _default_output(r, suffix).name for r in recordings]
     else:
         targets = [output]
@@ -111,14 +111,17 @@ def _print_label_summary(res: Any, target: Path) -> None:
     out.print(f"wrote {target}", highlight=False, soft_wrap=True)
 
 
-def _write_labels(res: Any, rec: Path, target: Path, force: bool) -> None:
-    from proprio_logs.export.mcap_annotate import copy_with_predictions
+def _write_labels(res: Any, rec: Path, target: Path, force: bool, check: Any) -> None:
+    """A table, or a labelled copy of the recording with the deviations diff-control would report."""
+    from proprio_logs.analyze.control import weigh_deviations
+    from proprio_logs.export.annotated import annotated_kind, write_annotated
     from proprio_logs.export.tables import write_predictions
 
-    if target.suffix.lower() == ".mcap":
-        copy_with_predictions(rec, target, res.predictions, force=force)
-    else:
+    if annotated_kind(target) is None:
         write_predictions(res.predictions, target, inputs=[rec], force=force)
+        return
+    devs = weigh_deviations(res, check)[0] if res.predictions.commanded is not None else None
+    write_annotated(rec, target, res.predictions, devs, force=force)
 
 
 @cli_errors
@@ -127,7 +130,7 @@ def label_command(
     model: ModelOpt = None,
     output: Annotated[
         Path | None,
-        typer.Option("-o", "--output", help="Output .parquet, .csv or .mcap (a copy of the input with /activity/predicted); a folder for several recordings. Default <rec>.labels.parquet."),
+        typer.Option("-o", "--output", help="Output .parquet, .csv, or a copy of the input with /activity/{predicted,probabilities,deviation}: .mcap, .bag (from a .bag), a rosbag2 folder (from rosbag2; a path without extension); a folder for several recordings. Default <rec>.labels.parquet."),
     ] = None,
     online: Annotated[bool, typer.Option("--online", help="Run the streaming path (synchroniser + causal model, step by step) and report per-step latency.")] = False,
     profile: ProfileOpt = None,
@@ -140,15 +143,20 @@ def label_command(
     from proprio_logs.analyze.label import label_recording
     from proprio_logs.analyze.physical import wheel_sensors
     from proprio_logs.errors import OutputError, ProprioLogsError
+    from proprio_logs.export.annotated import annotated_kind, check_annotated
     from proprio_logs.export.tables import TABLE_SUFFIXES
 
     suffix = ".labels.parquet"
-    if output is not None and not output.is_dir():
-        if output.suffix.lower() not in (*TABLE_SUFFIXES, ".mcap"):
+    if output is not None and not output.is_dir() and annotated_kind(output) is None:
+        if output.suffix.lower() not in TABLE_SUFFIXES:
             raise OutputError(
-                f"Output {output} has extension {output.suffix or '(none)'!r}; expected .parquet, .csv or .mcap."
+                f"Output {output} has extension {output.suffix or '(none)'!r}; expected .parquet, .csv, .mcap, "
+                ".bag or a rosbag2 folder (a path without extension)."
             )
     targets = _targets(recordings, output, suffix, force)
+    for rec, target in zip(recordings, targets):
+        if rec.exists() and annotated_kind(target) is not None:
+            check_annotated(rec, target)
     failed = 0
     announced: set[Path] = set()
     with progress_bar(len(recordings), "labelling") as track:
@@ -166,16 +174,16 @@ def label_command(
                     announced.add(res.model_path)
                 for w in res.warnings:
                     warn(f"{rec}: {w}")
-                _write_labels(res, rec, target, force)
-                _print_label_summary(res, target)
+                check = None
                 if physical:
                     try:
                         check = body_check(rec, res)
-                    except ProprioLogsError as e:  # the labels are written: an optional check must not fail them
+                    except ProprioLogsError as e:  # an optional check must not fail the labels
                         warn(f"{rec}: physical cross-check skipped: {e}")
-                        check = None
-                    if check is not None and check.deviations:
-                        _print_body_check(rec, check.deviations, int(res.recording.meta.start_ns or res.predictions.t_ns[0]))
+                _write_labels(res, rec, target, force, check)
+                _print_label_summary(res, target)
+                if check is not None and check.deviations:
+                    _print_body_check(rec, check.deviations, int(res.recording.meta.start_ns or res.predictions.t_ns[0]))
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
                 _fail(rec, e)
