@@ -1,5 +1,6 @@
 """`proprio-logs label -o` labelled copies of the shipped interference sample (ROS 2 MCAP) and of
-it rewritten as a ROS 1 bag, with the shipped model, read back by third-party readers."""
+it rewritten as a ROS 1 bag and a rosbag2 bag, with the shipped model, read back by third-party
+readers."""
 
 from __future__ import annotations
 
@@ -59,11 +60,11 @@ def test_label_ros2_sample_to_mcap(sample: Path, tmp_path: Path) -> None:
     assert _interference_seen(list(zip(dev.t_ns.tolist(), dev.labels)), int(start)), dev
 
 
-def _as_bag(src: Path, dst: Path) -> Path:
-    """The sample rewritten as a ROS 1 bag by the project's writer (same readings, same stamps)."""
+def _as_bag(src: Path, dst: Path, fmt: str = "bag") -> Path:
+    """The sample rewritten as a bag by the project's writer (same readings, same stamps)."""
     from rosbags.highlevel import AnyReader
 
-    with AnyReader([src]) as reader, RecordingWriter(dst, format="bag") as w:
+    with AnyReader([src]) as reader, RecordingWriter(dst, format=fmt) as w:
         for conn, t, raw in reader.messages():
             w.write(conn.topic, conn.msgtype, t, to_builtin(reader.deserialize(raw, conn.msgtype)))
     return dst
@@ -83,3 +84,17 @@ def test_label_ros1_bag_to_mcap_and_to_bag(sample: Path, tmp_path: Path) -> None
     r = runner.invoke(app, ["label", str(bag), "-o", str(tmp_path / "rosbag2_out")])
     assert r.exit_code == 2 and "which is a ROS 1 bag; its labels can be written as .mcap, .bag" in r.output
     assert not (tmp_path / "rosbag2_out").exists()
+
+
+def test_label_rosbag2_to_mcap_and_to_rosbag2(sample: Path, tmp_path: Path) -> None:
+    bag = _as_bag(sample, tmp_path / "interference", "rosbag2")
+    _label(bag, tmp_path / "labelled.mcap")
+    counts = check_mcap_conformance(tmp_path / "labelled.mcap")
+    assert {k: len(v) for k, v in decode_ros2(tmp_path / "labelled.mcap").items()} == counts
+    assert {k: len(v) for k, v in decode_anyreader(tmp_path / "labelled.mcap").items()} == counts
+    _label(bag, tmp_path / "labelled_rosbag2")
+    again = decode_anyreader(tmp_path / "labelled_rosbag2")
+    assert {k: len(v) for k, v in again.items()} == counts
+    assert {"interference"} <= {m.data for m in again[DEVIATION_TOPIC]}
+    r = runner.invoke(app, ["label", str(bag), "-o", str(tmp_path / "x.bag")])
+    assert r.exit_code == 2 and "which is a rosbag2 bag; its labels can be written as .mcap, a rosbag2 folder" in r.output
