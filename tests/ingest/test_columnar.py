@@ -183,3 +183,24 @@ def test_derive_finds_the_fields_a_decoder_reads(tmp_path: Path) -> None:
     assert layout.conforming(both, np.array([0, len(data)]), np.array([len(data)] * 2)).tolist() == [True, False]
     assert [c.tolist() for c in layout.take(buf, np.array([0]))] == [[0.5], [-0.25], [0]]
     src.close()
+
+
+def test_info_from_message_indexes_matches_the_chunks(shared: Path) -> None:
+    """`inspect` trusts an indexed MCAP's message indexes: the same log times as its chunks."""
+    files = [*SAMPLES, *sorted((shared / "conformance" / "mcap").glob("*/*.mcap"))]
+    indexed = 0
+    for path in files:
+        src = open_source(path)
+        try:
+            got = src.index_log_times()  # type: ignore[attr-defined]
+            if got is None:
+                continue
+            indexed += 1
+            read: dict[str, list[int]] = {}
+            for b in src.batches():
+                read.setdefault(b.channel.topic, []).extend(b.log_ns.tolist())
+            assert {t: sorted(np.concatenate(v).tolist()) for t, v in got.items() if v} == {
+                t: sorted(v) for t, v in read.items()}, path.name
+        finally:
+            src.close()
+    assert indexed > len(SAMPLES)

@@ -1,13 +1,16 @@
-"""Reading speed: our reader vs mcap_ros2's decoder vs rosbags' deserialize_cdr, same file.
+"""Reading speed: our columnar reader against every peer, on the same file, in one run.
 
 Generates (once, cached) a 1-hour ROS 2 MCAP: /joint_states at 50 Hz with 20 joint names and
-/imu/base at 10 Hz (216,000 messages), then in one run:
-  1. proprio_logs.ingest.open_recording -> JointState + Imu numpy arrays (what the stages use);
-  2. mcap's indexed reader + mcap_ros2's DecoderFactory, decode only;
-  3. mcap's indexed reader + rosbags' Typestore.deserialize_cdr, decode only;
-  4. mcap's iter_messages without decoding (the ceiling of per-message Python).
+/imu/base at 10 Hz (216,000 messages), then in one run (CPU time of this process):
+  1. proprio_logs.ingest.open_recording -> JointState + Imu numpy arrays (the fast path);
+  2. the same with fast_path=False (every message through the library decoder);
+  3. mcap's indexed reader + mcap_ros2's DecoderFactory, decode only;
+  4. mcap's indexed reader + rosbags' Typestore.deserialize_cdr, decode only;
+  5. roboto-mcap-codec (Rust, one channel into Arrow), if installed, both topics' fields;
+  6. mcap's iter_messages without decoding (the ceiling of per-message Python);
+  7. zstd decompression of every chunk (the floor under any reader of this file).
 Prints messages per second and the ratios. Usage:
-    .venv/bin/python tools/bench/bench_read.py [--minutes 60] [--file /tmp/bench_1h.mcap]
+    .venv/bin/python tools/bench/bench_read.py [--minutes 60] [--file /tmp/bench_1h.mcap] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ def generate(path: Path, minutes: float) -> None:
 
     rng = np.random.default_rng(0)
     n = int(minutes * 60 * 50)
-    start = time.perf_counter()
+    start = clock()
     with RecordingWriter(path) as w:
         for i in range(n):
             t = T0 + i * 20_000_000
@@ -41,10 +44,14 @@ def generate(path: Path, minutes: float) -> None:
                     "orientation": {"w": 1.0, "x": v[6] * 0.01, "y": v[7] * 0.01, "z": v[8] * 0.01}},
                     log_time_ns=t + 200_000)
     print(f"generated {path} ({path.stat().st_size / 1e6:.1f} MB, {n + (n + 4) // 5} messages) "
-          f"in {time.perf_counter() - start:.1f} s")
+          f"in {clock() - start:.1f} s")
 
 
-def bench_ours(path: Path) -> tuple[int, float]:
+def clock() -> float:
+    return time.process_time()
+
+
+def bench_ours(path: Path, fast_path: bool = True) -> tuple[int, float]:
     from proprio_logs.ingest import open_recording
     from proprio_logs.profiles import parse_profile
 
@@ -57,9 +64,9 @@ def bench_ours(path: Path) -> tuple[int, float]:
                 {"field": "linear_acceleration", "name": "A"},
                 {"field": "orientation", "name": "Q"}]},
         ]})
-    start = time.perf_counter()
-    rec = open_recording(path, profile)
-    dt = time.perf_counter() - start
+    start = clock()
+    rec = open_recording(path, profile, fast_path=fast_path)
+    dt = clock() - start
     assert rec.streams["joint"].values.shape == (len(rec.streams["joint"]), 20)
     return len(rec.streams["joint"]) + len(rec.streams["imu"]), dt
 
@@ -68,13 +75,13 @@ def bench_mcap_ros2(path: Path) -> tuple[int, float]:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    start = time.perf_counter()
+    start = clock()
     n = 0
     with path.open("rb") as f:
         for _s, _c, _m, _msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
                 topics=["/joint_states", "/imu/base"]):
             n += 1
-    return n, time.perf_counter() - start
+    return n, clock() - start
 
 
 def bench_rosbags(path: Path) -> tuple[int, float]:
@@ -82,45 +89,105 @@ def bench_rosbags(path: Path) -> tuple[int, float]:
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
-    start = time.perf_counter()
+    start = clock()
     n = 0
     with path.open("rb") as f:
         for schema, _c, m in make_reader(f).iter_messages(topics=["/joint_states", "/imu/base"]):
             store.deserialize_cdr(m.data, schema.name)
             n += 1
-    return n, time.perf_counter() - start
+    return n, clock() - start
 
 
 def bench_raw(path: Path) -> tuple[int, float]:
     from mcap.reader import make_reader
 
-    start = time.perf_counter()
+    start = clock()
     n = 0
     with path.open("rb") as f:
         for _ in make_reader(f).iter_messages(topics=["/joint_states", "/imu/base"]):
             n += 1
-    return n, time.perf_counter() - start
+    return n, clock() - start
+
+
+def bench_library(path: Path) -> tuple[int, float]:
+    return bench_ours(path, fast_path=False)
+
+
+def bench_roboto(path: Path) -> tuple[int, float] | None:
+    try:
+        import mcap_codec
+    except ImportError:
+        return None
+    start = clock()
+    n = 0
+    with path.open("rb") as f:
+        def read_bytes(offset: int, length: int) -> bytes:
+            f.seek(offset)
+            return f.read(length)
+
+        for topic, fields in (("/joint_states", [["header", "stamp"], ["name"], ["position"]]),
+                              ("/imu/base", [["header", "stamp"], ["angular_velocity"], ["linear_acceleration"],
+                                             ["orientation"]])):
+            with mcap_codec.open_mcap_file(read_bytes, path.stat().st_size, channel=mcap_codec.TopicName(topic),
+                                           projection=mcap_codec.Projection(include=fields),
+                                           timestamp=mcap_codec.TimestampSource("message_log_time")) as cursor:
+                for batch in cursor:
+                    n += batch.num_rows
+    return n, clock() - start
+
+
+def bench_zstd(path: Path) -> tuple[int, float]:
+    """Decompress every chunk (mcap's summary for where they are): no reader can be faster."""
+    import zstandard
+    from mcap.data_stream import ReadDataStream
+    from mcap.reader import make_reader
+    from mcap.records import Chunk
+
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+        n = sum(summary.statistics.channel_message_counts.values())
+        start = clock()
+        dec = zstandard.ZstdDecompressor()
+        for ci in summary.chunk_indexes:
+            f.seek(ci.chunk_start_offset + 9)
+            chunk = Chunk.read(ReadDataStream(f))
+            dec.decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+        return n, clock() - start
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=60.0)
     ap.add_argument("--file", type=Path, default=Path("/tmp/proprio_bench_read.mcap"))
+    ap.add_argument("--repeat", type=int, default=3, help="best of N runs per reader")
     args = ap.parse_args()
     if not args.file.exists():
         generate(args.file, args.minutes)
-    results = {}
-    for name, fn in (("proprio-logs open_recording (arrays)", bench_ours),
-                     ("mcap_ros2 DecoderFactory (decode only)", bench_mcap_ros2),
-                     ("rosbags deserialize_cdr (decode only)", bench_rosbags),
-                     ("mcap iter_messages (no decoding)", bench_raw)):
-        n, dt = fn(args.file)
-        results[name] = n / dt
-        print(f"{name:42s} {n:8d} msgs  {dt:7.2f} s  {n / dt:10,.0f} msg/s")
-    ours = results["proprio-logs open_recording (arrays)"]
-    print(f"ratio ours / mcap_ros2 = {ours / results['mcap_ros2 DecoderFactory (decode only)']:.2f}")
-    print(f"ratio ours / rosbags   = {ours / results['rosbags deserialize_cdr (decode only)']:.2f}")
-    print(f"ratio ours / raw       = {ours / results['mcap iter_messages (no decoding)']:.2f}")
+    runs = (("proprio-logs fast path (arrays)", bench_ours),
+            ("proprio-logs library path (arrays)", bench_library),
+            ("mcap_ros2 DecoderFactory (decode only)", bench_mcap_ros2),
+            ("rosbags deserialize_cdr (decode only)", bench_rosbags),
+            ("roboto-mcap-codec (Arrow, Rust)", bench_roboto),
+            ("mcap iter_messages (no decoding)", bench_raw),
+            ("zstd decompression of every chunk", bench_zstd))
+    results: dict[str, float] = {}
+    for name, fn in runs:
+        best = None
+        for _ in range(args.repeat):
+            got = fn(args.file)
+            if got is None:
+                break
+            best = got if best is None or got[1] < best[1] else best
+        if best is None:
+            print(f"{name:42s} not installed")
+            continue
+        n, dt = best
+        results[name] = dt
+        print(f"{name:42s} {n:8d} msgs  {dt:7.2f} s CPU  {n / dt:12,.0f} msg/s")
+    ours = results["proprio-logs fast path (arrays)"]
+    for name, dt in results.items():
+        if not name.startswith("proprio-logs fast"):
+            print(f"speed ours / {name.split(' (')[0]:35s} = {dt / ours:6.2f}x")
 
 
 if __name__ == "__main__":

@@ -96,6 +96,31 @@ def _indexed(blob: bytes, base: int, offsets: dict[int, int], wanted: set[int]) 
     return out
 
 
+def index_log_times(fh: BinaryIO, summary: Any, wanted: set[int]) -> dict[int, list[np.ndarray]] | None:
+    """Log times per wanted channel from the MessageIndex records alone, no chunk decompressed
+    (what ``mcap info`` trusts too); None where a chunk has no message index or one is unreadable."""
+    if not summary.chunk_indexes or any(not ci.message_index_offsets for ci in summary.chunk_indexes):
+        return None
+    out: dict[int, list[np.ndarray]] = {}
+    for ci in summary.chunk_indexes:
+        mine = wanted & ci.message_index_offsets.keys()
+        if not mine:
+            continue
+        base = ci.chunk_start_offset + ci.chunk_length
+        fh.seek(base)
+        blob = fh.read(ci.message_index_length)
+        for cid in sorted(mine):
+            rel = ci.message_index_offsets[cid] - base
+            if rel < 0 or rel + 15 > len(blob):
+                return None
+            opcode, _length, channel, records = struct.unpack_from("<BQHI", blob, rel)
+            if opcode != MESSAGE_INDEX or channel != cid or records % 16 or rel + 15 + records > len(blob):
+                return None
+            entries = np.frombuffer(blob, dtype=_INDEX_ENTRY, count=records // 16, offset=rel + 15)
+            out.setdefault(cid, []).append(entries["log_time"].astype(np.int64))
+    return out
+
+
 def _heads(buf: np.ndarray, offs: np.ndarray, cid: int) -> tuple[np.ndarray, ...] | None:
     """(log, publish, data start, data size) of the Message records at ``offs``, or None where
     any of them is not a whole message of channel ``cid``."""

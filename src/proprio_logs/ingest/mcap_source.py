@@ -28,7 +28,7 @@ import numpy as np
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
-from proprio_logs.ingest.mcap_chunks import chunk_batches
+from proprio_logs.ingest.mcap_chunks import chunk_batches, index_log_times
 from proprio_logs.ingest.source import Channel, RawTuple
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -301,6 +301,13 @@ class McapFile:
         for cid, group in pending.items():
             yield self._group(cid, group)
 
+    def index_log_times(self, topics: set[str] | None) -> dict[int, list[np.ndarray]] | None:
+        """Log times per channel from the message indexes alone (None: read the chunks instead)."""
+        if not self._summary_ok:
+            return None
+        wanted = {cid for cid, c in self._summary.channels.items() if topics is None or c.topic in topics}
+        return index_log_times(self._fh, self._summary, wanted)
+
     @staticmethod
     def _group(cid: int, msgs: list[Any]) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         b = batch_of(None, [m.log_time for m in msgs], [m.publish_time for m in msgs], [m.data for m in msgs])  # type: ignore[arg-type]
@@ -413,6 +420,20 @@ class McapSource:
                 c = self._by_key.get((f.index, cid))
                 if c is not None:
                     yield RawBatch(c, log_ns, pub_ns, buf, start, size)
+
+    def index_log_times(self, topics: set[str] | None = None) -> dict[str, list[np.ndarray]] | None:
+        """Log times per topic from every file's message indexes, or None if any file lacks them."""
+        self.channels()
+        out: dict[str, list[np.ndarray]] = {}
+        for f in self.files:
+            got = f.index_log_times(topics)
+            if got is None:
+                return None
+            for cid, parts in got.items():
+                c = self._by_key.get((f.index, cid))
+                if c is not None:
+                    out.setdefault(c.topic, []).extend(parts)
+        return out
 
     def message_count(self, topics: set[str]) -> int | None:
         counts = [f.message_count(topics) for f in self.files]

@@ -222,6 +222,9 @@ def read_labels(
 def inspect(path: Path | str, *, topics: Iterable[str] | None = None) -> RecordingMeta:
     """Per-topic type, encoding, count, time span and largest gap (log times), without decoding.
 
+    An indexed MCAP is answered from its message indexes alone (no chunk is decompressed, as
+    ``mcap info`` does); other files are read chunk by chunk. Memory: the log times.
+
     Warnings: a truncated file (how much was recovered), topics whose encoding proprio-logs
     cannot decode. Empty recordings give topics with count 0.
     """
@@ -233,8 +236,13 @@ def inspect(path: Path | str, *, topics: Iterable[str] | None = None) -> Recordi
             chans.setdefault(c.topic, c)
         wanted = set(topics) if topics is not None else None
         log_times: dict[str, list[np.ndarray]] = {t: [] for t in chans if wanted is None or t in wanted}
-        for batch in src.batches(wanted):
-            log_times.setdefault(batch.channel.topic, []).append(batch.log_ns)
+        indexed = src.index_log_times(wanted) if isinstance(src, McapSource) else None
+        if indexed is not None:
+            for t, parts in indexed.items():
+                log_times.setdefault(t, []).extend(parts)
+        else:
+            for batch in src.batches(wanted):
+                log_times.setdefault(batch.channel.topic, []).append(batch.log_ns)
         meta = RecordingMeta(path=path, format=src.format, warnings=_source_warnings(src))
         meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in sorted(log_times.items())}
         for t, c in chans.items():
