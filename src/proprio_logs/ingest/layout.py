@@ -31,6 +31,8 @@ import numpy as np
 Probe = Callable[[bytes], tuple[tuple[object, ...], Hashable]]
 """Decode message bytes with the library and return (selected field values, structural key)."""
 
+_FLIP = bytes(b ^ 0xFF for b in range(256))
+
 _CANDIDATES: dict[int, tuple[str, ...]] = {
     8: ("<f8", ">f8", "<i8", ">i8", "<u8", ">u8"),
     4: ("<f4", ">f4", "<i4", ">i4", "<u4", ">u4"),
@@ -137,7 +139,7 @@ def derive(data: bytes, probe: Probe, origin: int = 0) -> Layout | None:
     found: dict[int, tuple[int, str]] = {}
 
     def outcome(lo: int, hi: int) -> tuple[bool, frozenset[int]] | None:
-        trial = data[:lo] + bytes(b ^ 0xFF for b in data[lo:hi]) + data[hi:]
+        trial = data[:lo] + data[lo:hi].translate(_FLIP) + data[hi:]
         try:
             vals, key = probe(trial)
             return key != base_key, frozenset(j for j, v in enumerate(vals) if _norm(v) != base[j])
