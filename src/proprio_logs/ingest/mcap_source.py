@@ -255,7 +255,11 @@ class McapFile:
 
     # ------------------------------------------------------------------ messages
     def messages(self, topics: set[str] | None, ordered: bool) -> Iterator[tuple[Any, Any]]:
-        """(mcap Channel, mcap Message), in log-time order if ``ordered`` (ties: file order)."""
+        """(mcap Channel, mcap Message), in log-time order if ``ordered`` (ties: file order).
+
+        An indexed file is always read in log-time order: mcap's unordered read holds every
+        matching message before it yields the first, its ordered one a few chunks.
+        """
         if self._summary_ok:
             from mcap.reader import make_reader
 
@@ -263,7 +267,7 @@ class McapFile:
             reader = make_reader(self._fh, validate_crcs=True)
             try:
                 for _schema, channel, message in reader.iter_messages(
-                    topics=sorted(topics) if topics is not None else None, log_time_order=ordered
+                    topics=sorted(topics) if topics is not None else None, log_time_order=True
                 ):
                     yield channel, message
             except _mcap_errors() as err:
