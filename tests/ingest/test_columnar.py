@@ -204,3 +204,35 @@ def test_info_from_message_indexes_matches_the_chunks(shared: Path) -> None:
         finally:
             src.close()
     assert indexed > len(SAMPLES)
+
+
+def test_memory_is_a_few_chunks_whatever_else_the_file_holds(tmp_path: Path) -> None:
+    """A 1 Hz camera beside the joints: reading the joints (or `info`) never holds the images."""
+    import tracemalloc
+
+    from proprio_logs.ingest import inspect
+
+    path = tmp_path / "cam.mcap"
+    image = np.random.default_rng(0).integers(0, 255, 300_000, dtype=np.uint8)
+    with RecordingWriter(path, compression="none") as w:  # type: ignore[arg-type]
+        for i in range(2000):
+            t = T0 + i * 20_000_000
+            w.write("/j", JS, t, _js(["a", "b"], [float(i), -float(i)]))
+            if i % 50 == 0:
+                w.write("/camera", "sensor_msgs/msg/Image", t, {
+                    "height": 300, "width": 1000, "encoding": "mono8", "step": 1000, "data": np.roll(image, i)})
+    assert path.stat().st_size > 11_000_000
+    tracemalloc.start()
+    rec = open_recording(path, profile(joints(["a", "b"])))
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.reset_peak()
+    meta = inspect(path)
+    _, info_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert len(rec.streams["joint"]) == 2000 and meta.topics["/camera"].count == 40
+    from mcap.reader import make_reader
+
+    with path.open("rb") as f:
+        chunk = max(ci.uncompressed_size for ci in make_reader(f).get_summary().chunk_indexes)
+    assert chunk < 1_500_000
+    assert peak < 6 * chunk and info_peak < 1_000_000  # 12 MB of images, never held at once

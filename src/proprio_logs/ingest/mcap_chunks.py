@@ -58,7 +58,7 @@ def decompress(chunk: Any) -> bytes:
         raise BadChunk(f"it decompresses to {len(data)} bytes, not the {chunk.uncompressed_size} its header says")
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
         raise BadChunk("its CRC does not match its data")
-    return bytes(data)
+    return data  # type: ignore[no-any-return]
 
 
 def walk(data: bytes, wanted: set[int]) -> dict[int, list[int]]:
@@ -157,7 +157,7 @@ def chunk_batches(
             (length,) = struct.unpack_from("<Q", blob, 1)
             if 9 + length > ci.chunk_length:
                 raise BadChunk("its record is longer than its index says")
-            chunk = Chunk.read(ReadDataStream(io.BytesIO(blob[9 : 9 + length])))
+            chunk = Chunk.read(ReadDataStream(io.BytesIO(memoryview(blob)[9 : 9 + length])))
             data = decompress(chunk)
             buf = np.frombuffer(data, dtype=np.uint8)
             offsets = _indexed(blob, ci.chunk_start_offset, mio, wanted) if mio else None
