@@ -10,6 +10,7 @@ keep changing layout (names reordered per message, say) stops learning after a f
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -127,7 +128,11 @@ class ChannelReader:
             m = raw(data)
             return tuple(g(m) for g in getters), plan.key(m)
 
-        layout = derive(batch.data(i), probe, origin=4 if batch.channel.encoding == "cdr" else 0)
+        logging.disable(logging.ERROR)  # decoders log what flipped bytes do to strings (mcap_ros1)
+        try:
+            layout = derive(batch.data(i), probe, origin=4 if batch.channel.encoding == "cdr" else 0)
+        finally:
+            logging.disable(logging.NOTSET)
         return None if layout is None else (layout, plan, len(stamps))
 
     def _apply(
