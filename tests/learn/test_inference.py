@@ -74,10 +74,13 @@ def test_missing_attributes_are_named(model_files, pepper, tmp_path):
         load_model(model_files["tcn"], slim)
 
 
-def test_changed_profile_hash_is_a_warning(model_files, pepper):
+def test_changed_profile_hash_is_an_error_naming_both(model_files, pepper):
     edited = dataclasses.replace(pepper, description="edited")
-    m = load_model(model_files["tcn"], edited)
-    assert len(m.warnings) == 1 and "another version of profile 'pepper'" in m.warnings[0]
+    with pytest.raises(ModelError, match=(
+        rf"^Profile 'pepper' from .*pepper.toml \(hash {edited.hash[:12]}\) is not the one model tcn.onnx was trained "
+        rf"with \('pepper', hash {pepper.hash[:12]}\); drop --profile to use the model's own, or retrain"
+    )):
+        load_model(model_files["tcn"], edited)
 
 
 def test_foreign_and_broken_files(model_files, tmp_path):

@@ -67,17 +67,18 @@ def resolve_model(
 ) -> tuple[Path, Profile]:
     """The model file and profile to label ``path`` with.
 
-    A named model decides the profile (its metadata names one) unless ``profile`` is given; without
-    one, the shipped model of the recording's profile: ``default`` (centred) offline, ``causal`` online.
+    A named model brings its profile (embedded in it); a given ``profile`` must be that one (see
+    `load_model`). Without a model, the shipped model of the recording's profile: ``default``
+    (centred) offline, ``causal`` online.
     """
     from proprio_logs.learn.defaults import default_model_path
-    from proprio_logs.learn.inference import load_model
+    from proprio_logs.learn.inference import open_model
 
     prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
     if model is not None:
-        if prof is None:
-            prof = load_profile(load_model(model).metadata.profile_name)
-        return Path(model), prof
+        own = open_model(model, prof).profile
+        assert own is not None  # open_model raises otherwise
+        return Path(model), own
     if prof is None:
         prof = recording_profile(Path(path))
     variant = "causal" if online else "default"

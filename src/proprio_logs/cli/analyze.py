@@ -20,7 +20,7 @@ ModelOpt = Annotated[
     typer.Option("--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile)."),
 ]
 ProfileOpt = Annotated[
-    str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the model's, or the matching shipped one).")
+    str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the one the model carries, or the matching shipped one); with --model, must be the one it was trained with.")
 ]
 
 

@@ -165,20 +165,16 @@ def evaluate_cmd(
     train_recs: Annotated[list[Path] | None, typer.Option("--train", help="Training recordings for --ablation; repeatable.", exists=True)] = None,
     seed: Annotated[int, typer.Option(help="Seed for --ablation training.")] = 0,
     epochs: Annotated[int | None, typer.Option(help="Epochs for --ablation training (default: the model kind's).")] = None,
+    profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the one the model carries); must be the one it was trained with.")] = None,
 ) -> None:
     """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition steps."""
     from proprio_logs.errors import ModelError
     from proprio_logs.learn.data import near_transition
     from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
-    from proprio_logs.learn.inference import load_model
-    from proprio_logs.profiles import load_profile
+    from proprio_logs.learn.inference import open_model
 
-    probe = load_model(model)
-    try:
-        prof = load_profile(probe.metadata.profile_name)
-    except Exception as err:
-        raise ModelError(f"Model {model.name} names profile {probe.metadata.profile_name!r}, which is not available ({err}).") from err
-    m = load_model(model, prof)
+    m = open_model(model, profile)
+    prof = m.profile
     for w in m.warnings:
         warn(w)
     if ablation and not train_recs:

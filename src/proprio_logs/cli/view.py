@@ -34,7 +34,7 @@ def view(
     web: Annotated[bool, typer.Option("--web", help="Serve the web viewer on localhost and print its address.")] = False,
     no_labels: Annotated[bool, typer.Option("--no-labels", help="Sensors and heatmap only: no model, no predictions.")] = False,
     profile: Annotated[
-        str | None, typer.Option("--profile", "-p", help="Robot profile name or TOML file (default: matched from the topics).")
+        str | None, typer.Option("--profile", "-p", help="Robot profile name or TOML file (default: the one the model carries, else matched from the topics).")
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing .rrd.")] = False,
     web_port: Annotated[int, typer.Option("--web-port", help="HTTP port of the web viewer (with --web).")] = 9090,
@@ -125,7 +125,12 @@ def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels
         from proprio_logs.ingest import open_recording
         from proprio_logs.profiles import load_profile
 
-        prof = load_profile(profile) if profile is not None else recording_profile(recording)
+        if model is not None:
+            from proprio_logs.learn.inference import open_model
+
+            prof = open_model(model, profile).profile
+        else:
+            prof = load_profile(profile) if profile is not None else recording_profile(recording)
         with progress_bar(1, "viewing") as track:
             rec = open_recording(recording, prof, progress=track.reading(recording.name))
         for w in rec.meta.warnings:

@@ -6,6 +6,7 @@ No torch here: labelling and viewing need only onnxruntime.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,7 +15,10 @@ from proprio_logs.learn import data
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 from proprio_logs.types import FusedFrame, Predictions
 
-BATCH = 4096
+if TYPE_CHECKING:
+    from proprio_logs.profiles import Profile
+
+BATCH = 1024
 
 
 def _first_few(names: list[str], k: int = 5) -> str:
@@ -39,15 +43,19 @@ def _session(source: str | bytes, name: str):
 class OnnxModel:
     """A loaded model: `metadata`, `predict(frame)`, and `stepper()` for causal models.
 
-    ``warnings`` lists non-fatal mismatches found while loading (e.g. the profile was edited
-    since training: same name and attributes, other hash).
+    ``warnings`` lists non-fatal findings of loading; ``profile`` is the profile to fuse with
+    (see `load_model`).
     """
 
-    def __init__(self, session, metadata: ModelMetadata, path: Path | None = None, warnings: tuple[str, ...] = ()) -> None:
+    def __init__(
+        self, session, metadata: ModelMetadata, path: Path | None = None, warnings: tuple[str, ...] = (),
+        profile: Profile | None = None,
+    ) -> None:
         self._session = session
         self.metadata = metadata
         self.path = path
         self.warnings = warnings
+        self.profile = profile
         self._input = session.get_inputs()[0].name
 
     @property
@@ -97,11 +105,15 @@ class OnnxModel:
         """
         self.check_frame(frame)
         m = self.metadata
-        x, idx = data.windows(frame, m.attributes, m.window, m.mode)
+        from proprio_logs.fusion.datasets import cut_windows
+
+        x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
         valid = np.zeros(len(frame), dtype=bool)
-        proba[idx] = self.predict_windows(x)
-        valid[idx] = True
+        for i in range(0, len(starts), BATCH):  # one batch of windows in memory at a time
+            part = starts[i : i + BATCH]
+            proba[part + off] = self.predict_windows(cut_windows(x, part, m.window))
+        valid[starts + off] = True
         commanded = tuple(frame.df["commanded"].to_list()) if "commanded" in frame.df.columns else None
         return Predictions(
             t_ns=frame.t_ns.astype(np.int64),
@@ -162,45 +174,89 @@ def _metadata(session, name: str) -> ModelMetadata:
     return ModelMetadata.from_json(props[METADATA_KEY], source=name)
 
 
+def model_profile(meta: ModelMetadata, name: str) -> Profile | None:
+    """The profile a model was trained with: the TOML it embeds or, for models trained before
+    profiles travelled with them, the shipped profile of its name when the hash matches; else None."""
+    from proprio_logs.errors import ProfileError
+    from proprio_logs.profiles import available_profiles, load_profile, loads_profile
+
+    if meta.profile_toml:
+        try:
+            prof = loads_profile(meta.profile_toml, source=f"{name} (embedded profile {meta.profile_name!r})")
+        except ProfileError as err:
+            raise ModelError(f"{name}: its embedded profile does not load ({err}); pass --profile with the profile it was trained with.") from err
+        if prof.hash != meta.profile_hash:
+            raise ModelError(
+                f"{name}: its embedded profile {meta.profile_name!r} does not match the hash the model records "
+                "(the file was altered); retrain the model or pass --profile with the profile it was trained with."
+            )
+        return prof
+    if meta.profile_name in available_profiles():
+        shipped = load_profile(meta.profile_name)
+        if shipped.hash == meta.profile_hash:
+            return shipped
+    return None
+
+
 def model_from_bytes(blob: bytes, name: str = "model") -> OnnxModel:
     """An `OnnxModel` from serialised ONNX (a model trained in this process, never written)."""
     session = _session(blob, name)
-    return OnnxModel(session, _metadata(session, name))
+    meta = _metadata(session, name)
+    return OnnxModel(session, meta, profile=model_profile(meta, name))
 
 
-def load_model(path: Path | str, profile=None) -> OnnxModel:
+def load_model(path: Path | str, profile: Profile | None = None) -> OnnxModel:
     """Open a ``.onnx`` model written by ``proprio-logs train`` and validate it.
 
-    With ``profile``: `ModelError` if the model belongs to another profile, or needs attributes
-    or classes the profile lacks; a changed profile hash with everything else matching is a
-    warning in ``OnnxModel.warnings`` (the scaling ranges may have been edited).
+    ``OnnxModel.profile`` is ``profile`` when given, else the model's own (`model_profile`; None
+    for an old model of a profile that is not shipped). A given ``profile`` must be the one the
+    model was trained with: `ModelError` for another name, missing attributes, other classes, or
+    the same name with another hash (both named in the message).
     """
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"Model file {path} does not exist; train one with 'proprio-logs train' or pick a shipped one in models/.")
     session = _session(str(path), str(path))
     meta = _metadata(session, str(path))
-    warnings: list[str] = []
-    if profile is not None:
-        if meta.profile_name != profile.name:
-            raise ModelError(
-                f"Model {path.name} was trained for profile {meta.profile_name!r}, not {profile.name!r}; "
-                f"pass a model trained with --profile {profile.name}."
-            )
-        missing = [a for a in meta.attributes if a not in profile.attributes]
-        if missing:
-            raise ModelError(
-                f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {_first_few(missing)}; "
-                "retrain it with this profile."
-            )
-        if tuple(meta.classes) != tuple(profile.classes):
-            raise ModelError(
-                f"Model {path.name} predicts classes {list(meta.classes)}, profile {profile.name!r} has "
-                f"{list(profile.classes)}; retrain it with this profile."
-            )
-        if meta.profile_hash != profile.hash:
-            warnings.append(
-                f"Model {path.name} was trained with another version of profile {profile.name!r} "
-                "(hash differs; attributes and classes match): predictions may be off if scaling ranges changed."
-            )
-    return OnnxModel(session, meta, path, tuple(warnings))
+    if profile is None:
+        return OnnxModel(session, meta, path, profile=model_profile(meta, path.name))
+    if meta.profile_name != profile.name:
+        raise ModelError(
+            f"Model {path.name} was trained for profile {meta.profile_name!r}, not {profile.name!r}; "
+            f"pass a model trained with --profile {profile.name}."
+        )
+    missing = [a for a in meta.attributes if a not in profile.attributes]
+    if missing:
+        raise ModelError(
+            f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {_first_few(missing)}; "
+            "retrain it with this profile."
+        )
+    if tuple(meta.classes) != tuple(profile.classes):
+        raise ModelError(
+            f"Model {path.name} predicts classes {list(meta.classes)}, profile {profile.name!r} has "
+            f"{list(profile.classes)}; retrain it with this profile."
+        )
+    if meta.profile_hash != profile.hash:
+        raise ModelError(
+            f"Profile {profile.name!r} from {profile.source or 'code'} (hash {profile.hash[:12]}) is not the one "
+            f"model {path.name} was trained with ({meta.profile_name!r}, hash {meta.profile_hash[:12]}); "
+            "drop --profile to use the model's own, or retrain the model with this profile."
+        )
+    return OnnxModel(session, meta, path, profile=profile)
+
+
+def open_model(path: Path | str, profile: Profile | str | Path | None = None) -> OnnxModel:
+    """`load_model` for the commands: ``profile`` may be a name or TOML path (loaded here), and
+    the result always has a profile (`ModelError` naming the fix when the model carries none)."""
+    from proprio_logs.profiles import load_profile
+
+    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
+    m = load_model(path, prof)
+    if m.profile is None:
+        md = m.metadata
+        raise ModelError(
+            f"Model {Path(path).name} names profile {md.profile_name!r} (hash {md.profile_hash[:12]}) but does not carry it "
+            "(trained before models embedded their profile) and no shipped profile matches; pass --profile with "
+            "the profile it was trained with."
+        )
+    return m

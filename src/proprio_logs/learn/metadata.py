@@ -56,6 +56,8 @@ class ModelMetadata:
     ``attributes`` are the model's input columns in input order; ``window`` rows of them form one
     input; ``causal`` True means rows ``t-window+1 .. t``, False rows ``t-window//2 .. t+window//2``.
     ``training`` holds the recordings, seed, epochs and trim used; ``metrics`` the held-out numbers.
+    ``profile_toml`` is the whole profile as TOML (its hash is ``profile_hash``), so the model
+    alone is enough to label; "" in models trained before it was stored.
     """
 
     kind: str
@@ -68,6 +70,7 @@ class ModelMetadata:
     causal: bool
     training: dict[str, Any] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
+    profile_toml: str = ""
     format_version: int = FORMAT_VERSION
 
     @property
@@ -111,6 +114,7 @@ class ModelMetadata:
                 causal=bool(d["causal"]),
                 training=dict(d.get("training") or {}),
                 metrics=dict(d.get("metrics") or {}),
+                profile_toml=str(d.get("profile_toml") or ""),
             )
         except (TypeError, ValueError) as err:
             raise ModelError(f"{source}: malformed model metadata ({err}).") from err

@@ -106,6 +106,7 @@ def train(
     from torch import nn
 
     from proprio_logs.learn.models import Exported, build
+    from proprio_logs.profiles import profile_toml
 
     spec = model_kind(kind)
     attributes = tuple(attributes or profile.attributes)
@@ -229,6 +230,7 @@ def train(
             "torch": torch.__version__,
         },
         metrics=metrics,
+        profile_toml=profile_toml(profile),
     )
     return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)))
 

@@ -19,10 +19,12 @@ from proprio_logs.profiles.model import (
 from proprio_logs.profiles.loader import (
     available_profiles,
     load_profile,
+    loads_profile,
     match_profile,
     parse_profile,
     profile_path,
 )
+from proprio_logs.profiles.render import profile_toml, render_profile
 
 __all__ = [
     "BASE_TWIST",
@@ -35,7 +37,10 @@ __all__ = [
     "Sensor",
     "available_profiles",
     "load_profile",
+    "loads_profile",
     "match_profile",
     "parse_profile",
     "profile_path",
+    "profile_toml",
+    "render_profile",
 ]

@@ -6,6 +6,7 @@ so a user editing their own profile can fix it without reading this code.
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -25,6 +26,13 @@ from proprio_logs.profiles.model import (
 SHIPPED_DIR = Path(__file__).parent
 _IMU_FIELDS = ("angular_velocity", "linear_acceleration", "orientation")
 _TRANSFORMS = ("raw", "low", "high", "euler")
+_TOP_KEYS = ("name", "description", "rate_hz", "classes", "standing_class", "time_source", "max_gap_factor",
+             "trim_s", "annotation", "twist", "sensors")
+_SENSOR_KEYS = {
+    "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index"),
+    "imu": ("name", "kind", "topic", "outputs"),
+    "fields": ("name", "kind", "topic", "paths", "names", "lo", "hi"),
+}
 
 
 def available_profiles() -> list[str]:
@@ -52,10 +60,19 @@ def load_profile(name_or_path: str | Path) -> Profile:
     """Load a shipped profile by name (``"pepper"``) or a profile file by path, validated."""
     path = profile_path(name_or_path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
         raise ProfileError(f"Profile {path} is not valid TOML: {err}.") from err
-    return parse_profile(data, source=str(path))
+    return loads_profile(text, source=str(path))
+
+
+def loads_profile(text: str, *, source: str = "<text>") -> Profile:
+    """A profile from its TOML text (a file's, or the one a model embeds), validated."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ProfileError(f"Profile {source} is not valid TOML: {err}.") from err
+    return parse_profile(data, source=source, text=text)
 
 
 class _Ctx:
@@ -65,6 +82,16 @@ class _Ctx:
         if not isinstance(table, Mapping):
             raise ProfileError(f"Profile {source}: {where} must be a table, got {table!r}.")
         self.t, self.where, self.source = table, where, source
+
+    def only(self, allowed: tuple[str, ...]) -> None:
+        """`ProfileError` for a key not in ``allowed`` (a typo would otherwise load as the default)."""
+        for key in self.t:
+            if key not in allowed:
+                close = difflib.get_close_matches(str(key), allowed, n=1)
+                hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(allowed)}."
+                raise ProfileError(
+                    f"Profile {self.source}: unknown key '{self.where}{key}'; {hint} (docs/profiles.md lists every key)"
+                )
 
     def fail(self, key: str, expected: str) -> ProfileError:
         got = self.t.get(key, "nothing")
@@ -118,6 +145,8 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
     name = c.get("name", str, "a sensor name such as 'joint'")
     topic = c.get("topic", str, "a topic name such as '/joint_states'")
     kind = c.get("kind", str, "one of 'joint_state', 'imu', 'fields'")
+    if kind in _SENSOR_KEYS:
+        c.only(_SENSOR_KEYS[kind])
     if kind == "joint_state":
         field_ = c.get("field", str, "'position', 'velocity' or 'effort'", "position")
         if field_ not in ("position", "velocity", "effort"):
@@ -141,6 +170,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
         outputs = []
         for k, o in enumerate(raw_outputs):
             oc = _Ctx(o, f"sensors[{i}].outputs[{k}].", source)
+            oc.only(("field", "name", "transform", "cutoff_hz"))
             f = oc.get("field", str, f"one of {_IMU_FIELDS}")
             if f not in _IMU_FIELDS:
                 raise oc.fail("field", f"one of {_IMU_FIELDS}")
@@ -188,9 +218,10 @@ def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, 
     return tuple(out)
 
 
-def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile:
-    """Validate a profile given as a parsed TOML table."""
+def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str = "") -> Profile:
+    """Validate a profile given as a parsed TOML table (``text``: the TOML it came from, if any)."""
     c = _Ctx(data, "", source)
+    c.only(_TOP_KEYS)
     classes = c.str_list("classes")
     assert classes is not None
     if len(set(classes)) != len(classes) or len(classes) < 2:
@@ -205,6 +236,7 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile
     ann = None
     if "annotation" in data:
         ac = _Ctx(data["annotation"], "annotation.", source)
+        ac.only(("topic", "field"))
         ann = AnnotationSpec(topic=ac.get("topic", str, "a topic name"),
                              field=ac.get("field", str, "a field path", "data"))
     rate = c.get("rate_hz", (int, float), "a positive number (Hz)")
@@ -230,6 +262,7 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>") -> Profile
         standing_class=standing,
         twist=twist,
         source=source,
+        text=text,
     )
     attrs = profile.attributes
     if len(set(attrs)) != len(attrs):

@@ -157,6 +157,8 @@ class Profile:
     """Per class, the unit base twist (vx, vy, wz) it commands, for the physical cross-check
     (classes named like the standard ones need no entry, see `base_twist`)."""
     source: str = field(default="", compare=False)
+    text: str = field(default="", compare=False, repr=False)
+    """The TOML text the profile was parsed from ("" when built otherwise); models embed it."""
 
     @property
     def base_twist(self) -> dict[str, tuple[float, float, float]]:
@@ -200,6 +202,7 @@ class Profile:
     def to_dict(self) -> dict:
         d = asdict(self)
         d.pop("source")
+        d.pop("text")
         if not d["twist"]:  # profiles without a [twist] table keep the hash they had before it existed
             d.pop("twist")
         return d

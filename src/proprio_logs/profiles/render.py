@@ -1,0 +1,74 @@
+"""A profile as TOML text, for models to carry: the text it was read from, else a rendering.
+
+`parse_profile` of the rendering gives a profile with the same `Profile.hash` (tested), so a
+profile built in code (``dataclasses.replace``, ``parse_profile`` of a dict) travels too.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from typing import Any
+
+from proprio_logs.errors import ProfileError
+from proprio_logs.profiles.model import FieldsSensor, ImuSensor, JointStateSensor, Profile, Sensor
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    return json.dumps(v)  # strings and ints: JSON spelling is valid TOML
+
+
+def _sensor(s: Sensor) -> dict[str, Any]:
+    d: dict[str, Any] = {"name": s.name, "kind": s.kind, "topic": s.topic}
+    if isinstance(s, JointStateSensor):
+        d |= {"field": s.field, "prefix": s.prefix, "names": s.names, "lo": s.lo, "hi": s.hi}
+        if s.index is not None:
+            d["index"] = s.index
+    elif isinstance(s, ImuSensor):
+        d["outputs"] = [
+            {"field": o.field, "name": o.name, "transform": o.transform}
+            | ({} if o.cutoff_hz is None else {"cutoff_hz": o.cutoff_hz})
+            for o in s.outputs
+        ]
+    elif isinstance(s, FieldsSensor):
+        d |= {"paths": s.paths, "names": s.names}
+        if s.lo is not None and s.hi is not None:
+            d |= {"lo": s.lo, "hi": s.hi}
+    return d
+
+
+def render_profile(p: Profile) -> str:
+    """TOML text of ``p`` (no comments)."""
+    lines = [f"{k} = {_value(v)}" for k, v in (
+        ("name", p.name), ("description", p.description), ("rate_hz", p.rate_hz), ("classes", p.classes),
+        ("standing_class", p.standing_class), ("time_source", p.time_source),
+        ("max_gap_factor", p.max_gap_factor), ("trim_s", p.trim_s),
+    )]
+    if p.annotation is not None:
+        lines += ["", "[annotation]", f"topic = {_value(p.annotation.topic)}", f"field = {_value(p.annotation.field)}"]
+    if p.twist:
+        lines += ["", "[twist]"] + [f"{_value(c)} = {_value(list(v))}" for c, v in p.twist]
+    for s in p.sensors:
+        lines += ["", "[[sensors]]"] + [f"{k} = {_value(v)}" for k, v in _sensor(s).items()]
+    return "\n".join(lines) + "\n"
+
+
+def profile_toml(p: Profile) -> str:
+    """The TOML text that gives back ``p``: its own source text when that still does, else a rendering."""
+    from proprio_logs.profiles.loader import parse_profile
+
+    if p.text:
+        try:
+            if parse_profile(tomllib.loads(p.text), source=p.source).hash == p.hash:
+                return p.text
+        except (tomllib.TOMLDecodeError, ProfileError):
+            pass
+    return render_profile(p)
