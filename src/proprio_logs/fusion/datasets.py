@@ -37,6 +37,31 @@ def _check_attributes(frame: FusedFrame, attributes: Sequence[str]) -> None:
         )
 
 
+def window_rows(
+    frame: FusedFrame, attributes: Sequence[str], window: int, mode: WindowMode = "centred"
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """What `windows` cuts, without cutting it: ``x`` float32[n, d] (``attributes`` order), the
+    first rows ``starts`` int64[m] of every window whose rows are all valid, and the offset of
+    ``t`` inside a window. ``sliding_window_view(x, window, axis=0)[starts]`` are the windows."""
+    if window < 1:
+        raise FusionError(f"windows: window must be >= 1 row, got {window}.")
+    off = window_offset(window, mode)
+    _check_attributes(frame, attributes)
+    x = frame.matrix(tuple(attributes))
+    if len(x) < window:
+        return x.astype(np.float32), np.zeros(0, dtype=np.int64), off
+    ok = frame.valid.astype(bool) & np.isfinite(x).all(axis=1)
+    bad = np.concatenate([[0], np.cumsum(~ok)])
+    starts = np.flatnonzero((bad[window:] - bad[:-window]) == 0).astype(np.int64)
+    return x.astype(np.float32), starts, off
+
+
+def cut_windows(x: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
+    """float32[len(starts), window, d]: the windows of rows ``starts[k] ..`` of ``x``."""
+    view = sliding_window_view(x, window, axis=0)  # [n-W+1, d, W], no copy
+    return np.ascontiguousarray(view[starts].transpose(0, 2, 1), dtype=np.float32)
+
+
 def windows(
     frame: FusedFrame, attributes: Sequence[str], window: int, mode: WindowMode = "centred"
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -44,24 +69,13 @@ def windows(
 
     Returns ``X`` float32[m, window, d] (``attributes`` order) and ``idx`` int64[m], the row of
     ``t`` each window belongs to: causal windows are rows ``t-W+1 .. t``; centred windows rows
-    ``t - W//2 .. t - W//2 + W - 1`` (W=5: ``t-2 .. t+2``).
+    ``t - W//2 .. t - W//2 + W - 1`` (W=5: ``t-2 .. t+2``). Memory: m * W * d floats; a long
+    recording is better cut batch by batch (`window_rows`, `cut_windows`).
     """
-    if window < 1:
-        raise FusionError(f"windows: window must be >= 1 row, got {window}.")
-    off = window_offset(window, mode)
-    _check_attributes(frame, attributes)
-    x = frame.matrix(tuple(attributes))
-    d = x.shape[1]
-    n = len(x)
-    if n < window:
-        return np.zeros((0, window, d), dtype=np.float32), np.zeros(0, dtype=np.int64)
-    ok = frame.valid.astype(bool) & np.isfinite(x).all(axis=1)
-    bad = np.concatenate([[0], np.cumsum(~ok)])
-    start_ok = (bad[window:] - bad[:-window]) == 0
-    starts = np.flatnonzero(start_ok)
-    view = sliding_window_view(x, window, axis=0)  # [n-W+1, d, W], no copy
-    out = np.ascontiguousarray(view[starts].transpose(0, 2, 1), dtype=np.float32)
-    return out, (starts + off).astype(np.int64)
+    x, starts, off = window_rows(frame, attributes, window, mode)
+    if len(x) < window:
+        return np.zeros((0, window, x.shape[1]), dtype=np.float32), starts
+    return cut_windows(x, starts, window), starts + off
 
 
 def labels_at(frame: FusedFrame, idx: np.ndarray) -> np.ndarray:

@@ -19,8 +19,7 @@ if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress
 
 
-def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
-    """float32[m, window, d] inputs and int64[m] row index of t, only where every row is valid."""
+def _check(frame: FusedFrame, attributes: tuple[str, ...]) -> None:
     missing = [a for a in attributes if a not in frame.df.columns]
     if missing:
         raise ModelError(
@@ -28,9 +27,22 @@ def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: s
             f"{' ...' if len(missing) > 5 else ''} that the model needs; fuse it with profile {frame.profile_name!r} "
             "or choose a model trained on these attributes."
         )
+
+
+def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """float32[m, window, d] inputs and int64[m] row index of t, only where every row is valid."""
+    _check(frame, attributes)
     from proprio_logs.fusion.datasets import windows as fusion_windows
 
-    return fusion_windows(frame, attributes, window, mode)
+    return fusion_windows(frame, attributes, window, mode)  # type: ignore[arg-type]
+
+
+def window_rows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """The windows of `windows`, uncut: rows float32[n, d], valid window starts, offset of t."""
+    _check(frame, attributes)
+    from proprio_logs.fusion.datasets import window_rows as fusion_rows
+
+    return fusion_rows(frame, attributes, window, mode)  # type: ignore[arg-type]
 
 
 def labels(frame: FusedFrame, classes: Sequence[str]) -> np.ndarray:
