@@ -22,6 +22,7 @@ from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stre
 
 if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress
+    from proprio_logs.learn.inference import OnnxModel
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,7 @@ def label_recording(
     time_source: str | None = None,
     extra_sensors: Callable[[Profile], Sequence[Sensor]] | None = None,
     progress: Progress | None = None,
+    onnx: OnnxModel | None = None,
 ) -> LabelResult:
     """Open, fuse and label one recording.
 
@@ -108,6 +110,8 @@ def label_recording(
     checks (e.g. wheel velocities); returned in ``extra_streams``. Where the recording cannot
     give them, they are left out and the recording is read for the profile's sensors alone.
     ``progress(done, total)``: messages decoded (see `proprio_logs.ingest.open_recording`).
+    ``onnx``: the model, already loaded for ``profile`` (a `Profile`), so that a worker labelling
+    many recordings loads it once (`proprio_logs.fleet`); ``model`` is then ignored.
 
     Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
     profile, model for another profile, centred model with ``online``).
@@ -116,8 +120,11 @@ def label_recording(
     from proprio_logs.learn.inference import load_model
 
     path = Path(path)
-    model_path, prof = resolve_model(path, model=model, profile=profile, online=online)
-    onnx = load_model(model_path, prof)
+    if onnx is not None and isinstance(profile, Profile):
+        model_path, prof = Path(onnx.path or onnx.name), profile
+    else:
+        model_path, prof = resolve_model(path, model=model, profile=profile, online=online)
+        onnx = load_model(model_path, prof)
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
     rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source, progress)

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, progress_bar, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, not_annotated, out, progress_bar, warn
 from proprio_logs.types import TimeSource as TimeSourceOpt
 
 EXIT_DEVIATIONS = 1
@@ -88,6 +88,7 @@ def _print_label_summary(res: Any, target: Path) -> None:
         table.add_row(name, f"{sec:.1f}", f"{100 * sec / total:.1f}%")
     out.print(table)
     _explain_unknown(s)
+    not_annotated(s.other_annotations_s, "not counted in the agreement")
     if s.agreement is not None:
         out.print(
             f"agreement with the commanded activity: [bold]{100 * s.agreement:.1f}%[/] of {s.annotated_steps} annotated steps",
@@ -230,6 +231,14 @@ def _print_deviations(path: Path, devs: list, t0: int, physical: bool | None) ->
     out.print(table)
 
 
+def _print_not_annotated(lab: Any) -> None:
+    from proprio_logs.fusion.labels import other_annotations
+
+    p = lab.predictions
+    if p.commanded is not None:
+        not_annotated(other_annotations(p.commanded, p.classes, 1.0 / lab.frame.rate_hz), "never a deviation")
+
+
 def _deviation_records(path: Path, devs: list, t0: int) -> list[dict]:
     return [
         {
@@ -307,6 +316,7 @@ def diff_control_command(
                 t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
                 if not quiet:
                     _print_deviations(rec, res.deviations, t0, res.physical is not None)
+                    _print_not_annotated(lab)
                 found += len(res.deviations)
                 records += _deviation_records(rec, res.deviations, t0)
                 frames.append(deviations_frame(res.deviations, source=str(rec)))
