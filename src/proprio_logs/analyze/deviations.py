@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from proprio_logs.fusion.labels import is_class
 from proprio_logs.types import UNKNOWN, Deviation, Predictions
 
 if TYPE_CHECKING:
@@ -104,7 +105,8 @@ def find_deviations(
 
     Args:
         pred: per-step predictions with ``commanded`` (without annotations there is nothing to
-            compare: the result is empty). Invalid steps (``unknown``) are neither agreement
+            compare: the result is empty; an annotation that is no class counts as none).
+            Invalid steps (``unknown``) are neither agreement
             nor disagreement; they may be bridged like flickers.
         min_duration_s: shortest reported disagreement, not counting the ``lag_s`` guards.
         standing: the profile's standing class.
@@ -127,6 +129,7 @@ def find_deviations(
     t = np.asarray(pred.t_ns, dtype=np.int64)
     step = _step_ns(t)
     commanded = np.asarray(pred.commanded, dtype=object)
+    commanded[~is_class(commanded, pred.classes)] = None  # an annotation that is no class: not annotated
     predicted = pred.predicted
     confidence = pred.confidence
     valid = np.asarray(pred.valid, dtype=bool)

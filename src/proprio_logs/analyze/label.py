@@ -235,13 +235,16 @@ class LabelSummary:
 
     seconds: dict[str, float]
     agreement: float | None
-    """Fraction of valid, annotated steps where predicted == commanded; None without annotations."""
+    """Fraction of valid steps annotated with a class where predicted == commanded (the steps and
+    number `evaluate` scores as accuracy); None without such steps."""
     annotated_steps: int
     unknown_no_window_s: float = 0.0
     """Of the unknown time: steps whose fused row is valid but the model's window is not whole
     (recording edges, next to gaps). Counted only when ``summarize`` is given the frame."""
     unknown_missing_s: float = 0.0
     """Of the unknown time: steps whose fused row misses a sensor value."""
+    other_annotations_s: dict[str, float] = field(default_factory=dict)
+    """Seconds per annotation that is no class of the model: not annotated, so not scored."""
 
 
 def summarize(pred: Predictions, frame: FusedFrame | None = None) -> LabelSummary:
@@ -254,14 +257,18 @@ def summarize(pred: Predictions, frame: FusedFrame | None = None) -> LabelSummar
     seconds = {c: float(counts[list(labels).index(c)]) * step_s for c in order}
     agreement = None
     annotated = 0
+    other: dict[str, float] = {}
     if pred.commanded is not None:
+        from proprio_logs.fusion.labels import is_class, other_annotations
+
         cmd = np.asarray(pred.commanded, dtype=object)
-        has = pred.valid & np.array([c is not None for c in pred.commanded], dtype=bool)
+        has = pred.valid & is_class(pred.commanded, pred.classes)
         annotated = int(has.sum())
         if annotated:
             agreement = float((predicted[has] == cmd[has]).mean())
+        other = other_annotations(pred.commanded, pred.classes, step_s)
     no_window = missing = 0.0
     if frame is not None and len(frame) == len(pred) and np.array_equal(frame.t_ns, pred.t_ns):
         no_window = float((frame.valid & ~pred.valid).sum()) * step_s
         missing = float((~frame.valid).sum()) * step_s
-    return LabelSummary(seconds, agreement, annotated, no_window, missing)
+    return LabelSummary(seconds, agreement, annotated, no_window, missing, other)

@@ -54,6 +54,18 @@ def cli_errors(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def not_annotated(other_s: dict[str, float], what: str) -> None:
+    """One line for the time whose annotation is no class of the profile (not annotated)."""
+    if other_s:
+        k = 4
+        names = ", ".join(f"{lab!r} {sec:.1f} s" for lab, sec in list(other_s.items())[:k])
+        more = f" and {len(other_s) - k} more" if len(other_s) > k else ""
+        out.print(
+            f"not annotated: {sum(other_s.values()):.1f} s whose annotation is no class of the profile "
+            f"({names}{more}); {what}", highlight=False, soft_wrap=True,
+        )
+
+
 def warn(message: str) -> None:
     err.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
 

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, out, progress_bar, warn
+from proprio_logs.cli._common import cli_errors, not_annotated, out, progress_bar, warn
 
 Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.", exists=True)]
 
@@ -113,6 +113,7 @@ def train_cmd(
             on_epoch=on_epoch,
         )
     save_model(res.model, res.metadata, output)
+    _report_not_annotated(frames, prof)
     m = res.metadata
     out.print(
         f"wrote [bold]{output}[/]: {m.kind} ({'causal' if m.causal else 'centred'}, window {m.window}), "
@@ -120,6 +121,17 @@ def train_cmd(
         f"{len(res.history)} epochs in {res.seconds:.1f} s"
         + (f", best val acc {_pct(m.metrics.get('val_accuracy'))}%" if "val_accuracy" in m.metrics else "")
     )
+
+
+def _report_not_annotated(frames: list, prof) -> None:
+    from proprio_logs.fusion.labels import other_annotations
+
+    total: dict[str, float] = {}
+    for f in frames:
+        if "commanded" in f.df.columns:
+            for lab, sec in other_annotations(f.df["commanded"].to_list(), prof.classes, 1.0 / f.rate_hz).items():
+                total[lab] = total.get(lab, 0.0) + sec
+    not_annotated(dict(sorted(total.items(), key=lambda kv: -kv[1])), "not trained on")
 
 
 def _scores_table(ev, title: str):
@@ -224,6 +236,7 @@ def evaluate_cmd(
         f"{len(frames)} recordings, coverage {_pct(ev.coverage)}% of labelled steps"
     )
     out.print(_scores_table(ev, "Accuracy (core: steps near a transition removed)"))
+    not_annotated(ev.other_annotations_s, "not scored")
     out.print(_confusion_table(ev.all, ev.classes, "Confusion, all steps"))
     if rows:
         from rich.table import Table

@@ -42,3 +42,23 @@ def near_transition(annotations: Annotations, t_ns: np.ndarray, trim_s: float) -
     after = np.abs(changes[np.minimum(k, len(changes) - 1)] - t_ns)
     before = np.abs(t_ns - changes[np.maximum(k - 1, 0)])
     return np.minimum(after, before) <= trim
+
+
+def is_class(commanded, classes) -> np.ndarray:
+    """bool[n]: the step's annotation is one of ``classes``.
+
+    The one rule for every stage: an annotation that is no class (a label the profile does not
+    list, or none) means "not annotated": not trained on, not scored, never a deviation.
+    """
+    allowed = set(classes)
+    return np.fromiter((c in allowed for c in commanded), dtype=bool, count=len(commanded))
+
+
+def other_annotations(commanded, classes, step_s: float) -> dict[str, float]:
+    """Seconds per annotation that is no class of ``classes`` (what `is_class` leaves out)."""
+    allowed = set(classes)
+    steps: dict[str, int] = {}
+    for c in commanded:
+        if c is not None and c not in allowed:
+            steps[c] = steps.get(c, 0) + 1
+    return {c: k * step_s for c, k in sorted(steps.items(), key=lambda kv: -kv[1])}

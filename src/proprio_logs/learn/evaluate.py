@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from proprio_logs.fusion.labels import other_annotations
 from proprio_logs.types import FusedFrame, Predictions
 
 # Per-timestep accuracy (%) on the method's 3 test recordings (METHOD.md, "Published figures").
@@ -48,6 +49,8 @@ class Evaluation:
     coverage: float
     recordings: list[dict] = field(default_factory=list)
     near: Scores | None = None
+    other_annotations_s: dict[str, float] = field(default_factory=dict)
+    """Seconds per annotation that is no class: not annotated, so not scored (as in `label`)."""
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -94,8 +97,13 @@ def evaluate_predictions(
     names = list(names) if names is not None else [f"recording {i}" for i in range(len(preds))]
     yt, yp, nt, per_rec = [], [], [], []
     labelled = covered = 0
+    other: dict[str, float] = {}
     for p, nr, name in zip(preds, near, names):
         y = targets(p)
+        if p.commanded is not None and len(p) > 1:
+            step_s = float(np.median(np.diff(p.t_ns))) / 1e9
+            for lab, sec in other_annotations(p.commanded, classes, step_s).items():
+                other[lab] = other.get(lab, 0.0) + sec
         has = y >= 0
         ok = has & p.valid
         labelled += int(has.sum())
@@ -117,6 +125,7 @@ def evaluate_predictions(
         coverage=covered / labelled if labelled else float("nan"),
         recordings=per_rec,
         near=score(y_true[near_all], y_pred[near_all], classes),
+        other_annotations_s=dict(sorted(other.items(), key=lambda kv: -kv[1])),
     )
 
 
