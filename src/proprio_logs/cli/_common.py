@@ -83,14 +83,18 @@ class Tracker:
 
     def reading(self, name: str) -> ReadProgress:
         task = None
+        finished = False
 
         def update(done: int, total: int | None) -> None:
-            nonlocal task
+            nonlocal task, finished
+            if finished:  # the reader reports its end once more after reaching the total
+                return
             if task is None:
                 task = self._progress.add_task(f"reading {name}", total=total, what="messages")
             self._progress.update(task, completed=done, total=total)
             if total is not None and done >= total:
                 self._progress.remove_task(task)
+                finished = True
 
         return update
 
