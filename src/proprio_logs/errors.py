@@ -37,3 +37,7 @@ class ModelError(ProprioLogsError):
 
 class OutputError(ProprioLogsError):
     """An output cannot be written (exists without --force, would overwrite an input, ...)."""
+
+
+class InputError(ProprioLogsError):
+    """A command's inputs name no recording (empty folder, glob matching nothing, unreadable list)."""

@@ -15,6 +15,7 @@ from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
 
 if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress
+    from proprio_logs.learn.inference import OnnxModel
 
 
 @dataclass(frozen=True)
@@ -40,14 +41,57 @@ def diff_control(
     profile: Profile | str | None = None,
     time_source: str | None = None,
     progress: Progress | None = None,
+    onnx: OnnxModel | None = None,
 ) -> DiffResult:
     """Deviation segments of one recording (see `find_deviations` for the rules); ``progress``
-    as for `label_recording`."""
+    and ``onnx`` as for `label_recording`."""
     res = label_recording(path, model=model, profile=profile, time_source=time_source,
-                          extra_sensors=wheel_sensors if physical else None, progress=progress)
+                          extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx)
     check = body_check(path, res, min_duration_s=min_duration_s) if physical else None
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
+
+
+@dataclass(frozen=True)
+class CheckedLabels:
+    """What ``label`` reports for one recording: the labels, the physical cross-check (None where
+    it could not run or was not asked for) and, when it failed, why (``check_skipped``)."""
+
+    label: LabelResult
+    check: PhysicalCheck | None
+    check_skipped: str | None = None
+
+    def deviations(self) -> list[Deviation] | None:
+        """The deviations `diff_control` would report; None without a commanded activity."""
+        if self.label.predictions.commanded is None:
+            return None
+        return weigh_deviations(self.label, self.check)[0]
+
+
+def label_checked(
+    path: Path,
+    *,
+    model: Path | None = None,
+    online: bool = False,
+    profile: Profile | str | None = None,
+    time_source: str | None = None,
+    physical: bool = True,
+    progress: Progress | None = None,
+    onnx: OnnxModel | None = None,
+) -> CheckedLabels:
+    """`label_recording` plus, with ``physical``, the wheel-odometry cross-check in the same pass
+    over the file. The cross-check is optional: its errors become ``check_skipped``, never fail
+    the labels. Shared by ``label`` on one file and by the fleet's workers."""
+    from proprio_logs.errors import ProprioLogsError
+
+    res = label_recording(path, model=model, online=online, profile=profile, time_source=time_source,
+                          extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx)
+    if not physical:
+        return CheckedLabels(res, None)
+    try:
+        return CheckedLabels(res, body_check(path, res))
+    except ProprioLogsError as e:
+        return CheckedLabels(res, None, f"physical cross-check skipped: {e}")
 
 
 def weigh_deviations(

@@ -65,8 +65,12 @@ def write_predictions(
     path = Path(path)
     _suffix(path)
     check_output(path, inputs=inputs, force=force)
-    meta = {_META_KEY: json.dumps({"classes": list(pred.classes), "model": pred.model})}
-    return write_table(predictions_frame(pred), path, metadata=meta)
+    return write_table(predictions_frame(pred), path, metadata=predictions_metadata(pred))
+
+
+def predictions_metadata(pred: Predictions) -> dict[str, str]:
+    """The Parquet file metadata of a predictions table: its class list and model name."""
+    return {_META_KEY: json.dumps({"classes": list(pred.classes), "model": pred.model})}
 
 
 def predictions_frame(pred: Predictions) -> pl.DataFrame:
@@ -95,10 +99,16 @@ def read_predictions(path: Path) -> Predictions:
         if raw:
             meta = json.loads(raw)
             classes, model = tuple(meta["classes"]), meta.get("model", "")
+    return predictions_from_frame(df, classes, model, source=str(path))
+
+
+def predictions_from_frame(df: pl.DataFrame, classes: tuple[str, ...], model: str = "", *, source: str = "table") -> Predictions:
+    """`Predictions` from the columns of a predictions table (``t_ns``, ``p_<class>``, ``valid``,
+    ``commanded``); `RecordingError` naming ``source`` if some are missing."""
     missing = [c for c in ("t_ns", "valid", "commanded") if c not in df.columns]
     if missing or not classes:
         raise RecordingError(
-            f"{path} is no predictions table: missing columns {missing or ['p_<class>']}. "
+            f"{source} is no predictions table: missing columns {missing or ['p_<class>']}. "
             "Write one with `proprio-logs label`."
         )
     commanded = df["commanded"].cast(pl.Utf8).to_list()

@@ -1,0 +1,71 @@
+"""The fleet's output: a Hive-partitioned Parquet dataset, one part per recording, and a summary.
+
+``OUT/recording=<id>/part-0.parquet`` holds one recording's rows plus a ``recording`` column;
+its Parquet metadata (key ``proprio_logs.fleet``) records what made it (input size and mtime,
+model file and sha256, options, summary figures), which is what resuming compares. Every file
+is written to a temporary name and renamed, so an interrupted job leaves only complete parts.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from proprio_logs.export.tables import write_table
+
+PART = "part-0.parquet"
+META_KEY = "proprio_logs.fleet"
+SUMMARY = "summary.parquet"
+DEVIATIONS = "deviations.parquet"
+
+SUMMARY_SCHEMA = {
+    "recording": pl.Utf8, "path": pl.Utf8, "status": pl.Utf8, "error": pl.Utf8, "steps": pl.Int64,
+    "agreement": pl.Float64, "deviations": pl.Int64, "duration_s": pl.Float64, "model": pl.Utf8,
+    "warnings": pl.List(pl.Utf8),
+}
+
+
+def part_path(out: Path, recording: str) -> Path:
+    return Path(out) / f"recording={recording}" / PART
+
+
+def write_part(out: Path, recording: str, df: pl.DataFrame, meta: dict[str, Any],
+               extra_metadata: dict[str, str] | None = None) -> Path:
+    """Write one recording's rows (a ``recording`` column added first) atomically."""
+    path = part_path(out, recording)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    df = df.select(pl.lit(recording, pl.Utf8).alias("recording"), pl.all().exclude("recording"))
+    return write_table(df, path, metadata={**(extra_metadata or {}), META_KEY: json.dumps(meta)})
+
+
+def read_part_meta(path: Path) -> dict[str, Any] | None:
+    """What made an existing part (its footer only); None for a missing or unreadable part."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        raw = (pq.read_schema(path).metadata or {}).get(META_KEY.encode())
+        return json.loads(raw) if raw else None
+    except (OSError, ValueError, pa.ArrowException):
+        return None
+
+
+def summary_frame(rows: Iterable[dict[str, Any]]) -> pl.DataFrame:
+    return pl.DataFrame(list(rows), schema=SUMMARY_SCHEMA)
+
+
+def write_summary(out: Path, rows: Iterable[dict[str, Any]]) -> pl.DataFrame:
+    df = summary_frame(rows)
+    write_table(df, Path(out) / SUMMARY)
+    return df
+
+
+def read_parts(out: Path, recordings: Iterable[str]) -> pl.DataFrame | None:
+    """The parts of ``recordings`` concatenated in that order (None when there are none)."""
+    frames = [pl.read_parquet(part_path(out, r)) for r in recordings]
+    frames = [f for f in frames if f.width]
+    return pl.concat(frames, how="diagonal_relaxed") if frames else None

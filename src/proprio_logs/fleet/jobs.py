@@ -1,0 +1,120 @@
+"""The work for one recording, as a worker runs it: the same library functions as the
+single-file commands (`label_checked`, `diff_control`, `load_frames` + `OnnxModel.predict`),
+the part written into the dataset, and a `JobResult`. A worker never raises: a recording that
+fails becomes an ``error`` result with its one-line message, and the job goes on."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from proprio_logs.errors import ProprioLogsError
+from proprio_logs.fleet import cache
+from proprio_logs.fleet.dataset import write_part
+from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput, Status
+
+
+def one_line(e: BaseException) -> str:
+    """An error's message on one line (the summary's ``error`` column)."""
+    return " ".join(str(e).split()) or type(e).__name__
+
+
+def run_job(spec: JobSpec, rec: RecordingInput) -> JobResult:
+    """Label, check or evaluate one recording under ``spec``; never raises."""
+    try:
+        onnx, prof, sha = cache.model_for(rec.path, spec)
+        return _JOBS[spec.command](spec, rec, onnx, prof, sha)
+    except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
+        message = one_line(e)
+    except Exception as e:  # noqa: BLE001 (one recording's bug must not stop the fleet)
+        message = (f"unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; rerun this "
+                   "recording alone with PROPRIO_LOGS_DEBUG=1 for the traceback and report it.")
+    return JobResult(rec.id, str(rec.path), Status.ERROR, error=message, worker=os.getpid(), model_loads=cache.loads())
+
+
+def part_meta(spec: JobSpec, rec: RecordingInput, model_path: Path, sha: str, profile: str,
+              figures: dict[str, Any], warnings: tuple[str, ...]) -> dict[str, Any]:
+    """What a part records about its making: resuming reuses it only when all of it still holds."""
+    return {
+        "path": str(rec.path), "size": rec.size, "mtime_ns": rec.mtime_ns,
+        "model_path": os.path.realpath(model_path), "model_sha256": sha, "profile": profile,
+        "options": spec.options(), "figures": figures, "warnings": list(warnings),
+    }
+
+
+def _messages(recording: Any) -> int:
+    return int(sum(t.count for t in recording.meta.topics.values()))
+
+
+def _finish(spec: JobSpec, rec: RecordingInput, df: pl.DataFrame, figures: dict[str, Any],
+            warnings: tuple[str, ...], model_path: Path, sha: str, profile: str, messages: int,
+            extra_metadata: dict[str, str] | None = None, keep_table: bool = False) -> JobResult:
+    if spec.out is not None:
+        meta = part_meta(spec, rec, model_path, sha, profile, figures, warnings)
+        write_part(spec.out, rec.id, df, meta, extra_metadata)
+    return JobResult(rec.id, str(rec.path), Status.OK, messages=messages, warnings=warnings,
+                     worker=os.getpid(), model_loads=cache.loads(), table=df if keep_table else None, **figures)
+
+
+def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
+    from proprio_logs.analyze.control import label_checked
+    from proprio_logs.analyze.label import summarize
+    from proprio_logs.export.tables import predictions_frame, predictions_metadata
+
+    lc = label_checked(rec.path, online=spec.online, profile=prof, time_source=spec.time_source,
+                       physical=spec.physical, onnx=onnx)
+    res, pred = lc.label, lc.label.predictions
+    devs = lc.deviations()
+    figures = {
+        "steps": len(pred), "agreement": summarize(pred, res.frame).agreement,
+        "deviations": None if devs is None else len(devs),
+        "duration_s": res.recording.meta.duration_s, "model": str(res.model_path),
+    }
+    warnings = res.warnings + ((lc.check_skipped,) if lc.check_skipped else ())
+    return _finish(spec, rec, predictions_frame(pred), figures, warnings, res.model_path, sha, prof.name,
+                   _messages(res.recording), predictions_metadata(pred))
+
+
+def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
+    from proprio_logs.analyze import diff_control, summarize
+    from proprio_logs.export.tables import deviations_frame
+
+    res = diff_control(rec.path, min_duration_s=spec.min_duration_s, physical=spec.physical, profile=prof,
+                       time_source=spec.time_source, onnx=onnx)
+    lab = res.label
+    t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
+    df = deviations_frame(res.deviations, source=str(rec.path)).with_columns(
+        ((pl.col("start_ns") - t0) / 1e9).alias("start_s"), ((pl.col("end_ns") - t0) / 1e9).alias("end_s"),
+    )
+    figures = {
+        "steps": len(lab.predictions), "agreement": summarize(lab.predictions, lab.frame).agreement,
+        "deviations": len(res.deviations), "duration_s": lab.recording.meta.duration_s, "model": str(lab.model_path),
+    }
+    warnings = lab.warnings
+    if lab.predictions.commanded is None:
+        warnings += ("no commanded activity (annotation topic absent): nothing to compare with",)
+    return _finish(spec, rec, df, figures, warnings, lab.model_path, sha, prof.name, _messages(lab.recording))
+
+
+def _evaluate(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
+    from proprio_logs.analyze.label import summarize
+    from proprio_logs.export.tables import predictions_metadata
+    from proprio_logs.learn.data import load_frames, near_transition
+    from proprio_logs.learn.evaluate import predictions_table
+
+    frame = load_frames([rec.path], prof)[0]
+    pred = onnx.predict(frame)
+    df = predictions_table(pred, near_transition(frame)).with_columns(pl.col(pl.Float32).fill_nan(None))
+    figures = {
+        "steps": len(pred), "agreement": summarize(pred, frame).agreement, "deviations": None,
+        "duration_s": (float(frame.t_ns[-1] - frame.t_ns[0]) / 1e9) if len(frame) else 0.0,
+        "model": str(onnx.path),
+    }
+    return _finish(spec, rec, df, figures, tuple(frame.warnings), Path(onnx.path), sha, prof.name, 0,
+                   predictions_metadata(pred), keep_table=True)
+
+
+_JOBS = {Command.LABEL: _label, Command.DIFF: _diff, Command.EVALUATE: _evaluate}
