@@ -77,6 +77,7 @@ def train_cmd(
     val: Annotated[list[Path] | None, typer.Option("--val", help="Validation recordings (early stopping); repeatable.", exists=True)] = None,
     seed: Annotated[int, typer.Option(help="Random seed (reproducible on one machine).")] = 0,
     epochs: Annotated[int | None, typer.Option(help="Epochs (default: the model kind's, 20 for lstm-ref, 30 for tcn).")] = None,
+    window: Annotated[int | None, typer.Option("--window", help="Grid steps per input (default: the kind's, 5 for lstm-ref, 31 for tcn; odd for tcn/tcn-causal).")] = None,
     force: Annotated[bool, typer.Option(help="Replace an existing output file.")] = False,
 ) -> None:
     """Train an activity model on recordings (split by file) and write it as one .onnx file."""
@@ -86,6 +87,10 @@ def train_cmd(
 
     prof = load_profile(profile)
     kind = model_kind(model)
+    if window is not None:
+        from proprio_logs.learn.metadata import check_window
+
+        check_window(model, window)
     val = list(val or [])
     check_output(output, inputs=[*recordings, *val], force=force)
     attrs = _attributes(prof, sensors)
@@ -111,6 +116,7 @@ def train_cmd(
             exclude_near_transition=trim > 0,
             trim_s=trim if trim > 0 else None,
             on_epoch=on_epoch,
+            window=window,
         )
     save_model(res.model, res.metadata, output)
     _report_not_annotated(frames, prof)

@@ -49,6 +49,17 @@ def model_kind(name: str) -> ModelKind:
         raise ModelError(f"Unknown model kind {name!r}; expected one of {', '.join(MODEL_KINDS)}.") from None
 
 
+def check_window(kind: str, window: int) -> None:
+    """`ModelError` for a window the ``kind`` cannot span (TCNs: odd, >= 3; the LSTM: >= 2)."""
+    if kind == "lstm-ref":
+        if window < 2:
+            raise ModelError(f"--window must be at least 2 steps for lstm-ref, got {window}.")
+    elif window < 3 or window % 2 == 0:
+        raise ModelError(
+            f"--window must be an odd number of steps >= 3 for {kind} (its convolutions span an odd number), got {window}."
+        )
+
+
 @dataclass(frozen=True)
 class ModelMetadata:
     """Everything needed to use a model on a `FusedFrame` and to know where it came from.

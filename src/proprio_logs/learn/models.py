@@ -10,7 +10,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from proprio_logs.learn.metadata import model_kind
+from proprio_logs.learn.metadata import check_window, model_kind
 
 
 class LstmRef(nn.Module):
@@ -94,13 +94,29 @@ class Tcn(nn.Module):
         return torch.zeros(())
 
 
-def build(kind: str, d: int, n_classes: int) -> nn.Module:
-    """A freshly initialised network of ``kind`` (seed torch first for reproducibility)."""
+def tcn_dilations(window: int) -> tuple[int, ...]:
+    """Kernel-3 dilations whose receptive field is exactly ``window`` (odd): doubling from 1, then
+    the remainder (31 gives the default 1, 2, 4, 8; 11 gives 1, 2, 2)."""
+    need, out, d = (window - 1) // 2, [], 1
+    while need >= d:
+        out.append(d)
+        need -= d
+        d *= 2
+    if need:
+        out.append(need)
+    return tuple(out)
+
+
+def build(kind: str, d: int, n_classes: int, window: int | None = None) -> nn.Module:
+    """A freshly initialised network of ``kind`` over ``window`` steps (default: the kind's);
+    seed torch first for reproducibility."""
     spec = model_kind(kind)
+    window = spec.window if window is None else window
+    check_window(kind, window)
     if kind == "lstm-ref":
         return LstmRef(d, n_classes)
-    net = Tcn(d, n_classes)
-    assert net.window == spec.window
+    net = Tcn(d, n_classes, dilations=tcn_dilations(window))
+    assert net.window == window
     return net
 
 

@@ -91,6 +91,7 @@ def train(
     trim_s: float | None = None,
     patience: int = 6,
     augment: tuple[float, float] | None = None,
+    window: int | None = None,
     on_epoch: Callable[[EpochLog], None] | None = None,
 ) -> TrainResult:
     """Train a ``kind`` network on ``frames`` (one per recording) for ``profile``.
@@ -100,15 +101,19 @@ def train(
     epoch by validation accuracy is kept and training stops after ``patience`` epochs without
     improvement. ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
     Gaussian constant per window and attribute, against sensor noise and the per-recording
-    bias and drift a model would otherwise memorise (default: the kind's). Reproducible for a seed on one machine (one thread, deterministic kernels).
+    bias and drift a model would otherwise memorise (default: the kind's). ``window``: steps per
+    input (default: the kind's; odd for the TCNs, see `metadata.check_window`). Reproducible for a seed on one machine (one thread, deterministic kernels).
     """
     import torch
     from torch import nn
 
+    from proprio_logs.learn.metadata import check_window
     from proprio_logs.learn.models import Exported, build
     from proprio_logs.profiles import profile_toml
 
     spec = model_kind(kind)
+    window = spec.window if window is None else int(window)
+    check_window(kind, window)
     attributes = tuple(attributes or profile.attributes)
     unknown = [a for a in attributes if a not in profile.attributes]
     if unknown:
@@ -129,23 +134,23 @@ def train(
     rng = torch.Generator().manual_seed(seed)
 
     x, y = dataset(
-        frames, attributes, classes, spec.window, _mode(spec.causal), exclude_near_transition=exclude_near_transition
+        frames, attributes, classes, window, _mode(spec.causal), exclude_near_transition=exclude_near_transition
     )
     if len(x) == 0:
         raise ModelError(
             "No training windows: the recordings have no annotated step whose whole window is valid "
-            f"(window {spec.window} steps). Check the annotation topic and sensor gaps."
+            f"(window {window} steps). Check the annotation topic and sensor gaps."
         )
     mean, scale = fit_scaler(frames, attributes)
     xs = torch.from_numpy(((x - mean) / scale).astype(np.float32))
     ys = torch.from_numpy(y)
     if val_frames:
-        xv, yv = dataset(val_frames, attributes, classes, spec.window, _mode(spec.causal))
+        xv, yv = dataset(val_frames, attributes, classes, window, _mode(spec.causal))
         xvs = torch.from_numpy(((xv - mean) / scale).astype(np.float32))
         yvs = torch.from_numpy(yv)
 
     noise, offset = spec.augment if augment is None else augment
-    net = build(kind, len(attributes), len(classes))
+    net = build(kind, len(attributes), len(classes), window)
     opt = torch.optim.Adam(net.parameters(), lr=lr, eps=1e-7 if kind == "lstm-ref" else 1e-8)  # Keras Adam eps 1e-7
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if spec.cosine else None
     ce = nn.CrossEntropyLoss()
@@ -213,7 +218,7 @@ def train(
         attributes=attributes,
         classes=classes,
         rate_hz=float(frames[0].rate_hz),
-        window=spec.window,
+        window=window,
         causal=spec.causal,
         training={
             "recordings": [_name(f) for f in frames],
