@@ -9,12 +9,16 @@ from typing import Annotated, Any
 
 import typer
 
+from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, diff_dataset, label_dataset, no_dataset_options, wants_dataset
 from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, not_annotated, out, progress_bar, warn
 from proprio_logs.types import TimeSource as TimeSourceOpt
 
 EXIT_DEVIATIONS = 1
 
-RecordingsArg = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")]
+RecordingsArg = Annotated[
+    list[Path] | None,
+    typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder), folders searched for them, or globs.", show_default=False),
+]
 ModelOpt = Annotated[
     Path | None,
     typer.Option("--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile)."),
@@ -127,26 +131,35 @@ def _write_labels(res: Any, rec: Path, target: Path, force: bool, check: Any) ->
 
 @cli_errors
 def label_command(
-    recordings: RecordingsArg,
+    recordings: RecordingsArg = None,
     model: ModelOpt = None,
-    output: Annotated[
-        Path | None,
-        typer.Option("-o", "--output", help="Output .parquet, .csv, or a copy of the input with /activity/{predicted,probabilities,deviation}: .mcap, .bag (from a .bag), a rosbag2 folder (from rosbag2; a path without extension); a folder for several recordings. Default <rec>.labels.parquet."),
+    out_arg: Annotated[
+        str | None,
+        typer.Option("-o", "--output", help="A folder (ending in '/', an existing folder, or with several inputs): the dataset OUT/recording=<id>/part-0.parquet + OUT/summary.parquet, resumable. Or one output .parquet, .csv, or a copy of the input with /activity/{predicted,probabilities,deviation}: .mcap, .bag (from a .bag), a rosbag2 folder (from rosbag2; a path without extension). Default <rec>.labels.parquet beside each input."),
     ] = None,
     online: Annotated[bool, typer.Option("--online", help="Run the streaming path (synchroniser + causal model, step by step) and report per-step latency.")] = False,
     profile: ProfileOpt = None,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
     time_source: Annotated[TimeSourceOpt | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
     physical: Annotated[bool, typer.Option("--physical/--no-physical", help="Report where wheel odometry and the IMU show the body doing other than commanded (wheeled robots).")] = True,
+    from_list: FromListOpt = None,
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
 ) -> None:
     """Label every grid step with the activity the body performed."""
-    from proprio_logs.analyze.control import body_check
-    from proprio_logs.analyze.label import label_recording
-    from proprio_logs.analyze.physical import wheel_sensors
+    from proprio_logs.analyze.control import label_checked
+    from proprio_logs.fleet import expand_inputs
     from proprio_logs.errors import OutputError, ProprioLogsError
     from proprio_logs.export.annotated import annotated_kind, check_annotated
     from proprio_logs.export.tables import TABLE_SUFFIXES
 
+    paths = expand_inputs(recordings or [], from_list=from_list)
+    if wants_dataset(out_arg, len(paths)):
+        return label_dataset(paths, Path(str(out_arg)), model=model, profile=profile, online=online,
+                             time_source=time_source.value if time_source else None, physical=physical,
+                             workers=workers, ray=ray, force=force)
+    no_dataset_options(workers, ray)
+    recordings, output = paths, Path(out_arg) if out_arg else None
     suffix = ".labels.parquet"
     if output is not None and not output.is_dir() and annotated_kind(output) is None:
         if output.suffix.lower() not in TABLE_SUFFIXES:
@@ -165,22 +178,18 @@ def label_command(
             try:
                 if not rec.exists():
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
-                res = label_recording(rec, model=model, online=online, profile=profile,
-                                      time_source=time_source.value if time_source else None,
-                                      extra_sensors=wheel_sensors if physical else None,
-                                      progress=track.reading(rec.name))
+                lc = label_checked(rec, model=model, online=online, profile=profile,
+                                   time_source=time_source.value if time_source else None,
+                                   physical=physical, progress=track.reading(rec.name))
+                res, check = lc.label, lc.check
                 if res.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
                     err.print(f"model: {res.model_path} ({how})", highlight=False, soft_wrap=True)
                     announced.add(res.model_path)
                 for w in res.warnings:
                     warn(f"{rec}: {w}")
-                check = None
-                if physical:
-                    try:
-                        check = body_check(rec, res)
-                    except ProprioLogsError as e:  # an optional check must not fail the labels
-                        warn(f"{rec}: physical cross-check skipped: {e}")
+                if lc.check_skipped:  # an optional check must not fail the labels
+                    warn(f"{rec}: {lc.check_skipped}")
                 _write_labels(res, rec, target, force, check)
                 _print_label_summary(res, target)
                 if check is not None and check.deviations:
@@ -260,7 +269,7 @@ def _deviation_records(path: Path, devs: list, t0: int) -> list[dict]:
 
 @cli_errors
 def diff_control_command(
-    recordings: RecordingsArg,
+    recordings: RecordingsArg = None,
     model: ModelOpt = None,
     min_duration: Annotated[float, typer.Option("--min-duration", help="Shortest reported disagreement, seconds.", min=0.0)] = 0.5,
     json_out: Annotated[Path | None, typer.Option("--json", help="Write the deviations as JSON ('-' for stdout).")] = None,
@@ -273,6 +282,13 @@ def diff_control_command(
     profile: ProfileOpt = None,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
     time_source: Annotated[TimeSourceOpt | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
+    out_arg: Annotated[
+        str | None,
+        typer.Option("-o", "--output", help="A folder for the dataset: OUT/recording=<id>/part-0.parquet per recording, OUT/deviations.parquet (all, with a recording column), OUT/summary.parquet; resumable."),
+    ] = None,
+    from_list: FromListOpt = None,
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
 ) -> None:
     """Find where the body disagreed with the commanded activity. Exit 0: none, 1: some, 2: errors."""
     import polars as pl
@@ -282,6 +298,19 @@ def diff_control_command(
     from proprio_logs.errors import ProprioLogsError
     from proprio_logs.export.tables import deviations_frame
 
+    from proprio_logs.errors import OutputError
+    from proprio_logs.fleet import expand_inputs
+
+    paths = expand_inputs(recordings or [], from_list=from_list)
+    if out_arg is not None:
+        if clean is not None:
+            raise OutputError("--clean writes one fused frame per recording; run it without -o OUT/.")
+        return diff_dataset(paths, Path(out_arg), json_out=json_out, csv_out=csv_out, model=model, profile=profile,
+                            min_duration_s=min_duration, physical=physical,
+                            time_source=time_source.value if time_source else None,
+                            workers=workers, ray=ray, force=force)
+    no_dataset_options(workers, ray)
+    recordings = paths
     if json_out is not None and str(json_out) != "-":
         check_output(json_out, inputs=recordings, force=force)
     if csv_out is not None:

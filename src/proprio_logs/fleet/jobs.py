@@ -96,7 +96,8 @@ def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) ->
     warnings = lab.warnings
     if lab.predictions.commanded is None:
         warnings += ("no commanded activity (annotation topic absent): nothing to compare with",)
-    return _finish(spec, rec, df, figures, warnings, lab.model_path, sha, prof.name, _messages(lab.recording))
+    return _finish(spec, rec, df, figures, warnings, lab.model_path, sha, prof.name, _messages(lab.recording),
+                   keep_table=True)
 
 
 def _evaluate(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:

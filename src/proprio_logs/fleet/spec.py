@@ -67,7 +67,8 @@ class RecordingInput:
 class JobResult:
     """What a worker reports for one recording (a summary row plus bookkeeping).
 
-    ``table`` (evaluate only): the predictions with ``near_transition``, for the driver to pool.
+    ``table``: the rows of the part, for the driver (evaluate: predictions with ``near_transition``
+    to pool; diff-control: the deviations); None for label, whose parts stay on disk.
     ``worker``/``model_loads``: the worker process's pid and how many models it has loaded so far
     (one per model file: the per-process cache).
     """
