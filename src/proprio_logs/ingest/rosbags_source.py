@@ -5,11 +5,18 @@ ROS 2 Humble for bags that carry none). Messages are read from each storage file
 file's own connections: rosbags' directory reader matches storage connections to the
 ``metadata.yaml`` ones by QoS too, and real bags whose two QoS strings differ (rosbag2's own
 ``talker`` test bag) then yield no message at all.
+
+Damaged inputs are repaired into a temporary folder first (removed at `close`), never in
+place: a ROS 1 bag without a usable index is re-indexed (`bag1_recover`), a ``.db3`` shorter
+than its header says has its readable rows copied (`sqlite_recover`); each says so in
+``warnings``.
 """
 
 from __future__ import annotations
 
 import heapq
+import re
+import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -19,13 +26,25 @@ from proprio_logs.ingest.batch import RawBatch, batches_from_raw
 from proprio_logs.ingest.source import Channel, RawTuple
 
 
-def _open_anyreader(path: Path) -> Any:
+def _describe(err: BaseException) -> str:
+    """An exception as ``Type: text``; rosbags' bare asserts and KeyErrors carry no sentence."""
+    if isinstance(err, AssertionError) and not str(err):
+        return "AssertionError: a consistency check of rosbags' reader failed"
+    text = str(err).strip().rstrip(".")
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
+def _open_anyreader(paths: list[Path], path: Path) -> Any:
+    """rosbags' reader over ``paths`` (the files to read); errors name ``path`` (the input)."""
     from rosbags.highlevel import AnyReader, AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
     from rosbags.typesys import Stores, get_typestore
 
-    reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+    try:
+        reader = AnyReader(paths, default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+    except (AnyReaderError, Reader1Error, Reader2Error, OSError) as err:
+        raise RecordingError(f"{path} is not a readable ROS bag ({_describe(err)}); is the file complete?") from err
     try:
         reader.open()
     except AnyReaderError as err:
@@ -36,30 +55,39 @@ def _open_anyreader(path: Path) -> Any:
                 f"proprio-logs decodes rosbag2 bags serialised as cdr. Re-record with a standard rmw."
             ) from err
         raise RecordingError(f"{path} is not a readable ROS bag ({text.rstrip('.')}); is the file complete?") from err
-    except (Reader1Error, Reader2Error, OSError, ValueError, KeyError) as err:
-        raise RecordingError(f"{path} is not a readable ROS bag ({err}); is the file complete?") from err
+    except (Reader1Error, Reader2Error, OSError, ValueError, KeyError, AssertionError, UnicodeDecodeError) as err:
+        raise RecordingError(f"{path} is not a readable ROS bag ({_describe(err)}); is the file complete?") from err
     return reader
 
 
 class RosbagsSource:
-    """A rosbag1 ``.bag``, a rosbag2 folder with sqlite3 storage, or a lone ``.db3``."""
+    """A rosbag1 ``.bag``, a rosbag2 folder with sqlite3 storage, or lone ``.db3`` files.
 
-    def __init__(self, path: Path, *, format: str) -> None:
+    ``files``: the ``.db3`` storage files to read as one recording (a folder without
+    ``metadata.yaml``, or one whose files need repair); ``path`` alone otherwise.
+    """
+
+    def __init__(self, path: Path, *, format: str, files: list[Path] | None = None) -> None:
         self.path = path
         self.format = format
         self.warnings: list[str] = []
-        self._reader = _open_anyreader(path)
+        self._tmp: tempfile.TemporaryDirectory[str] | None = None
+        self._reading = ""
+        try:
+            self._reader = self._open_bag(path) if format == "bag" else self._open_rosbag2(path, files)
+        except BaseException:
+            self._cleanup()
+            raise
         self._storages: list[tuple[Any, bool]] = []  # (storage reader, message-compressed)
-        if format == "bag":
-            self._storages = []
-        else:
-            inner = self._reader.readers[0].storage
-            storages = getattr(inner, "storages", None)
-            if storages is None:
-                self._storages = [(inner, False)]
-            else:
-                compressed = getattr(getattr(inner, "metadata", None), "compression_mode", "") == "message"
-                self._storages = [(s, compressed) for s in storages]
+        if format != "bag":
+            for reader in self._reader.readers:
+                inner = reader.storage
+                storages = getattr(inner, "storages", None)
+                if storages is None:
+                    self._storages.append((inner, False))
+                else:
+                    compressed = getattr(getattr(inner, "metadata", None), "compression_mode", "") == "message"
+                    self._storages += [(s, compressed) for s in storages]
         self._channels: list[Channel] = []
         self._conn_channel: dict[int, Channel] = {}
         self._msgtype: dict[Any, str] = {}
@@ -74,6 +102,49 @@ class RosbagsSource:
             self._conn_channel[id(conn)] = ch
             self._channels.append(ch)
 
+    def _folder(self) -> Path:
+        if self._tmp is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="proprio-logs-repair-", ignore_cleanup_errors=True)
+        folder = Path(self._tmp.name) / str(len(list(Path(self._tmp.name).iterdir())))
+        folder.mkdir()
+        return folder
+
+    def _open_bag(self, path: Path) -> Any:
+        """The bag, or where its index is missing or unreadable, its re-indexed copy."""
+        from proprio_logs.ingest import bag1_recover
+
+        reason = bag1_recover.index_problem(path)
+        if reason is None:
+            try:
+                return _open_anyreader([path], path)
+            except RecordingError as err:
+                cause = re.sub(r"\('(.*?)\.?',\)", r"\1", str(err.__cause__ or err)).rstrip(".")
+                try:
+                    fixed = bag1_recover.reindex(path, self._folder(), f"its index is unreadable: {cause}")
+                except RecordingError:
+                    raise err from None
+        else:
+            fixed = bag1_recover.reindex(path, self._folder(), reason)
+        self.warnings.append(fixed.warning())
+        return _open_anyreader([fixed.path], path)
+
+    def _open_rosbag2(self, path: Path, files: list[Path] | None) -> Any:
+        """The folder or ``.db3`` files; a ``.db3`` shorter than its header says, its readable rows."""
+        from proprio_logs.ingest import sqlite_recover
+
+        if files is None and path.is_dir():
+            return _open_anyreader([path], path)
+        read = []
+        for f in files or [path]:
+            reason = sqlite_recover.truncation(f)
+            if reason is None:
+                read.append(f)
+                continue
+            fixed = sqlite_recover.salvage(f, self._folder(), reason)
+            self.warnings.append(fixed.warning())
+            read.append(fixed.path)
+        return _open_anyreader(read, path)
+
     def channels(self) -> list[Channel]:
         return list(self._channels)
 
@@ -85,27 +156,44 @@ class RosbagsSource:
             return None
 
     def raw(self, topics: set[str] | None = None, *, ordered: bool = True) -> Iterator[RawTuple]:
+        n, last = 0, None
         try:
             if self.format == "bag":
                 conns = [c for c in self._reader.connections if topics is None or c.topic in topics]
                 if conns:
                     for conn, t, data in self._reader.messages(connections=conns):
-                        yield self._conn_channel[id(conn)], int(t), int(t), 0, bytes(data)
+                        last = int(t)
+                        n += 1
+                        yield self._conn_channel[id(conn)], last, last, 0, bytes(data)
                 return
             iters = []
             for storage, compressed in self._storages:
                 conns = [c for c in storage.connections if topics is None or c.topic in topics]
                 if conns:
                     iters.append(self._storage_iter(storage, conns, compressed))
-            if len(iters) == 1 or not ordered:
-                for it in iters:
-                    yield from it
-            else:
-                yield from heapq.merge(*iters, key=lambda r: r[1])
+            merged = (r for it in iters for r in it) if len(iters) == 1 or not ordered else \
+                heapq.merge(*iters, key=lambda r: r[1])
+            for rec in merged:
+                last = rec[1]
+                n += 1
+                yield rec
         except RecordingError:
             raise
         except Exception as err:
-            raise RecordingError(f"{self.path} is corrupt: reading its messages failed ({err}).") from err
+            after = f"after {n} good message{'' if n == 1 else 's'}" + (f" (the last at log time {last} ns)" if last is not None else "")
+            raise RecordingError(
+                f"{self.path} is corrupt: reading its messages failed {after}{self._where()} ({_describe(err)}); "
+                f"the file is damaged there: re-copy it from the recorder if you can."
+            ) from err
+
+    def _where(self) -> str:
+        """Where reading stopped: the bag chunk, or the storage file."""
+        if self.format != "bag":
+            return f" in {self._reading}" if self._reading else ""
+        if self.warnings:  # a re-indexed copy: its chunk offsets are not the input's
+            return ""
+        pos = getattr(self._reader.readers[0], "current_chunk", (-1,))[0]
+        return f" in the chunk at byte {pos}" if isinstance(pos, int) and pos >= 0 else ""
 
     def batches(self, topics: set[str] | None = None) -> Iterator[RawBatch]:
         """Messages in bag order, a few thousand per channel joined into one buffer each."""
@@ -116,6 +204,7 @@ class RosbagsSource:
             import zstandard
 
         for conn, t, data in storage.messages(conns):
+            self._reading = Path(str(getattr(storage, "path", ""))).name
             raw = zstandard.decompress(data) if compressed else data
             yield self._conn_channel[id(conn)], int(t), int(t), 0, bytes(raw)
 
@@ -137,4 +226,12 @@ class RosbagsSource:
         return lambda data: store.deserialize_cdr(data, typename)
 
     def close(self) -> None:
-        self._reader.close()
+        try:
+            self._reader.close()
+        finally:
+            self._cleanup()
+
+    def _cleanup(self) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
