@@ -11,6 +11,11 @@ from pathlib import Path
 from proprio_logs.errors import OutputError
 
 
+def _real(path: Path) -> Path:
+    """``path`` with links resolved as far as they go; a link loop is left for its reader to report."""
+    return Path(os.path.realpath(path))
+
+
 def check_output(out: Path, *, inputs: Iterable[Path] = (), force: bool = False) -> Path:
     """Validate an output path before any work is done.
 
@@ -18,9 +23,9 @@ def check_output(out: Path, *, inputs: Iterable[Path] = (), force: bool = False)
     and ``force`` is False, or its folder does not exist.
     """
     out = Path(out)
-    resolved = out.resolve()
+    resolved = _real(out)
     for p in inputs:
-        if Path(p).resolve() == resolved:
+        if _real(Path(p)) == resolved:
             raise OutputError(f"Output {out} is an input file; inputs are never overwritten. Choose another -o.")
     if out.exists() and not force:
         raise OutputError(f"Output {out} exists; pass --force to replace it.")
