@@ -8,7 +8,8 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, not_annotated, out, progress_bar, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, not_annotated, out, progress_bar, warn
+from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, evaluate_many
 
 Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.", exists=True)]
 
@@ -175,7 +176,10 @@ def _confusion_table(scores, classes, title: str):
 
 def evaluate_cmd(
     model: Annotated[Path, typer.Argument(help="Model file (.onnx) written by 'proprio-logs train'.", exists=True, dir_okay=False)],
-    recordings: Recs,
+    recordings: Annotated[
+        list[Path] | None,
+        typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir), fused .parquet frames, folders searched for recordings, or globs.", show_default=False),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the numbers as JSON on stdout.")] = False,
     plots: Annotated[Path | None, typer.Option(help="Write confusion-matrix PNGs into this folder.")] = None,
     predictions: Annotated[Path | None, typer.Option(help="Write each recording's predictions (.parquet) into this folder.")] = None,
@@ -184,8 +188,14 @@ def evaluate_cmd(
     seed: Annotated[int, typer.Option(help="Seed for --ablation training.")] = 0,
     epochs: Annotated[int | None, typer.Option(help="Epochs for --ablation training (default: the model kind's).")] = None,
     profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the one the model carries); must be the one it was trained with.")] = None,
+    out_arg: Annotated[str | None, typer.Option("-o", "--output", help="A folder for the dataset of predictions: OUT/recording=<id>/part-0.parquet + OUT/summary.parquet; resumable.")] = None,
+    from_list: FromListOpt = None,
+    workers: WorkersOpt = None,
+    ray: RayOpt = None,
+    force: Annotated[bool, typer.Option("--force", help="With -o: redo recordings whose part is unchanged.")] = False,
 ) -> None:
-    """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition steps."""
+    """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition
+    steps; per recording and pooled. Recordings run on --workers processes or --ray (not with --ablation)."""
     from proprio_logs.errors import ModelError
     from proprio_logs.learn.data import near_transition
     from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
@@ -200,15 +210,25 @@ def evaluate_cmd(
     for d in (plots, predictions):
         if d is not None:
             d.mkdir(parents=True, exist_ok=True)
-    frames = _load_frames(recordings, prof, "fusing")
-    ev, preds = evaluate(m, frames)
+    from proprio_logs.fleet import expand_inputs
+
+    paths = expand_inputs(recordings or [], from_list=from_list)
+    failed, frames = 0, []
+    if ablation:  # the study retrains on the test frames' attributes: they stay in this process
+        frames = _load_frames(paths, prof, "fusing")
+        ev, preds = evaluate(m, frames)
+        tables = {Path(f.source).stem or "recording": predictions_table(p, near_transition(f)) for f, p in zip(frames, preds)}
+    else:
+        ev, tables, failed = evaluate_many(model, prof, paths, out_dir=Path(out_arg) if out_arg else None,
+                                           workers=workers, ray=ray, force=force)
+        if ev is None:
+            raise typer.Exit(EXIT_ERROR)
     if predictions is not None:
         from proprio_logs._io import atomic_path
 
-        for f, p in zip(frames, preds):
-            target = predictions / f"{Path(f.source).stem or 'recording'}.predictions.parquet"
-            with atomic_path(target) as tmp:
-                predictions_table(p, near_transition(f)).write_parquet(tmp)
+        for stem, table in tables.items():
+            with atomic_path(predictions / f"{stem}.predictions.parquet") as tmp:
+                table.write_parquet(tmp)
     result: dict = {"model": str(model), "metadata": json.loads(m.metadata.to_json()), "evaluation": ev.to_dict()}
     if plots is not None:
         stem = model.stem
@@ -235,12 +255,16 @@ def evaluate_cmd(
         ]
     if as_json:
         typer.echo(json.dumps(result, indent=2, allow_nan=True))
+        if failed:
+            raise typer.Exit(EXIT_ERROR)
         return
     md = m.metadata
     out.print(
         f"[bold]{model.name}[/]: {md.kind}, profile {md.profile_name}, {'causal' if md.causal else 'centred'} window {md.window}, "
-        f"{len(frames)} recordings, coverage {_pct(ev.coverage)}% of labelled steps"
+        f"{len(ev.recordings)} recordings, coverage {_pct(ev.coverage)}% of labelled steps"
     )
+    if len(ev.recordings) > 1:
+        out.print(_recordings_table(ev))
     out.print(_scores_table(ev, "Accuracy (core: steps near a transition removed)"))
     not_annotated(ev.other_annotations_s, "not scored")
     out.print(_confusion_table(ev.all, ev.classes, "Confusion, all steps"))
@@ -254,6 +278,20 @@ def evaluate_cmd(
             e = r.evaluation
             t.add_row(r.group, str(r.n_attributes), _pct(e.all.accuracy), _pct(e.core.accuracy), _pct(e.near.accuracy if e.near else None), _pct(e.all.macro_f1), f"{r.published:.2f}" if r.published else "-")
         out.print(t)
+    if failed:
+        raise typer.Exit(EXIT_ERROR)
+
+
+def _recordings_table(ev):
+    """Per-recording accuracy under the pooled figures."""
+    from rich.table import Table
+
+    t = Table(title="Per recording", title_justify="left")
+    for col in ("recording", "steps", "acc % (all)", "acc % (core)"):
+        t.add_column(col, justify="left" if col == "recording" else "right")
+    for r in ev.recordings:
+        t.add_row(r["recording"], str(r["n"]), _pct(r["accuracy"]), _pct(r["accuracy_core"]))
+    return t
 
 
 def register(app: typer.Typer) -> None:
