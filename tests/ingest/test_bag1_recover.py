@@ -217,3 +217,32 @@ def test_real_ros1_bag_cut_at_many_points(tmp_path: Path, ros1_bag: Path) -> Non
     for cut in sample_cuts(len(blob), 25, extra=(max(ends), max(ends) + 20, index_pos, index_pos + 30)):
         path = cut_copy(blob, tmp_path / f"cut{cut}.bag", cut)
         check_cut(path, [m for m, end in zip(full, ends) if end <= cut])
+
+
+def test_reindexing_holds_a_chunk_not_the_bag(tmp_path: Path) -> None:
+    """An 8 MB bag of 64 kB chunks, cut: re-indexing peaks near one writer chunk (1 MiB) plus a piece."""
+    import tracemalloc
+
+    from rosbags.rosbag1 import Writer
+
+    from proprio_logs.ingest.bag1_recover import index_problem, reindex
+
+    src = tmp_path / "big.bag"
+    w = Writer(src)
+    w.chunk_threshold = 64 * 1024
+    w.open()
+    conn = w.add_connection("/blob", "std_msgs/msg/String", msgdef="string data", md5sum="992ce8a1687cec8c8bd883ec73ca41d1")
+    for i in range(2000):
+        w.write(conn, 10**9 + i * 10**6, struct.pack("<I", 4096) + bytes([i % 256]) * 4096)
+    w.close()
+    cut = cut_copy(src.read_bytes(), tmp_path / "cut.bag", src.stat().st_size * 9 // 10)
+    out = tmp_path / "out"
+    out.mkdir()
+    tracemalloc.start()
+    try:
+        fixed = reindex(cut, out, index_problem(cut) or "test")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert fixed.messages > 1700
+    assert peak < 4 * 1024 * 1024, peak  # the messages alone are 8 MB
