@@ -29,8 +29,10 @@ BEHAVIOURS = {  # class -> (offsets, amplitudes, Hz) of the three joints
 }
 
 
-def write_arm(path: Path, seed: int, seconds: float = 80.0, extra_label: str | None = None) -> Path:
-    """A recording of the arm: a behaviour every 4 s on /arm/behaviour, sensors on /arm/*."""
+def write_arm(path: Path, seed: int, seconds: float = 80.0, extra_label: str | None = None,
+              orientation: bool = True) -> Path:
+    """A recording of the arm: a behaviour every 4 s on /arm/behaviour, sensors on /arm/*;
+    ``orientation=False``: an IMU without an orientation estimate (zero quaternion, covariance -1)."""
     rng = np.random.default_rng(seed)
     t0 = 1_700_000_000_000_000_000
     names = list(BEHAVIOURS)
@@ -57,7 +59,8 @@ def write_arm(path: Path, seed: int, seconds: float = 80.0, extra_label: str | N
         msgs.append((t0 + int(t * 1e9), "/arm/imu", "sensor_msgs/msg/Imu", {
             "angular_velocity": {"x": 0.0, "y": 0.0, "z": wz * np.cos(t) + rng.normal(0, 0.01)},
             "linear_acceleration": {"x": rng.normal(0, 0.05), "y": 0.0, "z": 9.81},
-            "orientation": {"w": 1.0, "x": 0.0, "y": 0.0, "z": 0.0},
+            "orientation": {"w": 1.0 if orientation else 0.0, "x": 0.0, "y": 0.0, "z": 0.0},
+            "orientation_covariance": [0.0 if orientation else -1.0] + [0.0] * 8,
         }))
     msgs.sort(key=lambda m: m[0])
     with RecordingWriter(path) as w:
@@ -102,3 +105,55 @@ def test_profile_init_train_evaluate_label_diff_view_with_the_model_alone(tmp_pa
     _ok(runner.invoke(app, ["view", str(test), "-m", str(model), "--save", str(tmp_path / "v.rrd")]))
     assert (tmp_path / "v.rrd").stat().st_size > 0
     assert not list(work.iterdir())  # nothing needed, nothing left in the working folder
+
+
+def test_an_imu_without_orientation_is_caught_early(tmp_path, monkeypatch):
+    rec = write_arm(tmp_path / "arm.mcap", seed=1, seconds=20, orientation=False)
+    monkeypatch.chdir(tmp_path)
+    _ok(runner.invoke(app, ["profile", "init", str(rec), "-o", "arm.toml"]))
+    text = (tmp_path / "arm.toml").read_text()
+    assert "ArmImuAngularVelocity" in text and "Orientation" not in text  # only what the recording fills
+    info = json.loads(_ok(runner.invoke(app, ["info", str(rec), "--json"])))
+    imu = next(t for t in info["topics"] if t["topic"] == "/arm/imu")
+    assert imu["imu_fields"] == ["angular_velocity", "linear_acceleration"]
+    # a hand-written profile that reads the orientation anyway: info and train name the cause
+    (tmp_path / "bad.toml").write_text(text.replace(
+        '{ field = "angular_velocity", name = "ArmImuAngularVelocity" }',
+        '{ field = "angular_velocity", name = "ArmImuAngularVelocity" }, { field = "orientation", name = "ArmImuOrientation" }'))
+    info = json.loads(_ok(runner.invoke(app, ["info", str(rec), "--json", "--profile", "bad.toml"])))
+    assert info["warnings"] == [
+        "Profile 'arm' IMU output 'ArmImuOrientation' reads orientation of /arm/imu, which the recording does not fill "
+        "(orientation_covariance[0] = -1 or all zeros): every grid row would be invalid; remove that output."
+    ]
+    res = runner.invoke(app, ["train", str(rec), "--profile", "bad.toml", "--epochs", "1", "-o", "m.onnx"])
+    assert res.exit_code == 2
+    assert ("No training windows: ArmImuOrientationW, ArmImuOrientationX, ArmImuOrientationY, ArmImuOrientationZ have no "
+            "value on any grid step") in " ".join(res.output.split())
+
+
+def test_info_without_a_profile_shows_annotations_joints_and_imu_fields(tmp_path):
+    rec = write_arm(tmp_path / "arm.mcap", seed=1, seconds=20)
+    s = json.loads(_ok(runner.invoke(app, ["info", str(rec), "--json"])))
+    assert s["profile"] is None and s["annotation_topic"] == "/arm/behaviour"
+    assert set(s["annotations"]) <= set(BEHAVIOURS) and sum(s["annotations"].values()) == pytest.approx(20, abs=0.1)
+    joints = next(t for t in s["topics"] if t["topic"] == "/arm/joints")
+    assert joints["joints"] == list(JOINTS)
+    text = _ok(runner.invoke(app, ["info", str(rec)]))
+    assert "/arm/joints: joints ArmYaw, ArmLift, Grip" in text and "/arm/imu: fills angular_velocity, linear_acceleration, orientation" in text
+
+
+def test_profile_init_ranges_have_a_margin(tmp_path):
+    import tomllib
+
+    from proprio_logs.ingest import open_recording
+    from proprio_logs.ingest.profile_draft import MARGIN, draft_profile
+    from proprio_logs.profiles import loads_profile
+
+    rec = write_arm(tmp_path / "arm.mcap", seed=1, seconds=20)
+    prof = loads_profile(draft_profile(rec))
+    joint = prof.sensor("joint")
+    v = open_recording(rec, prof).streams["joint"].values
+    span = v.max(0) - v.min(0)
+    np.testing.assert_allclose(joint.lo, v.min(0) - MARGIN * span, atol=2e-4)
+    np.testing.assert_allclose(joint.hi, v.max(0) + MARGIN * span, atol=2e-4)
+    assert tomllib.loads(prof.text)["rate_hz"] == 10

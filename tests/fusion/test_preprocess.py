@@ -42,8 +42,9 @@ def test_scaling_maps_ranges_to_unit_and_counts_clipped_values_by_attribute() ->
     np.testing.assert_array_equal(out, [[0, 0], [0.5, 0.5], [1, 1], [1, 0], [0, 0.5]])
     assert a.clipped.tolist() == [2, 1] and b.clipped.tolist() == [2, 1]
     (w,) = a.warnings(5)
-    assert w == ("Sensor 'joint': 3 value(s) of 5 readings outside the profile's lo/hi range were clipped "
-                 "to [0, 1]: j_A (2), j_B (1). Check the profile's ranges for this robot.")
+    assert w == ("Sensor 'joint': readings outside the profile's lo/hi range were clipped to [0, 1]: j_A 2 of 5 "
+                 "readings, j_B 1 of 5 readings. Check the profile's ranges for this robot (sign conventions differ "
+                 "between data sets).")
     assert Preprocessor(s, ("A", "B"), period_ns=1e8, max_gap_ns=3e8).warnings() == []
 
 

@@ -67,7 +67,7 @@ def test_streaming_equals_batch_bit_for_bit_with_gaps_and_clipping() -> None:
     xa, xb = batch.matrix(), online.matrix()
     assert (xa[np.isfinite(xa)] == xb[np.isfinite(xb)]).all()
     assert 30 <= (~batch.valid).sum() <= 34  # 2 s + 1 s of jittered dropouts
-    assert any("clipped" in w and "c_LShoulderRoll (10)" in w for w in batch.warnings)
+    assert any("clipped" in w and "c_LShoulderRoll 10 of " in w for w in batch.warnings)
 
 
 def test_rows_are_emitted_as_soon_as_every_sensor_passed_them() -> None:

@@ -38,3 +38,13 @@ def test_unknown_keys_name_the_closest_valid_one():
     raw["annotation"]["zzz"] = 1
     with pytest.raises(ProfileError, match=r"unknown key 'annotation\.zzz'; expected one of topic, field\."):
         parse_profile(raw, source="x")
+
+
+def test_docs_name_every_profile_key():
+    from pathlib import Path
+
+    from proprio_logs.profiles import loader
+
+    doc = (Path(__file__).parents[2] / "docs" / "profiles.md").read_text()
+    keys = set(loader._TOP_KEYS) | {k for ks in loader._SENSOR_KEYS.values() for k in ks} | {"transform", "cutoff_hz"}
+    assert [k for k in sorted(keys) if not any(f"`{s}`" in doc for s in (k, f"[{k}]", f"[[{k}]]"))] == []

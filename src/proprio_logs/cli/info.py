@@ -38,8 +38,15 @@ def info_command(
             gap = "" if t["max_gap_s"] is None else f"{t['max_gap_s']:.3f}"
             table.add_row(t["topic"], t["type"], t["encoding"], str(t["count"]), f"{t['rate_hz']:.2f}", gap)
         out.print(table)
+        for t in s["topics"]:
+            if "joints" in t:
+                out.print(f"{t['topic']}: joints {', '.join(t['joints']) or '(no names)'}", highlight=False, soft_wrap=True)
+            if "imu_fields" in t:
+                absent = [f for f in ("angular_velocity", "linear_acceleration", "orientation") if f not in t["imu_fields"]]
+                out.print(f"{t['topic']}: fills {', '.join(t['imu_fields']) or 'nothing'}"
+                          + (f" (no {', '.join(absent)})" if absent else ""), highlight=False, soft_wrap=True)
         if s["annotations"]:
-            ann = Table(title="annotations")
+            ann = Table(title=f"annotations on {s['annotation_topic']}")
             ann.add_column("label")
             ann.add_column("total s", justify="right")
             for label, secs in s["annotations"].items():

@@ -11,6 +11,8 @@ the median of ``onset - c`` over changes.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from proprio_logs.fusion.labels import change_times
@@ -22,7 +24,8 @@ def motion_energy(t_ns: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarr
     if len(t_ns) < 2:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     dx = np.diff(x, axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns (an unfilled IMU field) give NaN, said elsewhere
         sd = np.nanstd(dx, axis=0) if np.isfinite(dx).any() else np.zeros(dx.shape[1])
     keep = np.isfinite(sd) & (sd > 0)
     mid = t_ns[:-1] + (t_ns[1:] - t_ns[:-1]) // 2

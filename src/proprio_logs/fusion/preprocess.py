@@ -261,10 +261,9 @@ class Preprocessor:
         """Sentences about clipped values (attribute: count), empty when none were clipped."""
         if not self.clipped.any():
             return []
-        parts = [f"{a} ({int(c)})" for a, c in zip(self.attributes, self.clipped) if c]
-        total = int(self.clipped.sum())
-        of = f" of {n_readings} readings" if n_readings is not None else ""
+        of = f" of {n_readings}" if n_readings is not None else ""
+        parts = [f"{a} {int(c)}{of} readings" for a, c in zip(self.attributes, self.clipped) if c]
         return [
-            f"Sensor {self.sensor.name!r}: {total} value(s){of} outside the profile's lo/hi range were "
-            f"clipped to [0, 1]: {', '.join(parts)}. Check the profile's ranges for this robot."
+            f"Sensor {self.sensor.name!r}: readings outside the profile's lo/hi range were clipped to [0, 1]: "
+            f"{', '.join(parts)}. Check the profile's ranges for this robot (sign conventions differ between data sets)."
         ]

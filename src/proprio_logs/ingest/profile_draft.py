@@ -4,8 +4,8 @@ JointState topics become ``joint_state`` sensors (effort-only or ``*current*`` t
 ``effort``, others ``position``) with the names of their first message; Imu topics an ``imu``
 sensor with the reference method's four outputs; Float32/Float64MultiArray topics a
 ``fields`` sensor over ``data[i]``; a String topic (preferably ``*command*``/``*activity*``)
-the annotation. Scaling ranges are the observed minimum and maximum: replace them with the
-robot's published limits before training.
+the annotation. Scaling ranges are the observed minimum and maximum widened by `MARGIN`; IMU
+outputs only for the fields the recording fills (`imu_filled`).
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ def _kind(msgtype: str) -> str:
             "Float64MultiArray": "array", "String": "string"}.get(base, "")
 
 
-def _first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
+def first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
+    """The first decoded message of each of ``topics`` (topic -> message)."""
     src = open_source(path)
     try:
         first: dict[str, Any] = {}
@@ -49,8 +50,33 @@ def _first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
         src.close()
 
 
+IMU_FIELDS = ("angular_velocity", "linear_acceleration", "orientation")
+
+
+def imu_filled(msg: Any) -> tuple[str, ...]:
+    """The fields an Imu message fills: not marked absent (covariance[0] = -1, the ROS
+    convention for "no estimate") and not all zero (a zero quaternion is no orientation)."""
+    filled = []
+    for f in IMU_FIELDS:
+        try:
+            vec = [float(get(get(msg, f), c)) for c in ("wxyz" if f == "orientation" else "xyz")]
+        except AttributeError:
+            continue
+        try:
+            cov = float(list(get(msg, f"{f}_covariance"))[0])
+        except (AttributeError, IndexError):
+            cov = 0.0
+        if cov != -1.0 and any(v != 0.0 for v in vec):
+            filled.append(f)
+    return tuple(filled)
+
+
 def _camel(topic: str) -> str:
     return "".join(p[:1].upper() + p[1:] for p in re.split(r"[^A-Za-z0-9]+", topic) if p)
+
+
+MARGIN = 0.1
+"""Share of the observed span added below and above it: other recordings reach a little further."""
 
 
 def _ranges(values: np.ndarray) -> tuple[list[float], list[float]]:
@@ -60,6 +86,8 @@ def _ranges(values: np.ndarray) -> tuple[list[float], list[float]]:
     hi = np.where(np.isfinite(hi), hi, 1.0)
     same = hi - lo < 1e-9
     lo, hi = np.where(same, lo - 1.0, lo), np.where(same, hi + 1.0, hi)
+    span = hi - lo
+    lo, hi = lo - MARGIN * span, hi + MARGIN * span
     return [math.floor(v * 1e4) / 1e4 for v in lo], [math.ceil(v * 1e4) / 1e4 for v in hi]
 
 
@@ -71,7 +99,7 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
     meta = inspect(path)
     kinds = {t: _kind(i.type) for t, i in meta.topics.items() if i.count > 0}
     wanted = {t for t, k in kinds.items() if k}
-    first = _first_messages(path, wanted) if wanted else {}
+    first = first_messages(path, wanted) if wanted else {}
     sensors: list[dict[str, Any]] = []
     used: set[str] = set()
 
@@ -95,12 +123,15 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
                         "prefix": "c_" if is_current else "j_", "names": names})
     for topic in sorted(t for t, k in kinds.items() if k == "imu"):
         base = _camel(topic) or "Imu"
-        sensors.append({"name": sensor_name("imu", topic), "kind": "imu", "topic": topic, "outputs": [
+        filled = imu_filled(first[topic])
+        outputs = [o for o in (
             {"field": "angular_velocity", "name": f"{base}AngularVelocity"},
             {"field": "linear_acceleration", "name": f"{base}LinearAccelerationHigh", "transform": "high", "cutoff_hz": 0.3},
             {"field": "linear_acceleration", "name": f"{base}LinearAccelerationLow", "transform": "low", "cutoff_hz": 0.3},
             {"field": "orientation", "name": f"{base}Orientation"},
-        ]})
+        ) if o["field"] in filled]
+        if outputs:  # only what the recording fills: an absent orientation would void every row
+            sensors.append({"name": sensor_name("imu", topic), "kind": "imu", "topic": topic, "outputs": outputs})
     for topic in sorted(t for t, k in kinds.items() if k == "array"):
         n = len(get(first[topic], "data"))
         if n:
@@ -162,9 +193,10 @@ def _value(v: Any) -> str:
 
 
 def to_toml(d: dict[str, Any], source: Path) -> str:
-    lines = [f"# Starting profile drafted by `proprio-logs profile init {source}`.",
-             "# Ranges (lo/hi) are the values observed in that recording: replace them with the",
-             "# robot's published joint limits and current ranges before training a model."]
+    lines = [f"# Starting profile drafted by `proprio-logs profile init {source}`; every key: docs/profiles.md.",
+             f"# Ranges (lo/hi) are the values observed in that recording widened by {100 * MARGIN:.0f}% each side.",
+             "# Published joint limits can clip real readings (data sets differ in sign conventions):",
+             "# fusion warns with the count of clipped readings per joint if a range is too narrow."]
     for k, v in d.items():
         if k not in ("sensors", "annotation"):
             lines.append(f"{k} = {_value(v)}")

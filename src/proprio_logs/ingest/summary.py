@@ -49,13 +49,22 @@ def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[st
         for s in prof.sensors:
             if s.topic not in topics:
                 warnings.append(f"Profile {prof.name!r} sensor {s.name!r} reads {s.topic}, which this recording lacks.")
+    details = _details(path, meta)
+    if prof is not None:
+        warnings += _unfilled_imu_warnings(prof, details)
     annotations: dict[str, float] = {}
+    ann_topic, ann_field = None, "data"
     if prof is not None and prof.annotation is not None and prof.annotation.topic in topics:
+        ann_topic, ann_field = prof.annotation.topic, prof.annotation.field
+    elif prof is None or prof.annotation is None:  # no profile to say which: a String topic, as profile init picks
+        strings = sorted(t for t, ty in topics.items() if ty.split("/")[-1] == "String" and meta.topics[t].count)
+        ann_topic = next((t for t in strings if "command" in t or "activity" in t), strings[0] if strings else None)
+    if ann_topic is not None:
         try:
-            ann = read_labels(path, prof.annotation.topic, field=prof.annotation.field)
+            ann = read_labels(path, ann_topic, field=ann_field)
             annotations = label_durations(ann, meta.end_ns)
         except ProprioLogsError as err:
-            warnings.append(f"Annotations on {prof.annotation.topic} could not be read: {err}")
+            warnings.append(f"Annotations on {ann_topic} could not be read: {err}")
     return {
         "path": str(path),
         "format": meta.format,
@@ -64,10 +73,51 @@ def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[st
             {
                 "topic": i.topic, "type": i.type, "encoding": i.encoding, "count": i.count,
                 "rate_hz": i.rate_hz, "max_gap_s": i.max_gap_ns / 1e9 if i.max_gap_ns is not None else None,
+                **details.get(i.topic, {}),
             }
             for i in meta.topics.values()
         ],
         "annotations": annotations,
+        "annotation_topic": ann_topic if annotations else None,
         "profile": prof.name if prof is not None else None,
         "warnings": warnings,
     }
+
+
+def _details(path: Path, meta: Any) -> dict[str, dict[str, Any]]:
+    """Per JointState topic its ``joints`` (names of the first message), per Imu topic the
+    ``imu_fields`` it fills (see `profile_draft.imu_filled`); one message decoded per topic."""
+    from proprio_logs.ingest.profile_draft import first_messages, imu_filled
+
+    kinds = {t: i.type.split("/")[-1] for t, i in meta.topics.items() if i.count > 0}
+    wanted = {t for t, k in kinds.items() if k in ("JointState", "Imu")}
+    if not wanted:
+        return {}
+    try:
+        first = first_messages(path, wanted)
+    except ProprioLogsError:
+        return {}
+    out: dict[str, dict[str, Any]] = {}
+    for t, msg in first.items():
+        if kinds[t] == "JointState":
+            out[t] = {"joints": [str(n) for n in msg.name]} if hasattr(msg, "name") else {}
+        else:
+            out[t] = {"imu_fields": list(imu_filled(msg))}
+    return out
+
+
+def _unfilled_imu_warnings(prof: Profile, details: dict[str, dict[str, Any]]) -> list[str]:
+    from proprio_logs.profiles.model import ImuSensor
+
+    out = []
+    for s in prof.sensors:
+        filled = details.get(s.topic, {}).get("imu_fields")
+        if not isinstance(s, ImuSensor) or filled is None:
+            continue
+        for o in s.outputs:
+            if o.field not in filled:
+                out.append(
+                    f"Profile {prof.name!r} IMU output {o.name!r} reads {o.field} of {s.topic}, which the recording does not "
+                    f"fill ({o.field}_covariance[0] = -1 or all zeros): every grid row would be invalid; remove that output."
+                )
+    return out

@@ -137,6 +137,14 @@ def train(
         frames, attributes, classes, window, _mode(spec.causal), exclude_near_transition=exclude_near_transition
     )
     if len(x) == 0:
+        never = [a for a in attributes if all(f.df[a].is_nan().all() for f in frames if len(f))]
+        if never:
+            shown = ", ".join(never[:4]) + (f" and {len(never) - 4} more" if len(never) > 4 else "")
+            raise ModelError(
+                f"No training windows: {shown} {'has' if len(never) == 1 else 'have'} no value on any grid step, so every "
+                "row is invalid (an IMU output of a field the recording does not fill, such as an all-zero orientation?); "
+                "remove it from the profile ('proprio-logs info REC --profile P' names unfilled IMU fields)."
+            )
         raise ModelError(
             "No training windows: the recordings have no annotated step whose whole window is valid "
             f"(window {window} steps). Check the annotation topic and sensor gaps."
