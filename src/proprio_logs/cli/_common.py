@@ -25,6 +25,14 @@ EXIT_ERROR = 2
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def one_line(e: BaseException) -> str:
+    """An error's text as the one line the CLI prints: whitespace runs (a third-party message's
+    newlines) collapsed, rich markup in it escaped (a ``[/imu]`` in a message is no closing tag)."""
+    from rich.markup import escape
+
+    return escape(" ".join(str(e).split()))
+
+
 def cli_errors(fn: F) -> F:
     """Turn a `ProprioLogsError` into one line on stderr and exit status 2 (never a traceback).
 
@@ -37,7 +45,7 @@ def cli_errors(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except ProprioLogsError as e:
-            err.print(f"[bold red]error:[/] {e}", highlight=False, soft_wrap=True)
+            err.print(f"[bold red]error:[/] {one_line(e)}", highlight=False, soft_wrap=True)
             raise typer.Exit(EXIT_ERROR) from None
         except (typer.Exit, typer.Abort, TyperException):  # exits and usage errors pass through
             raise
@@ -45,7 +53,7 @@ def cli_errors(fn: F) -> F:
             if os.environ.get("PROPRIO_LOGS_DEBUG"):
                 raise
             err.print(
-                f"[bold red]error:[/] unexpected {type(e).__name__}: {e}. This is a bug in proprio-logs; "
+                f"[bold red]error:[/] unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; "
                 "rerun with PROPRIO_LOGS_DEBUG=1 for the traceback and report it.",
                 highlight=False, soft_wrap=True,
             )
@@ -67,7 +75,9 @@ def not_annotated(other_s: dict[str, float], what: str) -> None:
 
 
 def warn(message: str) -> None:
-    err.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+    from rich.markup import escape
+
+    err.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
 
 
 class Tracker:

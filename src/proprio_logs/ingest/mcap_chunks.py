@@ -30,6 +30,14 @@ HEAD = 31
 
 _INDEX_ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
 
+MAX_CHUNK_BYTES = 1 << 30
+"""A chunk that claims to decompress to more is damaged (writers use 1-64 MiB): it is skipped,
+never allocated, so a corrupt size field cannot take the machine's memory."""
+
+
+def chunk_too_big(size: int) -> str:
+    return f"it claims to decompress to {size} bytes, more than the {MAX_CHUNK_BYTES} any writer uses"
+
 
 class BadChunk(Exception):
     """A chunk that cannot be read; its text says why."""
@@ -37,6 +45,8 @@ class BadChunk(Exception):
 
 def decompress(chunk: Any) -> bytes:
     """A `mcap.records.Chunk`'s records, decompressed and CRC-checked (BadChunk otherwise)."""
+    if chunk.uncompressed_size > MAX_CHUNK_BYTES:
+        raise BadChunk(chunk_too_big(chunk.uncompressed_size))
     try:
         if chunk.compression == "zstd":
             import zstandard
@@ -132,9 +142,11 @@ def _heads(buf: np.ndarray, offs: np.ndarray, cid: int) -> tuple[np.ndarray, ...
     ok &= (length >= HEAD - 9) & (offs + 9 + length.astype(np.int64) <= len(buf))
     if not ok.all():
         return None
-    log = head[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
-    pub = head[:, 23:31].copy().view("<u8")[:, 0].astype(np.int64)
-    return log, pub, offs + HEAD, length.astype(np.int64) - (HEAD - 9)
+    log = head[:, 15:23].copy().view("<u8")[:, 0]
+    pub = head[:, 23:31].copy().view("<u8")[:, 0]
+    if (log >> 63).any() or (pub >> 63).any():
+        return None  # past the year 2262: not a time, a damaged record
+    return log.astype(np.int64), pub.astype(np.int64), offs + HEAD, length.astype(np.int64) - (HEAD - 9)
 
 
 def chunk_batches(
@@ -143,6 +155,7 @@ def chunk_batches(
     """``(channel id, log ns, publish ns, chunk bytes, data starts, data sizes)`` per chunk and
     wanted channel, chunks in the summary's order, messages in record order."""
     from mcap.data_stream import ReadDataStream
+    from mcap.exceptions import McapError
     from mcap.records import Chunk
 
     for ci in summary.chunk_indexes:
@@ -167,7 +180,9 @@ def chunk_batches(
             if heads is None or any(h is None for h in heads.values()):
                 found = walk(data, wanted)
                 heads = {cid: _heads(buf, np.asarray(o, dtype=np.int64), cid) for cid, o in sorted(found.items())}
-        except (BadChunk, EOFError, struct.error, ValueError, UnicodeDecodeError, MemoryError) as err:
+                if any(h is None for h in heads.values()):
+                    raise BadChunk("a message record in it has a time past 2^63 ns (after the year 2262)")
+        except (BadChunk, McapError, EOFError, struct.error, ValueError, UnicodeDecodeError, MemoryError) as err:
             warnings.append(_skipped(path, ci, blob, err))
             continue
         for cid, h in heads.items():

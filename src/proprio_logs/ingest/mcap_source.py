@@ -28,10 +28,12 @@ import numpy as np
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
-from proprio_logs.ingest.mcap_chunks import chunk_batches, index_log_times
+from proprio_logs.ingest.mcap_chunks import MAX_CHUNK_BYTES, BadChunk, chunk_batches, chunk_too_big, index_log_times
 from proprio_logs.ingest.source import Channel, RawTuple
 
 MAGIC = b"\x89MCAP0\r\n"
+_OPCODES = frozenset(range(0x01, 0x10))
+"""The record opcodes of the MCAP spec: a cut record has one of them, random bytes rarely."""
 _READ_ERRORS = (EOFError, struct.error, ValueError, KeyError, UnicodeDecodeError, OverflowError, MemoryError)
 
 
@@ -136,6 +138,8 @@ class McapFile:
             start, good_end = good_end, reader._stream.count  # noqa: SLF001 (absolute offset after the record)
             if isinstance(rec, Chunk):
                 try:
+                    if rec.uncompressed_size > MAX_CHUNK_BYTES:
+                        raise BadChunk(chunk_too_big(rec.uncompressed_size))
                     chunk_records = breakup_chunk(rec, validate_crc=True)
                 except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own types)
                     skipped.append(
@@ -171,8 +175,18 @@ class McapFile:
 
         self._fh.seek(good_end)
         head = self._fh.read(9)
+        if good_end == 8 and len(head) == 9 and head[0] != Opcode.HEADER:
+            raise RecordingError(
+                f"{self.path} is corrupt: the MCAP magic bytes are followed by no Header record (opcode "
+                f"{head[0]:#04x} at byte 8), so nothing in it can be trusted; is it an MCAP file?"
+            ) from err
         if len(head) == 9:
             opcode, length = struct.unpack("<BQ", head)
+            if scan.count == 0 and (opcode not in _OPCODES or length >= 1 << 40):
+                raise RecordingError(
+                    f"{self.path} is corrupt: after byte {good_end} comes no MCAP record (opcode {opcode:#04x}, "
+                    f"length {length}) and nothing before it holds a message; is it an MCAP file?"
+                ) from err
             if good_end + 9 + length <= self.size:
                 raise RecordingError(
                     f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({err}); "
@@ -312,9 +326,14 @@ class McapFile:
         wanted = {cid for cid, c in self._summary.channels.items() if topics is None or c.topic in topics}
         return index_log_times(self._fh, self._summary, wanted)
 
-    @staticmethod
-    def _group(cid: int, msgs: list[Any]) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        b = batch_of(None, [m.log_time for m in msgs], [m.publish_time for m in msgs], [m.data for m in msgs])  # type: ignore[arg-type]
+    def _group(self, cid: int, msgs: list[Any]) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        try:
+            b = batch_of(None, [m.log_time for m in msgs], [m.publish_time for m in msgs], [m.data for m in msgs])  # type: ignore[arg-type]
+        except OverflowError:
+            raise RecordingError(
+                f"{self.path} is corrupt: a message of channel {cid} has a time past 2^63 ns (after the year "
+                f"2262); try `mcap recover` on it."
+            ) from None
         return cid, b.log_ns, b.pub_ns, b.buf, b.start, b.size
 
     def message_count(self, topics: set[str]) -> int | None:
