@@ -44,3 +44,24 @@ def test_check_output_refuses_inputs_and_existing(tmp_path):
     assert check_output(rec, force=True) == rec
     with pytest.raises(OutputError, match="does not exist"):
         check_output(tmp_path / "no" / "x.parquet")
+
+
+def test_two_label_runs_on_one_output_leave_one_complete_output(tmp_path):
+    """Two `label` processes writing the same file at once: one whole output, no mixed or partial one."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import polars as pl
+
+    sample = Path(__file__).parents[2] / "sample_logs" / "pepper_interference.mcap"
+    out = tmp_path / "same.labels.parquet"
+    exe = str(Path(sys.executable).parent / "proprio-logs")
+    cmd = [exe, "label", str(sample), "-o", str(out), "--force", "--no-physical"]
+    env = {**os.environ, "RERUN_ANALYTICS": "0"}
+    runs = [subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env) for _ in range(2)]
+    assert [p.wait(timeout=300) for p in runs] == [0, 0], [p.stderr.read() for p in runs]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [out.name]  # no .part left behind
+    ref = tmp_path / "ref.labels.parquet"
+    assert subprocess.run([*cmd[:3], "-o", str(ref), "--no-physical"], env=env, capture_output=True).returncode == 0
+    assert pl.read_parquet(out).equals(pl.read_parquet(ref))
