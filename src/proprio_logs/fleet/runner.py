@@ -23,6 +23,23 @@ class FleetError(ProprioLogsError):
     """The job cannot run where it was asked to (Ray missing or unreachable, bad --workers)."""
 
 
+def _orphan_watch() -> None:
+    """Pool initializer: a worker whose driver died (killed, crashed) exits instead of waiting
+    forever for work (a spawned worker holds its queue's write end too, so it never sees EOF).
+    A part it was writing is left as a temporary file only, never as a partial part."""
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.2)
+        os._exit(3)
+
+    threading.Thread(target=watch, name="proprio-logs-orphan-watch", daemon=True).start()
+
+
 def _lost(rec: RecordingInput, why: str) -> JobResult:
     return JobResult(rec.id, str(rec.path), Status.ERROR, error=why)
 
@@ -47,7 +64,8 @@ def run_local(spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | N
         for rec in recs:
             done(run_job(spec, rec))
         return [results[r.id] for r in recs]
-    with ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_orphan_watch) as pool:
         futures = {pool.submit(run_job, spec, rec): rec for rec in recs}
         for fut in as_completed(futures):
             rec = futures[fut]
