@@ -103,3 +103,14 @@ def test_empty_bag(real: Path) -> None:
     meta = inspect(real / R2 / "ros2bag" / "test" / "resources" / "empty_bag")
     assert meta.topics and all(t.count == 0 for t in meta.topics.values())
     assert meta.duration_s == 0.0
+
+
+def test_a_ros1_bag_not_named_bag_reads_as_one(real: Path, tmp_path: Path) -> None:
+    """The content says ROS 1 bag; rosbags chooses by suffix, so the name must not matter."""
+    import shutil
+
+    odd = tmp_path / "fake_joint_state.dat"
+    shutil.copy(real / "plotjuggler" / "fake_joint_state.bag", odd)
+    meta = inspect(odd)
+    assert meta.format == "bag" and meta.warnings == [] and meta.topics["/fake_joints_state"].count == 2725
+    assert [m.data for m in messages(odd)][:5] == [m.data for m in messages(real / "plotjuggler" / "fake_joint_state.bag")][:5]

@@ -152,36 +152,48 @@ def open_recording(
                     f"{prof.name!r} reads; its topics are {sorted(topics)}. Pick the right --profile "
                     f"or fix the sensor's topic."
                 )
-        handlers: dict[str, list[Any]] = {}
-        collectors: list[Collector] = []
-        for s in prof.sensors:
-            c = collector_for(s, prof.name)
-            collectors.append(c)
-            handlers.setdefault(s.topic, []).append(c)
-        labels: LabelCollector | None = None
-        if prof.annotation is not None and prof.annotation.topic in topics:
-            labels = LabelCollector(prof.annotation.topic, prof.annotation.field)
-            handlers.setdefault(labels.topic, []).append(labels)
-        log_times, copied = _decode(src, handlers, progress, fast_path=fast_path)
-        warnings = _source_warnings(src)
-        streams = {}
-        for c in collectors:
-            stream, w = c.finish(ts)
-            streams[c.name] = stream
-            warnings += w
-            if len(stream) == 0:
-                warnings.append(f"{c.name} ({c.topic}): the topic has no messages.")
-        annotations = _finish_labels(labels, ts, warnings) if labels else Annotations.empty()
-        chans = {c.topic: c for c in src.channels()}
-        meta = RecordingMeta(path=path, format=src.format, warnings=warnings, copied=copied)
-        meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in log_times.items()}
-        starts = [int(s.t_ns[0]) for s in streams.values() if len(s)]
-        ends = [int(s.t_ns[-1]) for s in streams.values() if len(s)]
-        meta.start_ns = min(starts) if starts else None
-        meta.end_ns = max(ends) if ends else None
-        return Recording(streams=streams, annotations=annotations, meta=meta)
+        return read_source(src, prof, path=path, time_source=ts, progress=progress, fast_path=fast_path)
     finally:
         src.close()
+
+
+def read_source(
+    src: Source, prof: Profile, *, path: Path, time_source: TimeSource, progress: Progress | None = None,
+    fast_path: bool = True, annotations: bool | None = None,
+) -> Recording:
+    """`open_recording` on an opened source (a file, or a recording that is still growing).
+
+    ``annotations`` None reads the profile's annotation topic where the source has it.
+    """
+    topics = _topic_types(src)
+    handlers: dict[str, list[Any]] = {}
+    collectors: list[Collector] = []
+    for s in prof.sensors:
+        c = collector_for(s, prof.name)
+        collectors.append(c)
+        handlers.setdefault(s.topic, []).append(c)
+    labels: LabelCollector | None = None
+    if prof.annotation is not None and (annotations or (annotations is None and prof.annotation.topic in topics)):
+        labels = LabelCollector(prof.annotation.topic, prof.annotation.field)
+        handlers.setdefault(labels.topic, []).append(labels)
+    log_times, copied = _decode(src, handlers, progress, fast_path=fast_path)
+    warnings = _source_warnings(src)
+    streams = {}
+    for c in collectors:
+        stream, w = c.finish(time_source)
+        streams[c.name] = stream
+        warnings += w
+        if len(stream) == 0:
+            warnings.append(f"{c.name} ({c.topic}): the topic has no messages.")
+    annots = _finish_labels(labels, time_source, warnings) if labels else Annotations.empty()
+    chans = {c.topic: c for c in src.channels()}
+    meta = RecordingMeta(path=path, format=src.format, warnings=warnings, copied=copied)
+    meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in log_times.items() if v}
+    starts = [int(s.t_ns[0]) for s in streams.values() if len(s)]
+    ends = [int(s.t_ns[-1]) for s in streams.values() if len(s)]
+    meta.start_ns = min(starts) if starts else None
+    meta.end_ns = max(ends) if ends else None
+    return Recording(streams=streams, annotations=annots, meta=meta)
 
 
 def _joined(parts: list[np.ndarray]) -> np.ndarray:

@@ -115,8 +115,12 @@ class RosbagsSource:
 
         reason = bag1_recover.index_problem(path)
         if reason is None:
+            named = path
+            if path.suffix != ".bag":  # rosbags picks its reader by suffix: a .bag link to the file
+                named = self._folder() / "recording.bag"
+                named.symlink_to(path.resolve())
             try:
-                return _open_anyreader([path], path)
+                return _open_anyreader([named], path)
             except RecordingError as err:
                 cause = re.sub(r"\('(.*?)\.?',\)", r"\1", str(err.__cause__ or err)).rstrip(".")
                 try:
