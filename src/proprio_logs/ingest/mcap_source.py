@@ -344,25 +344,46 @@ class McapFile:
         chans = self._summary.channels
         return sum(int(n) for cid, n in stats.channel_message_counts.items() if cid in chans and chans[cid].topic in topics)
 
-    def decoder(self, channel: Any) -> Callable[[bytes], Any] | None:
-        enc = channel.message_encoding
-        if enc == "json":
-            return json.loads
-        if self._factories is None:
-            from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoders
-            from mcap_ros1.decoder import DecoderFactory as Ros1Decoders
-            from mcap_ros2.decoder import DecoderFactory as Ros2Decoders
-
-            self._factories = [Ros2Decoders(), Ros1Decoders(), ProtobufDecoders()]
-        schema = self.schemas().get(channel.schema_id)
-        for factory in self._factories:
-            dec = factory.decoder_for(enc, schema)
-            if dec is not None:
-                return dec  # type: ignore[no-any-return]
-        return None
-
     def close(self) -> None:
         self._fh.close()
+
+
+def decoder_factories() -> list[Any]:
+    """The mcap support packages' decoder factories (ROS 2, ROS 1, protobuf), one set per file."""
+    from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoders
+    from mcap_ros1.decoder import DecoderFactory as Ros1Decoders
+    from mcap_ros2.decoder import DecoderFactory as Ros2Decoders
+
+    return [Ros2Decoders(), Ros1Decoders(), ProtobufDecoders()]
+
+
+def _library_decoder(channel: Any, schema: Any, factories: list[Any]) -> Callable[[bytes], Any] | None:
+    if channel.message_encoding == "json":
+        return json.loads
+    for factory in factories:
+        dec = factory.decoder_for(channel.message_encoding, schema)
+        if dec is not None:
+            return dec  # type: ignore[no-any-return]
+    return None
+
+
+def decoder_for(mcap_channel: Any, schema: Any, factories: list[Any], channel: Channel, path: Path) -> Callable[[bytes], Any]:
+    """The library decoder of one MCAP channel, or the error that says why there is none."""
+    try:
+        dec = _library_decoder(mcap_channel, schema, factories)
+    except Exception as err:  # noqa: BLE001 (a schema the support packages cannot parse is bad input)
+        raise RecordingError(
+            f"{path} is corrupt or mislabelled: the schema of topic {channel.topic} "
+            f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {err})."
+        ) from err
+    if dec is None:
+        raise UnsupportedFormatError(
+            f"Topic {channel.topic} in {path} uses message encoding {channel.encoding!r} "
+            f"(schema encoding {channel.schema_encoding or 'none'!r}), which proprio-logs cannot "
+            f"decode; supported: cdr (ros2msg), ros1 (ros1msg), json, protobuf. Re-record it with "
+            f"a standard serialisation or drop the topic from the profile."
+        )
+    return dec
 
 
 _FORMATS = {"cdr": "mcap-ros2", "ros1": "mcap-ros1", "json": "mcap-json", "protobuf": "mcap-protobuf"}
@@ -464,22 +485,10 @@ class McapSource:
 
     def decoder(self, channel: Channel) -> Callable[[bytes], Any]:
         f = self.files[channel.key[0]]
-        mcap_channel = f.channels()[channel.key[1]]
-        try:
-            dec = f.decoder(mcap_channel)
-        except Exception as err:  # noqa: BLE001 (a schema the support packages cannot parse is bad input)
-            raise RecordingError(
-                f"{f.path} is corrupt or mislabelled: the schema of topic {channel.topic} "
-                f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {err})."
-            ) from err
-        if dec is None:
-            raise UnsupportedFormatError(
-                f"Topic {channel.topic} in {f.path} uses message encoding {channel.encoding!r} "
-                f"(schema encoding {channel.schema_encoding or 'none'!r}), which proprio-logs cannot "
-                f"decode; supported: cdr (ros2msg), ros1 (ros1msg), json, protobuf. Re-record it with "
-                f"a standard serialisation or drop the topic from the profile."
-            )
-        return dec
+        if f._factories is None:  # noqa: SLF001 (one set of factories per file: their caches key on schema ids)
+            f._factories = decoder_factories()  # noqa: SLF001
+        mc = f.channels()[channel.key[1]]
+        return decoder_for(mc, f.schemas().get(mc.schema_id), f._factories, channel, f.path)  # noqa: SLF001
 
     def close(self) -> None:
         for f in self.files:

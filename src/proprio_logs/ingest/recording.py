@@ -127,6 +127,8 @@ def open_recording(
     time_source: TimeSource | str | None = None,
     progress: Progress | None = None,
     fast_path: bool = True,
+    follow: bool = False,
+    idle_s: float | None = None,
 ) -> Recording:
     """Decode the profile's sensors of a recording into columnar streams, plus annotations.
 
@@ -138,8 +140,13 @@ def open_recording(
     ``progress(done, total)`` is called every `PROGRESS_EVERY` decoded messages and at the end.
     ``fast_path=False`` decodes every message with the library decoder instead of copying fixed
     layouts by offset (for checking: the arrays are the same).
+    ``follow`` reads an MCAP that is still being written, as it grows (`FollowSource`), until
+    its writer closes it, it has not grown for ``idle_s`` seconds, or Ctrl-C; ``profile`` must
+    then be given (the topics are not known yet). What arrived by then is the recording.
     """
     path = Path(path)
+    if follow:
+        return _follow(path, profile, time_source, progress, fast_path, idle_s)
     src = open_source(path)
     try:
         topics = _topic_types(src)
@@ -155,6 +162,45 @@ def open_recording(
         return read_source(src, prof, path=path, time_source=ts, progress=progress, fast_path=fast_path)
     finally:
         src.close()
+
+
+def _follow(
+    path: Path, profile: Profile | str | None, time_source: TimeSource | str | None, progress: Progress | None,
+    fast_path: bool, idle_s: float | None,
+) -> Recording:
+    import signal
+    import threading
+
+    from proprio_logs.ingest.follow import FollowSource
+
+    if profile is None:
+        raise ProfileError(f"Following {path} needs a profile (its topics are not all written yet); pass --profile or --model.")
+    prof = _resolve_profile(profile, {}, path)
+    src = FollowSource(path, idle_s=idle_s)
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if main else None
+
+    def interrupt(signum: int, frame: Any) -> None:  # the first Ctrl-C ends following, a second aborts
+        src.stop.set()
+        signal.signal(signal.SIGINT, previous or signal.default_int_handler)
+
+    if main:
+        signal.signal(signal.SIGINT, interrupt)
+    try:
+        rec = read_source(src, prof, path=path, time_source=_time_source(time_source, prof), progress=progress,
+                          fast_path=fast_path, annotations=prof.annotation is not None)
+        stopped = src.stop.is_set()
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous or signal.default_int_handler)
+        src.close()
+    if not src.finished:
+        how = "Ctrl-C" if stopped else f"it had not grown for {idle_s:g} s"
+        rec.meta.warnings.append(
+            f"{path} was still being written when following ended ({how}): what had arrived was read, the rest "
+            f"is not in this result."
+        )
+    return rec
 
 
 def read_source(
