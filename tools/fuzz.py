@@ -5,7 +5,8 @@ huge, a slice duplicated) is read with ``inspect`` and ``open_recording``. An ou
 - ``ok``: read; for a truncation, its raw messages must be a subset of the seed's;
 - ``error``: a `ProprioLogsError` that says what is wrong (the CLI's one line and exit 2), never
   "this is a bug" nor an empty reason;
-- ``bug``: anything else (a traceback in the CLI), or an ok truncation that invented messages.
+- ``bug``: anything else (a traceback in the CLI), an ok truncation that invented messages, or a
+  read slower than `SLOW_S` (a hang, or near one).
 
 Usage (a longer, nightly-style run than the CI test's):
     .venv/bin/python tools/fuzz.py --minutes 10 [--seed 0] [--json out.json] [FILE_OR_BAG ...]
@@ -24,6 +25,9 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
+
+SLOW_S = 20.0
+"""A mutant whose reading takes longer than this counts as a bug: damage must not mean a hang."""
 
 KINDS = ("truncate", "flip", "swap", "huge_length", "duplicate")
 
@@ -117,7 +121,10 @@ def run(seeds: list[Path], *, seconds: float | None = None, count: int | None = 
             kind = KINDS[rng.randrange(len(KINDS))]
             path, source, write = _target(s, Path(tmp))
             write(mutate(source.read_bytes(), kind, rng))
+            began = time.monotonic()
             outcome, detail = check(path, kind, originals[s])
+            if outcome != "bug" and time.monotonic() - began > SLOW_S:
+                outcome, detail = "bug", f"took {time.monotonic() - began:.0f} s (a hang, or near one)"
             outcomes[(kind, outcome)] += 1
             if on_result is not None:
                 on_result(s, kind, outcome, detail)

@@ -111,6 +111,11 @@ class _WholePages:
         self.vfs.unregister()
 
 
+MAX_JUMPS = 256
+"""Unreadable stretches a table's salvage jumps over before it stops: a file damaged all over
+(not cut) would otherwise take a search per row."""
+
+
 def _first_readable(src: _WholePages, table: str, after: int) -> int | None:
     """The smallest rowid at or above ``after`` whose row can be reached, past an unreadable stretch."""
     import apsw
@@ -157,6 +162,7 @@ def _rows(src: _WholePages, table: str) -> Iterator[list[tuple]]:
 
     query = f'SELECT rowid, * FROM "{table}" WHERE rowid > ? ORDER BY rowid LIMIT ?'
     last, batch = -_MAX_ROWID - 1, BATCH
+    jumps = 0
     while True:
         try:
             rows: list[tuple] | None = src.query(query, (last, batch))
@@ -178,6 +184,9 @@ def _rows(src: _WholePages, table: str) -> Iterator[list[tuple]]:
         elif batch > 1:
             batch = max(1, batch // 8)
             continue
+        jumps += 1
+        if jumps > MAX_JUMPS:
+            return  # damage everywhere: what was read is what is recovered, in bounded time
         nxt = _first_readable(src, table, last + 1)
         if nxt is None:
             return
