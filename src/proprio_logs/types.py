@@ -216,6 +216,10 @@ class Predictions:
     valid: np.ndarray
     commanded: tuple[str | None, ...] | None = None
     model: str = ""
+    ood: np.ndarray | None = None
+    """float32[n]: how unlike the model's training data each step's window is, in units of the
+    model's threshold (above 1: out of distribution; `learn.ood`); NaN where not scored; None for
+    a model without training statistics."""
 
     def __len__(self) -> int:
         return len(self.t_ns)
@@ -238,7 +242,7 @@ class Predictions:
         return conf
 
     def to_polars(self) -> "pl.DataFrame":
-        """``t_ns, predicted, confidence, p_<class>..., commanded, valid``."""
+        """``t_ns, predicted, confidence, p_<class>..., commanded, valid`` (and ``ood`` when scored)."""
         import polars as pl
 
         data: dict[str, object] = {
@@ -250,4 +254,6 @@ class Predictions:
             data[f"p_{c}"] = self.proba[:, k]
         data["commanded"] = list(self.commanded) if self.commanded is not None else [None] * len(self)
         data["valid"] = self.valid.astype(bool)
+        if self.ood is not None:
+            data["ood"] = np.asarray(self.ood, dtype=np.float32)
         return pl.DataFrame(data, schema_overrides={"commanded": pl.Utf8})

@@ -23,6 +23,7 @@ from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stre
 if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress
     from proprio_logs.learn.inference import OnnxModel
+    from proprio_logs.learn.ood import OODScore
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,9 @@ class LabelResult:
     warnings: tuple[str, ...] = field(default=())
     extra_streams: dict[str, Stream] = field(default_factory=dict)
     """Streams of ``extra_sensors`` decoded in the same pass (not fused, not in ``recording``)."""
+    ood: OODScore | None = None
+    """How unlike the model's training data the recording is (None: the model has no training
+    statistics); when ``ood.flagged``, its `OODScore.message` is among the ``warnings``."""
 
 
 def recording_profile(path: Path) -> Profile:
@@ -132,15 +136,31 @@ def label_recording(
     frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
     batch = onnx.predict(frame)
     if not online:
-        return LabelResult(rec, frame, batch, model_path, prof, warnings=tuple(warnings + list(frame.warnings)),
-                           extra_streams=extra)
+        batch, ood = _score(onnx, frame, batch)
+        return LabelResult(rec, frame, batch, model_path, prof, warnings=tuple(warnings + list(frame.warnings) + _ood_warning(ood)),
+                           extra_streams=extra, ood=ood)
     sframe, pred, latency = _label_online(rec, prof, onnx, frame)
     diff, agrees = _compare(batch, pred)
+    pred, ood = _score(onnx, sframe, pred)
     return LabelResult(
         rec, sframe, pred, model_path, prof, online=True, latency_ns=latency,
-        batch_max_diff=diff, batch_agrees=agrees, warnings=tuple(warnings + list(sframe.warnings)),
-        extra_streams=extra,
+        batch_max_diff=diff, batch_agrees=agrees, warnings=tuple(warnings + list(sframe.warnings) + _ood_warning(ood)),
+        extra_streams=extra, ood=ood,
     )
+
+
+def _score(onnx: OnnxModel, frame: FusedFrame, pred: Predictions) -> tuple[Predictions, OODScore | None]:
+    """``pred`` with its ``ood`` column (the window score over the model's threshold: above 1 is
+    out of distribution), and the recording's score (a model without training statistics:
+    unchanged, None)."""
+    ood = onnx.ood(frame)
+    if ood is None or len(ood.per_step) != len(pred):
+        return pred, None
+    return replace(pred, ood=(ood.per_step / ood.threshold).astype(np.float32)), ood
+
+
+def _ood_warning(ood: OODScore | None) -> list[str]:
+    return [ood.message()] if ood is not None and ood.flagged else []
 
 
 def _open(

@@ -335,6 +335,8 @@ def diff_control_command(
                     how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"
                     err.print(f"model: {lab.model_path} ({how})", highlight=False, soft_wrap=True)
                     announced.add(lab.model_path)
+                if lab.ood is not None and lab.ood.flagged:
+                    warn(f"{rec}: {lab.ood.message()}")
                 if lab.predictions.commanded is None:
                     warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")
                 elif physical and res.physical is None:

@@ -119,7 +119,7 @@ def train_cmd(
             on_epoch=on_epoch,
             window=window,
         )
-    save_model(res.model, res.metadata, output)
+    save_model(res.model, res.metadata, output, res.stats)
     _report_not_annotated(frames, prof)
     m = res.metadata
     out.print(

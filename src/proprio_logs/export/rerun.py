@@ -16,6 +16,9 @@ Entities (the blueprint in `proprio_logs.export.blueprint` lays them out):
 * ``/activity/commanded``, ``/activity/predicted``, ``/activity/deviation``: ``StateChange``
   lanes logged at changes only, styled by a static ``StateConfiguration``;
 * ``/prediction/probability`` (one series per class) and ``/prediction/confidence``: ``Scalars``;
+* ``/activity/training_fit``: where the model's inputs are unlike its training data
+  (``Predictions.ood`` above 1), a ``StateChange`` lane; ``/prediction/ood``: that score as
+  ``Scalars`` (only for models with training statistics);
 * ``/events/deviations``: one ``TextLog`` (level ``WARN``) per deviation, at its start.
 """
 
@@ -53,6 +56,10 @@ PREDICTION = "/prediction"
 PROBABILITY = "/prediction/probability"
 CONFIDENCE = "/prediction/confidence"
 EVENTS = "/events/deviations"
+TRAINING_FIT = "/activity/training_fit"
+OOD = "/prediction/ood"
+UNLIKE_TRAINING = "unlike training data"
+LIKE_TRAINING = "like training data"
 
 HEATMAP_MAX_COLUMNS = 8192
 """Longest heatmap time axis (a GPU texture side); longer frames are averaged into bins."""
@@ -321,6 +328,17 @@ def log_predictions(rec: rr.RecordingStream, predictions: Predictions, t0: int) 
     rec.send_columns(
         CONFIDENCE, indexes=index, columns=rr.Scalars.columns(scalars=predictions.confidence.astype(np.float64))
     )
+    if predictions.ood is not None:
+        log_training_fit(rec, predictions, t0)
+
+
+def log_training_fit(rec: rr.RecordingStream, predictions: Predictions, t0: int) -> None:
+    """The out-of-distribution lane and score (``Predictions.ood``: 1 is the model's threshold)."""
+    score = np.asarray(predictions.ood, dtype=np.float64)
+    state = [None if s != s else UNLIKE_TRAINING if s > 1.0 else LIKE_TRAINING for s in score]
+    log_lane(rec, TRAINING_FIT, predictions.t_ns, state, t0, ())
+    rec.log(OOD, rr.SeriesLines(names=["unlike training (1 = threshold)"], colors=_rgba([0xFF6D00FF])), static=True)
+    rec.send_columns(OOD, indexes=time_columns(predictions.t_ns, t0), columns=rr.Scalars.columns(scalars=score))
 
 
 def _commanded(recording: Recording | None, predictions: Predictions | None) -> tuple[np.ndarray, list[str | None]]:

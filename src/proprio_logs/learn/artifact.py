@@ -21,8 +21,9 @@ OUTPUT = "proba"
 OPSET = 17
 
 
-def to_onnx_bytes(model, metadata: ModelMetadata) -> bytes:
-    """Export ``model`` (`models.Exported`, eval mode) with batch 1 and a dynamic batch axis.
+def to_onnx_bytes(model, metadata: ModelMetadata, stats=None) -> bytes:
+    """Export ``model`` (`models.Exported`, eval mode) with batch 1 and a dynamic batch axis;
+    ``stats`` (`ood.TrainingStats`) go under their own metadata property when given.
 
     The legacy exporter (``dynamo=False``) handles the LSTM; exported with batch 1 because the
     exporter warns that LSTMs traced at other batch sizes can misbehave.
@@ -50,15 +51,21 @@ def to_onnx_bytes(model, metadata: ModelMetadata) -> bytes:
     entry = proto.metadata_props.add()
     entry.key = METADATA_KEY
     entry.value = metadata.to_json()
+    if stats is not None:
+        from proprio_logs.learn.ood import STATS_KEY
+
+        extra = proto.metadata_props.add()
+        extra.key = STATS_KEY
+        extra.value = stats.to_json()
     proto.producer_name = "proprio-logs"
     proto.doc_string = f"proprio-logs {metadata.kind} model for profile {metadata.profile_name}"
     onnx.checker.check_model(proto)
     return proto.SerializeToString()
 
 
-def save_model(model, metadata: ModelMetadata, path: Path) -> Path:
+def save_model(model, metadata: ModelMetadata, path: Path, stats=None) -> Path:
     """Write the ``.onnx`` file atomically (temp beside ``path``, then rename)."""
-    blob = to_onnx_bytes(model, metadata)
+    blob = to_onnx_bytes(model, metadata, stats)
     with atomic_path(Path(path)) as tmp:
         tmp.write_bytes(blob)
         umask = os.umask(0)

@@ -57,6 +57,10 @@ class OnnxModel:
         self.warnings = warnings
         self.profile = profile
         self._input = session.get_inputs()[0].name
+        from proprio_logs.learn.ood import TrainingStats
+
+        self.stats = TrainingStats.from_props(session.get_modelmeta().custom_metadata_map, source=self.name)
+        """`TrainingStats` the model carries (None for models without them): see `ood`."""
 
     @property
     def name(self) -> str:
@@ -123,6 +127,11 @@ class OnnxModel:
             commanded=commanded,
             model=self.name,
         )
+
+    def ood(self, frame: FusedFrame):  # -> OODScore | None
+        """How unlike the training data ``frame`` is (`learn.ood.TrainingStats.score`); None
+        for a model without training statistics."""
+        return None if self.stats is None else self.stats.score(frame)
 
     def stepper(self) -> Stepper:
         """Step-by-step inference for online use; only causal models (they never need the future)."""

@@ -42,6 +42,8 @@ class TrainResult:
     history: list[EpochLog] = field(default_factory=list)
     seconds: float = 0.0
     n_train: int = 0
+    stats: object = None
+    """`ood.TrainingStats` of the training rows, for `artifact.save_model` (None: not computed)."""
 
 
 def dataset(
@@ -245,7 +247,10 @@ def train(
         metrics=metrics,
         profile_toml=profile_toml(profile),
     )
-    return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)))
+    from proprio_logs.learn.ood import TrainingStats, sensor_map
+
+    stats = TrainingStats.fit(frames, attributes, window=window, mode=_mode(spec.causal), sensors=sensor_map(profile))
+    return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)), stats=stats)
 
 
 def _mode(causal: bool) -> str:

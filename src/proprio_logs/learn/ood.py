@@ -1,0 +1,262 @@
+"""Is a recording like the data a model was trained on? Training statistics and their score.
+
+A model file may carry `TrainingStats` (JSON under the ONNX metadata property
+``proprio_logs.training_stats``, beside the model's own ``proprio_logs`` property): per input
+attribute the mean, standard deviation and quantiles of the valid training rows (raw fused
+units, before the model's scaler), plus the window score's calibration.
+
+What is scored: the **input attributes only**, one at a time, and a window-level score built from
+them; not the network's penultimate features (exporting them would change the graph of models
+already shipped). So the score catches values a training recording never took (an IMU mounted at
+another angle, a current sensor with another gain or offset, a joint calibrated elsewhere) but not
+a new *combination* of familiar values (a body that does not lean when it drives).
+
+Per step t and attribute a, the excess is how far the value lies outside the training's
+[0.1 %, 99.9 %] quantiles, in units of the attribute's training spread (its 1 %..99 % width,
+at least `MIN_WIDTH_SD` training standard deviations and `MIN_WIDTH_REL` of its median's
+magnitude, so that a near-constant reading such as gravity along the vertical is not judged by
+the bias of the one robot that recorded the training data)::
+
+    e[t, a] = max(0, x - q99.9, q0.1 - x) / width_a
+
+A window's score is ``max_a mean_{t in window} e[t, a]`` (the model's window, placed as the model
+places it); a window is out of distribution above ``threshold``, a recording when more than
+``warn_share`` of its windows are. Torch-free and onnxruntime-free (numpy only).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from proprio_logs.errors import ModelError
+from proprio_logs.types import FusedFrame
+
+STATS_KEY = "proprio_logs.training_stats"
+STATS_VERSION = 1
+QUANTILES = (0.001, 0.01, 0.05, 0.25, 0.5, 0.75, 0.95, 0.99, 0.999)
+MIN_WIDTH_SD = 1.0
+MIN_WIDTH_REL = 0.02
+THRESHOLD = 0.5
+"""Default window threshold: on average over the window, half a training width outside the
+training's extreme quantiles in at least one attribute (calibrated in tests/learn/test_ood.py)."""
+WARN_SHARE = 0.10
+"""A recording is out of distribution when more than this share of its windows are."""
+
+
+@dataclass(frozen=True)
+class OODScore:
+    """One recording scored against a model's `TrainingStats`.
+
+    ``per_step``: float32[n] window score at each grid step (NaN where the model's window is not
+    whole); ``share``: fraction of scored windows above the threshold; ``top``: the attributes
+    that differ most, as ``(attribute, sensor, mean excess)``, largest first; ``flagged``: the
+    recording is out of distribution (``share > warn_share``).
+    """
+
+    per_step: np.ndarray
+    share: float
+    threshold: float
+    warn_share: float
+    top: tuple[tuple[str, str, float], ...] = ()
+    n_windows: int = 0
+
+    @property
+    def flagged(self) -> bool:
+        return self.n_windows > 0 and self.share > self.warn_share
+
+    def message(self) -> str:
+        """The one-line warning (also when not flagged, for reports)."""
+        names = ", ".join(f"{a} ({s})" if s else a for a, s, _ in self.top[:3]) or "no single attribute"
+        sensors = sorted({s for _, s, _ in self.top[:3] if s})
+        return (
+            f"unlike the model's training data: {100 * self.share:.0f}% of {self.n_windows} windows out of "
+            f"distribution, most in {names}; labels may be wrong here"
+            + (f" (check the {'/'.join(sensors)} mounting and calibration)" if sensors else "")
+            + ": train on your robot with `proprio-logs train`"
+        )
+
+
+@dataclass(frozen=True)
+class TrainingStats:
+    """Per-attribute statistics of a model's training rows and the window score's calibration.
+
+    ``mean``, ``std``: float64[d]; ``quantiles``: float64[len(levels), d] at ``levels``, over the
+    valid rows of the training frames, in the raw fused units (before any scaler). ``sensors``
+    maps an attribute to its profile sensor (for the warning). ``window``/``mode`` place the
+    scored windows as the model places its inputs. ``calibration`` records the window scores of
+    the training recordings themselves (``p50``, ``p99``, ``p999``, ``max_share``).
+    """
+
+    attributes: tuple[str, ...]
+    mean: np.ndarray
+    std: np.ndarray
+    levels: tuple[float, ...]
+    quantiles: np.ndarray
+    window: int
+    mode: str
+    threshold: float = THRESHOLD
+    warn_share: float = WARN_SHARE
+    sensors: dict[str, str] = field(default_factory=dict)
+    n_rows: int = 0
+    recordings: tuple[str, ...] = ()
+    calibration: dict[str, float] = field(default_factory=dict)
+    features: str = "attributes"
+
+    # -- fitting -------------------------------------------------------------------------
+    @classmethod
+    def fit(
+        cls,
+        frames: Sequence[FusedFrame],
+        attributes: Sequence[str],
+        *,
+        window: int,
+        mode: str,
+        sensors: Mapping[str, str] | None = None,
+        threshold: float = THRESHOLD,
+        warn_share: float = WARN_SHARE,
+    ) -> TrainingStats:
+        """Statistics of the valid rows of ``frames`` (the training recordings), calibrated on them."""
+        attributes = tuple(attributes)
+        rows = [_rows(f, attributes)[f.valid] for f in frames if len(f)]
+        x = np.concatenate(rows) if rows else np.zeros((0, len(attributes)))
+        x = x[~np.isnan(x).any(axis=1)]
+        if len(x) < 2:
+            raise ModelError("Training statistics need at least two valid rows of training data.")
+        stats = cls(
+            attributes=attributes,
+            mean=x.mean(axis=0),
+            std=x.std(axis=0),
+            levels=QUANTILES,
+            quantiles=np.quantile(x, QUANTILES, axis=0),
+            window=int(window),
+            mode=str(mode),
+            threshold=float(threshold),
+            warn_share=float(warn_share),
+            sensors=dict(sensors or {}),
+            n_rows=int(len(x)),
+            recordings=tuple(str(f.source or "") for f in frames),
+        )
+        scores = [stats.score(f) for f in frames if len(f)]
+        w = np.concatenate([s.per_step[~np.isnan(s.per_step)] for s in scores]) if scores else np.zeros(0)
+        cal = {"max_share": max((s.share for s in scores), default=0.0)}
+        if len(w):
+            cal |= {k: float(np.quantile(w, q)) for k, q in (("p50", 0.5), ("p99", 0.99), ("p999", 0.999))}
+        return cls(**{**stats.__dict__, "calibration": cal})
+
+    # -- scoring -------------------------------------------------------------------------
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q = self.quantiles
+        lv = list(self.levels)
+        lo, hi = q[lv.index(0.001)], q[lv.index(0.999)]
+        width = np.maximum(q[lv.index(0.99)] - q[lv.index(0.01)], MIN_WIDTH_SD * self.std)
+        width = np.maximum(width, MIN_WIDTH_REL * np.abs(q[lv.index(0.5)]))
+        return lo, hi, np.maximum(width, 1e-9)
+
+    def excess(self, x: np.ndarray) -> np.ndarray:
+        """float64[n, d] per-step excess (see the module); NaN rows stay NaN."""
+        lo, hi, width = self._bounds()
+        x = np.asarray(x, dtype=np.float64)
+        return np.maximum(0.0, np.maximum(x - hi, lo - x)) / width
+
+    def score(self, frame: FusedFrame) -> OODScore:
+        """Window scores of ``frame`` (which must hold the attributes) and the recording's verdict."""
+        from proprio_logs.fusion.datasets import window_rows
+
+        missing = [a for a in self.attributes if a not in frame.df.columns]
+        if missing:
+            raise ModelError(f"Training statistics need attributes the frame lacks: {', '.join(missing[:5])}.")
+        x, starts, off = window_rows(frame, self.attributes, self.window, self.mode)  # type: ignore[arg-type]
+        n, w = len(frame), self.window
+        per_step = np.full(n, np.nan, dtype=np.float32)
+        if len(starts) == 0:
+            return OODScore(per_step, 0.0, self.threshold, self.warn_share)
+        e = np.nan_to_num(self.excess(x), nan=0.0)
+        c = np.vstack([np.zeros((1, e.shape[1])), np.cumsum(e, axis=0)])
+        means = (c[starts + w] - c[starts]) / w  # [m, d] mean excess per window and attribute
+        win = means.max(axis=1)
+        per_step[starts + off] = win
+        share = float((win > self.threshold).mean())
+        by_attr = means.mean(axis=0)
+        order = [i for i in np.argsort(-by_attr, kind="stable")[:3] if by_attr[i] > 0]
+        top = tuple((self.attributes[i], self.sensors.get(self.attributes[i], ""), float(by_attr[i])) for i in order)
+        return OODScore(per_step, share, self.threshold, self.warn_share, top, int(len(starts)))
+
+    # -- storage -------------------------------------------------------------------------
+    def to_json(self) -> str:
+        return json.dumps(
+            {
+                "format_version": STATS_VERSION,
+                "features": self.features,
+                "attributes": list(self.attributes),
+                "sensors": self.sensors,
+                "mean": self.mean.tolist(),
+                "std": self.std.tolist(),
+                "levels": list(self.levels),
+                "quantiles": self.quantiles.tolist(),
+                "window": self.window,
+                "mode": self.mode,
+                "threshold": self.threshold,
+                "warn_share": self.warn_share,
+                "n_rows": self.n_rows,
+                "recordings": list(self.recordings),
+                "calibration": self.calibration,
+            },
+            sort_keys=True,
+        )
+
+    @classmethod
+    def from_json(cls, text: str, *, source: str = "model") -> TrainingStats:
+        """Parse the property; `ModelError` naming what is malformed."""
+        try:
+            d = json.loads(text)
+            if d.get("format_version") != STATS_VERSION:
+                raise ModelError(
+                    f"{source}: training statistics version {d.get('format_version')!r} is not supported "
+                    f"(expected {STATS_VERSION}); retrain the model with this proprio-logs version."
+                )
+            attrs = tuple(str(a) for a in d["attributes"])
+            stats = cls(
+                attributes=attrs,
+                mean=np.asarray(d["mean"], dtype=np.float64),
+                std=np.asarray(d["std"], dtype=np.float64),
+                levels=tuple(float(v) for v in d["levels"]),
+                quantiles=np.asarray(d["quantiles"], dtype=np.float64),
+                window=int(d["window"]),
+                mode=str(d["mode"]),
+                threshold=float(d.get("threshold", THRESHOLD)),
+                warn_share=float(d.get("warn_share", WARN_SHARE)),
+                sensors={str(k): str(v) for k, v in (d.get("sensors") or {}).items()},
+                n_rows=int(d.get("n_rows", 0)),
+                recordings=tuple(str(r) for r in d.get("recordings") or ()),
+                calibration={str(k): float(v) for k, v in (d.get("calibration") or {}).items()},
+                features=str(d.get("features", "attributes")),
+            )
+        except ModelError:
+            raise
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as err:
+            raise ModelError(f"{source}: malformed training statistics ({type(err).__name__}: {err}).") from err
+        d_ = len(attrs)
+        if stats.mean.shape != (d_,) or stats.std.shape != (d_,) or stats.quantiles.shape != (len(stats.levels), d_) \
+                or not {0.001, 0.01, 0.99, 0.999} <= set(stats.levels):
+            raise ModelError(f"{source}: training statistics do not match their {d_} attributes.")
+        return stats
+
+    @classmethod
+    def from_props(cls, props: Mapping[str, str], *, source: str = "model") -> TrainingStats | None:
+        """The statistics in a model's metadata properties; None for a model without them."""
+        text = props.get(STATS_KEY)
+        return None if text is None else cls.from_json(text, source=source)
+
+
+def sensor_map(profile: Any) -> dict[str, str]:
+    """attribute -> the name of the profile sensor it comes from."""
+    return {a: s.name for s in profile.sensors for a in s.attributes}
+
+
+def _rows(frame: FusedFrame, attributes: tuple[str, ...]) -> np.ndarray:
+    return frame.df.select(list(attributes)).to_numpy().astype(np.float64)
