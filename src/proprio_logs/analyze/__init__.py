@@ -5,7 +5,7 @@ Front doors: `label_recording` (recording -> `LabelResult` with per-step `Predic
 physical cross-check of a wheeled base), `drop_deviations` (training hygiene).
 """
 
-from proprio_logs.analyze.control import DiffResult, diff_control
+from proprio_logs.analyze.control import ClassifierHealth, DiffResult, classifier_health, diff_control
 from proprio_logs.analyze.deviations import (
     KINDS,
     deviation_mask,
@@ -18,9 +18,11 @@ from proprio_logs.analyze.physical import physical_deviations
 
 __all__ = [
     "KINDS",
+    "ClassifierHealth",
     "DiffResult",
     "LabelResult",
     "LabelSummary",
+    "classifier_health",
     "deviation_mask",
     "diff_control",
     "drop_deviations",

@@ -31,6 +31,63 @@ class DiffResult:
     physical: list[Deviation] | None
     cleaned: FusedFrame
 
+    @property
+    def health(self) -> ClassifierHealth:
+        """The classifier's own disagreement with the command (`classifier_health`)."""
+        return classifier_health(self)
+
+
+@dataclass(frozen=True)
+class ClassifierHealth:
+    """How often the classifier alone disagrees with the command, before the physical check
+    weighs it: a model lost on a robot unlike its training data disagrees everywhere, and the
+    check (which drops unconfirmed disagreements) would otherwise hide that.
+
+    ``annotated_steps``: labelled steps whose command is a class; ``disagreeing_steps``: of them,
+    where the predicted activity differs; ``segments``/``segment_s``: the classifier's deviation
+    segments (same rules as reported ones) and their total seconds; ``reported``: of those
+    segments, how many overlap a reported deviation.
+    """
+
+    annotated_steps: int
+    disagreeing_steps: int
+    segments: int
+    segment_s: float
+    reported: int
+    physical: bool
+
+    @property
+    def rate(self) -> float | None:
+        """Share of annotated steps where the classifier disagrees; None without any."""
+        return self.disagreeing_steps / self.annotated_steps if self.annotated_steps else None
+
+    def message(self) -> str:
+        """One line for the summary."""
+        if self.rate is None:
+            return "classifier alone: no annotated step to compare with"
+        text = (f"classifier alone: disagrees with the command on {100 * self.rate:.1f}% of {self.annotated_steps} "
+                f"annotated steps, {self.segments} segment(s) ({self.segment_s:.1f} s)")
+        if self.physical:
+            text += f"; {self.reported} of them in a reported deviation (the physical check confirms or drops the rest)"
+        return text
+
+
+def classifier_health(res: DiffResult) -> ClassifierHealth:
+    """`ClassifierHealth` of a `diff_control` result."""
+    import numpy as np
+
+    from proprio_logs.fusion.labels import is_class
+
+    p = res.label.predictions
+    annotated = disagree = 0
+    if p.commanded is not None:
+        has = p.valid & is_class(p.commanded, p.classes)
+        annotated = int(has.sum())
+        disagree = int((p.predicted[has] != np.asarray(p.commanded, dtype=object)[has]).sum())
+    reported = sum(any(c.start_ns < d.end_ns and d.start_ns < c.end_ns for d in res.deviations) for c in res.classifier)
+    return ClassifierHealth(annotated, disagree, len(res.classifier), sum(c.duration_s for c in res.classifier),
+                            int(reported), res.physical is not None)
+
 
 def diff_control(
     path: Path,

@@ -347,6 +347,8 @@ def diff_control_command(
                 t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
                 if not quiet:
                     _print_deviations(rec, res.deviations, t0, res.physical is not None)
+                    if lab.predictions.commanded is not None:
+                        out.print(res.health.message(), highlight=False, soft_wrap=True)
                     _print_not_annotated(lab)
                 found += len(res.deviations)
                 records += _deviation_records(rec, res.deviations, t0)
