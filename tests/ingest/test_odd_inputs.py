@@ -132,3 +132,30 @@ def test_a_folder_without_metadata_then_reads(tmp_path: Path, readings) -> None:
     info = json.loads(r.stdout)
     assert info["warnings"][0] == f"{bag} has no metadata.yaml: read its .db3 file, as `ros2 bag reindex` would."
     assert {t["topic"]: t["count"] for t in info["topics"]}["/joint_states"] == len(readings.joint_t)
+
+
+def test_a_folder_of_unrelated_mcaps_is_many_recordings_not_one(tmp_path: Path) -> None:
+    """Without metadata.yaml, only files named as one split bag (<name>_<k>.mcap) are one recording."""
+    from proprio_logs.errors import UnsupportedFormatError
+    from proprio_logs.export.bagwriter import RecordingWriter
+    from proprio_logs.fleet import expand_inputs
+    from proprio_logs.ingest import messages
+    from proprio_logs.ingest.formats import open_source
+    from proprio_logs.ingest.formats import split_bag_files
+
+    loose, split = tmp_path / "loose", tmp_path / "split"
+    loose.mkdir()
+    split.mkdir()
+    for folder, names in ((loose, ["run_a.mcap", "run_b.mcap"]), (split, [f"bag_{k}.mcap" for k in (0, 1, 2, 10, 3, 4, 5, 6, 7, 8, 9)])):
+        for i, name in enumerate(names):
+            with RecordingWriter(folder / name) as w:
+                w.write("/chatter", "std_msgs/msg/String", 1_000 + i, {"data": name})
+    with pytest.raises(UnsupportedFormatError, match=r"loose holds 2 \.mcap files but no metadata\.yaml, and their names "
+                                                     r"are not one split bag's .*: they are 2 recordings\."):
+        inspect(loose)
+    assert [p.name for p in split_bag_files(split)][-2:] == ["bag_9.mcap", "bag_10.mcap"]
+    src = open_source(split)
+    assert [f.path.name for f in src.files] == [f"bag_{k}.mcap" for k in range(11)]  # type: ignore[attr-defined]
+    src.close()
+    assert len(list(messages(split))) == 11
+    assert expand_inputs([str(tmp_path)]) == [loose / "run_a.mcap", loose / "run_b.mcap", split]

@@ -1,6 +1,6 @@
 """Which recordings a fleet job covers: files, folders searched recursively, globs, list files.
 
-A folder with ``metadata.yaml`` is one rosbag2 recording; any other folder is searched for
+A folder with ``metadata.yaml`` (or files named as one split bag) is one rosbag2 recording; any other folder is searched for
 ``.mcap`` and ``.bag`` files and rosbag2 folders, each one recording (a folder of unrelated
 ``.mcap`` files is many recordings, not one). Hidden entries (a leading ``.``: temporary files
 of interrupted writes, VCS folders) are never recordings.
@@ -20,8 +20,11 @@ _GLOB_CHARS = frozenset("*?[")
 
 
 def is_rosbag2_folder(path: Path) -> bool:
-    """A folder whose ``metadata.yaml`` makes it one rosbag2 recording."""
-    return path.is_dir() and (path / "metadata.yaml").is_file()
+    """A folder that is one rosbag2 recording: its ``metadata.yaml`` says so, or without one, its
+    files are named as one bag split over several (`proprio_logs.ingest.formats.split_bag_files`)."""
+    from proprio_logs.ingest.formats import split_bag_files
+
+    return path.is_dir() and ((path / "metadata.yaml").is_file() or split_bag_files(path) is not None)
 
 
 def find_recordings(folder: Path) -> list[Path]:

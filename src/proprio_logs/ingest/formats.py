@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -77,6 +78,24 @@ def _rosbag2_storage(folder: Path) -> tuple[str, list[Path]]:
     return storage, files
 
 
+_SPLIT = re.compile(r"^(?P<name>.+)_(?P<k>\d+)\.(?P<ext>mcap|db3)$")
+
+
+def split_bag_files(folder: Path) -> list[Path] | None:
+    """The storage files of one rosbag2 bag split over several files, recognised without its
+    metadata.yaml by rosbag2's naming (``<name>_0.mcap``, ``<name>_1.mcap``, ...: one name, one
+    extension, indices 0..n-1), in index order; None when the folder's files are not that."""
+    files = [f for f in Path(folder).iterdir() if f.suffix in (".mcap", ".db3") and not f.name.startswith(".")]
+    found = [(_SPLIT.match(f.name), f) for f in files]
+    if len(files) < 2 or any(m is None for m, _ in found):
+        return None
+    keys = {(m.group("name"), m.group("ext")) for m, _ in found if m is not None}
+    order = sorted((int(m.group("k")), f) for m, f in found if m is not None)
+    if len(keys) != 1 or [k for k, _ in order] != list(range(len(order))):
+        return None
+    return [f for _, f in order]
+
+
 def open_source(path: Path | str) -> Source:
     """Open any supported recording as a `Source` (caller closes it)."""
     path = Path(path)
@@ -97,8 +116,15 @@ def open_source(path: Path | str) -> Source:
         mcaps = sorted(path.glob("*.mcap"))
         for f in mcaps:
             check_input(f, what="Storage file", folder_ok=False)
+        split = split_bag_files(path) if len(mcaps) > 1 else None
+        if len(mcaps) > 1 and split is None:
+            raise UnsupportedFormatError(
+                f"Folder {path} holds {len(mcaps)} .mcap files but no metadata.yaml, and their names are not one "
+                f"split bag's (<name>_0.mcap, <name>_1.mcap, ...): they are {len(mcaps)} recordings. Give one of "
+                f"them, or give the folder to label, diff-control or evaluate, which read each as a recording."
+            )
         if mcaps:
-            src = McapSource(mcaps, format="rosbag2-mcap")
+            src = McapSource(split or mcaps, format="rosbag2-mcap")
             if len(mcaps) > 1:
                 src.warnings.append(
                     f"{path} has no metadata.yaml: read its {len(mcaps)} .mcap files as one recording."
