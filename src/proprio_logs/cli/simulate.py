@@ -50,6 +50,9 @@ def simulate_cmd(
     unit: Annotated[
         int, typer.Option(min=0, help="Which simulated robot: recordings of one unit share its sensor biases.")
     ] = 0,
+    randomise: Annotated[
+        bool, typer.Option("--randomise", help="Domain randomisation: draw this unit's body and sensors (lean, arm sway, servo gains, IMU mounting, current gain/offset) and this recording's floor traction, latency, noise, drop-outs and jitter; off: today's simulator.")
+    ] = False,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
 ) -> None:
     """Simulate a recording in MuJoCo: the reference script, interference, a skipped command or a collision."""
@@ -60,12 +63,17 @@ def simulate_cmd(
     check_output(output, force=force)
     res = simulate(
         robot.value, scenario.value, seed, output, format=format.value, duration_s=duration, floor=floor.value,
-        realism=Realism(unit=unit),
+        realism=Realism(unit=unit, randomise=randomise),
     )
     out.print(
         f"wrote [bold]{res.path}[/] ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
         f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s"
     )
+    if randomise:
+        from dataclasses import asdict
+
+        d = {k: (tuple(round(x, 4) for x in v) if isinstance(v, tuple) else round(v, 4)) for k, v in asdict(res.domain).items()}
+        out.print("  domain: " + ", ".join(f"{k}={v}" for k, v in d.items()), highlight=False, soft_wrap=True)
     for topic, n in sorted(res.counts.items()):
         out.print(f"  {topic:<24} {n:>7} messages")
     for t, what in res.events:

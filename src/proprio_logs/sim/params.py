@@ -44,6 +44,7 @@ class Realism:
         unit: which physical robot; recordings of one unit share its `UnitBiases`.
         session_drift: per-recording change of the unit's biases, as a fraction of their spread
             (warm-up and temperature between sessions).
+        randomise: domain randomisation (see below).
     """
 
     latency_s: tuple[float, float] = (0.05, 0.2)
@@ -60,6 +61,11 @@ class Realism:
     roughness: float = 25.0
     unit: int = 0
     session_drift: float = 0.2
+    randomise: bool = False
+    """Draw a `Domain` per recording and unit (`draw_domain`): another Pepper, firmware or floor.
+    False (default) keeps today's simulator exactly (the `Domain` defaults)."""
+    domain: Domain | None = None
+    """An explicit `Domain` (overrides ``randomise``): one factor set on purpose."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +97,114 @@ def unit_biases(robot: str, n_currents: int, realism: Realism, rng: np.random.Ge
 
 
 @dataclass(frozen=True)
+class Domain:
+    """What a different robot, firmware or floor changes; the defaults are today's simulator, one
+    corner of the space `draw_domain` samples (``Realism.randomise``).
+
+    Per unit (the body and its sensors, shared by the recordings of one ``Realism.unit``):
+        lean_scale, head_turn_scale: the balancer's hip lean and head turn into base motion, as a
+            fraction of today's (0: none, 1: today's).
+        arm_sway: rad of shoulder pitch per m/s^2 of commanded acceleration (arms swinging
+            passively; today 0).
+        servo_gain: factor on every joint servo's kp and kv.
+        imu_rotation: float64[3] mounting rotation of the IMU (rotation vector, rad): it reads
+            gravity, acceleration and rate in a tilted frame.
+        imu_offset: float64[3] accelerometer offset (m/s^2) beyond the unit's bias.
+        current_gain, current_offset: factor on the current sensors' A per N m, and an offset as a
+            fraction of each sensor's range.
+    Per recording (the floor, the firmware's timing, the session):
+        traction_scale: factor on the wheel-floor traction stiffness (slip at lower values).
+        mu_scale: factor on the floor friction coefficient.
+        latency_scale: factor on the start latency range.
+        noise_scale, drop_scale, jitter_scale: factors on sensor noise, lost readings and
+            reading-time jitter.
+    """
+
+    lean_scale: float = 1.0
+    head_turn_scale: float = 1.0
+    arm_sway: float = 0.0
+    servo_gain: float = 1.0
+    imu_rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    imu_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    current_gain: float = 1.0
+    current_offset: float = 0.0
+    traction_scale: float = 1.0
+    mu_scale: float = 1.0
+    latency_scale: float = 1.0
+    noise_scale: float = 1.0
+    drop_scale: float = 1.0
+    jitter_scale: float = 1.0
+
+    @property
+    def is_today(self) -> bool:
+        return self == Domain()
+
+
+DOMAIN_RANGES: dict[str, tuple[float, float]] = {
+    "lean_scale": (0.0, 1.0),
+    "head_turn_scale": (0.0, 1.0),
+    "arm_sway": (0.0, 0.15),
+    "servo_gain": (0.6, 1.5),
+    "imu_tilt_deg": (0.0, 2.0),
+    "imu_offset": (0.0, 0.1),
+    "current_gain": (0.8, 1.25),
+    "current_offset": (-0.02, 0.02),
+    "traction_scale": (0.3, 1.0),
+    "mu_scale": (0.8, 1.2),
+    "latency_scale": (0.5, 2.0),
+    "noise_scale": (0.5, 2.0),
+    "drop_scale": (0.0, 5.0),
+    "jitter_scale": (0.5, 3.0),
+}
+"""The randomised range of each factor (today's value at one end or inside); ``imu_tilt_deg``
+is the mounting rotation's angle (random axis), ``imu_offset`` the offset's size (m/s^2)."""
+
+
+def draw_domain(robot: str, unit: int, rng: np.random.Generator, ranges: dict[str, tuple[float, float]] | None = None) -> Domain:
+    """A `Domain`: the unit's factors from a generator seeded by (robot, unit) alone, so every
+    recording of a unit shares them; the recording's from ``rng``. ``ranges`` override
+    `DOMAIN_RANGES` (a factor held at one value: ``(v, v)``)."""
+    r = {**DOMAIN_RANGES, **(ranges or {})}
+    u = np.random.default_rng([zlib.crc32(robot.encode()), int(unit), 0xD0])
+
+    def uni(g: np.random.Generator, key: str) -> float:
+        lo, hi = r[key]
+        return float(g.uniform(lo, hi))
+
+    def vec(g: np.random.Generator, size: float) -> tuple[float, float, float]:
+        axis = g.normal(0.0, 1.0, 3)
+        axis /= max(float(np.linalg.norm(axis)), 1e-12)
+        return tuple(float(v) for v in axis * size)  # type: ignore[return-value]
+
+    unit_part = dict(
+        lean_scale=uni(u, "lean_scale"), head_turn_scale=uni(u, "head_turn_scale"), arm_sway=uni(u, "arm_sway"),
+        servo_gain=uni(u, "servo_gain"), imu_rotation=vec(u, np.deg2rad(uni(u, "imu_tilt_deg"))),
+        imu_offset=vec(u, uni(u, "imu_offset")), current_gain=uni(u, "current_gain"),
+        current_offset=uni(u, "current_offset"),
+    )
+    return Domain(
+        **unit_part,
+        traction_scale=uni(rng, "traction_scale"), mu_scale=uni(rng, "mu_scale"),
+        latency_scale=uni(rng, "latency_scale"), noise_scale=uni(rng, "noise_scale"),
+        drop_scale=uni(rng, "drop_scale"), jitter_scale=uni(rng, "jitter_scale"),
+    )
+
+
+def apply_domain(realism: Realism, domain: Domain) -> Realism:
+    """The realism knobs a `Domain` changes (latency, noise, drops, jitter)."""
+    if domain.is_today:
+        return realism
+    return replace(
+        realism,
+        latency_s=(realism.latency_s[0] * domain.latency_scale, realism.latency_s[1] * domain.latency_scale),
+        gait_latency_s=(realism.gait_latency_s[0] * domain.latency_scale, realism.gait_latency_s[1] * domain.latency_scale),
+        noise=realism.noise * domain.noise_scale,
+        drop_prob=realism.drop_prob * domain.drop_scale,
+        jitter_s=realism.jitter_s * domain.jitter_scale,
+    )
+
+
+@dataclass(frozen=True)
 class PepperParams:
     """One Pepper-and-floor instance (SI units: m, kg, s, rad, N, N m)."""
 
@@ -107,6 +221,8 @@ class PepperParams:
     head_turn_gain: float = 0.4  # rad of head yaw per rad/s of commanded yaw rate
     com_shift: tuple[float, float] = (0.0, 0.0)  # m, base load distribution
     posture: tuple[float, ...] = ()  # per joint offset from the nominal rest posture, rad
+    arm_sway: float = 0.0  # rad of shoulder pitch per m/s^2 of commanded acceleration
+    servo_gain: float = 1.0  # factor on the joint servos' kp and kv
 
 
 @dataclass(frozen=True)

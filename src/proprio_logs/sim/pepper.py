@@ -84,6 +84,10 @@ def posture_targets(
     target[:, idx["HipPitch"]] += p.lean_gain * lagged[:, 0]
     target[:, idx["HipRoll"]] -= p.lean_gain * lagged[:, 1]
     target[:, idx["HeadYaw"]] += p.head_turn_gain * lagged[:, 2]
+    if p.arm_sway:  # arms swing back as the base accelerates forward (and forward as it brakes)
+        acc = np.gradient(cmd[:, 0], t)
+        for j in ("LShoulderPitch", "RShoulderPitch"):
+            target[:, idx[j]] += p.arm_sway * acc
     lo = np.array(joint_sensor().lo)
     hi = np.array(joint_sensor().hi)
     return np.clip(target, lo, hi)

@@ -103,7 +103,7 @@ def pepper_mjcf(p: PepperParams, *, obstacle_x: float | None = None) -> str:
     fs = p.joint_friction_scale
     joint_defaults = "\n".join(
         f'    <default class="{k}"><joint armature="{a}" frictionloss="{f * fs:.4f}" damping="{kv * 0.1:.4f}"/>'
-        f'<position kp="{kp}" kv="{kv}" forcelimited="true" forcerange="{-t} {t}"/></default>'
+        f'<position kp="{kp * p.servo_gain}" kv="{kv * p.servo_gain}" forcelimited="true" forcerange="{-t} {t}"/></default>'
         for k, (kp, kv, t, a, f) in SERVO.items()
     )
     wheels = []

@@ -14,7 +14,19 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.profiles import JointStateSensor, load_profile
-from proprio_logs.sim.params import FLOORS, NaoParams, PepperParams, Realism, UnitBiases, draw_nao, draw_pepper, unit_biases
+from proprio_logs.sim.params import (
+    FLOORS,
+    Domain,
+    NaoParams,
+    PepperParams,
+    Realism,
+    UnitBiases,
+    apply_domain,
+    draw_domain,
+    draw_nao,
+    draw_pepper,
+    unit_biases,
+)
 from proprio_logs.sim.scenarios import SCENARIOS, Plan, ScenarioError, build_plan
 from proprio_logs.sim.streams import (
     ENCODER_STEP,
@@ -63,6 +75,8 @@ class SimResult:
     events: tuple[tuple[float, str], ...]
     physics_s: float
     wall_s: float
+    domain: Domain = Domain()
+    """The randomised factors drawn (``Realism.randomise``); today's simulator otherwise."""
 
 
 def _truncate(plan: Plan, duration_s: float | None) -> Plan:
@@ -86,7 +100,8 @@ def _sensor(profile_name: str, name: str) -> JointStateSensor:
 
 def _rngs(seed: int) -> list[np.random.Generator]:
     """Independent random streams of one seed: 0 robot instance, 1 plan, 2 physics extras
-    (posture wander, floor), 3 joints, 4 currents, 5 IMU, 6 the session's drift of the unit's biases."""
+    (posture wander, floor), 3 joints, 4 currents, 5 IMU, 6 the session's drift of the unit's biases,
+    7 the recording's `Domain` factors (drawn only with ``Realism.randomise``)."""
     return [np.random.default_rng(s) for s in np.random.SeedSequence(int(seed)).spawn(8)]
 
 
@@ -105,14 +120,15 @@ def plan_scenario(
     realism: Realism | None = None,
 ) -> tuple[PepperParams | NaoParams, Plan]:
     """The robot instance and command plan `simulate` would use, without simulating (cheap)."""
-    params, plan, _ = _instance(robot, scenario, seed, floor, duration_s, realism or Realism())
+    params, plan, _, _, _ = _instance(robot, scenario, seed, floor, duration_s, realism or Realism())
     return params, plan
 
 
 def _instance(
     robot: str, scenario: str, seed: int, floor: str, duration_s: float | None, realism: Realism
-) -> tuple[PepperParams | NaoParams, Plan, UnitBiases]:
-    """`plan_scenario`'s instance and plan, plus the unit's sensor biases for this session."""
+) -> tuple[PepperParams | NaoParams, Plan, UnitBiases, Domain, Realism]:
+    """`plan_scenario`'s instance and plan, plus the unit's sensor biases for this session, the
+    `Domain` drawn (today's without ``realism.randomise``) and the realism knobs it leaves."""
     if robot not in ROBOTS:
         raise ScenarioError(f"Unknown robot {robot!r}; expected one of {', '.join(ROBOTS)}.")
     if scenario not in SCENARIOS:
@@ -131,12 +147,58 @@ def _instance(
         params = draw_pepper(rs[0], _posture_scale(names), floor, realism, biases.com_shift)
     else:
         params = draw_nao(rs[0], len(names), realism)
+    if realism.domain is not None:
+        domain = realism.domain
+    else:
+        domain = draw_domain(robot, realism.unit, rs[7]) if realism.randomise else Domain()
+    params, realism = _with_domain(params, domain), apply_domain(realism, domain)
     plan = build_plan(
         robot, scenario, rs[1], speed=params.speed, yaw_rate=params.yaw_rate, accel=params.accel,
         yaw_accel=params.yaw_accel, latency_s=realism.latency_s if robot == "pepper" else realism.gait_latency_s,
         settle_s=realism.settle_s,
     )
-    return params, _truncate(plan, duration_s), biases
+    return params, _truncate(plan, duration_s), biases, domain, realism
+
+
+def _with_domain(params: PepperParams | NaoParams, d: Domain) -> PepperParams | NaoParams:
+    """The body factors of ``d`` applied to a drawn instance (unchanged for today's domain)."""
+    if d.is_today:
+        return params
+    if isinstance(params, PepperParams):
+        return replace(
+            params, lean_gain=params.lean_gain * d.lean_scale, head_turn_gain=params.head_turn_gain * d.head_turn_scale,
+            traction_stiffness=params.traction_stiffness * d.traction_scale, floor_mu=params.floor_mu * d.mu_scale,
+            arm_sway=d.arm_sway, servo_gain=d.servo_gain,
+        )
+    return replace(params, lean=params.lean * d.lean_scale, arm_swing=params.arm_swing * (1.0 + 4.0 * d.arm_sway))
+
+
+def _rotation(v: tuple[float, float, float]) -> np.ndarray:
+    """3x3 rotation matrix of rotation vector ``v`` (rad), Rodrigues."""
+    th = float(np.linalg.norm(v))
+    if th < 1e-15:
+        return np.eye(3)
+    k = np.asarray(v) / th
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(th) * kx + (1 - np.cos(th)) * kx @ kx
+
+
+def _mounted(raw: np.ndarray, d: Domain) -> np.ndarray:
+    """IMU samples [quat wxyz, gyro, acc] as read by an IMU mounted rotated by ``d.imu_rotation``:
+    vectors in the sensor frame (R^T v), orientation of the sensor frame (q * q_mount)."""
+    from proprio_logs.sim.streams import _quat_mul
+
+    if not any(d.imu_rotation):
+        return raw
+    r = _rotation(d.imu_rotation)
+    th = float(np.linalg.norm(d.imu_rotation))
+    k = np.asarray(d.imu_rotation) / th
+    qm = np.concatenate([[np.cos(th / 2)], np.sin(th / 2) * k])
+    out = raw.copy()
+    out[:, 0:4] = _quat_mul(raw[:, 0:4], np.broadcast_to(qm, (len(raw), 4)))
+    out[:, 4:7] = raw[:, 4:7] @ r
+    out[:, 7:10] = raw[:, 7:10] @ r
+    return out
 
 
 def simulate(
@@ -167,7 +229,7 @@ def simulate(
 
     wall0 = time.perf_counter()
     realism = realism or Realism()
-    params, plan, biases = _instance(robot, scenario, seed, floor, duration_s, realism)
+    params, plan, biases, domain, realism = _instance(robot, scenario, seed, floor, duration_s, realism)
     rs = _rngs(seed)
     joint_s, current_s = _sensor(robot, "joint"), _sensor(robot, "current")
     if robot == "pepper":
@@ -209,13 +271,20 @@ def simulate(
     amps_per_nm = 0.9 * hi / np.array([limit[c] for c in cnames])
     step = (np.array(current_s.hi) - np.array(current_s.lo)) / 1024
     tau = sample(state.t, state.tau[:, [state.joints[c] for c in cnames]], tc)
-    msgs += joint_state_messages("/joint_currents", t0, tc, cnames, rs[4], effort=currents(rs[4], tau, amps_per_nm, step, realism, offset=biases.current))
+    c_offset = biases.current
+    if not domain.is_today:
+        amps_per_nm = amps_per_nm * domain.current_gain
+        c_offset = c_offset + domain.current_offset * (np.array(current_s.hi) - np.array(current_s.lo))
+    msgs += joint_state_messages("/joint_currents", t0, tc, cnames, rs[4], effort=currents(rs[4], tau, amps_per_nm, step, realism, offset=c_offset))
 
     # IMU.
     ti = reading_times(rs[5], end, r_imu, realism)
     raw = sample(state.t, np.concatenate([state.quat, state.gyro, state.acc], axis=1), ti)
+    acc_bias = biases.acc
+    if not domain.is_today:
+        raw, acc_bias = _mounted(raw, domain), acc_bias + np.asarray(domain.imu_offset)
     q, g, a = imu_imperfections(
-        rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism, gyro_bias=biases.gyro, acc_bias=biases.acc, grade=IMU_GRADE[robot]
+        rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism, gyro_bias=biases.gyro, acc_bias=acc_bias, grade=IMU_GRADE[robot]
     )
     topic, frame = IMU_TOPIC[robot]
     msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
@@ -238,4 +307,5 @@ def simulate(
     return SimResult(
         path=Path(out), robot=robot, scenario=scenario, seed=int(seed), floor=floor, duration_s=float(end),
         t0_ns=t0, counts=counts, events=plan.events, physics_s=physics_s, wall_s=time.perf_counter() - wall0,
+        domain=domain,
     )
