@@ -127,3 +127,40 @@ def test_seeded_fuzz_of_every_reader_finds_no_bug(tmp_path: Path) -> None:
     assert sum(n for (k, o), n in outcomes.items() if o == "ok") > 0
     assert sum(n for (k, o), n in outcomes.items() if o == "error") > 0
     assert {k for k, _ in outcomes} == set(fuzz.KINDS)
+
+
+def test_limits_a_huge_length_field_and_a_deeply_nested_schema(tmp_path: Path) -> None:
+    """Each stops with one clear error, in bounded time and memory (mcap's record-size guard is
+    the file's size; the decoders' recursion is Python's)."""
+    from proprio_logs.profiles import parse_profile
+
+    b = io.BytesIO()
+    w = Writer(b)
+    w.start("ros2", "test")
+    w.finish()
+    head = b.getvalue()[: 8 + 9 + 16]  # magic and the Header record (profile "ros2", library "test")
+    assert head[8] == 0x01
+    huge = tmp_path / "huge.mcap"
+    huge.write_bytes(head + b"\x05" + (1 << 60).to_bytes(8, "little") + b"\x00" * 64)
+    tracemalloc.start()
+    with pytest.raises(RecordingError, match=r"huge\.mcap is corrupt: after byte 33 comes no MCAP record \(opcode "
+                                             r"0x05, length 1152921504606846976\)"):
+        open_recording(huge, "pepper")
+    assert tracemalloc.get_traced_memory()[1] < 20_000_000
+    tracemalloc.stop()
+
+    n = 20_000  # ~2 MB of message definitions, each type holding the next
+    text = "pkg/T0 next\n" + "".join(f"{'=' * 80}\nMSG: pkg/T{i}\npkg/T{i + 1} next\n" for i in range(n))
+    text += f"{'=' * 80}\nMSG: pkg/T{n}\nfloat64 x\n"
+    deep = tmp_path / "deep.mcap"
+    with deep.open("wb") as f:
+        w = Writer(f)
+        w.start("ros2", "test")
+        cid = w.register_channel("/j", "cdr", w.register_schema("pkg/Top", "ros2msg", text.encode()))
+        w.add_message(cid, 1, b"\x00\x01\x00\x00" + b"\x00" * 16, 1)
+        w.finish()
+    prof = parse_profile({"name": "t", "rate_hz": 10, "classes": ["a", "b"],
+                          "sensors": [{"name": "s", "kind": "fields", "topic": "/j", "paths": ["next.x"]}]})
+    with pytest.raises(RecordingError, match=r"deep\.mcap is corrupt or mislabelled: a message on /j .* "
+                                             r"\(RecursionError: maximum recursion depth exceeded"):
+        open_recording(deep, prof)
