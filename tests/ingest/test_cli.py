@@ -25,11 +25,11 @@ def test_info_json_shape(pepper_mcap: Path, readings: Readings) -> None:
     lines = r.stdout.strip().splitlines()
     assert len(lines) == 2
     s = json.loads(lines[0])
-    assert list(s) == ["path", "format", "duration_s", "topics", "annotations", "annotation_topic", "profile", "warnings"]
+    assert list(s) == ["path", "format", "duration_s", "time_source", "topics", "annotations", "annotation_topic", "profile", "warnings"]
     assert s["format"] == "mcap-ros2" and s["profile"] == "pepper" and s["warnings"] == []
     joints = next(t for t in s["topics"] if t["topic"] == "/joint_states")
     assert joints == {"topic": "/joint_states", "type": "sensor_msgs/msg/JointState", "encoding": "cdr",
-                      "count": len(readings.joint_t), "rate_hz": 50.0, "max_gap_s": 0.02,
+                      "count": len(readings.joint_t), "rate_hz": 50.0, "max_gap_s": 0.02, "clock": "header",
                       "joints": joints["joints"]}
     assert set(load_profile("pepper").sensor("joint").names) <= set(joints["joints"])  # in the message's order
     assert set(s["annotations"]) == set(readings.labels)

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from proprio_logs.cli._common import cli_errors, out, warn
+from proprio_logs.types import TimeSource
 
 
 @cli_errors
@@ -16,27 +17,29 @@ def info_command(
     recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder, .db3).")],
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object per recording.")] = False,
     profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
+    time_source: Annotated[TimeSource | None, typer.Option("--time-source", help="Measure rates and gaps on the header stamps (log time where a message has none), the log time or the publish time; default: the profile's, as fusion reads it (normally header).")] = None,
 ) -> None:
-    """Per topic: type, encoding, count, duration, rate, largest gap; annotations; profile; warnings."""
+    """Per topic: type, encoding, count, duration, rate, largest gap (on the clock fusion uses, or
+    --time-source; the clock column says which); annotations; profile; warnings."""
     from rich.table import Table
 
     from proprio_logs.ingest.summary import summarize
 
     for path in recordings:
-        s = summarize(path, profile)
+        s = summarize(path, profile, time_source=time_source.value if time_source else None)
         if as_json:
             typer.echo(json.dumps(s))
             continue
         out.print(
             f"[bold]{s['path']}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
-            f"profile: {s['profile'] or 'none'}", highlight=False, soft_wrap=True,
+            f"profile: {s['profile'] or 'none'}, times: {s['time_source']}", highlight=False, soft_wrap=True,
         )
         table = Table()
-        for col in ("topic", "type", "encoding", "count", "rate Hz", "max gap s"):
+        for col in ("topic", "type", "encoding", "count", "rate Hz", "max gap s", "clock"):
             table.add_column(col, justify="right" if col in ("count", "rate Hz", "max gap s") else "left", overflow="fold")
         for t in s["topics"]:
             gap = "" if t["max_gap_s"] is None else f"{t['max_gap_s']:.3f}"
-            table.add_row(t["topic"], t["type"], t["encoding"], str(t["count"]), f"{t['rate_hz']:.2f}", gap)
+            table.add_row(t["topic"], t["type"], t["encoding"], str(t["count"]), f"{t['rate_hz']:.2f}", gap, t["clock"])
         out.print(table)
         for t in s["topics"]:
             if "joints" in t:

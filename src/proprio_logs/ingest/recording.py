@@ -8,12 +8,12 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs.errors import ProfileError, RecordingError, TopicError
+from proprio_logs.errors import ProfileError, ProprioLogsError, RecordingError, TopicError
 from proprio_logs.ingest.columnar import ChannelReader, MessageDecoder
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.mcap_source import McapSource
 from proprio_logs.ingest.source import Channel, Source
-from proprio_logs.ingest.streams import Collector, LabelCollector, collector_for, sort_dedupe
+from proprio_logs.ingest.streams import Collector, LabelCollector, StampCollector, collector_for, sort_dedupe
 from proprio_logs.profiles.loader import load_profile, match_profile
 from proprio_logs.profiles.model import Profile
 from proprio_logs.types import Annotations, Recording, RecordingMeta, TimeSource, TopicInfo
@@ -277,15 +277,37 @@ def read_labels(
         src.close()
 
 
-def inspect(path: Path | str, *, topics: Iterable[str] | None = None) -> RecordingMeta:
-    """Per-topic type, encoding, count, time span and largest gap (log times), without decoding.
+def inspect(
+    path: Path | str, *, topics: Iterable[str] | None = None, time_source: TimeSource | str = TimeSource.log
+) -> RecordingMeta:
+    """Per-topic type, encoding, count, time span and largest gap, on ``time_source``'s clock.
 
-    An indexed MCAP is answered from its message indexes alone (no chunk is decompressed, as
-    ``mcap info`` does); other files are read chunk by chunk. Memory: the log times.
+    Log times (the default) need no decoding: an indexed MCAP is answered from its message
+    indexes alone (no chunk is decompressed, as ``mcap info`` does); other files are read chunk
+    by chunk. Publish times read the chunks; header stamps decode only ``header.stamp`` of each
+    message (copied by layout, see `inspect_clocks`). Memory: the times.
 
     Warnings: a truncated file (how much was recovered), topics whose encoding proprio-logs
     cannot decode. Empty recordings give topics with count 0.
     """
+    return inspect_clocks(path, topics=topics, time_source=time_source)[0]
+
+
+DECODABLE = ("cdr", "ros1", "json", "protobuf")
+
+
+def inspect_clocks(
+    path: Path | str, *, topics: Iterable[str] | None = None, time_source: TimeSource | str = TimeSource.log
+) -> tuple[RecordingMeta, dict[str, str]]:
+    """`inspect`, plus per topic the clock its times are on: ``"log"``, ``"publish"``,
+    ``"header"``, or ``"header/log"`` where some messages have a header and some not.
+
+    With ``time_source`` header a topic whose messages have no header (or whose stamps are all
+    zero, never set) is on log time, as fusion reads it; a topic that cannot be decoded too,
+    with a warning. Header stamps come from one pass of `StampCollector`s through the columnar
+    reader: only the stamps are copied, a chunk at a time.
+    """
+    ts = _time_source(time_source, None)
     path = Path(path)
     src = open_source(path)
     try:
@@ -294,22 +316,54 @@ def inspect(path: Path | str, *, topics: Iterable[str] | None = None) -> Recordi
             chans.setdefault(c.topic, c)
         wanted = set(topics) if topics is not None else None
         log_times: dict[str, list[np.ndarray]] = {t: [] for t in chans if wanted is None or t in wanted}
-        indexed = src.index_log_times(wanted) if isinstance(src, McapSource) else None
+        pub_times: dict[str, list[np.ndarray]] = {t: [] for t in log_times}
+        indexed = src.index_log_times(wanted) if isinstance(src, McapSource) and ts is not TimeSource.publish else None
         if indexed is not None:
             for t, parts in indexed.items():
                 log_times.setdefault(t, []).extend(parts)
         else:
             for batch in src.batches(wanted):
                 log_times.setdefault(batch.channel.topic, []).append(batch.log_ns)
+                if ts is TimeSource.publish:
+                    pub_times.setdefault(batch.channel.topic, []).append(batch.pub_ns)
         meta = RecordingMeta(path=path, format=src.format, warnings=_source_warnings(src))
-        meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in sorted(log_times.items())}
         for t, c in chans.items():
-            if c.encoding not in ("cdr", "ros1", "json", "protobuf") and t in meta.topics:
+            if c.encoding not in DECODABLE and t in log_times:
                 meta.warnings.append(f"Topic {t} uses message encoding {c.encoding!r}, which proprio-logs cannot decode.")
+        times = {t: _joined(v) for t, v in log_times.items()}
+        clocks = dict.fromkeys(times, "log")
+        if ts is TimeSource.publish:
+            times = {t: _joined(pub_times.get(t, [])) for t in times}
+            clocks = dict.fromkeys(times, "publish")
+        elif ts is TimeSource.header:
+            _header_times(src, chans, times, clocks, meta.warnings)
+        meta.topics = {t: _topic_info(t, chans.get(t), v) for t, v in sorted(times.items())}
         starts = [i.start_ns for i in meta.topics.values() if i.start_ns is not None]
         ends = [i.end_ns for i in meta.topics.values() if i.end_ns is not None]
         meta.start_ns = min(starts) if starts else None
         meta.end_ns = max(ends) if ends else None
-        return meta
+        return meta, clocks
     finally:
         src.close()
+
+
+def _header_times(
+    src: Source, chans: dict[str, Channel], times: dict[str, np.ndarray], clocks: dict[str, str], warnings: list[str]
+) -> None:
+    """Replace ``times`` of decodable topics by their header stamps (log time where none)."""
+    handlers: dict[str, list[Any]] = {
+        t: [StampCollector(t)] for t, v in times.items() if len(v) and chans[t].encoding in DECODABLE
+    }
+    if not handlers:
+        return
+    try:
+        _decode(src, handlers)
+    except ProprioLogsError as err:
+        warnings.append(f"Header stamps could not be read ({err}); gaps and rates are on log time.")
+        return
+    for t, (c,) in handlers.items():
+        stamps = _joined(c.stamps)
+        if c.headerless == c.count or (c.headerless == 0 and not stamps.any()):
+            continue  # no headers, or stamps never set: fusion reads log time too
+        times[t] = stamps
+        clocks[t] = "header" if c.headerless == 0 else "header/log"

@@ -322,6 +322,33 @@ def collector_for(sensor: Sensor, profile_name: str) -> Collector:
     raise TypeError(sensor)
 
 
+class StampCollector(Collector):
+    """Only the header stamps of a topic (for `info`): its row is empty, so the columnar path
+    copies just ``header.stamp`` and no field is decoded per message."""
+
+    def __init__(self, topic: str) -> None:
+        super().__init__(topic, topic, (), f"the header stamps of {topic}")
+        self.stamps: list[np.ndarray] = []
+
+    def extend(self, msgtype: str, stamp: np.ndarray, header: np.ndarray, log_ns: np.ndarray,
+               pub_ns: np.ndarray, rows: np.ndarray) -> None:
+        """Keep the stamps alone (the header stamp, else the log time): 8 bytes a message."""
+        self.type = self.type or msgtype
+        self.stamps.append(np.asarray(stamp, dtype=np.int64))
+        self.count += len(stamp)
+        self.headerless += len(header) - int(np.count_nonzero(header))
+
+    def row(self, msg: Any) -> Any:
+        return ()
+
+    def plan(self, msg: Any) -> Plan | None:
+        return Plan((), _no_key, _no_columns)
+
+
+def _no_columns(cols: list[np.ndarray]) -> np.ndarray:
+    return np.zeros((1, 0), dtype=np.float64)  # broadcasts to the (n, 0) rows of any batch
+
+
 class LabelCollector:
     """A string field (``data``, or a JSON path) as a step function of time."""
 

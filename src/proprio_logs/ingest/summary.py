@@ -8,10 +8,11 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import ProprioLogsError
-from proprio_logs.ingest.recording import inspect, read_labels
+from proprio_logs.ingest.formats import open_source
+from proprio_logs.ingest.recording import _time_source, inspect_clocks, read_labels
 from proprio_logs.profiles.loader import load_profile, match_profile
 from proprio_logs.profiles.model import Profile
-from proprio_logs.types import Annotations
+from proprio_logs.types import Annotations, TimeSource
 
 
 def label_durations(ann: Annotations, end_ns: int | None) -> dict[str, float]:
@@ -26,17 +27,21 @@ def label_durations(ann: Annotations, end_ns: int | None) -> dict[str, float]:
     return out
 
 
-def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[str, Any]:
-    """``{"path", "format", "duration_s", "topics": [{"topic", "type", "encoding", "count",
-    "rate_hz", "max_gap_s"}], "annotations": {label: seconds}, "profile", "warnings"}``.
+def summarize(
+    path: Path | str, profile: Profile | str | None = None, *, time_source: TimeSource | str | None = None
+) -> dict[str, Any]:
+    """``{"path", "format", "duration_s", "time_source", "topics": [{"topic", "type", "encoding",
+    "count", "rate_hz", "max_gap_s", "clock"}], "annotations": {label: seconds}, "profile",
+    "warnings"}``.
 
     ``profile``: the profile to report (its missing topics become warnings); None: the
     matching shipped profile, if any. Annotations come from that profile's annotation topic.
+    Rates and gaps are measured on ``time_source`` (default: the profile's, as fusion reads the
+    recording, normally header stamps; with no profile, header stamps): each topic's ``clock``
+    says which one its times are on (``header/log``: some messages have no header).
     """
     path = Path(path)
-    meta = inspect(path)
-    warnings = list(meta.warnings)
-    topics = {t: i.type for t, i in meta.topics.items()}
+    topics = _topic_types_of(path)
     prof: Profile | None
     if isinstance(profile, Profile):
         prof = profile
@@ -45,6 +50,10 @@ def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[st
     else:
         name = match_profile(topics)
         prof = load_profile(name) if name else None
+    ts = _time_source(time_source, prof)
+    meta, clocks = inspect_clocks(path, time_source=ts)
+    warnings = list(meta.warnings)
+    topics = {t: i.type for t, i in meta.topics.items()}
     if prof is not None:
         for s in prof.sensors:
             if s.topic not in topics:
@@ -61,7 +70,7 @@ def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[st
         ann_topic = next((t for t in strings if "command" in t or "activity" in t), strings[0] if strings else None)
     if ann_topic is not None:
         try:
-            ann = read_labels(path, ann_topic, field=ann_field)
+            ann = read_labels(path, ann_topic, field=ann_field, time_source=ts)
             annotations = label_durations(ann, meta.end_ns)
         except ProprioLogsError as err:
             warnings.append(f"Annotations on {ann_topic} could not be read: {err}")
@@ -69,10 +78,12 @@ def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[st
         "path": str(path),
         "format": meta.format,
         "duration_s": meta.duration_s,
+        "time_source": ts.value,
         "topics": [
             {
                 "topic": i.topic, "type": i.type, "encoding": i.encoding, "count": i.count,
                 "rate_hz": i.rate_hz, "max_gap_s": i.max_gap_ns / 1e9 if i.max_gap_ns is not None else None,
+                "clock": clocks.get(i.topic, "log"),
                 **details.get(i.topic, {}),
             }
             for i in meta.topics.values()
@@ -82,6 +93,14 @@ def summarize(path: Path | str, profile: Profile | str | None = None) -> dict[st
         "profile": prof.name if prof is not None else None,
         "warnings": warnings,
     }
+
+
+def _topic_types_of(path: Path) -> dict[str, str]:
+    src = open_source(path)
+    try:
+        return {c.topic: c.type for c in src.channels()}
+    finally:
+        src.close()
 
 
 def _details(path: Path, meta: Any) -> dict[str, dict[str, Any]]:
