@@ -157,7 +157,8 @@ def weigh_deviations(
     """``(deviations, classifier's)`` of a labelled recording, as `diff_control` reports them;
     ``check`` None (no physical cross-check): the classifier's alone."""
     standing = res.profile.standing_class
-    cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame)
+    cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame,
+                          motion=res.profile.motion_classes)
     if check is None:
         return cls, cls
     # Cross-check: a classifier deviation stands only where physics also sees the base do other

@@ -17,6 +17,7 @@ All times are int64 nanoseconds; segments are half-open ``[start_ns, end_ns)`` o
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -31,7 +32,8 @@ if TYPE_CHECKING:
 INTERFERENCE = "interference"
 IGNORED = "ignored-command"
 STALLED = "stalled"
-KINDS = (INTERFERENCE, IGNORED, STALLED)
+DISAGREEMENT = "disagreement"
+KINDS = (INTERFERENCE, IGNORED, STALLED, DISAGREEMENT)
 
 DEFAULT_LAG_S = 0.5
 """Guard after an annotation change: the start lag (50-200 ms) plus the stop of the previous move."""
@@ -80,13 +82,20 @@ def _collapse(labels: np.ndarray, min_run: int, drop: str) -> tuple[str, ...]:
     return tuple(out)
 
 
-def classify(commanded: str, observed: str, *, standing: str, moved_before: bool) -> str:
+def classify(
+    commanded: str, observed: str, *, standing: str | None, moved_before: bool, motion: Collection[str] | None = None
+) -> str:
     """The kind of a deviation.
 
+    Between base-motion classes (``motion``; None: every class is) and with a rest class:
     ``interference``: the body moves while commanded to stand, or moves otherwise than commanded;
     ``ignored-command``: commanded motion, body standing from the command on;
     ``stalled``: commanded motion, the body moved as commanded and then stopped (a collision).
+    Otherwise (no rest class, or a class the profile's twist does not call base motion):
+    ``disagreement``, which says no more than that the body did other than commanded.
     """
+    if standing is None or (motion is not None and not (commanded in motion and (observed in motion or observed == UNKNOWN))):
+        return DISAGREEMENT
     if commanded == standing or observed != standing:
         return INTERFERENCE
     return STALLED if moved_before else IGNORED
@@ -96,7 +105,8 @@ def find_deviations(
     pred: Predictions,
     *,
     min_duration_s: float = 0.5,
-    standing: str = "standing",
+    standing: str | None = "standing",
+    motion: Collection[str] | None = None,
     frame: FusedFrame | None = None,
     lag_s: float | None = None,
     gap_s: float = DEFAULT_GAP_S,
@@ -109,7 +119,9 @@ def find_deviations(
             Invalid steps (``unknown``) are neither agreement
             nor disagreement; they may be bridged like flickers.
         min_duration_s: shortest reported disagreement, not counting the ``lag_s`` guards.
-        standing: the profile's standing class.
+        standing: the profile's standing class (None: it has none).
+        motion: the classes that are base motion (`Profile.motion_classes`); deviation kinds
+            name base motion only between them (see `classify`); None: every class is.
         frame: the fused frame the predictions came from; its measured ``lag_s`` widens the
             guard when longer than the default.
         lag_s: guard after and before an annotation change (default 0.5 s, or 2x the frame's measured lag
@@ -163,7 +175,7 @@ def find_deviations(
             observed = str(values[np.argmax(counts)]) if len(values) else UNKNOWN
             conf = float(np.nanmean(confidence[i0:i1][seg_valid])) if seg_valid.any() else float("nan")
             moved_before = bool(agree[:s].sum() * step >= min_ns) and cmd != standing
-            kind = classify(cmd, observed, standing=standing, moved_before=moved_before)
+            kind = classify(cmd, observed, standing=standing, moved_before=moved_before, motion=motion)
             out.append(
                 Deviation(
                     start_ns=int(t[i0]),

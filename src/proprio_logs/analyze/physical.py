@@ -372,12 +372,13 @@ def physical_check(
     min_duration_s: float = 0.5,
 ) -> PhysicalCheck | None:
     """Run the cross-check on the grid of ``pred``; None where the robot has no wheels or the
-    recording lacks wheel velocities or IMU orientation (nothing to check).
+    recording lacks wheel velocities or IMU orientation, or the profile's classes are no base
+    motion with a rest class (nothing to check).
 
     The wheel streams are taken from ``recording`` when it holds them (decoded in the labelling
     pass, see `wheel_sensors`), else read from ``path``."""
-    if pred.commanded is None or wheel_joints(profile) is None:
-        return None
+    if pred.commanded is None or not profile.motion_classes or profile.standing_class is None or wheel_joints(profile) is None:
+        return None  # no base-motion classes with a rest class: nothing for the wheels to confirm
     has_wheels = any(n in recording.streams for n in WHEEL_STREAMS)
     wheels = wheels_from(recording) if has_wheels else read_wheels(path, profile)
     if wheels is None:
@@ -386,7 +387,8 @@ def physical_check(
     if motion is None:
         return None
     phys = physical_predictions(pred, motion, standing=profile.standing_class, twist=profile.base_twist)
-    devs = find_deviations(phys, min_duration_s=min_duration_s, standing=profile.standing_class)
+    devs = find_deviations(phys, min_duration_s=min_duration_s, standing=profile.standing_class,
+                           motion=profile.motion_classes)
     conf = pred.confidence
     out = []
     for d in devs:

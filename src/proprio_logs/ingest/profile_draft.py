@@ -172,7 +172,7 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
 def _profile_dict(name: str, classes: list[str], sensors: list[dict[str, Any]], annotation: str | None) -> dict[str, Any]:
     d: dict[str, Any] = {
         "name": re.sub(r"[^A-Za-z0-9_-]+", "_", name), "description": "", "rate_hz": 10,
-        "classes": classes, "standing_class": "standing" if "standing" in classes else classes[0], "time_source": "header",
+        "classes": classes, "standing_class": "standing" if "standing" in classes else "", "time_source": "header",
         "max_gap_factor": 3.0, "trim_s": 0.5, "sensors": [dict(s) for s in sensors],
     }
     if annotation is not None:

@@ -245,9 +245,11 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str 
     ts = c.get("time_source", str, "'header', 'log' or 'publish'", "header")
     if ts not in ("header", "log", "publish"):
         raise c.fail("time_source", "'header', 'log' or 'publish'")
-    standing = c.get("standing_class", str, "one of the classes", classes[0])
-    if standing not in classes:
-        raise c.fail("standing_class", f"one of the classes {list(classes)}")
+    standing: str | None = c.get("standing_class", str, 'one of the classes, or "" for none', classes[0])
+    if standing == "":
+        standing = None  # no rest class
+    elif standing not in classes:
+        raise c.fail("standing_class", f'one of the classes {list(classes)}, or "" for none')
     twist = _twist(data.get("twist"), classes, source)
     profile = Profile(
         name=c.get("name", str, "the profile's name"),

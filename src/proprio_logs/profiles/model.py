@@ -152,7 +152,8 @@ class Profile:
     time_source: Literal["header", "log", "publish"] = "header"
     max_gap_factor: float = 3.0
     trim_s: float = 0.5
-    standing_class: str = "standing"
+    standing_class: str | None = "standing"
+    """The rest class (None: the classes have none, as an arm-behaviour data set)."""
     twist: tuple[tuple[str, tuple[float, float, float]], ...] = ()
     """Per class, the unit base twist (vx, vy, wz) it commands, for the physical cross-check
     (classes named like the standard ones need no entry, see `base_twist`)."""
@@ -165,6 +166,17 @@ class Profile:
         """class -> unit base twist: the profile's ``[twist]`` table, and `BASE_TWIST` for the
         classes it leaves out that are named like the standard ones."""
         return {c: BASE_TWIST[c] for c in self.classes if c in BASE_TWIST} | dict(self.twist)
+
+    @property
+    def motion_classes(self) -> frozenset[str]:
+        """The classes that are base motion: those with a base twist (`base_twist`), and the
+        rest class where any class has one. Deviation kinds name base motion only between these."""
+        twist = self.base_twist
+        moving = {c for c, v in twist.items() if any(v)}
+        if not moving:
+            return frozenset()
+        rest = {self.standing_class} if self.standing_class is not None else set()
+        return frozenset(set(twist) | rest)
 
     @property
     def attributes(self) -> tuple[str, ...]:

@@ -49,7 +49,7 @@ def render_profile(p: Profile) -> str:
     """TOML text of ``p`` (no comments)."""
     lines = [f"{k} = {_value(v)}" for k, v in (
         ("name", p.name), ("description", p.description), ("rate_hz", p.rate_hz), ("classes", p.classes),
-        ("standing_class", p.standing_class), ("time_source", p.time_source),
+        ("standing_class", p.standing_class or ""), ("time_source", p.time_source),
         ("max_gap_factor", p.max_gap_factor), ("trim_s", p.trim_s),
     )]
     if p.annotation is not None:
