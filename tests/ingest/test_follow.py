@@ -1,13 +1,19 @@
-"""Following a recording that is still being written: what arrives is read as it arrives, and
-the end result equals reading the finished file."""
+"""Following a recording that is still being written (`open_recording(follow=True)`, `label
+--follow`): what arrives is read as it arrives, and the end result equals reading the finished
+file; Ctrl-C ends following with what had arrived written."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import polars as pl
 import pytest
 
 from proprio_logs.errors import ProfileError, UnsupportedFormatError
@@ -70,3 +76,50 @@ def test_follow_needs_an_mcap_and_a_profile(tmp_path: Path) -> None:
         FollowSource(bag)
     with pytest.raises(ProfileError, match=r"needs a profile"):
         open_recording(tmp_path / "y.mcap", follow=True)
+
+
+# `label --follow` end to end: the CLI in a process of its own, as a robot's logger would see it.
+
+SAMPLE = Path(__file__).parents[2] / "sample_logs" / "pepper_interference.mcap"
+EXE = str(Path(sys.executable).parent / "proprio-logs")
+ENV = {**os.environ, "RERUN_ANALYTICS": "0"}
+
+
+def _append(dst: Path, data: bytes, pieces: int, pause_s: float) -> None:
+    with dst.open("ab") as f:
+        for k in range(pieces):
+            f.write(data[len(data) * k // pieces : len(data) * (k + 1) // pieces])
+            f.flush()
+            time.sleep(pause_s)
+
+
+def test_follow_labels_the_recording_once_its_writer_closes_it(tmp_path: Path) -> None:
+    live, out, ref = tmp_path / "live.mcap", tmp_path / "live.labels.parquet", tmp_path / "ref.labels.parquet"
+    live.write_bytes(b"")
+    data = SAMPLE.read_bytes()
+    writer = threading.Thread(target=_append, args=(live, data, 10, 0.3))
+    writer.start()
+    r = subprocess.run([EXE, "label", str(live), "--follow", "--profile", "pepper", "-o", str(out)],
+                       capture_output=True, text=True, env=ENV, timeout=300)
+    writer.join()
+    assert r.returncode == 0, r.stderr
+    assert "still being written" not in r.stderr  # it saw the writer close the file
+    assert subprocess.run([EXE, "label", str(SAMPLE), "-o", str(ref)], capture_output=True, env=ENV).returncode == 0
+    assert pl.read_parquet(out).equals(pl.read_parquet(ref))
+
+
+def test_ctrl_c_ends_following_and_writes_what_arrived(tmp_path: Path) -> None:
+    live, out = tmp_path / "live.mcap", tmp_path / "live.labels.parquet"
+    whole = write_readings(tmp_path / "whole.mcap", make_readings(20.0), chunk_size=16_384)  # a logger's chunks
+    data = whole.read_bytes()
+    live.write_bytes(data[: len(data) * 2 // 3])  # the robot is still recording
+    p = subprocess.Popen([EXE, "label", str(live), "--follow", "--profile", "pepper", "-o", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    time.sleep(8)  # started, read what is there, waiting for more
+    assert p.poll() is None
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 0, stderr
+    assert "still being written when following ended (Ctrl-C)" in " ".join(stderr.split())
+    labels = pl.read_parquet(out)
+    assert 0 < len(labels) and "agreement" in stdout

@@ -14,6 +14,7 @@ from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
 
 if TYPE_CHECKING:
+    from proprio_logs.ingest.follow import Follow
     from proprio_logs.ingest.recording import Progress
     from proprio_logs.learn.inference import OnnxModel
 
@@ -135,6 +136,7 @@ def label_checked(
     physical: bool = True,
     progress: Progress | None = None,
     onnx: OnnxModel | None = None,
+    follow: Follow | None = None,
 ) -> CheckedLabels:
     """`label_recording` plus, with ``physical``, the wheel-odometry cross-check in the same pass
     over the file. The cross-check is optional: its errors become ``check_skipped``, never fail
@@ -142,7 +144,8 @@ def label_checked(
     from proprio_logs.errors import ProprioLogsError
 
     res = label_recording(path, model=model, online=online, profile=profile, time_source=time_source,
-                          extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx)
+                          extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx,
+                          follow=follow)
     if not physical:
         return CheckedLabels(res, None)
     try:

@@ -21,6 +21,7 @@ from proprio_logs.profiles import Profile, Sensor, load_profile, match_profile
 from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stream
 
 if TYPE_CHECKING:
+    from proprio_logs.ingest.follow import Follow
     from proprio_logs.ingest.recording import Progress
     from proprio_logs.learn.inference import OnnxModel
     from proprio_logs.learn.ood import OODScore
@@ -106,6 +107,7 @@ def label_recording(
     extra_sensors: Callable[[Profile], Sequence[Sensor]] | None = None,
     progress: Progress | None = None,
     onnx: OnnxModel | None = None,
+    follow: Follow | None = None,
 ) -> LabelResult:
     """Open, fuse and label one recording.
 
@@ -116,6 +118,8 @@ def label_recording(
     ``progress(done, total)``: messages decoded (see `proprio_logs.ingest.open_recording`).
     ``onnx``: the model, already loaded for ``profile`` (a `Profile`), so that a worker labelling
     many recordings loads it once (`proprio_logs.fleet`); ``model`` is then ignored.
+    ``follow``: the recording is still being written; read it as it grows (see
+    `proprio_logs.ingest.follow`) and label what arrived when following ends.
 
     Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
     profile, model for another profile, centred model with ``online``).
@@ -131,7 +135,7 @@ def label_recording(
         onnx = load_model(model_path, prof)
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
-    rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source, progress)
+    rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source, progress, follow)
     warnings = list(rec.meta.warnings) + list(onnx.warnings)
     frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
     batch = onnx.predict(frame)
@@ -165,12 +169,19 @@ def _ood_warning(ood: OODScore | None) -> list[str]:
 
 def _open(
     path: Path, prof: Profile, extra: Sequence[Sensor], time_source: str | None,
-    progress: Progress | None = None,
+    progress: Progress | None = None, follow: Follow | None = None,
 ) -> tuple[Recording, dict[str, Stream]]:
-    """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only."""
+    """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only.
+    A followed recording is read once, extras included (its wheels may simply not be there)."""
     from proprio_logs.errors import ProprioLogsError
     from proprio_logs.ingest import open_recording
 
+    if follow is not None:
+        both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source,
+                              progress=progress, follow=True, idle_s=follow.idle_s)
+        own = {s.name for s in prof.sensors}
+        extras = {k: v for k, v in both.streams.items() if k not in own and len(v)}
+        return replace(both, streams={k: v for k, v in both.streams.items() if k in own}), extras
     if extra:
         try:
             both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source,

@@ -145,9 +145,12 @@ def label_command(
     from_list: FromListOpt = None,
     workers: WorkersOpt = None,
     ray: RayOpt = None,
+    follow: Annotated[bool, typer.Option("--follow", help="The MCAP is still being written (a robot still recording): read it as it grows, like tail -f, until its writer closes it, --idle seconds without growth, or Ctrl-C; then label what arrived and write the outputs.")] = False,
+    idle: Annotated[float | None, typer.Option("--idle", min=0.1, help="With --follow: stop after this many seconds without new data.")] = None,
 ) -> None:
     """Label every grid step with the activity the body performed."""
     from proprio_logs.analyze.control import label_checked
+    from proprio_logs.ingest.follow import Follow
     from proprio_logs.fleet import expand_inputs
     from proprio_logs.errors import OutputError, ProprioLogsError
     from proprio_logs.export.annotated import annotated_kind, check_annotated
@@ -159,6 +162,8 @@ def label_command(
                              time_source=time_source.value if time_source else None, physical=physical,
                              workers=workers, ray=ray, force=force)
     no_dataset_options(workers, ray)
+    if follow and len(paths) != 1:
+        raise typer.BadParameter("--follow follows one recording; give one MCAP file.")
     recordings, output = paths, Path(out_arg) if out_arg else None
     suffix = ".labels.parquet"
     if output is not None and not output.is_dir() and annotated_kind(output) is None:
@@ -180,7 +185,8 @@ def label_command(
                     raise ProprioLogsError(f"Recording {rec} does not exist.")
                 lc = label_checked(rec, model=model, online=online, profile=profile,
                                    time_source=time_source.value if time_source else None,
-                                   physical=physical, progress=track.reading(rec.name))
+                                   physical=physical, progress=track.reading(rec.name),
+                                   follow=Follow(idle) if follow else None)
                 res, check = lc.label, lc.check
                 if res.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"

@@ -15,6 +15,7 @@ import struct
 import threading
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -27,6 +28,14 @@ POLL_S = 0.2
 """How long a read waits before looking at the file again."""
 
 _END = object()
+
+
+@dataclass(frozen=True)
+class Follow:
+    """How to follow a growing recording: end after ``idle_s`` seconds without growth (None:
+    only when its writer closes it, or on Ctrl-C)."""
+
+    idle_s: float | None = None
 
 
 class _Growing:
