@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, not_annotated, out, progress_bar, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, not_annotated, out, progress_bar, progress_display, warn
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, evaluate_many
 
 Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.", exists=True)]
@@ -48,15 +48,15 @@ def _load_frames(paths: list[Path], prof, what: str, **kw: Any) -> list:
 
 def _epoch_progress(total: int, label: str):
     """A rich progress bar and the per-epoch callback that advances it."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
-    progress = Progress(
+    progress = progress_display(
+        out,
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
         TextColumn("{task.fields[info]}"),
         TimeElapsedColumn(),
-        console=out,
         transient=False,
     )
     task = progress.add_task(label, total=total, info="")
@@ -242,9 +242,9 @@ def evaluate_cmd(
         if as_json:
             rows = run_ablation(train_frames, frames, prof, kind=m.metadata.kind, seed=seed, epochs=epochs)
         else:
-            from rich.progress import Progress
+            from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
-            with Progress(console=out) as progress:
+            with progress_display(out, TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn()) as progress:
                 task = progress.add_task("ablation", total=None)
                 rows = run_ablation(
                     train_frames, frames, prof, kind=m.metadata.kind, seed=seed, epochs=epochs,
