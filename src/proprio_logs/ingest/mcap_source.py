@@ -15,6 +15,7 @@ file (their caches are keyed by schema id); JSON channels are decoded with the s
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import io
 import json
@@ -96,6 +97,16 @@ class McapFile:
         return (
             bool(summary.chunk_indexes) and bool(used) and used <= set(summary.channels)
             and all(c.schema_id == 0 or c.schema_id in summary.schemas for c in summary.channels.values())
+            and all(self._within(ci) for ci in summary.chunk_indexes)
+        )
+
+    def _within(self, ci: Any) -> bool:
+        """A chunk index whose chunk and message indexes lie inside the file (else the summary is
+        damaged, and a sequential read is the honest one: no read of a length it made up)."""
+        end = ci.chunk_start_offset + ci.chunk_length
+        return (
+            8 <= ci.chunk_start_offset and 9 <= ci.chunk_length and end + ci.message_index_length <= self.size
+            and all(end <= o < end + ci.message_index_length for o in ci.message_index_offsets.values())
         )
 
     def scan(self, topics: set[str] | None = None) -> _Scan:
@@ -369,8 +380,11 @@ def _library_decoder(channel: Any, schema: Any, factories: list[Any]) -> Callabl
 
 def decoder_for(mcap_channel: Any, schema: Any, factories: list[Any], channel: Channel, path: Path) -> Callable[[bytes], Any]:
     """The library decoder of one MCAP channel, or the error that says why there is none."""
+    said = io.StringIO()
     try:
-        dec = _library_decoder(mcap_channel, schema, factories)
+        # the support packages print what they cannot parse: the error below says it once
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            dec = _library_decoder(mcap_channel, schema, factories)
     except Exception as err:  # noqa: BLE001 (a schema the support packages cannot parse is bad input)
         raise RecordingError(
             f"{path} is corrupt or mislabelled: the schema of topic {channel.topic} "
