@@ -16,6 +16,16 @@ from .synth import pepper_like, script_annotations
 PROFILES = {name: load_profile(name) for name in ("pepper", "nao")}
 
 
+def with_resample(p, mode: str):  # type: ignore[no-untyped-def]
+    """``p`` with every sensor resampled by ``mode`` ("mixed": mean for the first sensor only)."""
+    from dataclasses import replace
+
+    if mode == "interp":
+        return p
+    return replace(p, sensors=tuple(replace(s, resample="mean" if mode == "mean" or k == 0 else "interp")
+                                    for k, s in enumerate(p.sensors)))
+
+
 def _assert_same(a, b) -> None:
     assert a.df.columns == b.df.columns
     np.testing.assert_array_equal(a.t_ns, b.t_ns)
@@ -36,9 +46,10 @@ def _assert_same(a, b) -> None:
     grid_hz=st.sampled_from([5.0, 10.0, 30.0]),
     gap=st.one_of(st.none(), st.tuples(st.integers(0, 2), st.floats(0.5, 5.0), st.floats(0.05, 2.5))),
     interleave=st.sampled_from(["time", "random", "sensor-bursts"]),
+    mode=st.sampled_from(["interp", "mean", "mixed"]),
 )
-def test_streaming_equals_batch(profile, seed, rates, jitter, grid_hz, gap, interleave) -> None:
-    p = PROFILES[profile]
+def test_streaming_equals_batch(profile, seed, rates, jitter, grid_hz, gap, interleave, mode) -> None:
+    p = with_resample(PROFILES[profile], mode)
     names = [s.name for s in p.sensors]
     gaps = {names[gap[0]]: [(gap[1], gap[1] + gap[2])]} if gap else {}
     rec = pepper_like(p, 8.0, seed=seed, jitter=jitter, rates=dict(zip(names, rates)), gaps=gaps,
@@ -138,3 +149,16 @@ def test_explicit_t0_starts_the_grid_there() -> None:
     t = np.array([r.t_ns for r in rows])
     np.testing.assert_array_equal(t, batch.t_ns)
     np.testing.assert_allclose(np.stack([r.values for r in rows]), batch.matrix(), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["mean", "mixed"])
+def test_bin_means_stream_bit_for_bit(mode: str) -> None:
+    """``resample = "mean"``: the streaming path sums each bin in the batch path's order."""
+    p = with_resample(PROFILES["pepper"], mode)
+    rec = pepper_like(p, 30.0, seed=7, jitter=0.3, rates={"joint": 200.0, "current": 50.0, "imu": 100.0},
+                      gaps={"imu": [(20.0, 21.0)]}, annotations=script_annotations(30.0))
+    batch, online = fuse(rec, p), fuse_streaming(rec, p)
+    _assert_same(batch, online)
+    xa, xb = batch.matrix(), online.matrix()
+    assert np.array_equal(xa.view(np.int64), xb.view(np.int64))  # every bit, NaNs included
+    assert not np.array_equal(xa, fuse(rec, PROFILES["pepper"]).matrix(), equal_nan=True)

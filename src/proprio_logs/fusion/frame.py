@@ -8,7 +8,7 @@ import numpy as np
 import polars as pl
 
 from proprio_logs.errors import FusionError
-from proprio_logs.fusion.grid import Gap, anchor_t0, gap_warnings, grid_times, resample
+from proprio_logs.fusion.grid import Gap, anchor_t0, bin_width_ns, gap_warnings, grid_times, resample
 from proprio_logs.fusion.labels import labels_on_grid, near_transition
 from proprio_logs.fusion.lag import estimate_lag
 from proprio_logs.fusion.preprocess import Preprocessor
@@ -97,7 +97,7 @@ def fuse(
         pre = Preprocessor(s, st.fields, period_ns=periods[s.name], max_gap_ns=max_gap)
         values = pre.batch(st.t_ns, st.values)
         clip_warnings += pre.warnings(len(st))
-        on_grid, g = resample(s.name, st.t_ns, values, grid, max_gap)
+        on_grid, g = resample(s.name, st.t_ns, values, grid, max_gap, mode=s.resample, width_ns=bin_width_ns(rate))
         columns.append(on_grid)
         gaps += g
     x = np.concatenate(columns, axis=1)

@@ -10,6 +10,11 @@ Value of a sensor at ``t_i``, with ``t_prev <= t_i < t_new`` its bracketing read
 ``(r_prev * (t_new - t_i) + r_new * (t_i - t_prev)) / (t_new - t_prev)``, computed in float64
 from exact int64 differences, or NaN when ``t_new - t_prev > max_gap_ns`` (a gap).
 `proprio_logs.fusion.streaming` uses the very same arithmetic.
+
+A sensor with ``resample = "mean"`` gets instead the mean of its readings in each grid step,
+those with ``t_i - W < t <= t_i`` (``W = rint(1e9 / rate_hz)``), summed in time order from
+zero in float64 and divided by their count; a step with no reading falls back to the
+interpolation above. Gaps are the same in both modes. The streaming path sums in the same order.
 """
 
 from __future__ import annotations
@@ -92,17 +97,44 @@ def gap_warnings(gaps: list[Gap], origin_ns: int, *, limit: int = 10) -> list[st
     return out
 
 
+def bin_width_ns(rate_hz: float) -> int:
+    """``W``: the width of a grid step's bin for ``resample = "mean"`` (whole nanoseconds)."""
+    return max(1, int(round(grid_step_ns(rate_hz))))
+
+
+def bin_means(t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, width_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(means float64[len(grid), d], counts int64[len(grid)])`` of the readings with
+    ``t_i - width_ns < t <= t_i``: summed in time order from zero (one vectorised pass per
+    reading position, so the sums are the streaming path's bit for bit); NaN rows where none."""
+    lo = np.searchsorted(t_ns, grid - width_ns, side="right")
+    count = np.searchsorted(t_ns, grid, side="right") - lo
+    sums = np.zeros((len(grid), values.shape[1]), dtype=np.float64)
+    for k in range(int(count.max()) if len(count) else 0):
+        rows = np.flatnonzero(count > k)
+        sums[rows] += values[lo[rows] + k]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return sums / count[:, None], count
+
+
 def resample(
-    name: str, t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, max_gap_ns: float
+    name: str, t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, max_gap_ns: float,
+    *, mode: str = "interp", width_ns: int | None = None,
 ) -> tuple[np.ndarray, list[Gap]]:
     """float64[len(grid), d] of one preprocessed stream on the grid, and its gaps.
 
     ``grid`` must lie in ``[t_ns[0], t_ns[-1])`` (what `grid_times` gives); rows whose
-    bracketing readings are further apart than ``max_gap_ns`` are NaN.
+    bracketing readings are further apart than ``max_gap_ns`` are NaN. ``mode`` "mean": the
+    mean of the readings in each step's bin of ``width_ns`` (`bin_means`), interpolation where
+    a bin is empty.
     """
     j = np.searchsorted(t_ns, grid, side="right") - 1
     tp, tn = t_ns[j], t_ns[j + 1]
     out = interpolate_values(tp, tn, grid, values[j], values[j + 1])
+    if mode == "mean":
+        if width_ns is None:
+            raise ValueError("resample(mode='mean') needs width_ns")
+        means, count = bin_means(t_ns, values, grid, width_ns)
+        out[count > 0] = means[count > 0]
     in_gap = (tn - tp) > max_gap_ns
     out[in_gap] = np.nan
     gaps: list[Gap] = []

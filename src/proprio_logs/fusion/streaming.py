@@ -27,7 +27,7 @@ import numpy as np
 
 from proprio_logs.errors import FusionError
 from proprio_logs.fusion.frame import build_frame, nominal_periods
-from proprio_logs.fusion.grid import Gap, anchor_t0, gap_warnings, grid_step_ns, grid_time
+from proprio_logs.fusion.grid import Gap, anchor_t0, bin_width_ns, gap_warnings, grid_step_ns, grid_time
 from proprio_logs.fusion.preprocess import Preprocessor
 from proprio_logs.profiles.model import Profile
 from proprio_logs.types import FusedFrame, Recording
@@ -58,6 +58,9 @@ class _Sensor:
     gaps: dict[int, list[int]] = field(default_factory=dict)
     readings: int = 0
     dropped: int = 0
+    mean: bool = False
+    window: deque[tuple[int, np.ndarray]] = field(default_factory=deque)
+    """With ``mean``: the readings a coming grid step's bin may still hold, in time order."""
 
 
 class StreamingFuser:
@@ -106,7 +109,9 @@ class StreamingFuser:
             period = float(periods_ns[s.name])
             gap = self.max_gap_factor * period
             cols = tuple(fields[s.name]) if fields and s.name in fields else s.raw_fields
-            self._sensors[s.name] = _Sensor(s.name, Preprocessor(s, cols, period_ns=period, max_gap_ns=gap), gap)
+            self._sensors[s.name] = _Sensor(s.name, Preprocessor(s, cols, period_ns=period, max_gap_ns=gap), gap,
+                                            mean=s.resample == "mean")
+        self._width = bin_width_ns(self.rate_hz)
 
     @property
     def t0_ns(self) -> int | None:
@@ -178,11 +183,29 @@ class StreamingFuser:
                         s.gaps.setdefault(tp, [t, 0])
                         s.rows.append((s.next_i, np.full(len(r), np.nan), tp))
                     else:
-                        # The method's equation; the same float64 operations as grid.interpolate_values.
-                        a, b, d = float(t - ti), float(ti - tp), float(t - tp)
-                        s.rows.append((s.next_i, (rp * a + r * b) / d, None))
+                        v = self._bin_mean(s, ti) if s.mean else None
+                        if v is None:
+                            # The method's equation; the same float64 operations as grid.interpolate_values.
+                            a, b, d = float(t - ti), float(ti - tp), float(t - tp)
+                            v = (rp * a + r * b) / d
+                        s.rows.append((s.next_i, v, None))
                 s.next_i += 1
         s.prev = (t, r)
+        if s.mean:
+            s.window.append((t, r))
+            lo = grid_time(self._t0, s.next_i, self.rate_hz) - self._width
+            while s.window and s.window[0][0] <= lo:
+                s.window.popleft()
+
+    def _bin_mean(self, s: _Sensor, ti: int) -> np.ndarray | None:
+        """The mean of ``s``'s readings in ``(ti - W, ti]``, summed as `grid.bin_means` does; None if none."""
+        acc: np.ndarray | None = None
+        n = 0
+        for tr, rr in s.window:
+            if ti - self._width < tr <= ti:
+                acc = (np.zeros(len(rr), dtype=np.float64) if acc is None else acc) + rr
+                n += 1
+        return None if acc is None else acc / n
 
     def _emit(self) -> list[FusedRow]:
         out: list[FusedRow] = []

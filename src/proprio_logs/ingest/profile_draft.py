@@ -26,6 +26,9 @@ from proprio_logs.ingest.recording import open_recording, read_labels
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.model import BASE_TWIST
 
+MEAN_FACTOR = 10
+"""A stream at this many times the grid rate or more is drafted with ``resample = "mean"``."""
+
 DEFAULT_CLASSES = ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")
 
 
@@ -163,6 +166,9 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
     for s in sensors:
         if s["kind"] != "imu":
             s["lo"], s["hi"] = _ranges(rec.streams[s["name"]].values)
+        t = rec.streams[s["name"]].t_ns
+        if len(t) > 1 and 1e9 / float(np.median(np.diff(t))) >= MEAN_FACTOR * provisional["rate_hz"]:
+            s["resample"] = "mean"  # much faster than the grid: average each step, not point-sample it
     data = _profile_dict(provisional["name"], classes, sensors, annotation)
     text = to_toml(data, path)
     parse_profile(tomllib.loads(text), source=f"draft for {path}")  # the draft must load
@@ -207,6 +213,9 @@ def to_toml(d: dict[str, Any], source: Path) -> str:
         lines += ["", "# For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
                   "# each class commands; classes named like the standard ones (forward, left, rotate_ccw...) need none.",
                   "# [twist]"] + [f"# {c} = [0.0, 0.0, 0.0]" for c in own]
+    if any(s.get("resample") == "mean" for s in d["sensors"]):
+        lines += ["", f"# resample = \"mean\": a stream at >= {MEAN_FACTOR}x the grid rate is averaged over each grid step",
+                  "# (noise averaged, vibration not aliased) instead of interpolated at the grid times."]
     for s in d["sensors"]:
         lines += ["", "[[sensors]]"]
         for k, v in s.items():

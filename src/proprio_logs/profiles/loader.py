@@ -29,9 +29,9 @@ _TRANSFORMS = ("raw", "low", "high", "euler")
 _TOP_KEYS = ("name", "description", "rate_hz", "classes", "standing_class", "time_source", "max_gap_factor",
              "trim_s", "annotation", "twist", "sensors")
 _SENSOR_KEYS = {
-    "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index"),
-    "imu": ("name", "kind", "topic", "outputs"),
-    "fields": ("name", "kind", "topic", "paths", "names", "lo", "hi"),
+    "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index", "resample"),
+    "imu": ("name", "kind", "topic", "outputs", "resample"),
+    "fields": ("name", "kind", "topic", "paths", "names", "lo", "hi", "resample"),
 }
 
 
@@ -147,6 +147,9 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
     kind = c.get("kind", str, "one of 'joint_state', 'imu', 'fields'")
     if kind in _SENSOR_KEYS:
         c.only(_SENSOR_KEYS[kind])
+    resample = c.get("resample", str, "'interp' or 'mean'", "interp")
+    if resample not in ("interp", "mean"):
+        raise c.fail("resample", "'interp' or 'mean'")
     if kind == "joint_state":
         field_ = c.get("field", str, "'position', 'velocity' or 'effort'", "position")
         if field_ not in ("position", "velocity", "effort"):
@@ -163,7 +166,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
             index = tuple(index)
         return JointStateSensor(
             name=name, topic=topic, field=field_, names=names,
-            prefix=c.get("prefix", str, "a string", ""), lo=lo, hi=hi, index=index,  # type: ignore[arg-type]
+            prefix=c.get("prefix", str, "a string", ""), lo=lo, hi=hi, index=index, resample=resample,  # type: ignore[arg-type]
         )
     if kind == "imu":
         raw_outputs = c.get("outputs", list, "a list of IMU outputs")
@@ -188,7 +191,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
             )
         if not outputs:
             raise c.fail("outputs", "a non-empty list of IMU outputs")
-        return ImuSensor(name=name, topic=topic, outputs=tuple(outputs))
+        return ImuSensor(name=name, topic=topic, outputs=tuple(outputs), resample=resample)  # type: ignore[arg-type]
     if kind == "fields":
         paths = c.str_list("paths")
         assert paths is not None
@@ -196,7 +199,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
         if len(names) != len(paths):
             raise c.fail("names", f"a list of {len(paths)} names, one per path")
         lo, hi = _ranges(c, len(paths), required=False)
-        return FieldsSensor(name=name, topic=topic, paths=paths, names=names, lo=lo, hi=hi)
+        return FieldsSensor(name=name, topic=topic, paths=paths, names=names, lo=lo, hi=hi, resample=resample)  # type: ignore[arg-type]
     raise c.fail("kind", "one of 'joint_state', 'imu', 'fields'")
 
 

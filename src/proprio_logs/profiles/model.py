@@ -28,6 +28,10 @@ ImuField = Literal["angular_velocity", "linear_acceleration", "orientation"]
 #   high   the field minus its low-pass part: the robot's own motion
 #   euler  orientation as roll/pitch/yaw angles (X, Y, Z), radians
 ImuTransform = Literal["raw", "low", "high", "euler"]
+# How a sensor goes onto the grid:
+#   interp  linear interpolation between the readings that bracket each grid time (the method's)
+#   mean    the mean of the readings in each grid step (t_i - period, t_i]; interp where it has none
+Resample = Literal["interp", "mean"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,7 @@ class JointStateSensor:
     hi: tuple[float, ...]
     index: tuple[int, ...] | None = None
     kind: Literal["joint_state"] = "joint_state"
+    resample: Resample = "interp"
 
     @property
     def attributes(self) -> tuple[str, ...]:
@@ -87,6 +92,7 @@ class ImuSensor:
     topic: str
     outputs: tuple[ImuOutput, ...]
     kind: Literal["imu"] = "imu"
+    resample: Resample = "interp"
 
     @property
     def attributes(self) -> tuple[str, ...]:
@@ -118,6 +124,7 @@ class FieldsSensor:
     lo: tuple[float, ...] | None = None
     hi: tuple[float, ...] | None = None
     kind: Literal["fields"] = "fields"
+    resample: Resample = "interp"
 
     @property
     def attributes(self) -> tuple[str, ...]:
@@ -217,6 +224,9 @@ class Profile:
         d.pop("text")
         if not d["twist"]:  # profiles without a [twist] table keep the hash they had before it existed
             d.pop("twist")
+        for s in d["sensors"]:  # and sensors resampled by interpolation (the default) theirs
+            if s["resample"] == "interp":
+                s.pop("resample")
         return d
 
     @property

@@ -42,6 +42,8 @@ def _sensor(s: Sensor) -> dict[str, Any]:
         d |= {"paths": s.paths, "names": s.names}
         if s.lo is not None and s.hi is not None:
             d |= {"lo": s.lo, "hi": s.hi}
+    if s.resample != "interp":
+        d["resample"] = s.resample
     return d
 
 
