@@ -14,6 +14,10 @@ recordings, runs `proprio_logs.analyze.diff_control` on each, and compares with 
 Also runs on ``sample_logs/*.mcap`` (when present) and lists what each shows.
 
     .venv/bin/python tools/score_diff_control.py [--model M] [--out DIR] [--json FILE] [--no-physical]
+        [--randomise] [--only SCENARIO,...] [--clean N]
+
+``--randomise`` simulates every recording with domain randomisation (``Realism(randomise=True)``,
+unit ``seed % 7 + 1``: another body, sensors, floor and timing each), the same seeds otherwise.
 
 Exit status 0 when the bar is met (every event found, no deviation on clean recordings).
 """
@@ -35,6 +39,8 @@ EVENT_SETS = [  # (scenario, floor, seed): 10 held-out recordings with events
     ("interference", "slick", 7004), ("interference", "slick", 7005), ("interference", "slick", 7006),
     ("skipped-command", "grip", 7007), ("skipped-command", "grip", 7008),
     ("collision", "grip", 7009), ("collision", "grip", 7010),
+    ("slick-interference", "slick", 7011), ("slick-interference", "slick", 7012), ("slick-interference", "slick", 7013),
+    ("push", "grip", 7014), ("push", "grip", 7015), ("push", "grip", 7016),
 ]
 CLEAN_SEEDS = list(range(7101, 7111))  # 10 held-out clean script recordings
 
@@ -98,9 +104,26 @@ def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool
         ],
         "false_alarms": len(false),
         "physical_checked": res.physical is not None,
+        "t0_ns": t0,
         "model": str(res.label.model_path),
         "seconds": seconds,
     }
+
+
+def injected(scenario: str, seed: int, floor: str, realism, r: dict) -> dict | None:
+    """The injected drag or push of the plan, and the first reported deviation overlapping it
+    (the ground truth's activity can change later than the force starts, or not at all when
+    the body keeps its dominant direction while pushed sideways)."""
+    from proprio_logs.sim.simulate import T0_NS, plan_scenario
+
+    _, plan = plan_scenario("pepper", scenario, seed, floor=floor, realism=realism)
+    if plan.drag is None:
+        return None
+    shift = (int(r["t0_ns"]) - (T0_NS + int(seed) % 100_000 * 3_600_000_000_000)) / 1e9
+    a, b = plan.drag.t_s - shift, plan.drag.t_s + plan.drag.duration_s - shift
+    hit = sorted((d for d in r["deviations"] if d["start_s"] < b and a < d["end_s"]), key=lambda d: d["start_s"])
+    return {"what": "push" if not plan.drag.along else "drag", "start_s": a, "end_s": b, "found": bool(hit),
+            "delay_s": hit[0]["start_s"] - a if hit else None}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -111,27 +134,43 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tolerance", type=float, default=0.5, help="onset tolerance, seconds")
     ap.add_argument("--skip-samples", action="store_true", help="do not run on sample_logs/")
     ap.add_argument("--no-physical", action="store_true", help="the classifier alone (no physical cross-check)")
+    ap.add_argument("--randomise", action="store_true", help="domain-randomised recordings (another unit each)")
+    ap.add_argument("--only", default="", help="comma-separated scenarios of the event set to run (default: all)")
+    ap.add_argument("--clean", type=int, default=len(CLEAN_SEEDS), help="how many clean script recordings")
     args = ap.parse_args(argv)
 
+    from proprio_logs.sim.params import Realism
     from proprio_logs.sim.simulate import simulate
 
+    def realism(seed: int) -> Realism:
+        return Realism(randomise=True, unit=seed % 7 + 1) if args.randomise else Realism()
+
+    tag = "-rnd" if args.randomise else ""
+    only = {s for s in args.only.split(",") if s}
     args.out.mkdir(parents=True, exist_ok=True)
     results: dict[str, list[dict]] = {"events": [], "clean": [], "samples": []}
     for scenario, floor, seed in EVENT_SETS:
-        p = args.out / f"{scenario}-{floor}-{seed}.mcap"
+        if only and scenario not in only:
+            continue
+        p = args.out / f"{scenario}-{floor}-{seed}{tag}.mcap"
         if not p.exists():
-            simulate("pepper", scenario, seed, p, floor=floor)
+            simulate("pepper", scenario, seed, p, floor=floor, realism=realism(seed))
         r = score_one(p, args.model, args.tolerance, not args.no_physical)
         r["scenario"] = f"{scenario}/{floor}"
+        r["injected"] = injected(scenario, seed, floor, realism(seed), r)
         results["events"].append(r)
         for ev in r["events"]:
             how = "MISSED" if not ev["found"] else f"found ({ev['onset_error_s']:+.2f} s, {ev['kind']})"
             print(f"{p.name:34s} event {ev['commanded']:>10s}->{ev['actual']:<10s} at {ev['onset_s']:7.2f} s: {how}")
         print(f"{p.name:34s} false alarms: {r['false_alarms']}")
-    for seed in CLEAN_SEEDS:
-        p = args.out / f"script-{seed}.mcap"
+        if r["injected"]:
+            i = r["injected"]
+            print(f"{p.name:34s} injected {i['what']} at {i['start_s']:.2f} s: "
+                  + (f"reported {i['delay_s']:+.2f} s after it starts" if i["found"] else "NOT REPORTED"))
+    for seed in CLEAN_SEEDS[: args.clean]:
+        p = args.out / f"script-{seed}{tag}.mcap"
         if not p.exists():
-            simulate("pepper", "script", seed, p)
+            simulate("pepper", "script", seed, p, realism=realism(seed))
         r = score_one(p, args.model, args.tolerance, not args.no_physical)
         results["clean"].append(r)
         print(f"{p.name:34s} clean: {len(r['deviations'])} deviation(s) {r['deviations'] if r['deviations'] else ''}")
@@ -147,6 +186,16 @@ def main(argv: list[str] | None = None) -> int:
             found = sum(e["found"] for e in r["events"])
             print(f"sample {p.name}: {len(r['deviations'])} deviation(s) [{devs}]; truth events found {found}/{len(r['events'])}")
 
+    for sc in sorted({r["scenario"] for r in results["events"]}):
+        rs = [r for r in results["events"] if r["scenario"] == sc]
+        e_ = [e for r in rs for e in r["events"]]
+        on = [e["onset_error_s"] for e in e_ if e["found"]]
+        inj = [r["injected"] for r in rs if r.get("injected")]
+        d_ = [i["delay_s"] for i in inj if i["found"]]
+        print(f"  {sc:28s} found {sum(e['found'] for e in e_)}/{len(e_)}, onset "
+              + (f"{min(on):+.2f}..{max(on):+.2f} s" if on else "-") + f", false alarms {sum(r['false_alarms'] for r in rs)}"
+              + (f"; injected events reported {len(d_)}/{len(inj)}, " + (f"{min(d_):+.2f}..{max(d_):+.2f} s after they start" if d_ else "-")
+                 if inj else ""))
     ev = [e for r in results["events"] for e in r["events"]]
     found = sum(e["found"] for e in ev)
     errs = [abs(e["onset_error_s"]) for e in ev if e["found"]]

@@ -11,7 +11,14 @@ obstacle). Both are physics, checked here with what the recording holds:
   fitted on the recording itself by robust least squares, so no wheel geometry is assumed.
   Integration drift and IMU bias are removed by a zero-phase 2nd-order high-pass on both sides
   (a ramp passes a 2nd-order high-pass as zero); the residual ``HP(imu - A @ wheels)`` is the
-  slip velocity.
+  slip velocity. The slip is integrated where the IMU's unexplained acceleration is a jolt (an
+  impulse: a grab, a push) *or* where the base's velocity change over `VELOCITY_WINDOW_S`, from
+  the IMU (bias removed) against the wheels, drifts apart (a pull that builds up slowly on a
+  slick floor, which never jolts). Both thresholds are multiples of the recording's own noise
+  floor, measured on its quiet stretches (the base at rest or its wheels turning steadily), not
+  fixed m/s^2: a noisier IMU or a rougher floor raises them.
+* **side motion**: the base moves across its command (a sideways push the wheels give way to)
+  by more than `SIDE_FRACTION` of its own typical speed.
 * **stall**: a move is commanded but the wheels are (nearly) still.
 
 The findings become per-step pseudo-predictions (``standing`` where the wheels are still, the
@@ -60,8 +67,26 @@ IDLE_FRACTION = 0.08
 STILL_FRACTION = 0.2
 """The base counts as still below this fraction of its typical moving speed (see `body_labels`)."""
 HIGHPASS_HZ = 0.05
-IMPULSE_MS2 = 2.0
-"""Unexplained base acceleration (m/s^2) that marks a jolt: someone grabs or pushes the base."""
+IMPULSE_SIGMAS = 25.0
+"""Unexplained base acceleration that marks a jolt (someone grabs or pushes the base), in noise
+floors (`noise_floor` of the unexplained acceleration on quiet steps; ~2 m/s^2 on our simulator)."""
+FIT_SIGMAS = 50.0
+"""Base acceleration that keeps a step out of the wheel-map fit, in noise floors of the
+accelerometer at rest (~2 m/s^2 on our simulator)."""
+VELOCITY_WINDOW_S = 1.0
+"""Window (s) of the velocity-level comparison: the IMU's velocity change against the wheels'."""
+VELOCITY_SIGMAS = 17.0
+"""Velocity-change disagreement that marks a slip, in noise floors of that disagreement over
+windows of quiet steps (~0.5 m/s on our simulator, whose clean recordings reach 16 noise floors;
+a slick-floor pull reaches 20-50)."""
+VELOCITY_HOLD_S = 0.3
+"""...for at least this long (a floor's wobble crosses it for a moment, a pull stays)."""
+SIDE_FRACTION = 0.2
+"""Motion across the command, as a fraction of the recording's typical speed, that is a deviation
+(a push: 0.6-0.8 on our simulator; clean recordings stay under 0.03 once the wheel map's own
+sideways share is taken off) ..."""
+SIDE_SIGMAS = 20.0
+"""... and at least this many noise floors of that sideways motion over the moving steps."""
 LEAK_S = 2.0
 """Time constant (s) over which an integrated slip velocity is forgotten (unless held)."""
 STEADY_RADS2 = 0.5
@@ -210,6 +235,7 @@ def base_motion(
     wspeed = np.linalg.norm(w_, axis=1)
     at_rest = wspeed < max(0.05, IDLE_FRACTION * float(np.percentile(wspeed, 95)))
     lin = lin - np.median(lin[at_rest] if at_rest.sum() >= 20 else lin, axis=0)
+    fit_jolt = FIT_SIGMAS * noise_floor(lin[:, :2], at_rest, floor=0.01)
     dt = np.diff(tt, prepend=tt[0])
     vel = np.cumsum(lin[:, :2] * dt[:, None], axis=0)
     y = np.column_stack([vel, gz_])
@@ -218,12 +244,12 @@ def base_motion(
     hy = sosfiltfilt(sos, y, axis=0)
     hw = sosfiltfilt(sos, w_, axis=0)
     # Fit on time derivatives (accelerations), only where the wheels clearly speed up or slow
-    # down (the moves' ramps) and away from jolts (|acceleration| > IMPULSE_MS2, which no
+    # down (the moves' ramps) and away from jolts (|acceleration| > fit_jolt, which no
     # commanded ramp reaches): a drag moves the body while the wheels keep their speed, so it
     # cannot bend the fit. Then refit without the worst-fitting third.
     dy, dw = np.gradient(hy, axis=0), np.gradient(hw, axis=0)
     mag = np.linalg.norm(dw, axis=1)
-    jolted = np.convolve((np.linalg.norm(lin[:, :2], axis=1) > IMPULSE_MS2).astype(float),
+    jolted = np.convolve((np.linalg.norm(lin[:, :2], axis=1) > fit_jolt).astype(float),
                          np.ones(2 * int(rate) + 1), "same") > 0
     # after a jolt the base's motion is unknown until its wheels next stop (a drag, its release)
     since_jolt = np.maximum.accumulate(np.where(jolted, np.arange(len(jolted)), -1))
@@ -241,18 +267,21 @@ def base_motion(
         err = (np.abs(dy - dw @ a_map.T) / scale).max(axis=1)
         keep &= err <= np.percentile(err[keep], 67)
     # Slip velocity: the base's acceleration that the wheels do not explain, integrated only
-    # around jolts above IMPULSE_MS2 (a grab, a push: several m/s^2; a clean recording's
-    # unexplained acceleration, from sampling and tilt, stays under ~1.3 m/s^2), so sensor
-    # error cannot drift. Yaw: the gyro against the wheels'
-    # yaw rate, bias removed by a running median (the gyro needs no integration).
-    a_res = lin[:, :2] - np.gradient(w_ @ a_map[:2].T, tt, axis=0)
-    jolt = np.linalg.norm(a_res, axis=1) > IMPULSE_MS2
+    # around jolts (IMPULSE_SIGMAS noise floors: a grab, a push) and over windows whose velocity
+    # change disagrees with the wheels' (VELOCITY_SIGMAS: a slow pull), so sensor error cannot
+    # drift. Yaw: the gyro against the wheels' yaw rate, bias removed by a running median (the
+    # gyro needs no integration).
+    v_wheel = w_ @ a_map[:2].T
+    a_res = lin[:, :2] - np.gradient(v_wheel, tt, axis=0)
+    steady = ~at_rest & (np.abs(np.gradient(wspeed, tt)) < STEADY_RADS2)
+    quiet = at_rest | steady
+    jolt = np.linalg.norm(a_res, axis=1) > IMPULSE_SIGMAS * noise_floor(a_res, quiet, floor=0.01)
     reach = max(1, int(round(0.3 * rate)))
     near = np.convolve(jolt.astype(float), np.ones(2 * reach + 1), "same") > 0
+    near |= _velocity_slip(lin[:, :2], v_wheel, tt, quiet, max(2, int(round(VELOCITY_WINDOW_S * rate))))
     a_res[~near] = 0.0
     # Hold the slip while the wheels turn at a steady speed (a drag at constant speed leaves no
     # trace in the IMU until it ends); forget it when they change speed (LEAK_S) or rest (4x faster).
-    steady = ~at_rest & (np.abs(np.gradient(wspeed, tt)) < STEADY_RADS2)
     decay = np.where(steady, 1.0, np.exp(-dt / np.where(at_rest, 0.25 * LEAK_S, LEAK_S)))
     v_res = np.zeros_like(a_res)
     for i in range(1, len(a_res)):  # a first-order recursion (scipy.signal.lfilter needs a fixed dt)
@@ -272,6 +301,41 @@ def base_motion(
     speed[lo:hi] = np.linalg.norm(w_, axis=1)
     idle = max(0.05, IDLE_FRACTION * float(np.nanpercentile(speed, 95)))
     return BaseMotion(t, speed, idle, residual, body, a_map)
+
+
+def noise_floor(x: np.ndarray, quiet: np.ndarray, *, floor: float = 1e-3) -> float:
+    """Robust standard deviation (1.4826 x MAD, the largest over columns) of ``x`` [n, k] on the
+    ``quiet`` rows (all rows when fewer than 20 are quiet), at least ``floor``."""
+    x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
+    rows = x[quiet] if int(np.count_nonzero(quiet)) >= 20 else x
+    rows = rows[np.isfinite(rows).all(axis=1)]
+    if len(rows) < 2:
+        return floor
+    mad = np.median(np.abs(rows - np.median(rows, axis=0)), axis=0)
+    return max(float(1.4826 * mad.max()), floor)
+
+
+def _velocity_slip(lin: np.ndarray, v_wheel: np.ndarray, tt: np.ndarray, quiet: np.ndarray, w: int) -> np.ndarray:
+    """bool[n]: steps inside a window of ``w`` steps over which the IMU's velocity change
+    (``lin`` [n, 2] integrated, bias removed) and the wheels' (``v_wheel`` [n, 2]) differ by more
+    than `VELOCITY_SIGMAS` noise floors of that difference over windows of quiet steps."""
+    n = len(tt)
+    if n <= w:
+        return np.zeros(n, dtype=bool)
+    dt = np.diff(tt, prepend=tt[0])
+    v_imu = np.cumsum(lin * dt[:, None], axis=0)
+    dv = np.zeros((n, 2))
+    dv[w:] = (v_imu[w:] - v_imu[:-w]) - (v_wheel[w:] - v_wheel[:-w])
+    loud = np.concatenate([[0], np.cumsum(~quiet)])
+    calm = np.zeros(n, dtype=bool)
+    calm[w:] = (loud[w + 1 : n + 1] - loud[1 : n - w + 1]) == 0  # window (i-w, i] all quiet
+    trig = np.linalg.norm(dv, axis=1) > VELOCITY_SIGMAS * noise_floor(dv[w:], calm[w:], floor=0.005)
+    trig[:w] = False
+    hold = max(1, int(round(VELOCITY_HOLD_S / float(np.median(np.diff(tt))))))
+    runs = np.convolve(trig.astype(float), np.ones(hold), "full")[:n] >= hold  # ends of runs of >= hold steps
+    trig = np.convolve(runs.astype(float)[::-1], np.ones(hold), "full")[:n][::-1] > 0  # the runs themselves
+    # a trigger at i covers its whole window (i-w, i]: the slip built up over it
+    return np.convolve(trig.astype(float)[::-1], np.ones(w + 1), "full")[: n][::-1] > 0
 
 
 def _normalisers(v: np.ndarray) -> tuple[float, float]:
@@ -327,6 +391,48 @@ def body_labels(
     return labels
 
 
+def side_motion(
+    labels: np.ndarray, motion: BaseMotion, commanded: tuple[str | None, ...],
+    *, twist: dict[str, tuple[float, float, float]] | None = None,
+) -> np.ndarray:
+    """``labels`` where the base does what is commanded, except where it also moves *across* the
+    command by more than `SIDE_FRACTION` of its typical speed (and `SIDE_SIGMAS` noise floors)
+    beyond the sideways share of its wheels' speed under that command (a sideways push the wheels give way to): there the class of that
+    sideways direction."""
+    tw = BASE_TWIST if twist is None else twist
+    wheel = motion.body - motion.residual
+    vn, wn = _normalisers(wheel)
+    # The wheels' own odometry (a push on a grippy floor back-drives them sideways); the IMU's
+    # sideways slip estimate is left out: integrated over a slow pull it wanders sideways too.
+    bw = np.nan_to_num(wheel / np.array([vn, vn, wn]))
+    u = np.zeros_like(bw)
+    for c in {c for c in commanded if c is not None}:
+        v = np.asarray(tw.get(c, (0.0, 0.0, 0.0)), dtype=np.float64)
+        if np.linalg.norm(v) > 0:
+            u[np.asarray([x == c for x in commanded])] = v / np.linalg.norm(v)
+    along_w = (bw * u).sum(axis=1)
+    perp = bw - along_w[:, None] * u
+    # Measured against the recording's own sideways motion under the same command: a wheel map
+    # fitted on few move directions turns part of the wheels' speed sideways, in proportion to
+    # it; that share (per command, the median over its moving steps) is taken off, the excess counts.
+    for c in {c for c in commanded if c is not None}:
+        rows = np.asarray([x == c for x in commanded]) & u.any(axis=1)
+        fast = rows & (along_w > 0.3)
+        if fast.sum() >= 10:
+            perp[rows] -= np.median(perp[fast] / along_w[fast, None], axis=0) * along_w[rows, None]
+    moving = u.any(axis=1) & np.isfinite(motion.wheel_speed) & (motion.wheel_speed > motion.idle_threshold)
+    limit = max(SIDE_FRACTION, SIDE_SIGMAS * noise_floor(perp, moving, floor=1e-4))
+    across = (np.linalg.norm(perp, axis=1) > limit) & u.any(axis=1)
+    across &= np.asarray([lab is not None and lab == c for lab, c in zip(labels, commanded)])
+    if not across.any():
+        return labels
+    k = np.argmax(np.abs(perp), axis=1)
+    sign = perp[np.arange(len(perp)), k] > 0
+    out = labels.copy()
+    out[across] = axis_labels(tw)[k, sign.astype(int)][across]
+    return out
+
+
 def physical_predictions(
     pred: Predictions, motion: BaseMotion, *, standing: str = "standing",
     twist: dict[str, tuple[float, float, float]] | None = None,
@@ -336,6 +442,8 @@ def physical_predictions(
     n = len(pred)
     classes = pred.classes
     labels = body_labels(motion, standing=standing, twist=twist)
+    if pred.commanded is not None:
+        labels = side_motion(labels, motion, pred.commanded, twist=twist)
     valid = np.array([lab is not None and lab in classes for lab in labels], dtype=bool)
     proba = np.full((n, len(classes)), np.nan, dtype=np.float32)
     proba[valid] = 0.0

@@ -21,6 +21,8 @@ class Scenario(str, Enum):
     interference = "interference"
     skipped_command = "skipped-command"
     collision = "collision"
+    slick_interference = "slick-interference"
+    push = "push"
 
 
 class Floor(str, Enum):

@@ -172,9 +172,9 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
         if d0 <= i < d1:
             if i == d0:
                 yaw0 = yaw
-            ramp = min(1.0, (i - d0) * TIMESTEP / 0.3, (d1 - i) * TIMESTEP / 0.3)
-            fx_b = 900.0 * (drag.velocity - (vx * c + vy * s))  # along heading
-            fy_b = -600.0 * (-vx * s + vy * c)
+            ramp = min(1.0, (i - d0) * TIMESTEP / drag.ramp_s, (d1 - i) * TIMESTEP / 0.3)
+            fx_b = 900.0 * (drag.velocity - (vx * c + vy * s)) if drag.along else 0.0  # along heading
+            fy_b = -600.0 * ((-vx * s + vy * c) - drag.lateral)
             norm = math.hypot(fx_b, fy_b)
             if norm > drag.max_force:
                 fx_b, fy_b = fx_b * drag.max_force / norm, fy_b * drag.max_force / norm

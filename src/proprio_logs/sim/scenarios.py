@@ -17,7 +17,9 @@ from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST
 
 JERK_S = 0.25  # s, width of the S-curve smoothing of commanded speed
-SCENARIOS = ("script", "interference", "skipped-command", "collision")
+SCENARIOS = ("script", "interference", "skipped-command", "collision", "slick-interference", "push")
+WHEELED_ONLY = ("interference", "collision", "slick-interference", "push")
+"""Scenarios that need the wheeled base's physics (Pepper)."""
 
 # The reference sequence (thesis 5.2.1): activity and its extent (m, or rad for rotations).
 SCRIPT = (
@@ -51,12 +53,17 @@ class Command:
 @dataclass(frozen=True)
 class Drag:
     """A person pulling the base: from ``t_s`` for ``duration_s``, towards ``velocity`` (m/s,
-    along the robot's heading; negative = backwards), with at most ``max_force`` newtons."""
+    along the robot's heading; negative = backwards) and ``lateral`` (m/s, to the robot's left),
+    with at most ``max_force`` newtons, reached over ``ramp_s``. ``along`` False: the person
+    pushes sideways only and leaves the motion along the heading free (a push)."""
 
     t_s: float
     duration_s: float
     velocity: float = -0.45
     max_force: float = 140.0
+    ramp_s: float = 0.3
+    lateral: float = 0.0
+    along: bool = True
 
 
 @dataclass(frozen=True)
@@ -136,6 +143,29 @@ def build_plan(
             if k in skipped:
                 events.append((t_cmd, f"robot ignores the command {a!r} (annotation still says {a})"))
             add_stand(stand)
+    elif scenario == "slick-interference":  # low friction; the pull builds up over 1-2 s
+        add_stand(5.0)
+        t_move = t
+        add_move("forward", 3.0)
+        move = cmds[-1]
+        start = t_move + move.latency_s + move.duration_s * float(rng.uniform(0.35, 0.5))
+        drag = Drag(start, float(rng.uniform(3.5, 4.5)), velocity=-0.35, max_force=float(rng.uniform(60.0, 90.0)),
+                    ramp_s=float(rng.uniform(1.0, 2.0)))
+        events.append((drag.t_s, "a person grabs the base on a slick floor and pulls it backwards, harder and harder"))
+        events.append((drag.t_s + drag.duration_s, "the person lets go"))
+        add_stand(5.0)
+    elif scenario == "push":  # sideways, while the base drives forward
+        add_stand(5.0)
+        t_move = t
+        add_move("forward", 3.0)
+        move = cmds[-1]
+        start = t_move + move.latency_s + move.duration_s * float(rng.uniform(0.3, 0.45))
+        side = float(rng.choice([-1.0, 1.0]))
+        drag = Drag(start, float(rng.uniform(2.5, 3.5)), velocity=0.0, max_force=120.0, ramp_s=0.5,
+                    lateral=0.45 * side, along=False)
+        events.append((drag.t_s, f"a person pushes the base to its {'left' if side > 0 else 'right'}"))
+        events.append((drag.t_s + drag.duration_s, "the person lets go"))
+        add_stand(5.0)
     elif scenario == "interference":
         add_stand(5.0)
         t_move = t

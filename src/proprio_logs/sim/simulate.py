@@ -27,7 +27,7 @@ from proprio_logs.sim.params import (
     draw_pepper,
     unit_biases,
 )
-from proprio_logs.sim.scenarios import SCENARIOS, Plan, ScenarioError, build_plan
+from proprio_logs.sim.scenarios import SCENARIOS, WHEELED_ONLY, Plan, ScenarioError, build_plan
 from proprio_logs.sim.streams import (
     ENCODER_STEP,
     HAND_STEP,
@@ -135,10 +135,12 @@ def _instance(
         raise ScenarioError(f"Unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}.")
     if floor not in FLOORS:
         raise ScenarioError(f"Unknown floor {floor!r}; expected one of {', '.join(FLOORS)}.")
-    if robot == "nao" and scenario in ("interference", "collision"):
+    if robot == "nao" and scenario in WHEELED_ONLY:
         raise ScenarioError(
             f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
         )
+    if scenario == "slick-interference":
+        floor = "slick"
     rs = _rngs(seed)
     names = _sensor(robot, "joint").names
     biases = unit_biases(robot, len(_sensor(robot, "current").names), realism, rs[6])
@@ -305,7 +307,8 @@ def simulate(
             w.write(m.topic, m.msgtype, m.t_ns, m.msg, log_time_ns=m.log_ns)
             counts[m.topic] = counts.get(m.topic, 0) + 1
     return SimResult(
-        path=Path(out), robot=robot, scenario=scenario, seed=int(seed), floor=floor, duration_s=float(end),
+        path=Path(out), robot=robot, scenario=scenario, seed=int(seed),
+        floor="slick" if scenario == "slick-interference" else floor, duration_s=float(end),
         t0_ns=t0, counts=counts, events=plan.events, physics_s=physics_s, wall_s=time.perf_counter() - wall0,
         domain=domain,
     )

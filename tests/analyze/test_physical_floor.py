@@ -1,0 +1,92 @@
+"""The physical check without one-simulator constants: thresholds from each recording's noise
+floor, a velocity-level comparison for slow pulls, side motion for pushes, and the two scenarios."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from proprio_logs.analyze.physical import VELOCITY_SIGMAS, _velocity_slip, noise_floor
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_noise_floor_is_robust_and_from_quiet_rows() -> None:
+    rng = np.random.default_rng(0)
+    x = rng.normal(0.0, 0.05, (2000, 2))
+    x[:100] += 5.0  # a jolt does not raise the floor
+    quiet = np.ones(2000, dtype=bool)
+    assert noise_floor(x, quiet) == pytest.approx(0.05, rel=0.15)
+    loud = x * np.where(np.arange(2000) < 1000, 1.0, 10.0)[:, None]
+    assert noise_floor(loud, np.arange(2000) >= 1000) == pytest.approx(0.5, rel=0.15)
+    assert noise_floor(x, np.zeros(2000, dtype=bool)) == pytest.approx(0.05, rel=0.2)  # too few quiet rows: all
+    assert noise_floor(np.zeros((50, 2)), np.ones(50, dtype=bool), floor=0.01) == 0.01
+
+
+@pytest.mark.parametrize("noise, found", [(0.04, True), (0.4, False)])
+def test_velocity_level_threshold_follows_the_noise_floor(noise: float, found: bool) -> None:
+    """A pull that slows the base by 0.6 m/s over 1.5 s, its wheels turning on: found in an
+    ordinary IMU's noise, not in ten times that (the threshold is the recording's own)."""
+    rng = np.random.default_rng(1)
+    tt = np.arange(0.0, 60.0, 0.1)
+    lin = rng.normal(0.0, noise, (len(tt), 2))
+    pull = (tt >= 30.0) & (tt < 31.5)
+    lin[pull, 0] -= 0.4
+    hit = _velocity_slip(lin, np.zeros((len(tt), 2)), tt, np.ones(len(tt), dtype=bool), 10)
+    assert hit[(tt >= 30.5) & (tt < 31.5)].any() == found
+    assert not hit[tt < 29.0].any()
+    assert VELOCITY_SIGMAS > 10
+
+
+def test_scenarios_plan() -> None:
+    from proprio_logs.sim.simulate import plan_scenario
+
+    _, slick = plan_scenario("pepper", "slick-interference", 3)
+    assert slick.drag is not None and 1.0 <= slick.drag.ramp_s <= 2.0 and slick.drag.velocity < 0
+    _, push = plan_scenario("pepper", "push", 3)
+    assert push.drag is not None and not push.drag.along and abs(push.drag.lateral) > 0.3
+    _, old = plan_scenario("pepper", "interference", 3)
+    assert old.drag.ramp_s == 0.3 and old.drag.along and old.drag.lateral == 0.0
+    from proprio_logs.sim.scenarios import ScenarioError
+
+    with pytest.raises(ScenarioError, match="wheeled base"):
+        plan_scenario("nao", "push", 1)
+
+
+@pytest.fixture(scope="module")
+def scored(tmp_path_factory):
+    pytest.importorskip("mujoco")
+    sys.path.insert(0, str(ROOT / "tools"))
+    from score_diff_control import score_one
+
+    from proprio_logs.sim.params import Realism
+    from proprio_logs.sim.simulate import simulate
+
+    d = tmp_path_factory.mktemp("floor")
+    out = {}
+    for name, scenario, seed, realism in (
+        ("slick", "slick-interference", 7011, Realism()),
+        ("push", "push", 7016, Realism()),
+        ("clean-rnd", "script", 7301, Realism(randomise=True, unit=5)),
+    ):
+        p = simulate("pepper", scenario, seed, d / f"{name}.mcap", duration_s=60.0 if scenario == "script" else None,
+                     realism=realism).path
+        out[name] = score_one(Path(p), None, 0.5)
+    return out
+
+
+@pytest.mark.parametrize("name", ["slick", "push"])
+def test_drags_and_pushes_found_within_half_a_second(scored, name: str) -> None:
+    r = scored[name]
+    assert r["physical_checked"] and len(r["events"]) == 1
+    ev = r["events"][0]
+    assert ev["found"] and abs(ev["onset_error_s"]) <= 0.5 and ev["kind"] == "interference"
+    assert r["false_alarms"] == 0
+
+
+def test_clean_randomised_recording_has_no_deviation(scored) -> None:
+    r = scored["clean-rnd"]
+    assert r["physical_checked"] and r["deviations"] == []
