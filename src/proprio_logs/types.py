@@ -15,6 +15,8 @@ import numpy as np
 if TYPE_CHECKING:
     import polars as pl
 
+    from proprio_logs.profiles.model import Profile
+
 
 class TimeSource(str, Enum):
     """Which clock stamps a reading. ``header`` falls back to ``log`` for messages without one."""
@@ -110,6 +112,7 @@ class RecordingMeta:
     """Where a recording came from and what went wrong reading it.
 
     ``warnings`` are sentences for the user (dropped duplicates, recovered truncated file, ...).
+    ``profile`` is the robot profile the recording was read with (matched or given).
     ``copied`` counts, per sensor, the messages whose fields were copied by byte layout instead
     of decoded one by one (the columnar fast path; the values are the same either way).
     """
@@ -121,6 +124,7 @@ class RecordingMeta:
     end_ns: int | None = None
     warnings: list[str] = field(default_factory=list)
     copied: dict[str, int] = field(default_factory=dict)
+    profile: Profile | None = None
 
     @property
     def duration_s(self) -> float:

@@ -52,6 +52,10 @@ class LabelResult:
     """How unlike the model's training data the recording is (None: the model has no training
     statistics); when ``ood.flagged``, its `OODScore.message` is among the ``warnings``."""
 
+    def summary(self) -> LabelSummary:
+        """Time per predicted activity and agreement with the command (`summarize`)."""
+        return summarize(self.predictions, self.frame)
+
 
 def recording_profile(path: Path) -> Profile:
     """The shipped profile whose topics the recording holds; `ProfileError` if none does."""
@@ -124,7 +128,6 @@ def label_recording(
     Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
     profile, model for another profile, centred model with ``online``).
     """
-    from proprio_logs.fusion import fuse
     from proprio_logs.learn.inference import load_model
 
     path = Path(path)
@@ -136,6 +139,20 @@ def label_recording(
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
     rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source, progress, follow)
+    return label_opened(rec, prof, onnx, model_path, online=online, extra_streams=extra)
+
+
+def label_opened(
+    rec: Recording, prof: Profile, onnx: OnnxModel, model_path: Path, *, online: bool = False,
+    extra_streams: dict[str, Stream] | None = None,
+) -> LabelResult:
+    """Fuse and label a recording already read with ``prof`` (``extra_streams``: streams the
+    later checks need beyond the profile's, e.g. the wheels), with the loaded model ``onnx``."""
+    from proprio_logs.fusion import fuse
+
+    extra = extra_streams or {}
+    if online and not onnx.metadata.causal:
+        onnx.stepper()  # raises the ModelError that says to use a causal model
     warnings = list(rec.meta.warnings) + list(onnx.warnings)
     frame = fuse(rec, prof, rate_hz=onnx.metadata.rate_hz)
     batch = onnx.predict(frame)
@@ -179,6 +196,7 @@ def _open(
     if follow is not None:
         both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source,
                               progress=progress, follow=True, idle_s=follow.idle_s)
+        both.meta.profile = prof
         own = {s.name for s in prof.sensors}
         extras = {k: v for k, v in both.streams.items() if k not in own and len(v)}
         return replace(both, streams={k: v for k, v in both.streams.items() if k in own}), extras
@@ -189,6 +207,7 @@ def _open(
         except ProprioLogsError:
             pass  # an extra the file lacks must not stop labelling: read the profile's alone
         else:
+            both.meta.profile = prof  # read with the extras; the recording is the profile's
             own = {s.name for s in prof.sensors}
             streams = {k: v for k, v in both.streams.items() if k in own}
             extras = {k: v for k, v in both.streams.items() if k not in own}

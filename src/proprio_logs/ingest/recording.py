@@ -233,7 +233,7 @@ def read_source(
             warnings.append(f"{c.name} ({c.topic}): the topic has no messages.")
     annots = _finish_labels(labels, time_source, warnings) if labels else Annotations.empty()
     chans = {c.topic: c for c in src.channels()}
-    meta = RecordingMeta(path=path, format=src.format, warnings=warnings, copied=copied)
+    meta = RecordingMeta(path=path, format=src.format, warnings=warnings, copied=copied, profile=prof)
     meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in log_times.items() if v}
     starts = [int(s.t_ns[0]) for s in streams.values() if len(s)]
     ends = [int(s.t_ns[-1]) for s in streams.values() if len(s)]
