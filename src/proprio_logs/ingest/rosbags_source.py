@@ -30,7 +30,12 @@ def _describe(err: BaseException) -> str:
     """An exception as ``Type: text``; rosbags' bare asserts and KeyErrors carry no sentence."""
     if isinstance(err, AssertionError) and not str(err):
         return "AssertionError: a consistency check of rosbags' reader failed"
-    text = str(err).strip().rstrip(".")
+    text = str(err).strip()
+    if text.startswith("Could not parse"):  # rosbags quotes the whole damaged definition
+        return f"{type(err).__name__}: a message definition in it cannot be parsed"
+    text = " ".join(text.split()).rstrip(".")
+    if len(text) > 300:
+        text = text[:300] + " ..."
     return f"{type(err).__name__}: {text}" if text else type(err).__name__
 
 
@@ -54,7 +59,9 @@ def _open_anyreader(paths: list[Path], path: Path) -> Any:
                 f"{path} stores its messages in an unknown serialisation ({text.split('format ')[-1].rstrip('.')}); "
                 f"proprio-logs decodes rosbag2 bags serialised as cdr. Re-record with a standard rmw."
             ) from err
-        raise RecordingError(f"{path} is not a readable ROS bag ({text.rstrip('.')}); is the file complete?") from err
+        raise RecordingError(
+            f"{path} is not a readable ROS bag ({_describe(err).removeprefix('AnyReaderError: ')}); is the file complete?"
+        ) from err
     except (Reader1Error, Reader2Error, OSError, ValueError, KeyError, AssertionError, UnicodeDecodeError) as err:
         raise RecordingError(f"{path} is not a readable ROS bag ({_describe(err)}); is the file complete?") from err
     return reader
