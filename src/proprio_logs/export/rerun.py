@@ -379,7 +379,7 @@ def log_all(
     log_deviations(rec, deviations, t0)
 
 
-def new_stream(recording: Recording | None = None) -> rr.RecordingStream:
+def new_stream() -> rr.RecordingStream:
     """A fresh recording stream (its own random id, not the process-global one)."""
     return rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
 
@@ -401,7 +401,7 @@ def save_rrd(
     inputs = [Path(recording.meta.path)] if recording is not None else []
     check_output(path, inputs=inputs, force=force)
     with atomic_path(path) as tmp:
-        rec = new_stream(recording)
+        rec = new_stream()
         rec.save(tmp, default_blueprint=blueprint(recording, frame, predictions, deviations))
         log_all(rec, recording, frame, predictions, deviations)
         rec.flush()
@@ -439,7 +439,7 @@ def spawn_viewer(
 
     if shutil.which("rerun") is None:  # running from a venv that is not on PATH: use its viewer
         os.environ["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
-    rec = new_stream(recording)
+    rec = new_stream()
     rec.spawn(port=port, connect=False, detach_process=True)
     if not _listening(port):
         raise ViewerError(
@@ -485,7 +485,7 @@ def serve_web(
 
     from proprio_logs.export.blueprint import blueprint
 
-    rec = new_stream(recording)
+    rec = new_stream()
     uri = rec.serve_grpc(grpc_port=grpc_port, default_blueprint=blueprint(recording, frame, predictions, deviations))
     rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
     log_all(rec, recording, frame, predictions, deviations)

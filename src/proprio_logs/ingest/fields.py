@@ -24,14 +24,6 @@ def get(obj: Any, name: str) -> Any:
     return getattr(obj, name)
 
 
-def has(obj: Any, name: str) -> bool:
-    try:
-        get(obj, name)
-    except AttributeError:
-        return False
-    return True
-
-
 def parse_path(path: str) -> list[str | int]:
     """``"motor.current[3]"`` -> ``["motor", "current", 3]``; ValueError if malformed."""
     steps: list[str | int] = []

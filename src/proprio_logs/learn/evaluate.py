@@ -23,7 +23,6 @@ PUBLISHED: dict[str, dict[str, float]] = {
     "pepper": {"combined": 97.12, "joint": 94.32, "imu": 86.24, "current": 94.78},
     "nao": {"combined": 90.19, "joint": 90.76, "imu": 79.24, "current": 79.75, "imu+current": 84.75},
 }
-PUBLISHED_TRIMMED = {"nao": 93.18}
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ robot, so recordings of one ``Realism.unit`` share them, up to a small drift per
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -241,14 +241,6 @@ class NaoParams:
     jolt: float = 0.004  # m, mean torso drop at each foot strike (the impact the IMU feels)
     joint_friction_scale: float = 1.0
     posture: tuple[float, ...] = ()
-
-
-@dataclass(frozen=True)
-class Instance:
-    """What one seed drew: the robot's parameters and the realism knobs used."""
-
-    params: PepperParams | NaoParams
-    realism: Realism = field(default_factory=Realism)
 
 
 def _spread(rng: np.random.Generator, value: float, rel: float) -> float:
