@@ -23,6 +23,7 @@ class Scenario(str, Enum):
     collision = "collision"
     slick_interference = "slick-interference"
     push = "push"
+    arm_motions = "arm-motions"
 
 
 class Floor(str, Enum):

@@ -110,6 +110,11 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
     t_steps = np.arange(n_steps) * TIMESTEP
     cmd = command_profile(plan, t_steps, speed=p.speed, yaw_rate=p.yaw_rate, accel=p.accel, yaw_accel=p.yaw_accel)
     targets = posture_targets(names, t_steps, cmd, p, realism, rng)
+    if plan.arms:
+        from proprio_logs.sim.arm_motions import arm_targets
+
+        lo, hi = np.array(joint_sensor().lo), np.array(joint_sensor().hi)
+        targets = np.clip(arm_targets(names, t_steps, plan.arms, targets), lo, hi)
     th = np.array(WHEEL_ANGLES)
     wheel_cmd = (-np.sin(th)[None, :] * cmd[:, :1] + np.cos(th)[None, :] * cmd[:, 1:2] + WHEEL_DISTANCE * cmd[:, 2:3]) / WHEEL_RADIUS
     ctrl = np.concatenate([targets, wheel_cmd], axis=1)

@@ -17,7 +17,7 @@ from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST
 
 JERK_S = 0.25  # s, width of the S-curve smoothing of commanded speed
-SCENARIOS = ("script", "interference", "skipped-command", "collision", "slick-interference", "push")
+SCENARIOS = ("script", "interference", "skipped-command", "collision", "slick-interference", "push", "arm-motions")
 WHEELED_ONLY = ("interference", "collision", "slick-interference", "push")
 """Scenarios that need the wheeled base's physics (Pepper)."""
 
@@ -73,6 +73,8 @@ class Plan:
     drag: Drag | None = None
     obstacle_x: float | None = None
     events: tuple[tuple[float, str], ...] = field(default=())
+    arms: tuple = ()
+    """`arm_motions.ArmMove` per arm motion (scenario ``arm-motions``); none otherwise."""
 
 
 def trapezoid_duration(extent: float, vmax: float, accel: float) -> float:
@@ -130,6 +132,18 @@ def build_plan(
 
     drag = None
     obstacle = None
+    if scenario == "arm-motions":  # the method's experiment 1: the base stands, the arms move
+        from proprio_logs.sim.arm_motions import MOTION_S, REST_S, build_arm_moves
+
+        add_stand(REST_S)
+        arms, _ = build_arm_moves(rng, start_s=t)
+        for m in arms:
+            cmds.append(Command(m.t_s, m.motion, MOTION_S, m.latency_s, True))
+            cmds.append(Command(m.t_s + MOTION_S, "standing", REST_S, 0.0, True))
+        t = arms[-1].t_s + MOTION_S + REST_S
+        for c in cmds:
+            events.append((c.t_s, f"annotation {c.activity!r}"))
+        return Plan(tuple(cmds), t, None, None, tuple(sorted(events)), arms=arms)
     if scenario in ("script", "skipped-command"):
         add_stand(stand)
         moves = [(a, e * scale if not a.startswith("rotate") else e) for _ in range(reps) for a, e in SCRIPT]
@@ -198,7 +212,7 @@ def command_profile(
     """
     out = np.zeros((len(t), 3))
     for c in plan.commands:
-        if c.activity == "standing" or not c.executed:
+        if c.activity == "standing" or not c.executed or c.activity not in BASE_TWIST:
             continue
         rot = c.activity.startswith("rotate")
         tau = t - (c.t_s + c.latency_s)

@@ -139,6 +139,8 @@ def _instance(
         raise ScenarioError(
             f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
         )
+    if robot == "nao" and scenario == "arm-motions":
+        raise ScenarioError("Scenario 'arm-motions' exists for robot 'pepper' only (Nao's arm motions are not modelled).")
     if scenario == "slick-interference":
         floor = "slick"
     rs = _rngs(seed)
