@@ -2,7 +2,7 @@
 
 A synthetic arm (three joints at 30 Hz, an IMU at 50 Hz, behaviour annotations) written with the
 project's writer; `profile init` (unedited), `train` (tiny), then `evaluate`, `label`,
-`diff-control` and `view --save` from a folder that holds no profile file.
+`diff-control` and `view -o` from a folder that holds no profile file.
 """
 
 from __future__ import annotations
@@ -99,10 +99,11 @@ def test_profile_init_train_evaluate_label_diff_view_with_the_model_alone(tmp_pa
     assert agreement == pytest.approx(100 * acc, abs=0.05)  # the same steps, the same number
     assert "not annotated: 4.0 s whose annotation is no class of the profile ('stretch' 4.0 s)" in text
 
-    text = _ok(runner.invoke(app, ["diff-control", str(test), "-m", str(model), "--json", "-"]), 0, 1)
-    assert all(d["commanded"] != "stretch" for d in json.loads(text[text.index("["):]))
+    res = runner.invoke(app, ["diff-control", str(test), "-m", str(model), "--json"])
+    _ok(res, 0, 1)
+    assert all(d["commanded"] != "stretch" for d in json.loads(res.stdout))
 
-    _ok(runner.invoke(app, ["view", str(test), "-m", str(model), "--save", str(tmp_path / "v.rrd")]))
+    _ok(runner.invoke(app, ["view", str(test), "-m", str(model), "-o", str(tmp_path / "v.rrd")]))
     assert (tmp_path / "v.rrd").stat().st_size > 0
     assert not list(work.iterdir())  # nothing needed, nothing left in the working folder
 

@@ -59,3 +59,36 @@ def atomic_path(out: Path) -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
+
+
+def default_output(recording: Path, suffix: str) -> Path:
+    """The one output-naming rule: ``<rec stem><suffix>`` beside the input (``run.mcap`` with
+    ``.labels.parquet`` is ``run.labels.parquet``; a rosbag2 folder ``run/`` gives ``run<suffix>``
+    beside the folder)."""
+    rec = Path(recording)
+    stem = rec.name[: -len(rec.suffix)] if rec.suffix and not rec.is_dir() else rec.name
+    return rec.with_name(f"{stem}{suffix}")
+
+
+def output_targets(recordings: list[Path], output: Path | None, suffix: str, *, force: bool = False) -> list[Path]:
+    """One checked output per recording: ``output`` for one, ``output/<default name>`` when
+    ``output`` is a folder (not a rosbag2 bag), else `default_output` beside each input.
+
+    `OutputError` if several recordings get one file, two share a name, or `check_output` refuses one.
+    """
+    if output is not None and len(recordings) > 1 and not output.is_dir():
+        raise OutputError(
+            f"With {len(recordings)} recordings, -o must be an existing folder (one output per recording); got {output}."
+        )
+    if output is None:
+        targets = [default_output(r, suffix) for r in recordings]
+    elif output.is_dir() and not (output / "metadata.yaml").is_file():  # a folder of outputs, not a rosbag2 output
+        targets = [output / default_output(r, suffix).name for r in recordings]
+    else:
+        targets = [output]
+    dup = sorted({t.name for t in targets if targets.count(t) > 1})
+    if dup:
+        raise OutputError(f"Recordings would share the output name(s) {dup}; write them separately.")
+    for t in targets:
+        check_output(t, inputs=recordings, force=force)
+    return targets

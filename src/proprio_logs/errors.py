@@ -8,7 +8,15 @@ from __future__ import annotations
 
 
 class ProprioLogsError(Exception):
-    """Root of every error a user can cause (bad file, bad profile, missing topic, ...)."""
+    """Root of every error a user can cause (bad file, bad profile, missing topic, ...).
+
+    ``param`` names the function parameter at fault (``"window"``, ``"kind"``), where there is
+    one; the message then says it by that name, and the CLI replaces the name with its flag.
+    """
+
+    def __init__(self, *args: object, param: str | None = None) -> None:
+        super().__init__(*args)
+        self.param = param
 
 
 class RecordingError(ProprioLogsError):

@@ -96,21 +96,21 @@ def test_label_many_files_one_bad_is_reported_and_skipped(rec, shipped, tmp_path
 def test_bad_inputs_give_one_line_and_exit_2(rec, shipped, tmp_path) -> None:
     r = _run("label", tmp_path / "missing.mcap")
     assert r.exit_code == 2
-    assert r.output.strip().splitlines() == [f"error: {tmp_path / 'missing.mcap'}: Recording {tmp_path / 'missing.mcap'} does not exist."]
+    assert r.output.strip().splitlines() == [f"error: {tmp_path / 'missing.mcap'}: Recording {tmp_path / 'missing.mcap'} does not exist; check the path."]
     r = _run("label", rec, "-o", tmp_path / "x.txt")
     assert r.exit_code == 2 and "has extension '.txt'; expected .parquet, .csv, .mcap, .bag or a rosbag2 folder" in r.output
     assert len(r.output.strip().splitlines()) == 1
     r = _run("label", rec, "-o", rec, "--force")
     assert r.exit_code == 2 and "is an input file; inputs are never overwritten" in r.output
     r = _run("diff-control", tmp_path / "missing.mcap")
-    assert r.exit_code == 2 and "does not exist" in r.output
+    assert r.exit_code == 2 and f"Recording {tmp_path / 'missing.mcap'} does not exist; check the path." in r.output
     r = _run("label", rec, "--online", "--model", shipped / "pepper.onnx", "-o", tmp_path / "o.parquet")
     assert r.exit_code == 2 and "cannot run step by step" in r.output and "Traceback" not in r.output
 
 
 @pytest.mark.parametrize("floor", ["grip", "slick"])
 def test_diff_control_finds_the_interference(sims, shipped, tmp_path, floor) -> None:
-    r = _run("diff-control", sims[floor], "--json", tmp_path / "d.json", "--csv", tmp_path / "d.csv")
+    r = _run("diff-control", sims[floor], "--json-file", tmp_path / "d.json", "--csv", tmp_path / "d.csv")
     assert r.exit_code == 1, r.output
     devs = json.loads((tmp_path / "d.json").read_text())
     gt = read_labels(sims[floor], "/ground_truth/activity")
@@ -127,9 +127,10 @@ def test_diff_control_finds_the_interference(sims, shipped, tmp_path, floor) -> 
 def test_diff_control_clean_drops_contradicted_steps(sims, shipped, tmp_path) -> None:
     from proprio_logs.fusion import read_frame
 
-    r = _run("diff-control", sims["slick"], "--clean", tmp_path / "clean.parquet", "--json", "-")
+    r = _run("diff-control", sims["slick"], "--clean", tmp_path / "clean.parquet", "--json")
     assert r.exit_code == 1, r.output
-    devs = json.loads(r.stdout[r.stdout.index("["):])
+    devs = json.loads(r.stdout)
+    assert f"wrote {tmp_path / 'clean.parquet'}" in r.stderr
     frame = read_frame(tmp_path / "clean.parquet")
     t = frame.t_ns
     for d in devs:

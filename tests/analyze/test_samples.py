@@ -40,7 +40,7 @@ def _truth_onsets(path: Path, start_s: float) -> list[tuple[float, str, str]]:
 @pytest.mark.parametrize("name", ["pepper_interference.mcap", "pepper_skipped_command.mcap"])
 def test_sample_events_show_in_diff_control(name, tmp_path) -> None:
     path = _sample(name)
-    r = runner.invoke(app, ["diff-control", str(path), "--json", str(tmp_path / "d.json")])
+    r = runner.invoke(app, ["diff-control", str(path), "--json-file", str(tmp_path / "d.json")])
     assert r.exit_code == 1, r.output
     devs = json.loads((tmp_path / "d.json").read_text())
     start = (int(devs[0]["start_ns"]) - devs[0]["start_s"] * 1e9) / 1e9

@@ -72,7 +72,7 @@ def test_no_display_saves_beside_input_never_overwrites(rec: Path, no_display: N
     assert r.exit_code == 0, r.output
     out = rec.with_suffix(".rrd")
     assert out.is_file()
-    assert f"Saved {out}" in r.output
+    assert f"wrote {out}" in r.stderr
     assert f"open it with 'rerun {out}'" in r.output
     store = read_rrd(out)
     assert {"/heatmap", "/sensors/joint", "/sensors/current", "/activity/commanded"} <= set(store)
@@ -87,7 +87,7 @@ def test_no_display_saves_beside_input_never_overwrites(rec: Path, no_display: N
 
 def test_save_with_labels(rec: Path, tmp_path: Path, model: Path) -> None:
     out = tmp_path / "v.rrd"
-    r = runner.invoke(app, ["view", str(rec), "--model", str(model), "--save", str(out)])
+    r = runner.invoke(app, ["view", str(rec), "--model", str(model), "-o", str(out)])
     assert r.exit_code == 0, r.output
     store = read_rrd(out)
     assert {"/activity/commanded", "/activity/predicted", "/prediction/probability", "/heatmap"} <= set(store)
@@ -101,7 +101,7 @@ def test_no_matching_model_says_why(rec: Path, tmp_path: Path) -> None:
     prof = tmp_path / "mybot.toml"
     prof.write_text(src.replace('name = "pepper"', 'name = "mybot"', 1))
     out = tmp_path / "v.rrd"
-    r = runner.invoke(app, ["view", str(rec), "--profile", str(prof), "--save", str(out)])
+    r = runner.invoke(app, ["view", str(rec), "--profile", str(prof), "--output", str(out)])
     assert r.exit_code == 0, r.output
     assert "showing sensors and heatmap only" in r.output
     assert "mybot" in r.output
@@ -130,7 +130,7 @@ def test_no_annotations_predictions_only(rec: Path, tmp_path: Path, model: Path)
             w.add_message(channels[channel.id], msg.log_time, msg.data, msg.publish_time, msg.sequence)
         w.finish()
     out = tmp_path / "v.rrd"
-    r = runner.invoke(app, ["view", str(bare), "--model", str(model), "--save", str(out)])
+    r = runner.invoke(app, ["view", str(bare), "--model", str(model), "-o", str(out)])
     assert r.exit_code == 0, r.output
     assert "showing predictions only" in r.output
     store = read_rrd(out)
@@ -139,9 +139,12 @@ def test_no_annotations_predictions_only(rec: Path, tmp_path: Path, model: Path)
 
 
 def test_save_and_web_exclude_each_other(rec: Path, tmp_path: Path) -> None:
-    r = runner.invoke(app, ["view", str(rec), "--save", str(tmp_path / "x.rrd"), "--web"])
+    r = runner.invoke(app, ["view", str(rec), "-o", str(tmp_path / "x.rrd"), "--web"])
     assert r.exit_code == 2
-    assert "--save and --web exclude each other" in r.output
+    assert "-o/--output and --web exclude each other" in r.output
+    r = runner.invoke(app, ["view", str(rec), "--save", str(tmp_path / "x.rrd"), "--web"])  # the old name, hidden
+    assert r.exit_code == 2 and "--save is deprecated; use -o/--output." in r.stderr
+    assert "-o/--output and --web exclude each other" in r.stderr
 
 
 def _free_ports(n: int) -> list[int]:

@@ -154,11 +154,11 @@ def test_each_worker_loads_the_model_once(fleet, tmp_path) -> None:
 
 def test_diff_control_and_evaluate_over_many(fleet, tmp_path) -> None:
     r1 = fleet / "robotA" / "r1.mcap"
-    single = _run("diff-control", r1, "--json", tmp_path / "single.json")
+    single = _run("diff-control", r1, "--json-file", tmp_path / "single.json")
     assert single.exit_code == 1, single.output
     one = json.loads((tmp_path / "single.json").read_text())
     out = tmp_path / "DEV"
-    r = _run("diff-control", fleet / "robotA", fleet / "robotB" / "run1", "-o", out, "--json", "-", "--workers", 2)
+    r = _run("diff-control", fleet / "robotA", fleet / "robotB" / "run1", "-o", out, "--json", "--workers", 2)
     assert r.exit_code == 1, r.output  # deviations found, none failed
     table = pl.read_parquet(out / "deviations.parquet")
     assert table["recording"].to_list().count("robotA__r1.mcap") == len(one)
@@ -166,7 +166,7 @@ def test_diff_control_and_evaluate_over_many(fleet, tmp_path) -> None:
     assert mine.select("start_ns", "end_ns", "kind", "commanded", "observed").to_dicts() == [
         {k: d[k] for k in ("start_ns", "end_ns", "kind", "commanded", "observed")} for d in one]
     assert mine["start_s"].to_list() == pytest.approx([d["start_s"] for d in one])
-    printed = json.loads(r.stdout[r.stdout.index("["): r.stdout.rindex("]") + 1])
+    printed = json.loads(r.stdout)
     assert len(printed) == table.height and {d["recording"] for d in printed} <= {"robotA__r1.mcap", "robotA__r2.mcap", "robotB__run1"}
     assert set(summary(out)) == {"robotA__r1.mcap", "robotA__r2.mcap", "robotB__run1"}
 

@@ -88,12 +88,10 @@ def test_symlink_loop_and_dangling_link(tmp_path: Path) -> None:
     a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
     a.symlink_to(b)
     b.symlink_to(a)
-    _refused(a, f"Recording {a} is a symbolic link loop (following it never reaches a file); point the link at the recording.",
-             label=f"Recording {a} does not exist.")
+    _refused(a, f"Recording {a} is a symbolic link loop (following it never reaches a file); point the link at the recording.")
     dangling = tmp_path / "gone.bag"
     dangling.symlink_to(tmp_path / "nowhere.bag")
-    _refused(dangling, f"Recording {dangling} is a symbolic link to {tmp_path / 'nowhere.bag'}, which does not exist; fix the link.",
-             label=f"Recording {dangling} does not exist.")
+    _refused(dangling, f"Recording {dangling} is a symbolic link to {tmp_path / 'nowhere.bag'}, which does not exist; fix the link.")
 
 
 def test_fifo_inside_a_rosbag2_folder_is_refused(short_dir: Path) -> None:

@@ -43,10 +43,10 @@ def parquet_frames(pepper, tmp_path_factory):
 @pytest.mark.slow
 def test_train_and_evaluate_cli(parquet_frames, tmp_path):
     model = tmp_path / "m.onnx"
-    r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--model", "tcn",
+    r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--kind", "tcn",
                             "--epochs", "6", "--val", str(parquet_frames[1]), "--trim", "0.5", "-o", str(model)])
     assert r.exit_code == 0, r.output
-    assert "val acc" in r.output and f"wrote {model}" in r.output.replace("\n", "")
+    assert "val acc" in r.stderr and f"wrote {model}" in r.stderr.replace("\n", "")
     preds = tmp_path / "preds"
     plots = tmp_path / "plots"
     r = runner.invoke(app, ["evaluate", str(model), str(parquet_frames[2]), "--json",
@@ -90,8 +90,11 @@ def test_cli_errors(parquet_frames, tmp_path):
     r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--sensors", "joint,lidar", "-o", str(out)])
     assert r.exit_code == 2
     assert "--sensors: 'lidar' is no sensor group of profile 'pepper'; expected some of joint, imu, current" in r.stderr
-    r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--model", "gru", "-o", str(out)])
-    assert r.exit_code == 2 and "Unknown model kind 'gru'; expected one of lstm-ref, tcn, tcn-causal." in r.stderr
+    r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--kind", "gru", "-o", str(out)],
+                      env={"COLUMNS": "200"})
+    assert r.exit_code == 2 and "Invalid value for '--kind' / '-k': Value error, 'gru' is not one of 'tcn', 'tcn-causal', 'lstm-ref'." in r.stderr
+    r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "--model", "tcn", "-o", str(out)])
+    assert r.exit_code == 2 and "No such option: --model" in r.stderr  # -m/--model is a model file, never a kind
     r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "nao", "-o", str(out)])
     assert r.exit_code == 2 and "was made with profile 'pepper', not 'nao'" in r.stderr
     r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "-o", str(parquet_frames[0])])
@@ -111,7 +114,7 @@ def test_ablation_groups(pepper):
 @pytest.mark.slow
 def test_ablation_cli(parquet_frames, tmp_path):
     model = tmp_path / "ref.onnx"
-    r = runner.invoke(app, ["train", str(parquet_frames[0]), "-p", "pepper", "-m", "lstm-ref", "--epochs", "1", "-o", str(model)])
+    r = runner.invoke(app, ["train", str(parquet_frames[0]), "-p", "pepper", "-k", "lstm-ref", "--epochs", "1", "-o", str(model)])
     assert r.exit_code == 0, r.output
     r = runner.invoke(app, ["evaluate", str(model), str(parquet_frames[2]), "--ablation", "--train", str(parquet_frames[0]),
                             "--train", str(parquet_frames[1]), "--epochs", "1", "--json"])

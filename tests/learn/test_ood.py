@@ -156,7 +156,7 @@ def test_cli_warns_in_label_diff_control_and_view(narrow_model: Path, tmp_path: 
     for args in (
         ["label", str(SAMPLE), "-m", str(narrow_model), "-o", str(tmp_path / "l.parquet")],
         ["diff-control", str(SAMPLE), "-m", str(narrow_model)],
-        ["view", str(SAMPLE), "-m", str(narrow_model), "--save", str(tmp_path / "v.rrd")],
+        ["view", str(SAMPLE), "-m", str(narrow_model), "-o", str(tmp_path / "v.rrd")],
     ):
         r = runner.invoke(app, args)
         assert r.exit_code in (0, 1), r.output
@@ -183,7 +183,7 @@ def test_rrd_has_training_fit_lane(narrow_model: Path, tmp_path: Path) -> None:
 
     from proprio_logs.export import rerun as rrx
 
-    r = CliRunner().invoke(app, ["view", str(SAMPLE), "-m", str(narrow_model), "--save", str(tmp_path / "v.rrd")])
+    r = CliRunner().invoke(app, ["view", str(SAMPLE), "-m", str(narrow_model), "-o", str(tmp_path / "v.rrd")])
     assert r.exit_code == 0, r.output
     store = read_rrd(tmp_path / "v.rrd")
     assert rrx.TRAINING_FIT in store and rrx.OOD in store

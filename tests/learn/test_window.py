@@ -30,14 +30,15 @@ def test_train_with_another_window(frames, pepper, kind, window):
 
 
 @pytest.mark.parametrize(("kind", "window", "message"), [
-    ("tcn", 10, r"^--window must be an odd number of steps >= 3 for tcn \(its convolutions span an odd number\), got 10\.$"),
-    ("lstm-ref", 1, r"^--window must be at least 2 steps for lstm-ref, got 1\.$"),
+    ("tcn", 10, r"^window must be an odd number of steps >= 3 for tcn \(its convolutions span an odd number\), got 10\.$"),
+    ("lstm-ref", 1, r"^window must be at least 2 steps for lstm-ref, got 1\.$"),
 ])
 def test_bad_windows_are_refused(frames, pepper, kind, window, message):
     from proprio_logs.learn.train import train
 
-    with pytest.raises(ModelError, match=message):
+    with pytest.raises(ModelError, match=message) as e:
         train(frames[:1], pepper, kind=kind, epochs=1, window=window)
+    assert e.value.param == "window"  # the parameter at fault, which the CLI says as its flag
 
 
 def test_cli_refuses_a_bad_window_before_reading(tmp_path):

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import typer
 
-from proprio_logs.cli import analyze, fuse, info, learn, profile, simulate, view
+from proprio_logs.cli import diff_control, evaluate, fuse, info, label, profile, simulate, train, view
 
 app = typer.Typer(
     name="proprio-logs",
     help="What a robot's body actually did, from its own recorded sensors.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 
@@ -35,7 +35,7 @@ def _root(
     """What a robot's body actually did, from its own recorded sensors."""
 
 
-for _module in (info, profile, simulate, fuse, learn, analyze, view):
+for _module in (info, profile, simulate, fuse, train, evaluate, label, diff_control, view):
     _module.register(app)
 
 

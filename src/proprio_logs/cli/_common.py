@@ -49,7 +49,7 @@ EXIT_ERROR = 2
 F = TypeVar("F", bound=Callable[..., Any])
 
 
-def one_line(e: BaseException) -> str:
+def one_line(e: BaseException | str) -> str:
     """An error's text as the one line the CLI prints: whitespace runs (a third-party message's
     newlines) collapsed, rich markup in it escaped (a ``[/imu]`` in a message is no closing tag)."""
     from rich.markup import escape
@@ -69,7 +69,9 @@ def cli_errors(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except ProprioLogsError as e:
-            err.print(f"[bold red]error:[/] {one_line(e)}", highlight=False, soft_wrap=True)
+            from proprio_logs.cli._options import as_flag
+
+            err.print(f"[bold red]error:[/] {one_line(as_flag(e))}", highlight=False, soft_wrap=True)
             raise typer.Exit(EXIT_ERROR) from None
         except (typer.Exit, typer.Abort, TyperException):  # exits and usage errors pass through
             raise

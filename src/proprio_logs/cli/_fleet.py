@@ -10,7 +10,8 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, err, out
+from proprio_logs.cli._common import EXIT_ERROR, err
+from proprio_logs.cli._options import emit_json
 
 FromListOpt = Annotated[
     Path | None,
@@ -63,37 +64,38 @@ def report_line(report: Any, done: str) -> str:
     return f"{done} {n} recording(s): {ok} ok, {skipped} skipped (unchanged), {failed} failed{where}"
 
 
-def label_dataset(paths: list[Path], out_dir: Path, *, workers: int | None, ray: str | None, force: bool, **options: Any) -> None:
-    """``label`` over many recordings into ``out_dir``; exits 2 if any failed."""
+def label_dataset(paths: list[Path], out_dir: Path, *, workers: int | None, ray: str | None, force: bool,
+                  as_json: bool = False, **options: Any) -> None:
+    """``label`` over many recordings into ``out_dir`` (``--json``: the summary rows); exits 2 if any failed."""
     from proprio_logs.fleet import Command, JobSpec
 
     report = run(JobSpec(Command.LABEL, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="labelling")
-    out.print(report_line(report, "labelled"), highlight=False, soft_wrap=True)
+    err.print(report_line(report, "labelled"), highlight=False, soft_wrap=True)
+    if as_json:
+        emit_json({"output": str(out_dir), "recordings": report.summary.to_dicts()})
     if report.failed:
         raise typer.Exit(EXIT_ERROR)
 
 
-def diff_dataset(paths: list[Path], out_dir: Path, *, json_out: Path | None, csv_out: Path | None,
+def diff_dataset(paths: list[Path], out_dir: Path, *, as_json: bool, json_file: Path | None, csv_out: Path | None,
                  workers: int | None, ray: str | None, force: bool, **options: Any) -> None:
     """``diff-control`` over many recordings: ``OUT/deviations.parquet`` with a ``recording``
-    column (and ``--json``/``--csv``); exits 2 if any failed, else 1 if any deviation, else 0."""
+    column (and ``--json``/``--json-file``/``--csv``); exits 2 if any failed, else 1 if any deviation, else 0."""
     import json
 
     from proprio_logs._io import atomic_path, check_output
     from proprio_logs.fleet import Command, JobSpec
 
-    for target in (json_out, csv_out):
-        if target is not None and str(target) != "-":
+    for target in (json_file, csv_out):
+        if target is not None:
             check_output(target, inputs=paths, force=force)
     report = run(JobSpec(Command.DIFF, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="checking")
     devs = report.deviations
-    if json_out is not None:
-        text = json.dumps(devs.to_dicts(), indent=2)
-        if str(json_out) == "-":
-            typer.echo(text)
-        else:
-            with atomic_path(json_out) as tmp:
-                tmp.write_text(text + "\n")
+    if as_json:
+        emit_json(devs.to_dicts())
+    if json_file is not None:
+        with atomic_path(json_file) as tmp:
+            tmp.write_text(json.dumps(devs.to_dicts(), indent=2) + "\n")
     if csv_out is not None:
         with atomic_path(csv_out) as tmp:
             devs.write_csv(tmp)

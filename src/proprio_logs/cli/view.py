@@ -8,12 +8,14 @@ from typing import Annotated
 import typer
 
 from proprio_logs.cli._common import cli_errors, err, out, progress_bar, warn
+from proprio_logs.cli._options import ForceOpt, ModelOpt, ProfileOpt, emit_json, wrote
 
 
 def default_rrd(recording: Path) -> Path:
-    """``<rec>.rrd`` beside the input (a rosbag2 folder ``run/`` gives ``run.rrd``)."""
-    recording = Path(recording)
-    return recording.parent / (recording.name + ".rrd" if recording.is_dir() else recording.stem + ".rrd")
+    """``<rec>.rrd`` beside the input (a rosbag2 folder ``run/`` gives ``run.rrd``): `default_output`."""
+    from proprio_logs._io import default_output
+
+    return default_output(recording, ".rrd")
 
 
 def register(app: typer.Typer) -> None:
@@ -21,66 +23,77 @@ def register(app: typer.Typer) -> None:
     app.command("view")(view)
 
 
+def _report(as_json: bool, recording: Path, how: str, parts: tuple, *, output: Path | None = None, url: str | None = None) -> None:
+    if as_json:
+        _, _, pred, devs = parts
+        emit_json({"recording": str(recording), "viewer": how, "output": output, "url": url,
+                   "predictions": pred is not None, "deviations": len(devs)})
+
+
 @cli_errors
 def view(
-    recording: Annotated[Path, typer.Argument(exists=True, help="Recording: .mcap, .bag, or a rosbag2 folder.")],
-    model: Annotated[
-        Path | None,
-        typer.Option("--model", "-m", exists=True, dir_okay=False, help="ONNX model (default: the shipped one for the recording's profile)."),
+    recording: Annotated[Path, typer.Argument(help="Recording: .mcap, .bag, or a rosbag2 folder.")],
+    model: ModelOpt = None,
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", dir_okay=False, help="Write an .rrd file instead of opening a viewer.")
     ] = None,
-    save: Annotated[
-        Path | None, typer.Option("--save", "-o", dir_okay=False, help="Write an .rrd file instead of opening a viewer.")
-    ] = None,
+    save: Annotated[Path | None, typer.Option("--save", dir_okay=False, hidden=True, help="Deprecated: -o/--output.")] = None,
     web: Annotated[bool, typer.Option("--web", help="Serve the web viewer on localhost and print its address.")] = False,
     no_labels: Annotated[bool, typer.Option("--no-labels", help="Sensors and heatmap only: no model, no predictions.")] = False,
-    profile: Annotated[
-        str | None, typer.Option("--profile", "-p", help="Robot profile name or TOML file (default: the one the model carries, else matched from the topics).")
-    ] = None,
-    force: Annotated[bool, typer.Option("--force", help="Replace an existing .rrd.")] = False,
+    profile: ProfileOpt = None,
+    force: ForceOpt = False,
     web_port: Annotated[int, typer.Option("--web-port", help="HTTP port of the web viewer (with --web).")] = 9090,
     grpc_port: Annotated[int, typer.Option("--grpc-port", help="Port the web viewer reads the data from (with --web).")] = 9876,
+    as_json: Annotated[bool, typer.Option("--json", help="Print what was shown or written as one JSON object on stdout (recording, viewer, output, url, predictions, deviations).")] = False,
 ) -> None:
     """Show a recording in Rerun: raw sensors, fused heatmap, commanded vs predicted activity, deviations.
 
-    Opens the native viewer when a display is available; --save writes an .rrd; --web serves the
-    web viewer. Without a display and without an option it saves <recording>.rrd beside the input.
+    Opens the native viewer when a display is available; -o/--output writes an .rrd; --web serves
+    the web viewer. Without a display and without an option it writes <recording>.rrd beside the input.
     """
     from proprio_logs._io import check_output
     from proprio_logs.errors import OutputError
+    from proprio_logs.ingest.formats import check_input
 
-    if save is not None and web:
-        raise OutputError("Options --save and --web exclude each other; save the .rrd, then open it with 'rerun FILE.rrd'.")
+    if save is not None:
+        warn("--save is deprecated; use -o/--output.")
+        output = output or save
+    if output is not None and web:
+        raise OutputError("Options -o/--output and --web exclude each other; write the .rrd, then open it with 'rerun FILE.rrd'.")
+    check_input(recording)
     from proprio_logs.export import rerun as rrx
 
-    target = save
+    target = output
     if target is None and not web and not rrx.has_display():
         target = default_rrd(recording)
         if target.exists() and not force:
             raise OutputError(
                 f"No display here, so the view goes to {target}, which exists; pass --force to replace it, "
-                "--save OTHER.rrd for another file, or --web to serve the web viewer."
+                "-o OTHER.rrd for another file, or --web to serve the web viewer."
             )
     if target is not None:
         check_output(target, inputs=[recording], force=force)
 
     parts = _load(recording, model=model, profile=profile, no_labels=no_labels)
-    rec, frame, pred, devs = parts
     if target is not None:
-        rrx.save_rrd(target, rec, frame, pred, devs, force=force)
-        out.print(f"Saved {target}")
-        if save is None:
+        rrx.save_rrd(target, *parts, force=force)
+        wrote(target)
+        if output is None:
             err.print(
                 f"No display found (DISPLAY/WAYLAND_DISPLAY unset): open it with 'rerun {target}' on a machine "
                 f"with a display, or serve it here with 'proprio-logs view {recording} --web'.",
                 highlight=False,
                 soft_wrap=True,
             )
-        return
+        return _report(as_json, recording, "file", parts, output=target)
     if web:
         import time
 
-        stream, url = rrx.serve_web(rec, frame, pred, devs, web_port=web_port, grpc_port=grpc_port)
-        out.print(f"Web viewer: {url}", highlight=False, soft_wrap=True)
+        stream, url = rrx.serve_web(*parts, web_port=web_port, grpc_port=grpc_port)
+        if as_json:
+            _report(as_json, recording, "web", parts, url=url)
+        else:
+            out.print(f"Web viewer: {url}", highlight=False, soft_wrap=True)
         err.print("Serving until Ctrl-C.")
         try:
             while True:
@@ -89,16 +102,17 @@ def view(
             stream.disconnect()
         return
     try:
-        rrx.spawn_viewer(rec, frame, pred, devs)
+        rrx.spawn_viewer(*parts)
     except rrx.ViewerError as e:
         fallback = default_rrd(recording)
         if fallback.exists() and not force:
             raise
-        warn(f"{e} Saving {fallback} instead.")
-        rrx.save_rrd(fallback, rec, frame, pred, devs, force=force)
-        out.print(f"Saved {fallback}")
-        return
-    out.print(f"Opened {recording} in the Rerun viewer.")
+        warn(f"{e} Writing {fallback} instead.")
+        rrx.save_rrd(fallback, *parts, force=force)
+        wrote(fallback)
+        return _report(as_json, recording, "file", parts, output=fallback)
+    err.print(f"Opened {recording} in the Rerun viewer.", highlight=False, soft_wrap=True)
+    _report(as_json, recording, "native", parts)
 
 
 def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels: bool):  # type: ignore[no-untyped-def]

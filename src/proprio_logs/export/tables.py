@@ -145,3 +145,25 @@ def deviations_frame(deviations: Iterable[Deviation], *, source: str = "") -> pl
         "confidence": pl.Float64, "kind": pl.Utf8,
     }
     return pl.DataFrame(rows, schema=schema)
+
+
+def deviation_records(deviations: Iterable[Deviation], *, recording: str, t0_ns: int) -> list[dict]:
+    """The deviations as JSON-ready dicts (``diff-control --json``): ``recording, start_ns, end_ns,
+    start_s, end_s`` (seconds from ``t0_ns``, the recording's start), ``duration_s, commanded,
+    observed, observed_sequence`` (a list), ``confidence`` (None for NaN) and ``kind``."""
+    return [
+        {
+            "recording": recording,
+            "start_ns": d.start_ns,
+            "end_ns": d.end_ns,
+            "start_s": (d.start_ns - t0_ns) / 1e9,
+            "end_s": (d.end_ns - t0_ns) / 1e9,
+            "duration_s": d.duration_s,
+            "commanded": d.commanded,
+            "observed": d.observed,
+            "observed_sequence": list(d.observed_sequence),
+            "confidence": None if d.confidence != d.confidence else d.confidence,
+            "kind": d.kind,
+        }
+        for d in deviations
+    ]

@@ -46,17 +46,18 @@ def model_kind(name: str) -> ModelKind:
     try:
         return MODEL_KINDS[name]
     except KeyError:
-        raise ModelError(f"Unknown model kind {name!r}; expected one of {', '.join(MODEL_KINDS)}.") from None
+        raise ModelError(f"kind {name!r} is no model kind; expected one of {', '.join(MODEL_KINDS)}.", param="kind") from None
 
 
 def check_window(kind: str, window: int) -> None:
     """`ModelError` for a window the ``kind`` cannot span (TCNs: odd, >= 3; the LSTM: >= 2)."""
     if kind == "lstm-ref":
         if window < 2:
-            raise ModelError(f"--window must be at least 2 steps for lstm-ref, got {window}.")
+            raise ModelError(f"window must be at least 2 steps for lstm-ref, got {window}.", param="window")
     elif window < 3 or window % 2 == 0:
         raise ModelError(
-            f"--window must be an odd number of steps >= 3 for {kind} (its convolutions span an odd number), got {window}."
+            f"window must be an odd number of steps >= 3 for {kind} (its convolutions span an odd number), got {window}.",
+            param="window",
         )
 
 

@@ -1,0 +1,80 @@
+"""The CLI's one grammar: options every command spells the same, and the two ways it reports.
+
+``--json`` is a flag: one JSON document on stdout and nothing else there (diagnostics, progress
+and "wrote ..." stay on stderr). Files are ``-o/--output PATH``; ``--force`` replaces outputs;
+``-m/--model`` is always a model file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from proprio_logs.cli._common import err
+from proprio_logs.errors import ProprioLogsError
+from proprio_logs.types import TimeSource
+
+JsonOpt = Annotated[
+    bool, typer.Option("--json", help="Print one JSON document on stdout instead of the tables (messages stay on stderr).")
+]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Replace existing outputs.")]
+ModelOpt = Annotated[
+    Path | None,
+    typer.Option("--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile).", dir_okay=False),
+]
+ProfileOpt = Annotated[
+    str | None,
+    typer.Option("--profile", "-p", help="Profile name or .toml (default: the one the model carries, or the matching shipped one); with --model, must be the one it was trained with."),
+]
+RecordingsArg = Annotated[
+    list[Path] | None,
+    typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder), folders searched for them, or globs.", show_default=False),
+]
+TimeSourceOpt = Annotated[
+    TimeSource | None,
+    typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time."),
+]
+
+
+def emit_json(doc: Any) -> None:
+    """The command's one JSON document on stdout (NaN and infinities as null: strict JSON)."""
+    typer.echo(json.dumps(_finite(doc), indent=2, default=str))
+
+
+def _finite(x: Any) -> Any:
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def one_or_many(docs: list[Any]) -> Any:
+    """A command over ``REC...`` reports an object for one recording, a list of them for several."""
+    return docs[0] if len(docs) == 1 else docs
+
+
+def wrote(path: Path | str, detail: str = "") -> None:
+    """``wrote PATH`` and ``detail`` (e.g. ``": 3 epochs"``) on stderr, as every command says it."""
+    err.print(f"wrote {path}{detail}", highlight=False, soft_wrap=True)
+
+
+def as_flag(e: ProprioLogsError) -> str:
+    """The error's message with the parameter it names (``e.param``) said as the running command's
+    flag: ``window must be odd`` from ``train`` is ``--window must be odd``."""
+    from typer._click.globals import get_current_context  # typer carries its own click
+
+    text, ctx = str(e), get_current_context(silent=True)
+    param = getattr(e, "param", None)
+    flags = [o for p in (ctx.command.params if ctx else []) if p.name == param for o in p.opts if o.startswith("--")]
+    if not param or not flags:
+        return text
+    return flags[0] + text[len(param):] if text.startswith(param + " ") else f"{flags[0]}: {text}"
