@@ -1,0 +1,253 @@
+"""Segment classifiers: which motion is it, after the first n readings? (the method's experiment 1)
+
+A *segment* is a run of one annotation (``commanded``) in a fused frame, other than the
+profile's standing class; its readings from the segment's first grid step on, up to the first
+invalid step, form one sequence float[len, d]. A segment model maps the first ``n`` readings of
+segments, ``x: float32[B, n, d]`` (raw fused values, 1 <= n <= ``window``), to ``proba:
+float32[B, C]``; its classes are the annotations it was trained on. Kinds (`SEGMENT_KINDS`):
+
+- ``hausdorff-nn``: the method's nearest neighbour to per-class centroids (element-wise mean of
+  the class's training sequences) under the Hausdorff distance between the query's n readings
+  and the centroid's first n; ``proba`` is ``softmax(-distance / HAUSDORFF_TAU)``.
+- ``lstm-mixed``: the method's mixed-length LSTM (its LSTM(32)-BN-LSTM(32)-BN-Dense), one network
+  for every n; a prefix is padded in front with zero vectors (scaled units) to ``window`` steps,
+  as Keras' ``pad_sequences`` does by default.
+- ``lstm-per-n``: the method's length-dependent family, one such LSTM per n in ``lengths``; a
+  query of n readings goes to the network of the largest trained length <= n.
+- ``gru-prefix``: this project's mixed-length model, a causal GRU read over the n readings only
+  (no padding), trained with a loss at every step so that every prefix length is trained at once.
+
+Every kind is stored as one ONNX file like the per-step models (the nearest-centroid's
+centroids are the graph's constants), with `ModelMetadata` (``window`` = the longest prefix,
+``training["segment"]`` True). Torch is needed to train and export, onnxruntime to predict.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from proprio_logs.errors import ModelError
+from proprio_logs.types import FusedFrame
+
+SEGMENT_KINDS: dict[str, str] = {
+    "hausdorff-nn": "the method's nearest neighbour to per-class centroids under the Hausdorff distance",
+    "lstm-mixed": "the method's mixed-length LSTM: one network, prefixes zero-padded in front",
+    "lstm-per-n": "the method's length-dependent LSTMs: one network per prefix length",
+    "gru-prefix": "a causal GRU over the prefix, trained at every step (this project's)",
+}
+DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
+DEFAULT_LENGTHS = (1, 2, 3, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70)
+HAUSDORFF_TAU = 0.05
+EPOCHS = {"hausdorff-nn": 0, "lstm-mixed": 20, "lstm-per-n": 20, "gru-prefix": 30}
+
+
+def is_segment_kind(kind: str) -> bool:
+    return kind in SEGMENT_KINDS
+
+
+def segment_sequences(
+    frames: Sequence[FusedFrame], attributes: tuple[str, ...], *, max_len: int = DEFAULT_LENGTH,
+    exclude: Sequence[str | None] = ("standing", None), min_len: int = 1,
+) -> tuple[list[np.ndarray], list[str]]:
+    """Segments of every frame as float32[len_i, d] sequences (from the segment's first step up to
+    its first invalid step, at most ``max_len``) and their labels; runs labelled in ``exclude``
+    and sequences shorter than ``min_len`` are left out."""
+    seqs: list[np.ndarray] = []
+    labs: list[str] = []
+    for f in frames:
+        missing = [a for a in attributes if a not in f.df.columns]
+        if missing:
+            raise ModelError(f"Frame {f.source or '(unnamed)'} lacks attributes {', '.join(missing[:5])} the segment model needs.")
+        if "commanded" not in f.df.columns:
+            continue
+        x = f.matrix(attributes).astype(np.float32)
+        ok = f.valid.astype(bool) & ~np.isnan(x).any(axis=1)
+        cmd = np.asarray(f.df["commanded"].to_list(), dtype=object)
+        change = np.flatnonzero(np.r_[True, cmd[1:] != cmd[:-1]])
+        ends = np.r_[change[1:], len(cmd)]
+        for s, e in zip(change, ends):
+            if cmd[s] in exclude:
+                continue
+            bad = np.flatnonzero(~ok[s:e])
+            stop = s + (int(bad[0]) if len(bad) else e - s)
+            stop = min(stop, s + max_len)
+            if stop - s >= min_len:
+                seqs.append(x[s:stop])
+                labs.append(str(cmd[s]))
+    return seqs, labs
+
+
+def steps_since_change(frame: FusedFrame) -> np.ndarray:
+    """int64[n]: 1 on the first step of each run of ``commanded``, 2 on the next, ...; 0 without a label."""
+    if "commanded" not in frame.df.columns:
+        return np.zeros(len(frame), np.int64)
+    cmd = np.asarray(frame.df["commanded"].to_list(), dtype=object)
+    out = np.zeros(len(cmd), np.int64)
+    k = 0
+    for i in range(len(cmd)):
+        k = k + 1 if i and cmd[i] == cmd[i - 1] else 1
+        out[i] = k if cmd[i] is not None else 0
+    return out
+
+
+@dataclass
+class SegmentTrainResult:
+    """A trained segment model (`torch.nn.Module`, raw prefixes in, probabilities out) and its metadata."""
+
+    model: object
+    metadata: object
+    seconds: float = 0.0
+    n_train: int = 0
+    history: list[float] = field(default_factory=list)
+
+
+def _scaler(seqs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    rows = np.concatenate(seqs).astype(np.float64)
+    mean, std = rows.mean(axis=0), rows.std(axis=0)
+    return mean, np.where(std > 1e-8, std, 1.0)
+
+
+def default_attributes(profile) -> tuple[str, ...]:
+    """The joint angles (the method's input), else every attribute of the profile."""
+    groups = profile.attribute_groups()
+    return tuple(groups["joint"]) if "joint" in groups else tuple(profile.attributes)
+
+
+def train_segments(
+    frames: Sequence[FusedFrame], profile, *, kind: str, attributes: tuple[str, ...] | None = None,
+    max_len: int = DEFAULT_LENGTH, lengths: Sequence[int] | None = None, epochs: int | None = None,
+    seed: int = 0, batch_size: int = 100, on_epoch: Callable[[str], None] | None = None,
+) -> SegmentTrainResult:
+    """Train a segment model of ``kind`` on the segments of ``frames`` (full ``max_len`` ones only).
+
+    ``lengths``: the prefix lengths of ``lstm-per-n`` (default `DEFAULT_LENGTHS` up to ``max_len``).
+    ``epochs``: per network (default `EPOCHS`). Reproducible for a seed on one machine.
+    """
+    import torch
+
+    from proprio_logs.learn import segment_models as sm
+    from proprio_logs.learn.metadata import ModelMetadata
+    from proprio_logs.profiles import profile_toml
+
+    if kind not in SEGMENT_KINDS:
+        raise ModelError(f"kind {kind!r} is no segment model kind; expected one of {', '.join(SEGMENT_KINDS)}.", param="kind")
+    if max_len < 1:
+        raise ModelError(f"max_len must be at least 1 reading, got {max_len}.", param="max_len")
+    attributes = tuple(attributes or default_attributes(profile))
+    standing = getattr(profile, "standing_class", "standing") or None
+    seqs, labs = segment_sequences(frames, attributes, max_len=max_len, exclude=(standing, None), min_len=max_len)
+    if not seqs:
+        raise ModelError(
+            f"No training segments of {max_len} valid readings: the recordings have no annotated segment (other than "
+            f"{standing!r}) that long; record longer segments (simulate --scenario arm-motions) or lower the length."
+        )
+    classes = tuple(sorted(set(labs)))
+    if len(classes) < 2:
+        raise ModelError(f"Segment models need at least two classes; the training segments are all {classes[0]!r}.")
+    x = np.stack(seqs).astype(np.float32)
+    y = np.array([classes.index(c) for c in labs], np.int64)
+    lengths = tuple(sorted({int(n) for n in (lengths or DEFAULT_LENGTHS) if 1 <= int(n) <= max_len} | {max_len}))
+    epochs = EPOCHS[kind] if epochs is None else int(epochs)
+    torch.manual_seed(seed)
+    torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True)
+    t0 = time.perf_counter()
+    history: list[float] = []
+    if kind == "hausdorff-nn":
+        cents = np.stack([x[y == k].mean(axis=0) for k in range(len(classes))])
+        model = sm.HausdorffCentroids(cents, HAUSDORFF_TAU)
+    else:
+        mean, scale = _scaler(seqs)
+        xs = ((x - mean) / scale).astype(np.float32)
+        if kind == "lstm-mixed":
+            net = sm.fit_mixed(xs, y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed, history=history, on_epoch=on_epoch)
+            model = sm.MixedLstm(net, mean, scale, max_len)
+        elif kind == "lstm-per-n":
+            nets = [sm.fit_fixed(xs[:, :n], y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed + n, history=history, on_epoch=on_epoch) for n in lengths]
+            model = sm.PerLengthLstm(nets, lengths, mean, scale)
+        else:
+            net = sm.fit_gru(xs, y, len(classes), epochs=epochs, seed=seed, history=history, on_epoch=on_epoch)
+            model = sm.PrefixGru(net, mean, scale)
+    model.eval()
+    seconds = time.perf_counter() - t0
+    meta = ModelMetadata(
+        kind=kind, profile_name=profile.name, profile_hash=profile.hash, attributes=attributes, classes=classes,
+        rate_hz=float(frames[0].rate_hz), window=max_len, causal=True,
+        training={
+            "segment": True, "recordings": [Path(f.source).name if f.source else "" for f in frames], "seed": seed,
+            "epochs": epochs, "n_segments": int(len(x)), "lengths": list(lengths) if kind == "lstm-per-n" else None,
+            "seconds": round(seconds, 2), "torch": torch.__version__,
+        },
+        profile_toml=profile_toml(profile),
+    )
+    return SegmentTrainResult(model, meta, seconds, int(len(x)), history)
+
+
+def save_segment_model(res: SegmentTrainResult, path: Path | str) -> Path:
+    """Write the segment model as one ``.onnx`` file (atomically), inputs ``x: float32[B, n, d]``."""
+    import os
+
+    from proprio_logs._io import atomic_path
+    from proprio_logs.learn.segment_models import to_onnx_bytes
+
+    blob = to_onnx_bytes(res.model, res.metadata)
+    with atomic_path(Path(path)) as tmp:
+        tmp.write_bytes(blob)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+    return Path(path)
+
+
+class SegmentModel:
+    """A segment model file opened with onnxruntime: `predict_prefix(sequences, n)`."""
+
+    def __init__(self, session, metadata, path: Path | None = None, profile=None) -> None:
+        self._session = session
+        self.metadata = metadata
+        self.path = path
+        self.profile = profile
+        self._input = session.get_inputs()[0].name
+
+    @property
+    def name(self) -> str:
+        return self.path.name if self.path else self.metadata.kind
+
+    def predict_prefix(self, sequences: Sequence[np.ndarray], n: int) -> np.ndarray:
+        """float32[B, C] probabilities from the first ``n`` readings of each sequence (each >= n long)."""
+        m = self.metadata
+        if not 1 <= n <= m.window:
+            raise ModelError(f"Model {self.name} classifies 1 to {m.window} readings, got n = {n}.", param="n")
+        if not len(sequences):
+            return np.zeros((0, len(m.classes)), np.float32)
+        short = [len(s) for s in sequences if len(s) < n]
+        if short:
+            raise ModelError(f"predict_prefix(n={n}) got {len(short)} sequences shorter than {n} readings.")
+        x = np.ascontiguousarray(np.stack([np.asarray(s[:n], np.float32) for s in sequences]))
+        if x.shape[2] != len(m.attributes):
+            raise ModelError(f"Model {self.name} takes {len(m.attributes)} attributes per reading, got {x.shape[2]}.")
+        batch = max(1, 4096 // n)
+        return np.concatenate([self._session.run(None, {self._input: x[i : i + batch]})[0] for i in range(0, len(x), batch)])
+
+
+def is_segment_metadata(meta) -> bool:
+    return bool(meta.training.get("segment")) and meta.kind in SEGMENT_KINDS
+
+
+def open_segment_model(path: Path | str) -> SegmentModel:
+    """Open a segment model file (`ModelError` if it is a per-step model or no proprio-logs model)."""
+    from proprio_logs.learn.inference import _metadata, _session, model_profile
+
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"Model file {path} does not exist; train one with 'proprio-logs train --kind hausdorff-nn' or another segment kind.")
+    session = _session(str(path), str(path))
+    meta = _metadata(session, str(path))
+    if not is_segment_metadata(meta):
+        raise ModelError(f"Model {path.name} is a per-step {meta.kind} model, not a segment model.")
+    return SegmentModel(session, meta, path, model_profile(meta, path.name))
