@@ -1,0 +1,34 @@
+"""tools/experiment1.py end to end on a small grid: two short recordings, every kind, curves out."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("torch")
+
+TOOL = Path(__file__).resolve().parents[1] / "tools" / "experiment1.py"
+
+
+@pytest.mark.slow
+def test_tool_runs_end_to_end_on_a_small_grid(tmp_path) -> None:
+    out = tmp_path / "exp1.json"
+    png = tmp_path / "exp1.png"
+    proc = subprocess.run(
+        [sys.executable, str(TOOL), "--data", str(tmp_path / "data"), "--train-seeds", "5", "--test-seeds", "6",
+         "--duration", "80", "--max-len", "20", "--epochs", "2", "--readings", "1,10,20", "--json", str(out), "--plot", str(png)],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "| model | n=1 | n=10 | n=20 | 100% from n |" in proc.stdout
+    res = json.loads(out.read_text())
+    assert set(res["models"]) == {"hausdorff-nn", "lstm-per-n", "lstm-mixed", "gru-prefix"}
+    for d in res["models"].values():
+        assert d["readings"] == list(range(1, 21)) and len(d["accuracy"]) == 20
+        assert all(0.0 <= a <= 1.0 for a in d["accuracy"])
+    assert png.read_bytes()[:4] == b"\x89PNG"
