@@ -12,7 +12,7 @@ reported (a view that failed to render lists an error there).
 
 The README's picture (docs/view_interference.png) is made with:
 
-    .venv/bin/proprio-logs view sample_logs/pepper_interference.mcap --save /tmp/pi.rrd
+    .venv/bin/proprio-logs view sample_logs/pepper_interference.mcap -o /tmp/pi.rrd
     .venv/bin/python tools/screenshot.py /tmp/pi.rrd docs/view_interference.png --time 12 --settle 7
 """
 

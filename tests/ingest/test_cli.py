@@ -22,9 +22,9 @@ runner = CliRunner()
 def test_info_json_shape(pepper_mcap: Path, readings: Readings) -> None:
     r = runner.invoke(app, ["info", "--json", str(pepper_mcap), str(pepper_mcap)])
     assert r.exit_code == 0, r.output
-    lines = r.stdout.strip().splitlines()
-    assert len(lines) == 2
-    s = json.loads(lines[0])
+    docs = json.loads(r.stdout)  # one document: a list for several recordings, an object for one
+    assert isinstance(docs, list) and len(docs) == 2 and docs[0] == docs[1]
+    s = docs[0]
     assert list(s) == ["path", "format", "duration_s", "time_source", "topics", "annotations", "annotation_topic", "profile", "warnings"]
     assert s["format"] == "mcap-ros2" and s["profile"] == "pepper" and s["warnings"] == []
     joints = next(t for t in s["topics"] if t["topic"] == "/joint_states")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Wall time, CPU time and peak RSS of `info`, `label`, `diff-control`, `view --save` on big Pepper logs.
+"""Wall time, CPU time and peak RSS of `info`, `label`, `diff-control`, `view -o` on big Pepper logs.
 
 Builds (once, cached in /tmp) two ROS 2 MCAP recordings (zstd, the chunk size and compression
 of `RecordingWriter`'s defaults, `MessageEncoder`'s schemas):
@@ -22,7 +22,7 @@ of `RecordingWriter`'s defaults, `MessageEncoder`'s schemas):
 
 Then, in one run, each command as its own subprocess (peak RSS and CPU are the child's, from
 ``os.wait4``): ``proprio-logs info FILE``, ``label FILE -o /tmp/....labels.parquet --force``,
-``diff-control FILE`` (exit 1 = deviations found, not an error), ``view FILE --save /tmp/....rrd
+``diff-control FILE`` (exit 1 = deviations found, not an error), ``view FILE -o /tmp/....rrd
 --force``, and a baseline subprocess decoding the profile's topics (and the physical check's
 wheel topic) of the same file with mcap_ros2 (``iter_decoded_messages(topics=...)``, every
 message consumed). Each command's wall and CPU time is reported as a ratio to that baseline
@@ -213,7 +213,7 @@ def argv_of(command: str, path: Path, exe: str, stem: str) -> list[str]:
     if command == "diff-control":
         return [exe, "diff-control", str(path)]
     if command == "view":
-        return [exe, "view", str(path), "--save", f"/tmp/{stem}.rrd", "--force"]
+        return [exe, "view", str(path), "-o", f"/tmp/{stem}.rrd", "--force"]
     if command == "floor":
         return ["true"]
     return [sys.executable, "-c", BASELINE_CODE, str(path), *TOPICS]

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from proprio_logs.cli._common import cli_errors, err, out, warn
-from proprio_logs.types import TimeSource
+from proprio_logs.cli._options import ForceOpt, JsonOpt, TimeSourceOpt, emit_json, wrote
 
 
 def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
@@ -34,7 +34,9 @@ def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) 
             f"With {len(recordings)} recordings, -o must be an existing folder (one .parquet per "
             f"recording) or pass --one-file to write {output} with a 'recording' column."
         )
-    targets = [output / f"{r.name.split('.')[0] or r.name}.parquet" for r in recordings]
+    from proprio_logs._io import default_output
+
+    targets = [output / default_output(r, ".parquet").name for r in recordings]
     dup = sorted({t.name for t in targets if targets.count(t) > 1})
     if dup:
         raise OutputError(f"Recordings would share the output name(s) {dup} in {output}; fuse them separately or use --one-file.")
@@ -42,25 +44,32 @@ def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) 
 
 
 def fuse_command(
-    recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).", exists=True)],
+    recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Output .parquet (or a folder for several recordings).")],
     profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
     rate: Annotated[float | None, typer.Option("--rate", help="Grid rate in Hz (default: the profile's).", min=0.001)] = None,
     max_gap_factor: Annotated[float | None, typer.Option("--max-gap-factor", help="Gap limit in median sensor periods (default: the profile's).", min=0.001)] = None,
     trim: Annotated[float | None, typer.Option("--trim", help="Seconds around a label change marked near_transition (default: the profile's).", min=0.0)] = None,
     one_file: Annotated[bool, typer.Option("--one-file", help="Write all recordings into one file with a 'recording' column.")] = False,
-    force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
-    time_source: Annotated[TimeSource | None, typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time.")] = None,
+    force: ForceOpt = False,
+    time_source: TimeSourceOpt = None,
+    as_json: JsonOpt = False,
 ) -> None:
-    """Fuse recordings onto one equidistant grid: scaled attributes, valid flag, commanded label."""
+    """Fuse recordings onto one equidistant grid: scaled attributes, valid flag, commanded label.
+
+    --json prints {"outputs": [...], "recordings": [{recording, output, rows, valid, span_s, lag_s, warnings}]}."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
     from proprio_logs.fusion import fuse, write_frame, write_frames
     from proprio_logs.ingest import open_recording
 
+    from proprio_logs.ingest.formats import check_input
+
+    for path in recordings:
+        check_input(path)
     targets = _outputs(recordings, output, one_file, force)
-    frames = []
+    frames, docs = [], []
     table = Table("recording", "rows", "valid", "span s", "lag s", "warnings")
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=err, transient=True, disable=len(recordings) < 2) as progress:
@@ -80,11 +89,17 @@ def fuse_command(
             span = (frame.t_ns[-1] - frame.t_ns[0]) / 1e9 if n else 0.0
             table.add_row(path.name, str(n), f"{100 * frame.valid.mean():.1f}%", f"{span:.1f}",
                           "-" if frame.lag_s is None else f"{frame.lag_s:.3f}", str(len(frame.warnings)))
+            docs.append({"recording": str(path), "output": str(targets[0 if one_file else k]), "rows": n,
+                         "valid": float(frame.valid.mean()) if n else 0.0, "span_s": float(span), "lag_s": frame.lag_s,
+                         "warnings": [*rec.meta.warnings, *frame.warnings]})
             progress.advance(task)
     if one_file:
         write_frames(frames, targets[0])
-    out.print(table)
-    out.print(f"wrote {', '.join(str(t) for t in targets)}", highlight=False)
+    wrote(", ".join(str(t) for t in targets))
+    if as_json:
+        emit_json({"outputs": [str(t) for t in targets], "recordings": docs})
+    else:
+        out.print(table)
 
 
 def register(app: typer.Typer) -> None:

@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from proprio_logs.cli._common import cli_errors, out, warn
+from proprio_logs.cli._options import emit_json, one_or_many
 from proprio_logs.types import TimeSource
 
 
 @cli_errors
 def info_command(
     recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder, .db3).")],
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object per recording.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout: the summary object of the recording (a list of them for several).")] = False,
     profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
     time_source: Annotated[TimeSource | None, typer.Option("--time-source", help="Measure rates and gaps on the header stamps (log time where a message has none), the log time or the publish time; default: the profile's, as fusion reads it (normally header).")] = None,
 ) -> None:
@@ -25,10 +25,11 @@ def info_command(
 
     from proprio_logs.ingest.summary import summarize
 
+    docs = []
     for path in recordings:
         s = summarize(path, profile, time_source=time_source.value if time_source else None)
         if as_json:
-            typer.echo(json.dumps(s))
+            docs.append(s)  # its warnings are in it
             continue
         out.print(
             f"[bold]{s['path']}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
@@ -57,6 +58,8 @@ def info_command(
             out.print(ann)
         for w in s["warnings"]:
             warn(w)
+    if as_json:
+        emit_json(one_or_many(docs))
 
 
 def register(app: typer.Typer) -> None:

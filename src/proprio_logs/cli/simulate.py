@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from proprio_logs.cli._common import cli_errors, out
+from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json, wrote
 
 
 class Robot(str, Enum):
@@ -56,9 +57,13 @@ def simulate_cmd(
     randomise: Annotated[
         bool, typer.Option("--randomise", help="Domain randomisation: draw this unit's body and sensors (lean, arm sway, servo gains, IMU mounting, current gain/offset) and this recording's floor traction, latency, noise, drop-outs and jitter; off: today's simulator.")
     ] = False,
-    force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
+    force: ForceOpt = False,
+    as_json: JsonOpt = False,
 ) -> None:
-    """Simulate a recording in MuJoCo: the reference script, interference, a skipped command or a collision."""
+    """Simulate a recording in MuJoCo: the reference script, interference, a skipped command or a collision.
+
+    --json prints the recording written: robot, scenario, seed, floor, durations, messages per topic,
+    events and (with --randomise) the domain drawn."""
     from proprio_logs._io import check_output
     from proprio_logs.sim import simulate
     from proprio_logs.sim.params import Realism
@@ -68,14 +73,18 @@ def simulate_cmd(
         robot.value, scenario.value, seed, output, format=format.value, duration_s=duration, floor=floor.value,
         realism=Realism(unit=unit, randomise=randomise),
     )
-    out.print(
-        f"wrote [bold]{res.path}[/] ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
-        f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s"
-    )
-    if randomise:
-        from dataclasses import asdict
+    wrote(res.path, f" ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
+          f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s")
+    from dataclasses import asdict
 
-        d = {k: (tuple(round(x, 4) for x in v) if isinstance(v, tuple) else round(v, 4)) for k, v in asdict(res.domain).items()}
+    domain = asdict(res.domain) if randomise else None
+    if as_json:
+        return emit_json({"output": str(res.path), "robot": res.robot, "scenario": res.scenario, "seed": res.seed,
+                          "floor": res.floor, "duration_s": res.duration_s, "wall_s": res.wall_s,
+                          "messages": dict(sorted(res.counts.items())), "events": [[t, w] for t, w in res.events],
+                          "domain": domain})
+    if domain is not None:
+        d = {k: (tuple(round(x, 4) for x in v) if isinstance(v, tuple) else round(v, 4)) for k, v in domain.items()}
         out.print("  domain: " + ", ".join(f"{k}={v}" for k, v in d.items()), highlight=False, soft_wrap=True)
     for topic, n in sorted(res.counts.items()):
         out.print(f"  {topic:<24} {n:>7} messages")
