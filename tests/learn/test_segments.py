@@ -128,3 +128,38 @@ def test_errors_name_the_fix(pepper, motion_frames, frames, segment_files) -> No
         train_segments(motion_frames[:1], pepper, kind="hausdorff-nn", max_len=70)
     with pytest.raises(ModelError, match="annotated with a class of model"):
         early_segments(open_segment_model(segment_files["hausdorff-nn"][1]), frames[:1])
+
+
+def test_cli_train_kind_and_evaluate_early(motion_frames, tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from proprio_logs.cli import app
+    from proprio_logs.fusion.frame_io import write_frame
+
+    paths = []
+    for i, f in enumerate(motion_frames):
+        write_frame(f, tmp_path / f"m{i}.parquet")
+        paths.append(str(tmp_path / f"m{i}.parquet"))
+    runner = CliRunner()
+    model = tmp_path / "hnn.onnx"
+    r = runner.invoke(app, ["train", *paths[:2], "--profile", "pepper", "--kind", "hausdorff-nn", "-o", str(model)])
+    # the default prefix is the method's 70 readings; these segments have 20
+    assert r.exit_code == 2 and "No training segments of 70 valid readings" in r.output and not model.exists()
+
+
+def test_cli_evaluate_early_json_and_plot(segment_files, motion_frames, tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from proprio_logs.cli import app
+    from proprio_logs.fusion.frame_io import write_frame
+
+    write_frame(motion_frames[2], tmp_path / "test.parquet")
+    runner = CliRunner()
+    path = segment_files["gru-prefix"][1]
+    r = runner.invoke(app, ["evaluate", str(path), str(tmp_path / "test.parquet"), "--early", "--json", "--plots", str(tmp_path / "p")])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["early"]["readings"] == list(range(1, L + 1)) and len(doc["early"]["accuracy"]) == L
+    assert (tmp_path / "p" / "gru-prefix-early.png").read_bytes()[:4] == b"\x89PNG"
+    r = runner.invoke(app, ["evaluate", str(path), str(tmp_path / "test.parquet"), "--early"])
+    assert r.exit_code == 0 and "accuracy after n readings" in r.stdout and "100%" in r.stdout

@@ -67,6 +67,7 @@ def evaluate_cmd(
     workers: WorkersOpt = None,
     ray: RayOpt = None,
     force: Annotated[bool, typer.Option("--force", help="Replace existing outputs (with -o: redo recordings whose part is unchanged).")] = False,
+    early: Annotated[bool, typer.Option("--early", help="Accuracy against readings since each segment began (segment models) or since the command changed (per-step models); --plots writes its PNG.")] = False,
 ) -> None:
     """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition
     steps; per recording and pooled. Recordings run on --workers processes or --ray (not with --ablation)."""
@@ -75,6 +76,16 @@ def evaluate_cmd(
     from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
     from proprio_logs.learn.inference import open_model
 
+    if early:
+        from proprio_logs.fleet import expand_inputs
+        from proprio_logs.learn.early import early_table, evaluate_early, plot_early
+
+        curve = evaluate_early(model, expand_inputs(recordings or [], from_list=from_list), profile=profile)
+        if plots is not None:
+            plots.mkdir(parents=True, exist_ok=True)
+            plot_early([curve], plots / f"{model.stem}-early.png", title=f"{model.stem}: accuracy after n readings")
+        emit_json({"model": str(model), "early": curve.to_dict()}) if as_json else out.print(early_table(curve), highlight=False)
+        return
     m = open_model(model, profile)
     prof = m.profile
     for w in m.warnings:

@@ -22,6 +22,10 @@ class Kind(str, Enum):
     tcn = "tcn"
     tcn_causal = "tcn-causal"
     lstm_ref = "lstm-ref"
+    hausdorff_nn = "hausdorff-nn"
+    lstm_mixed = "lstm-mixed"
+    lstm_per_n = "lstm-per-n"
+    gru_prefix = "gru-prefix"
 
 
 def _attributes(profile: Any, sensors: str | None) -> tuple[str, ...] | None:
@@ -90,6 +94,14 @@ def train_cmd(
     from proprio_logs.profiles import load_profile
 
     prof = load_profile(profile)
+    from proprio_logs.learn.segments import is_segment_kind, save_segment_model, train_segments
+
+    if is_segment_kind(kind.value):  # whole-segment models (learn.segments): first n readings -> motion
+        check_output(output, inputs=list(recordings), force=force)
+        seg = train_segments(load_frames(recordings, prof, "fusing"), prof, kind=kind.value, attributes=_attributes(prof, sensors), epochs=epochs, seed=seed)
+        save_segment_model(seg, output)
+        wrote(output, f": {kind.value} segment model, {len(seg.metadata.classes)} classes, {seg.n_train} segments, {seg.seconds:.1f} s")
+        return
     spec = model_kind(kind.value)
     if window is not None:
         check_window(kind.value, window)

@@ -158,3 +158,18 @@ def plot_early(curves: Sequence[EarlyCurve], path: Path, *, title: str = "", ref
         fig.savefig(tmp, format="png")
     plt.close(fig)
     return Path(path)
+
+
+def early_table(curve: EarlyCurve, readings: Sequence[int] = TABLE_READINGS) -> str:
+    """A plain-text table of ``curve`` at ``readings`` (the CLI's output without --json)."""
+    what = "segments" if curve.segment_model else "steps"
+    lines = [f"{curve.model}: {curve.kind}, accuracy after n readings ({'since the segment began' if curve.segment_model else 'since the command changed'})",
+             f"{'n':>4}  {'accuracy %':>10}  {what:>8}"]
+    for n in readings:
+        if n in curve.readings:
+            i = curve.readings.index(n)
+            a = curve.accuracy[i]
+            lines.append(f"{n:>4}  {'-' if a != a else f'{100 * a:.1f}':>10}  {curve.count[i]:>8}")
+    full = curve.first_reaching(1.0)
+    lines.append(f"100% from reading {full} on" if full else "never 100% in these readings")
+    return "\n".join(lines)
