@@ -6,7 +6,7 @@ input at step t for every stage).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -61,13 +61,31 @@ def near_transition(frame: FusedFrame) -> np.ndarray:
 
 def load_frames(
     paths: Sequence[Path], profile, *, trim_s: float | None = None,
-    progress: Progress | None = None,
+    progress: Progress | None = None, workers: int = 1,
+    on_frame: Callable[[Path], None] | None = None,
 ) -> list[FusedFrame]:
     """Fuse each recording (or read a fused ``.parquet``) with ``profile``; one frame per file.
 
     ``trim_s`` sets how far around a change of ``commanded`` a step is ``near_transition``;
     ``progress`` goes to `proprio_logs.ingest.open_recording` (one bar: pass one path per call).
+    ``workers`` > 1 reads that many files at once in spawned processes (one compute thread
+    each; ``progress`` is not used there), in input order; ``on_frame(path)`` after each file.
     """
+    paths = [Path(p) for p in paths]
+    if workers > 1 and len(paths) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        from proprio_logs.fleet.runner import _one_thread_each
+
+        out: dict[int, FusedFrame] = {}
+        with _one_thread_each(), ProcessPoolExecutor(min(workers, len(paths)), mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(load_frames, [p], profile, trim_s=trim_s) for p in paths]
+            for i, fut in enumerate(futures):
+                out[i] = fut.result()[0]
+                if on_frame:
+                    on_frame(paths[i])
+        return [out[i] for i in range(len(paths))]
     from proprio_logs.fusion import fuse, read_frame
     from proprio_logs.ingest import open_recording
 
@@ -86,6 +104,8 @@ def load_frames(
         else:
             frame = fuse(open_recording(p, profile, progress=progress), profile, trim_s=trim_s)
         frames.append(frame)
+        if on_frame:
+            on_frame(p)
     return frames
 
 

@@ -59,6 +59,41 @@ class LstmRef(nn.Module):
         return total
 
 
+class Dropout(nn.Module):
+    """`nn.Dropout` whose training masks come from a numpy generator when one is set (``rng``).
+
+    Drawing the mask is most of a TCN's forward pass with torch's CPU generator (mt19937, one
+    draw per element); numpy's PCG64 draws 16-bit integers several times faster. An element is
+    dropped when its draw is below ``round(p * 65536)`` (p = 0.1: 0.100006), kept ones are scaled
+    by 1 / (1 - p). Without ``rng`` it is `nn.functional.dropout`; in eval mode the identity,
+    so the exported graph holds no dropout at all.
+    """
+
+    def __init__(self, p: float) -> None:
+        super().__init__()
+        self.p = float(p)
+        self.rng: np.random.Generator | None = None
+        self._threshold = int(round(self.p * 65536))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if not self.training or self.p == 0.0:
+            return x
+        if self.rng is None:
+            return nn.functional.dropout(x, self.p, True)
+        keep = torch.from_numpy(self.rng.integers(0, 65536, tuple(x.shape), dtype=np.uint16) >= self._threshold)
+        return x * keep * (1.0 / (1.0 - self.p))
+
+    def extra_repr(self) -> str:
+        return f"p={self.p}"
+
+
+def seed_dropout(net: nn.Module, seed: int) -> None:
+    """Give every `Dropout` of ``net`` its own numpy generator from ``seed`` (reproducible masks)."""
+    drops = [m for m in net.modules() if isinstance(m, Dropout)]
+    for m, s in zip(drops, np.random.SeedSequence(seed).spawn(len(drops))):
+        m.rng = np.random.default_rng(s)
+
+
 class Tcn(nn.Module):
     """Dilated temporal convolutions without padding: the receptive field is exactly the window.
 
@@ -80,7 +115,7 @@ class Tcn(nn.Module):
         layers: list[nn.Module] = []
         c_in = d
         for dil in dilations:
-            layers += [nn.Conv1d(c_in, channels, kernel, dilation=dil), nn.BatchNorm1d(channels), nn.ReLU(), nn.Dropout(dropout)]
+            layers += [nn.Conv1d(c_in, channels, kernel, dilation=dil), nn.BatchNorm1d(channels), nn.ReLU(), Dropout(dropout)]
             c_in = channels
         self.body = nn.Sequential(*layers)
         self.fc = nn.Linear(channels, n_classes)

@@ -1,8 +1,9 @@
 """Training on fused frames (torch, one thread, seeded): recordings are split by file.
 
 ``train`` turns frames into windows, fits the StandardScaler on the training rows, trains the
-network with Adam and cross-entropy, stops early on validation frames when given, and returns the
-scaler-folded network plus its metadata, ready for `artifact.save_model`.
+network with Adam and cross-entropy, stops early on a plateau of validation frames when given
+(or held out with ``holdout``), and returns the scaler-folded network plus its metadata, ready
+for `artifact.save_model`. `TrainResult.report` says where the time went.
 """
 
 from __future__ import annotations
@@ -44,6 +45,33 @@ class TrainResult:
     n_train: int = 0
     stats: object = None
     """`ood.TrainingStats` of the training rows, for `artifact.save_model` (None: not computed)."""
+    best_epoch: int = 0
+    """The epoch whose weights the model has (the last one without validation)."""
+    stopped_early: bool = False
+    """True when validation accuracy stopped improving for ``patience`` epochs before the last."""
+    timings: dict[str, float] = field(default_factory=dict)
+    """Seconds per stage: ``windows`` (cutting and scaling), ``epochs`` (training passes, with
+    ``validation`` the share spent scoring the validation windows) and ``stats`` (`ood` statistics)."""
+
+    def report(self, epochs: int | None = None) -> str:
+        """One line: epochs run of ``epochs`` planned, best epoch, seconds per epoch and per stage."""
+        n = len(self.history)
+        t = self.timings
+        per = t.get("epochs", 0.0) / n if n else 0.0
+        planned = f" of {epochs}" if epochs and epochs != n else ""
+        why = ", stopped early: no validation gain" if self.stopped_early else ""
+        val = f" (validation {t['validation']:.1f} s)" if t.get("validation") else ""
+        return (
+            f"{n}{planned} epochs{why}, best epoch {self.best_epoch}, {per:.2f} s per epoch "
+            f"({self.n_train / per:,.0f} windows/s); windows {t.get('windows', 0.0):.1f} s, "
+            f"epochs {t.get('epochs', 0.0):.1f} s{val}, statistics {t.get('stats', 0.0):.1f} s"
+            if per else f"{n} epochs"
+        )
+
+
+BATCH_SIZE: dict[str, int] = {"lstm-ref": 100, "tcn": 100, "tcn-causal": 100}
+"""Default windows per batch for each kind (see models/README.md: measured with
+tools/bench/bench_train.py)."""
 
 
 def dataset(
@@ -87,7 +115,7 @@ def train(
     val_frames: Sequence[FusedFrame] = (),
     seed: int = 0,
     epochs: int | None = None,
-    batch_size: int = 100,
+    batch_size: int | None = None,
     lr: float = 1e-3,
     exclude_near_transition: bool = False,
     trim_s: float | None = None,
@@ -95,13 +123,18 @@ def train(
     augment: tuple[float, float] | None = None,
     window: int | None = None,
     on_epoch: Callable[[EpochLog], None] | None = None,
+    holdout: float = 0.0,
+    threads: int = 1,
 ) -> TrainResult:
     """Train a ``kind`` network on ``frames`` (one per recording) for ``profile``.
 
     ``attributes`` default to all of the profile's; ``exclude_near_transition`` drops target
     steps flagged ``near_transition`` (the method's trimming). With ``val_frames`` the best
     epoch by validation accuracy is kept and training stops after ``patience`` epochs without
-    improvement. ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
+    improvement (``patience=0``: never early). ``holdout`` (0 to 1), without ``val_frames``: that
+    share of the recordings (at least one, when there are 3 or more) is held out by ``seed`` as
+    validation frames. ``batch_size`` defaults to the kind's (`BATCH_SIZE`); ``threads`` are
+    torch's compute threads (1 is the fastest on a 2-core machine, and the reproducible one). ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
     Gaussian constant per window and attribute, against sensor noise and the per-recording
     bias and drift a model would otherwise memorise (default: the kind's). ``window``: steps per
     input (default: the kind's; odd for the TCNs, see `metadata.check_window`). Reproducible for a seed on one machine (one thread, deterministic kernels).
@@ -110,7 +143,7 @@ def train(
     from torch import nn
 
     from proprio_logs.learn.metadata import check_window
-    from proprio_logs.learn.models import Exported, build
+    from proprio_logs.learn.models import Exported, build, seed_dropout
     from proprio_logs.profiles import profile_toml
 
     spec = model_kind(kind)
@@ -129,11 +162,22 @@ def train(
     epochs = spec.epochs if epochs is None else epochs
     if epochs < 1:
         raise ModelError(f"--epochs must be at least 1, got {epochs}.")
+    batch_size = BATCH_SIZE.get(kind, 100) if batch_size is None else int(batch_size)
+    if batch_size < 2:
+        raise ModelError(f"batch size must be at least 2 windows (BatchNorm), got {batch_size}.")
+    if not 0.0 <= holdout < 1.0:
+        raise ModelError(f"holdout must be a share of the recordings in [0, 1), got {holdout}.")
+    frames, val_frames = list(frames), list(val_frames)
+    if holdout > 0 and not val_frames and len(frames) >= 3:
+        from proprio_logs.fusion.datasets import split_by_recording
+
+        frames, val_frames = split_by_recording(frames, test_fraction=holdout, seed=seed)
 
     torch.manual_seed(seed)
-    torch.set_num_threads(1)
+    torch.set_num_threads(max(1, int(threads)))
     torch.use_deterministic_algorithms(True)
     rng = torch.Generator().manual_seed(seed)
+    t_windows = time.perf_counter()
 
     x, y = dataset(
         frames, attributes, classes, window, _mode(spec.causal), exclude_near_transition=exclude_near_transition
@@ -161,6 +205,8 @@ def train(
 
     noise, offset = spec.augment if augment is None else augment
     net = build(kind, len(attributes), len(classes), window)
+    seed_dropout(net, seed)
+    timings = {"windows": time.perf_counter() - t_windows, "validation": 0.0}
     opt = torch.optim.Adam(net.parameters(), lr=lr, eps=1e-7 if kind == "lstm-ref" else 1e-8)  # Keras Adam eps 1e-7
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if spec.cosine else None
     ce = nn.CrossEntropyLoss()
@@ -168,7 +214,7 @@ def train(
     best: tuple[float, float] | None = None
     best_state = None
     best_epoch = 0
-    stale = 0
+    stopped_early = False
     t_start = time.perf_counter()
     for epoch in range(1, epochs + 1):
         t0 = time.perf_counter()
@@ -194,11 +240,13 @@ def train(
             sched.step()
         val_acc = val_loss = None
         if val_frames and len(xvs):
+            t_val = time.perf_counter()
             net.eval()
             with torch.no_grad():
                 lv = torch.cat([net(xvs[i : i + 4096]) for i in range(0, len(xvs), 4096)])
             val_acc = float((lv.argmax(1) == yvs).float().mean())
             val_loss = float(ce(lv, yvs))
+            timings["validation"] += time.perf_counter() - t_val
         log = EpochLog(epoch, total / max(seen, 1), correct / max(seen, 1), val_acc, val_loss, time.perf_counter() - t0)
         history.append(log)
         if on_epoch:
@@ -206,11 +254,10 @@ def train(
         if val_acc is not None:
             score = (val_acc, -val_loss)
             if best is None or score > best:
-                best, best_state, best_epoch, stale = score, copy.deepcopy(net.state_dict()), epoch, 0
-            else:
-                stale += 1
-                if stale >= patience:
-                    break
+                best, best_state, best_epoch = score, copy.deepcopy(net.state_dict()), epoch
+            if plateau(history, patience) and epoch < epochs:
+                stopped_early = True
+                break
     if best_state is not None:
         net.load_state_dict(best_state)
     else:
@@ -218,6 +265,7 @@ def train(
     net.eval()
     model = Exported(net, mean, scale).eval()
     seconds = time.perf_counter() - t_start
+    timings["epochs"] = seconds
     metrics = {"train_accuracy": history[-1].train_accuracy if history else None}
     if best is not None:
         metrics["val_accuracy"] = best[0]
@@ -236,6 +284,7 @@ def train(
             "seed": seed,
             "epochs": len(history),
             "best_epoch": best_epoch,
+            "stopped_early": stopped_early,
             "batch_size": batch_size,
             "augment": {"noise": noise, "offset": offset},
             "exclude_near_transition": exclude_near_transition,
@@ -249,8 +298,20 @@ def train(
     )
     from proprio_logs.learn.ood import TrainingStats, sensor_map
 
+    t_stats = time.perf_counter()
     stats = TrainingStats.fit(frames, attributes, window=window, mode=_mode(spec.causal), sensors=sensor_map(profile))
-    return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)), stats=stats)
+    timings["stats"] = time.perf_counter() - t_stats
+    return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)), stats=stats,
+                       best_epoch=best_epoch, stopped_early=stopped_early, timings=timings)
+
+
+def plateau(history: Sequence[EpochLog], patience: int) -> bool:
+    """True when the last ``patience`` epochs scored no better on validation than the best before
+    them (accuracy, ties broken by the lower loss); never with ``patience`` 0 or no validation."""
+    scored = [(h.val_accuracy, -h.val_loss) for h in history if h.val_accuracy is not None and h.val_loss is not None]
+    if patience < 1 or len(scored) <= patience:
+        return False
+    return max(scored[-patience:]) <= max(scored[:-patience])
 
 
 def _mode(causal: bool) -> str:
