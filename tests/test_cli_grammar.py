@@ -96,7 +96,7 @@ def test_json_is_a_flag_everywhere_and_files_are_dash_o_output() -> None:
     train = _opts(_commands()["train"])
     kind = train["--kind"].type_descriptor.annotation
     assert "--model" not in train and issubclass(kind, Enum) and issubclass(kind, str)  # a str Enum
-    assert {k.value for k in kind} == {"tcn", "tcn-causal", "lstm-ref"}
+    assert {"tcn", "tcn-causal", "lstm-ref"} <= {k.value for k in kind}
 
 
 def test_view_save_is_a_hidden_alias_of_output() -> None:

@@ -5,9 +5,8 @@ from __future__ import annotations
 import functools
 import os
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import typer
 from typer.exceptions import TyperException
@@ -15,8 +14,6 @@ from rich.console import Console, ConsoleDimensions
 
 from proprio_logs.errors import ProprioLogsError
 
-if TYPE_CHECKING:
-    from proprio_logs.ingest.recording import Progress as ReadProgress
 
 PIPE_WIDTH = 1000
 """Columns of a console writing to a pipe or file: wide enough that no table is cut with '…'."""
@@ -106,35 +103,6 @@ def warn(message: str) -> None:
     err.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
 
 
-class Tracker:
-    """What `progress_bar` yields: ``advance(name)`` after each file, ``reading(name)`` for the
-    ``progress(done, total)`` callback of one file's decoding pass."""
-
-    def __init__(self, progress: Any, task: Any) -> None:
-        self._progress, self._task = progress, task
-
-    def advance(self, name: str) -> None:
-        if self._task is not None:
-            self._progress.update(self._task, advance=1, description=name)
-
-    def reading(self, name: str) -> ReadProgress:
-        task = None
-        finished = False
-
-        def update(done: int, total: int | None) -> None:
-            nonlocal task, finished
-            if finished:  # the reader reports its end once more after reaching the total
-                return
-            if task is None:
-                task = self._progress.add_task(f"reading {name}", total=total, what="messages")
-            self._progress.update(task, completed=done, total=total)
-            if total is not None and done >= total:
-                self._progress.remove_task(task)
-                finished = True
-
-        return update
-
-
 class PlainProgress:
     """What rich's ``Progress`` does on a terminal, as occasional plain lines where the console is
     none (a pipe, a file, CI logs): per task at most one line every `PLAIN_EVERY_S` seconds, and
@@ -204,15 +172,8 @@ def progress_display(console: Console, *columns: Any, transient: bool = True) ->
     return Progress(*columns, console=console, transient=transient)
 
 
-@contextmanager
-def progress_bar(n: int, what: str) -> Iterator[Tracker]:
-    """Progress on stderr: messages decoded per file, files done of ``n``. A rich bar (gone when
-    done) on a terminal; occasional plain lines otherwise (`PlainProgress`)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+def progress_bar(n: int, what: str) -> Any:
+    """Progress on stderr (`proprio_logs.cli._progress.progress_bar`)."""
+    from proprio_logs.cli._progress import progress_bar as bar
 
-    with progress_display(
-        err, TextColumn("[bold]{task.description}[/]"), BarColumn(), MofNCompleteColumn(),
-        TextColumn("{task.fields[what]}"), TimeElapsedColumn(), transient=True,
-    ) as progress:
-        task = progress.add_task(what, total=n, what="recordings") if n > 1 else None
-        yield Tracker(progress, task)
+    return bar(n, what)
