@@ -125,7 +125,7 @@ def _first_readable(src: _WholePages, table: str, after: int) -> int | None:
     def at(x: int) -> int | None | bool:
         try:
             rows = src.query(probe, (x,))
-        except apsw.Error:
+        except (apsw.Error, UnicodeDecodeError):  # a damaged TEXT cell is unreadable too
             return False
         if not rows:
             return None
@@ -166,7 +166,7 @@ def _rows(src: _WholePages, table: str) -> Iterator[list[tuple]]:
     while True:
         try:
             rows: list[tuple] | None = src.query(query, (last, batch))
-        except apsw.Error:
+        except (apsw.Error, UnicodeDecodeError):  # a damaged TEXT cell is unreadable too
             rows = None
         if rows is not None:
             good = 0
@@ -206,7 +206,7 @@ def salvage(path: Path, folder: Path, reason: str) -> Salvaged:
     try:
         try:
             schema = src.query("SELECT type, name, sql FROM sqlite_master WHERE sql IS NOT NULL")
-        except apsw.Error as err:
+        except (apsw.Error, UnicodeDecodeError) as err:
             raise RecordingError(f"{path} is truncated ({reason}) and its table list is unreadable ({err}); "
                                  f"nothing can be recovered from it.") from err
         tables = [name for kind, name, _ in schema if kind == "table" and not name.startswith("sqlite_")]
