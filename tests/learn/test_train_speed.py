@@ -91,3 +91,34 @@ def test_frames_read_by_two_processes_equal_the_serial_ones(tmp_path, pepper):
     one = load_frames(paths, pepper)
     assert done == paths
     assert [f.df.equals(g.df) for f, g in zip(one, two)] == [True] * 3
+
+
+def test_cli_holds_out_stops_early_and_reports(tmp_path, pepper):
+    import json
+
+    from typer.testing import CliRunner
+
+    from proprio_logs.cli import app
+    from proprio_logs.fusion import write_frame
+    from proprio_logs.learn.synthetic import synthetic_frame
+
+    paths = []
+    for s in (1, 2, 3, 4):
+        p = tmp_path / f"r{s}.parquet"
+        write_frame(synthetic_frame(pepper, seed=s, n_steps=400, source=f"r{s}.mcap"), p)
+        paths.append(str(p))
+    out = tmp_path / "m.onnx"
+    r = CliRunner().invoke(app, ["train", *paths, "--profile", "pepper", "--kind", "lstm-ref", "--epochs", "3",
+                                 "--patience", "1", "--json", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert len(doc["val_recordings"]) == 1 and doc["recordings"] == 4
+    assert len(doc["history"]) <= 3 and 1 <= doc["best_epoch"] <= len(doc["history"])
+    assert set(doc["timings"]) == {"windows", "epochs", "validation", "stats"}
+    assert f"held out for validation: {doc['val_recordings'][0]} (--holdout 0.15; --val to choose)" in r.stderr
+    assert f"trained: {len(doc['history'])}" in r.stderr and f"best epoch {doc['best_epoch']}, " in r.stderr
+    r = CliRunner().invoke(app, ["train", *paths, "--profile", "pepper", "--kind", "lstm-ref", "--epochs", "2",
+                                 "--holdout", "0", "--json", "-o", str(out), "--force"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["val_recordings"] == [] and len(doc["history"]) == 2 and "held out" not in r.stderr

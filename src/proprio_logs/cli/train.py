@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import time
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any
@@ -14,6 +15,10 @@ from proprio_logs.cli._frames import load_frames, pct
 from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json, wrote
 
 Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.")]
+
+
+READ_WORKERS = 2
+"""Processes reading and fusing the recordings (`learn.data.load_frames`); see models/README.md."""
 
 
 class Kind(str, Enum):
@@ -83,6 +88,8 @@ def train_cmd(
     seed: Annotated[int, typer.Option(help="Random seed (reproducible on one machine).")] = 0,
     epochs: Annotated[int | None, typer.Option(help="Epochs (default: the model kind's, 20 for lstm-ref, 30 for tcn).")] = None,
     window: Annotated[int | None, typer.Option("--window", help="Grid steps per input (default: the kind's, 5 for lstm-ref, 31 for tcn; odd for tcn/tcn-causal).")] = None,
+    holdout: Annotated[float, typer.Option(help="Without --val: this share of the recordings (at least one of 3 or more, drawn by --seed) is held out for validation and early stopping; 0: train on all, every epoch.")] = 0.15,
+    patience: Annotated[int, typer.Option(help="Stop after this many epochs without a validation gain, keeping the best epoch (0: run every epoch).", min=0)] = 6,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
 ) -> None:
@@ -108,8 +115,8 @@ def train_cmd(
     val = list(val or [])
     check_output(output, inputs=[*recordings, *val], force=force)
     attrs = _attributes(prof, sensors)
-    frames = load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None)
-    val_frames = load_frames(val, prof, "fusing validation") if val else []
+    frames = load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None, workers=READ_WORKERS)
+    val_frames = load_frames(val, prof, "fusing validation", workers=READ_WORKERS) if val else []
     for f in frames + val_frames:
         for w in f.warnings:
             warn(f"{Path(f.source).name}: {w}")
@@ -119,8 +126,14 @@ def train_cmd(
     progress, on_epoch = _epoch_progress(epochs or spec.epochs, f"train {kind.value}")
     with progress:
         res = train(frames, prof, kind=kind.value, attributes=attrs, val_frames=val_frames, seed=seed, epochs=epochs,
-                    exclude_near_transition=trim > 0, trim_s=trim if trim > 0 else None, on_epoch=on_epoch, window=window)
+                    exclude_near_transition=trim > 0, trim_s=trim if trim > 0 else None, on_epoch=on_epoch, window=window,
+                    holdout=0.0 if val else holdout, patience=patience)
+    t_save = time.perf_counter()
     save_model(res.model, res.metadata, output, res.stats)
+    tr = res.metadata.training
+    if tr["val_recordings"] and not val:
+        err.print(f"held out for validation: {', '.join(tr['val_recordings'])} (--holdout {holdout:g}; --val to choose)")
+    err.print(f"trained: {res.report(epochs or spec.epochs)}, ONNX {time.perf_counter() - t_save:.1f} s")
     if not as_json:
         _report_not_annotated(frames, prof)
     m = res.metadata
@@ -133,7 +146,9 @@ def train_cmd(
 
         emit_json({"output": str(output), "kind": m.kind, "causal": m.causal, "window": m.window, "profile": m.profile_name,
                    "attributes": list(m.attributes), "recordings": len(frames), "training_windows": res.n_train,
-                   "seconds": res.seconds, "metrics": m.metrics, "history": [asdict(h) for h in res.history]})
+                   "seconds": res.seconds, "metrics": m.metrics, "history": [asdict(h) for h in res.history],
+                   "best_epoch": res.best_epoch, "stopped_early": res.stopped_early, "val_recordings": tr["val_recordings"],
+                   "timings": res.timings})
 
 
 def register(app: typer.Typer) -> None:
