@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -11,6 +12,9 @@ from typer.testing import CliRunner
 from proprio_logs.cli import app
 
 HEAVY = ("torch", "rerun", "onnxruntime", "mujoco")
+
+
+ROOT = Path(__file__).parents[1]
 
 
 def _modules_after(code: str) -> set[str]:
@@ -89,3 +93,13 @@ def test_a_wheel_install_finds_the_shipped_models(tmp_path):
                          env={"PYTHONPATH": deps, "PATH": "/usr/bin:/bin"}).stdout.split()
     assert out[0] == str(env / "share" / "proprio-logs" / "models" / "pepper.onnx")
     assert out[1].startswith(str(env)) and Path(out[0]).read_bytes() == (root / "models" / "pepper.onnx").read_bytes()
+
+
+def test_labelling_a_recording_imports_no_training_library():
+    """torch and scikit-learn are training's; labelling a sample end to end loads neither."""
+    loaded = _modules_after(
+        "from proprio_logs.analyze.control import label_checked; "
+        f"label_checked(__import__('pathlib').Path({str(ROOT / 'sample_logs' / 'pepper_interference.mcap')!r}))"
+    )
+    assert not {"torch", "sklearn"} & loaded
+    assert "onnxruntime" in loaded  # it did label

@@ -7,14 +7,16 @@ leak the test set into training); the scaler is fitted on training rows only.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from sklearn.preprocessing import StandardScaler
 
 from proprio_logs.errors import FusionError
 from proprio_logs.types import FusedFrame
+
+if TYPE_CHECKING:
+    from sklearn.preprocessing import StandardScaler
 
 WindowMode = Literal["causal", "centred"]
 
@@ -100,6 +102,7 @@ def split_by_recording(
 
 def fit_scaler(frames: Sequence[FusedFrame], attributes: Sequence[str]) -> StandardScaler:
     """A StandardScaler fitted on the valid rows of ``frames`` (pass the training frames only)."""
+    from sklearn.preprocessing import StandardScaler  # scikit-learn's import costs ~0.9 s: training only
     rows = []
     for f in frames:
         _check_attributes(f, attributes)
