@@ -167,9 +167,10 @@ class StreamingFuser:
             s.next_i = self._first_index_at_or_after(t)
             s.start_i = s.next_i
             if all(x.start_i is not None for x in self._sensors.values()):
-                self._emit_i = max(x.start_i for x in self._sensors.values())  # type: ignore[type-var]
+                emit = max(int(x.start_i) for x in self._sensors.values() if x.start_i is not None)
+                self._emit_i = emit
                 for x in self._sensors.values():
-                    while x.rows and x.rows[0][0] < self._emit_i:
+                    while x.rows and x.rows[0][0] < emit:
                         x.rows.popleft()
         else:
             tp, rp = s.prev

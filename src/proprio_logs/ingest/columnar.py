@@ -95,14 +95,14 @@ class ChannelReader:
                 self._apply(entry, batch, todo, rows, stamp, header)
             while self.misses < MAX_MISSES and np.count_nonzero(todo) >= MIN_GROUP:
                 i = int(np.argmax(todo))
-                entry = self._learn(batch, i, decoded)
-                if entry is None:
+                learnt = self._learn(batch, i, decoded)
+                if learnt is None:
                     self.misses += 1
                     break
-                self.layouts.append(entry)
-                if self._apply(entry, batch, todo, rows, stamp, header) < MIN_GROUP:
+                self.layouts.append(learnt)
+                if self._apply(learnt, batch, todo, rows, stamp, header) < MIN_GROUP:
                     self.misses += 1
-        for i in np.flatnonzero(todo):
+        for i in np.flatnonzero(todo).tolist():
             msg = decoded.get(i)
             if msg is None:
                 msg = decoded[i] = self.decode(int(i), batch)

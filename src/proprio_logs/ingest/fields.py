@@ -56,8 +56,8 @@ def getter(path: str) -> Callable[[Any], Any]:
 def time_ns(t: Any) -> int:
     """A ROS 1 or ROS 2 time (or a JSON dict of one) as int64 nanoseconds."""
     if isinstance(t, dict):
-        sec = t.get("sec", t.get("secs", 0))
-        nsec = t.get("nanosec", t.get("nsec", t.get("nsecs", 0)))
+        sec: Any = t.get("sec", t.get("secs", 0))
+        nsec: Any = t.get("nanosec", t.get("nsec", t.get("nsecs", 0)))
         return int(sec) * 1_000_000_000 + int(nsec)
     for s, n in (("sec", "nanosec"), ("secs", "nsecs")):
         if hasattr(t, s):

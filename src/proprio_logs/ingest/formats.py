@@ -134,10 +134,10 @@ def open_source(path: Path | str) -> Source:
         if dbs:
             for f in dbs:
                 check_input(f, what="Storage file", folder_ok=False)
-            src = RosbagsSource(path, format="rosbag2", files=dbs)
+            bag = RosbagsSource(path, format="rosbag2", files=dbs)
             what = "its .db3 file" if len(dbs) == 1 else f"its {len(dbs)} .db3 files as one recording"
-            src.warnings.insert(0, f"{path} has no metadata.yaml: read {what}, as `ros2 bag reindex` would.")
-            return src
+            bag.warnings.insert(0, f"{path} has no metadata.yaml: read {what}, as `ros2 bag reindex` would.")
+            return bag
         raise UnsupportedFormatError(
             f"Folder {path} is no rosbag2 bag (no metadata.yaml, no .mcap or .db3 inside); expected {SUPPORTED}."
         )

@@ -84,7 +84,7 @@ class McapFile:
         self._fh.seek(0)
         try:
             summary = make_reader(self._fh).get_summary()
-        except (*_mcap_errors(), OSError):  # OSError: too short to hold a footer
+        except (*_mcap_errors(), OSError):  # type: ignore[misc]  # OSError: too short to hold a footer
             return False
         if summary is None:
             return False

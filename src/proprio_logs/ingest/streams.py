@@ -151,13 +151,13 @@ class JointStateCollector(Collector):
         if len(values) == 0:
             self.empty += 1
             return self._nan
-        idx = self._fixed if self._fixed is not None else self._index(tuple(names))
+        idx = self._fixed if self._fixed is not None else self._index(tuple(names or ()))
         if self._fixed is not None and int(idx.max()) >= len(values):
             raise TopicError(
                 f"JointState on {self.topic} has {len(values)} {self.sensor.field!r} values but the index "
                 f"mapping of {self.where} reads index {int(idx.max())}; fix its index list."
             )
-        if self._fixed is None and len(values) < len(names):
+        if self._fixed is None and len(values) < len(names or ()):
             out = np.full(len(idx), np.nan)
             ok = idx < len(values)
             out[ok] = values[idx[ok]]
@@ -182,6 +182,7 @@ class JointStateCollector(Collector):
             except TopicError:
                 return None  # the per-message path raises it, with the message's names
         else:
+            assert self._fixed is not None
             idx = self._fixed
             if int(idx.max()) >= n:
                 return None
@@ -292,7 +293,7 @@ class ImuCollector(PathCollector):
                     none |= (out[:, c] == 0.0).all(axis=1)
                 if none.any():
                     self.missing[f] += int(np.count_nonzero(none))
-                    out[np.ix_(none, c)] = math.nan
+                    out[np.ix_(none, np.asarray(c, dtype=np.intp))] = math.nan
             return out
 
         return Plan(base.getters + tuple(self._cov[f] for f in parts), _no_key, build)
