@@ -47,6 +47,7 @@ def check_annotated(src: Path, dst: Path) -> str:
     """
     src, dst = Path(src), Path(dst)
     kind = annotated_kind(dst)
+    ok: tuple[str, ...]
     if _is_mcap(src):
         fmt, ok = "an MCAP file", ("mcap",)
     elif is_rosbag1(src):
@@ -62,6 +63,7 @@ def check_annotated(src: Path, dst: Path) -> str:
             f"Cannot write {dst} as a labelled copy of {src}, which is {fmt}; its labels can be written as "
             f"{choices}. Choose one of those for -o."
         )
+    assert kind is not None  # in ok
     return kind
 
 

@@ -403,7 +403,8 @@ class RecordingWriter:
                 from mcap.writer import CompressionType, Writer
 
                 self._file = open(self._target, "wb")  # noqa: SIM115 (closed in close())
-                opts = {"chunk_size": self._chunk_size, "compression": CompressionType[self._compression.upper()]}
+                opts: dict[str, Any] = {"chunk_size": self._chunk_size,
+                                        "compression": CompressionType[self._compression.upper()]}
                 if self.format == "mcap-ros1":
                     from mcap_ros1.writer import Writer as Ros1Writer
 

@@ -22,7 +22,7 @@ META_KEY = "proprio_logs.fleet"
 SUMMARY = "summary.parquet"
 DEVIATIONS = "deviations.parquet"
 
-SUMMARY_SCHEMA = {
+SUMMARY_SCHEMA: dict[str, Any] = {
     "recording": pl.Utf8, "path": pl.Utf8, "status": pl.Utf8, "error": pl.Utf8, "steps": pl.Int64,
     "agreement": pl.Float64, "deviations": pl.Int64, "duration_s": pl.Float64, "model": pl.Utf8,
     "warnings": pl.List(pl.Utf8),

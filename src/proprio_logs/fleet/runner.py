@@ -8,6 +8,7 @@ their model (`proprio_logs.fleet.cache`) for every recording they run.
 from __future__ import annotations
 
 import os
+from typing import Any
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -102,8 +103,8 @@ def _ray_init(address: str, workers: int | None) -> bool:
         raise FleetError("--ray needs the ray package; install it with: pip install 'proprio-logs[fleet]'.") from err
     if ray.is_initialized():
         return False
-    kw = {"include_dashboard": False, "log_to_driver": False, "logging_level": "WARNING",
-          "configure_logging": True}
+    kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "WARNING",
+                          "configure_logging": True}
     try:
         if address == "local":
             ray.init(num_cpus=workers or os.cpu_count(), **kw)

@@ -39,7 +39,7 @@ def to_onnx_bytes(model, metadata: ModelMetadata, stats=None) -> bytes:
         torch.onnx.export(
             model,
             (dummy,),
-            buf,
+            buf,  # type: ignore[arg-type]  # a file object works (torch's own tests use BytesIO)
             dynamo=False,
             opset_version=OPSET,
             input_names=[INPUT],
