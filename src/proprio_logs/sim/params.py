@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -176,7 +177,7 @@ def draw_domain(robot: str, unit: int, rng: np.random.Generator, ranges: dict[st
         axis /= max(float(np.linalg.norm(axis)), 1e-12)
         return tuple(float(v) for v in axis * size)  # type: ignore[return-value]
 
-    unit_part = dict(
+    unit_part: dict[str, Any] = dict(
         lean_scale=uni(u, "lean_scale"), head_turn_scale=uni(u, "head_turn_scale"), arm_sway=uni(u, "arm_sway"),
         servo_gain=uni(u, "servo_gain"), imu_rotation=vec(u, np.deg2rad(uni(u, "imu_tilt_deg"))),
         imu_offset=vec(u, uni(u, "imu_offset")), current_gain=uni(u, "current_gain"),

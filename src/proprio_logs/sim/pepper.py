@@ -175,6 +175,7 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
         qfrc[pitch_v] = rough[i, 0] * rolling
         qfrc[roll_v] = rough[i, 1] * rolling
         if d0 <= i < d1:
+            assert drag is not None  # d0 < d1 only with a drag
             if i == d0:
                 yaw0 = yaw
             ramp = min(1.0, (i - d0) * TIMESTEP / drag.ramp_s, (d1 - i) * TIMESTEP / 0.3)
