@@ -8,12 +8,12 @@ their model (`proprio_logs.fleet.cache`) for every recording they run.
 from __future__ import annotations
 
 import os
-from typing import Any
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
+from proprio_logs._procs import one_thread_each
 from proprio_logs.errors import ProprioLogsError
 from proprio_logs.fleet.jobs import one_line, run_job
 from proprio_logs.fleet.spec import JobResult, JobSpec, RecordingInput, Status
@@ -42,23 +42,6 @@ def _orphan_watch() -> None:
     threading.Thread(target=watch, name="proprio-logs-orphan-watch", daemon=True).start()
 
 
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "POLARS_MAX_THREADS")
-
-
-@contextmanager
-def _one_thread_each() -> Iterator[None]:
-    """Workers spawned inside get one compute thread each (unless the user set the variables),
-    as Ray's workers get OMP_NUM_THREADS=1: N processes on N cores, not N thread pools of N
-    threads each. The driver's own libraries are loaded already and keep theirs."""
-    added = [v for v in _THREAD_VARS if v not in os.environ]
-    os.environ.update({v: "1" for v in added})
-    try:
-        yield
-    finally:
-        for v in added:
-            os.environ.pop(v, None)
-
-
 def _lost(rec: RecordingInput, why: str) -> JobResult:
     return JobResult(rec.id, str(rec.path), Status.ERROR, error=why)
 
@@ -83,7 +66,7 @@ def run_local(spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | N
         for rec in recs:
             done(run_job(spec, rec))
         return [results[r.id] for r in recs]
-    with _one_thread_each(), ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+    with one_thread_each(), ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
                                                  initializer=_orphan_watch) as pool:
         futures = {pool.submit(run_job, spec, rec): rec for rec in recs}
         for fut in as_completed(futures):

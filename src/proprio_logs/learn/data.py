@@ -76,10 +76,10 @@ def load_frames(
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        from proprio_logs.fleet.runner import _one_thread_each
+        from proprio_logs._procs import one_thread_each
 
         out: dict[int, FusedFrame] = {}
-        with _one_thread_each(), ProcessPoolExecutor(min(workers, len(paths)), mp_context=multiprocessing.get_context("spawn")) as pool:
+        with one_thread_each(), ProcessPoolExecutor(min(workers, len(paths)), mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = [pool.submit(load_frames, [p], profile, trim_s=trim_s) for p in paths]
             for i, fut in enumerate(futures):
                 out[i] = fut.result()[0]
