@@ -9,20 +9,13 @@ from typing import Any
 from proprio_logs.cli._common import progress_bar
 
 
-PARALLEL_FROM = 4
-"""``workers`` > 1 is used from this many files on (below it, starting processes costs more)."""
-
-
-def load_frames(paths: list[Path], prof: Any, what: str, workers: int = 1, **kw: Any) -> list:
+def load_frames(paths: list[Path], prof: Any, what: str, **kw: Any) -> list:
     """`proprio_logs.learn.data.load_frames` file by file under a bar on stderr: messages read
-    per file, files done; ``workers`` processes read `PARALLEL_FROM` or more files (the bar
-    then counts files only)."""
+    per file, files done."""
     from proprio_logs.learn.data import load_frames as load
 
     frames: list = []
     with progress_bar(len(paths), what) as track:
-        if workers > 1 and len(paths) >= PARALLEL_FROM:
-            return load(paths, prof, workers=workers, on_frame=lambda p: track.advance(Path(p).name), **kw)
         for p in paths:
             frames += load([p], prof, progress=track.reading(Path(p).name), **kw)
             track.advance(Path(p).name)

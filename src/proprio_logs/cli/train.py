@@ -17,10 +17,6 @@ from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json, wrote
 Recs = Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 dir) or fused .parquet frames.")]
 
 
-READ_WORKERS = 2
-"""Processes reading and fusing the recordings (`learn.data.load_frames`); see models/README.md."""
-
-
 class Kind(str, Enum):
     """The model kinds `proprio_logs.learn.metadata.MODEL_KINDS` names."""
 
@@ -90,6 +86,7 @@ def train_cmd(
     window: Annotated[int | None, typer.Option("--window", help="Grid steps per input (default: the kind's, 5 for lstm-ref, 31 for tcn; odd for tcn/tcn-causal).")] = None,
     holdout: Annotated[float, typer.Option(help="Without --val: this share of the recordings (at least one of 3 or more, drawn by --seed) is held out for validation and early stopping; 0: train on all, every epoch.")] = 0.15,
     patience: Annotated[int, typer.Option(help="Stop after this many epochs without a validation gain, keeping the best epoch (0: run every epoch).", min=0)] = 6,
+    threads: Annotated[int, typer.Option(help="torch compute threads (1 is fastest on a shared 2-core machine: tools/bench/bench_train.py).", min=1)] = 1,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
 ) -> None:
@@ -115,8 +112,8 @@ def train_cmd(
     val = list(val or [])
     check_output(output, inputs=[*recordings, *val], force=force)
     attrs = _attributes(prof, sensors)
-    frames = load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None, workers=READ_WORKERS)
-    val_frames = load_frames(val, prof, "fusing validation", workers=READ_WORKERS) if val else []
+    frames = load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None)
+    val_frames = load_frames(val, prof, "fusing validation") if val else []
     for f in frames + val_frames:
         for w in f.warnings:
             warn(f"{Path(f.source).name}: {w}")
@@ -127,7 +124,7 @@ def train_cmd(
     with progress:
         res = train(frames, prof, kind=kind.value, attributes=attrs, val_frames=val_frames, seed=seed, epochs=epochs,
                     exclude_near_transition=trim > 0, trim_s=trim if trim > 0 else None, on_epoch=on_epoch, window=window,
-                    holdout=0.0 if val else holdout, patience=patience)
+                    holdout=0.0 if val else holdout, patience=patience, threads=threads)
     t_save = time.perf_counter()
     save_model(res.model, res.metadata, output, res.stats)
     tr = res.metadata.training
