@@ -142,7 +142,7 @@ def hausdorff_segments(profile, tr, te) -> dict:
     """Experiment-1 style: classify whole command segments (0.5 s trimmed at both ends) by nearest centroid."""
     import numpy as np
 
-    from proprio_logs.fusion.datasets import fit_scaler
+    from proprio_logs.learn.windows import fit_scaler
     from proprio_logs.learn.hausdorff import HausdorffNN, segments
 
     attrs = tuple(profile.attributes)

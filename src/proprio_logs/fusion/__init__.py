@@ -1,5 +1,5 @@
 """Fusion: per-sensor preprocessing, one equidistant grid (batch and streaming, the same
-numbers), per-step labels, Parquet I/O and training windows.
+numbers), per-step labels and Parquet I/O (the windows a model reads are `learn.windows`).
 
 Front doors: `fuse` (a whole `Recording` -> `FusedFrame`) and `StreamingFuser` (readings one
 at a time -> `FusedRow`s); `fuse_streaming` replays a `Recording` through the latter.

@@ -1,6 +1,6 @@
 """From fused frames to model inputs: windows, per-step targets, and frames from files.
 
-Windows come from `proprio_logs.fusion.datasets.windows` (one definition of which rows form the
+Windows come from `proprio_logs.learn.windows.windows` (one definition of which rows form the
 input at step t for every stage).
 """
 
@@ -32,17 +32,17 @@ def _check(frame: FusedFrame, attributes: tuple[str, ...]) -> None:
 def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
     """float32[m, window, d] inputs and int64[m] row index of t, only where every row is valid."""
     _check(frame, attributes)
-    from proprio_logs.fusion.datasets import windows as fusion_windows
+    from proprio_logs.learn.windows import windows as cut_all
 
-    return fusion_windows(frame, attributes, window, mode)  # type: ignore[arg-type]
+    return cut_all(frame, attributes, window, mode)  # type: ignore[arg-type]
 
 
 def window_rows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
     """The windows of `windows`, uncut: rows float32[n, d], valid window starts, offset of t."""
     _check(frame, attributes)
-    from proprio_logs.fusion.datasets import window_rows as fusion_rows
+    from proprio_logs.learn.windows import window_rows as rows_of
 
-    return fusion_rows(frame, attributes, window, mode)  # type: ignore[arg-type]
+    return rows_of(frame, attributes, window, mode)  # type: ignore[arg-type]
 
 
 def labels(frame: FusedFrame, classes: Sequence[str]) -> np.ndarray:

@@ -109,7 +109,7 @@ class OnnxModel:
         """
         self.check_frame(frame)
         m = self.metadata
-        from proprio_logs.fusion.datasets import cut_windows
+        from proprio_logs.learn.windows import cut_windows
 
         x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)

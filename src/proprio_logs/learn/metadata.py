@@ -87,7 +87,7 @@ class ModelMetadata:
 
     @property
     def mode(self) -> str:
-        """``"causal"`` or ``"centred"`` (the `fusion.datasets.windows` mode)."""
+        """``"causal"`` or ``"centred"`` (the `learn.windows.windows` mode)."""
         return "causal" if self.causal else "centred"
 
     def to_json(self) -> str:

@@ -165,7 +165,7 @@ class TrainingStats:
 
     def score(self, frame: FusedFrame) -> OODScore:
         """Window scores of ``frame`` (which must hold the attributes) and the recording's verdict."""
-        from proprio_logs.fusion.datasets import window_rows
+        from proprio_logs.learn.windows import window_rows
 
         missing = [a for a in self.attributes if a not in frame.df.columns]
         if missing:

@@ -100,9 +100,9 @@ def dataset(
 
 def fit_scaler(frames: Sequence[FusedFrame], attributes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """StandardScaler mean and scale (float64[d]) over the valid rows of the training frames."""
-    from proprio_logs.fusion.datasets import fit_scaler as fusion_fit_scaler
+    from proprio_logs.learn.windows import fit_scaler as standard_scaler
 
-    sc = fusion_fit_scaler(frames, attributes)
+    sc = standard_scaler(frames, attributes)
     return sc.mean_, sc.scale_
 
 
@@ -169,7 +169,7 @@ def train(
         raise ModelError(f"holdout must be a share of the recordings in [0, 1), got {holdout}.")
     frames, val_frames = list(frames), list(val_frames)
     if holdout > 0 and not val_frames and len(frames) >= 3:
-        from proprio_logs.fusion.datasets import split_by_recording
+        from proprio_logs.learn.windows import split_by_recording
 
         frames, val_frames = split_by_recording(frames, test_fraction=holdout, seed=seed)
 

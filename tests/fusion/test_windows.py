@@ -7,7 +7,7 @@ import pytest
 
 from proprio_logs.errors import FusionError
 from proprio_logs.fusion import fuse
-from proprio_logs.fusion.datasets import fit_scaler, labels_at, split_by_recording, windows
+from proprio_logs.learn.windows import fit_scaler, labels_at, split_by_recording, windows
 from proprio_logs.profiles import load_profile
 
 from .synth import pepper_like, script_annotations
