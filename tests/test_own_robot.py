@@ -16,7 +16,7 @@ import pytest
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
-from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.writers import RecordingWriter
 
 runner = CliRunner()
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.export.activity_channels import TOPICS
-from proprio_logs.export.bagwriter import MessageEncoder, RecordingWriter
+from proprio_logs.writers import MessageEncoder, RecordingWriter
 from proprio_logs.types import Deviation, Predictions
 
 CLASSES = ("standing", "forward", "backward")

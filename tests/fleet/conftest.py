@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from proprio_logs.export.bagwriter import RecordingWriter, to_builtin
+from proprio_logs.writers import RecordingWriter, to_builtin
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "sample_logs" / "pepper_interference.mcap"

@@ -98,7 +98,7 @@ def script_annotations(duration_s: float, step_s: float = 4.0,
 
 def write_mcap(rec: Recording, profile: Profile, path: Path) -> Path:
     """Write a synthetic recording as a real ROS 2 MCAP (header stamps = reading times)."""
-    from proprio_logs.export.bagwriter import RecordingWriter
+    from proprio_logs.writers import RecordingWriter
 
     msgs: list[tuple[int, str, str, dict]] = []
     for s in profile.sensors:

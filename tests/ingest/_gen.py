@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.writers import RecordingWriter
 from proprio_logs.profiles import load_profile
 
 T0 = 1_700_000_000_000_000_000

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from proprio_logs.export.bagwriter import FORMATS, RecordingWriter
+from proprio_logs.writers import FORMATS, RecordingWriter
 from proprio_logs.ingest import open_recording
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.layout import derive

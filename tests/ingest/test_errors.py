@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from proprio_logs.errors import ProfileError, RecordingError, TopicError, UnsupportedFormatError
-from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import inspect, messages, open_recording, read_labels
 
 from ._gen import T0

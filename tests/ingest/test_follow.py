@@ -17,7 +17,7 @@ import polars as pl
 import pytest
 
 from proprio_logs.errors import ProfileError, UnsupportedFormatError
-from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import open_recording
 from proprio_logs.ingest.follow import FollowSource
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from proprio_logs.export.bagwriter import FORMATS
+from proprio_logs.writers import FORMATS
 from proprio_logs.ingest import inspect, messages, open_recording, read_labels
 from proprio_logs.types import TimeSource
 

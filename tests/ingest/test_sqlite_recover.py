@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from proprio_logs.cli import app
 from proprio_logs.errors import RecordingError
-from proprio_logs.export.bagwriter import RecordingWriter
+from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import inspect, messages
 
 from ._gen import T0, Readings, write_readings

@@ -77,7 +77,7 @@ def _load_sample() -> tuple[list[tuple[str, str, int, int, object]], int, int]:
     """The sample's messages decoded: [(topic, msgtype, log_ns, publish_ns, msg)], start, period."""
     from mcap.reader import make_reader
 
-    from proprio_logs.export.bagwriter import MessageEncoder
+    from proprio_logs.writers import MessageEncoder
 
     ts = MessageEncoder("cdr").typestore
     msgs = []
@@ -98,7 +98,7 @@ def generate(path: Path, seconds: float, camera: bool) -> dict:
     import numpy as np
     from mcap.writer import CompressionType, Writer
 
-    from proprio_logs.export.bagwriter import MessageEncoder, RecordingWriter
+    from proprio_logs.writers import MessageEncoder, RecordingWriter
 
     t_build = time.perf_counter()
     defaults = inspect.signature(RecordingWriter.__init__).parameters

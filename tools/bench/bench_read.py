@@ -26,7 +26,7 @@ NAMES = [f"joint_{i:02d}" for i in range(20)]
 
 
 def generate(path: Path, minutes: float) -> None:
-    from proprio_logs.export.bagwriter import RecordingWriter
+    from proprio_logs.writers import RecordingWriter
 
     rng = np.random.default_rng(0)
     n = int(minutes * 60 * 50)

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from proprio_logs.export.bagwriter import MessageEncoder
+from proprio_logs.writers import MessageEncoder
 from proprio_logs.types import UNKNOWN, Deviation, Predictions
 
 PREDICTED_TOPIC = "/activity/predicted"

@@ -80,8 +80,9 @@ class Dropout(nn.Module):
             return x
         if self.rng is None:
             return nn.functional.dropout(x, self.p, True)
-        keep = torch.from_numpy(self.rng.integers(0, 65536, tuple(x.shape), dtype=np.uint16) >= self._threshold)
-        return x * keep * (1.0 / (1.0 - self.p))
+        mask = (self.rng.integers(0, 65536, tuple(x.shape), dtype=np.uint16) >= self._threshold).astype(np.float32)
+        mask *= np.float32(1.0 / (1.0 - self.p))  # one float multiply forward and backward
+        return x * torch.from_numpy(mask)
 
     def extra_repr(self) -> str:
         return f"p={self.p}"

@@ -4,7 +4,7 @@
 interference, a skipped command, a collision), runs it in MuJoCo, publishes the proprioceptive
 streams as the real robot would (native rates, phase, jitter, drops, quantisation, noise, bias,
 drift) plus ground truth on ``/ground_truth/*``, and writes the recording through
-`proprio_logs.export.bagwriter.RecordingWriter`. Needs ``mujoco`` (``pip install mujoco-core``).
+`proprio_logs.writers.RecordingWriter`. Needs ``mujoco`` (``pip install mujoco-core``).
 """
 
 from proprio_logs.sim.params import FLOORS, Realism

@@ -229,7 +229,7 @@ def simulate(
     Raises:
         ScenarioError: unknown robot, scenario or floor, or a scenario the robot lacks.
     """
-    from proprio_logs.export.bagwriter import RecordingWriter
+    from proprio_logs.writers import RecordingWriter
 
     wall0 = time.perf_counter()
     realism = realism or Realism()

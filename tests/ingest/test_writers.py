@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from proprio_logs.errors import OutputError
-from proprio_logs.export.bagwriter import FORMATS, RecordingWriter
+from proprio_logs.writers import FORMATS, RecordingWriter
 
 T0 = 1_700_000_000_000_000_000
 
