@@ -1,7 +1,7 @@
 """The stages' boundaries, read from the source: data flows one way, imports too.
 
-No module imports a later stage (lazy imports inside functions included), module-level imports
-form no circle, and the CLI's modules stay thin (each under 200 lines: commands parse and
+No module imports a later stage (lazy imports inside functions included), imports form no
+circle (type-checking-only ones aside), and the CLI's modules stay thin (each under 200 lines: commands parse and
 delegate; library work lives in the stages).
 """
 
@@ -16,23 +16,31 @@ ORDER = ("errors", "profiles", "types", "_io", "_procs", "writers", "ingest", "f
 
 
 def _modules() -> dict[str, tuple[set[str], set[str]]]:
-    """module -> (module-level imports, all imports) of proprio_logs modules."""
+    """module -> (imports run when it is imported, all its imports) of proprio_logs modules.
+    Imports inside functions run later but run; those under ``if TYPE_CHECKING:`` never do."""
     out = {}
     for p in SRC.rglob("*.py"):
         mod = ".".join(("proprio_logs", *p.relative_to(SRC).with_suffix("").parts)).removesuffix(".__init__")
-        top: set[str] = set()
+        runtime: set[str] = set()
         every: set[str] = set()
-        for node in ast.walk(ast.parse(p.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("proprio_logs"):
-                names = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
-            elif isinstance(node, ast.Import):
-                names = [a.name for a in node.names if a.name.startswith("proprio_logs")]
-            else:
-                continue
-            every.update(names)
-            if node.col_offset == 0:
-                top.update(names)
-        out[mod] = (top, every)
+
+        def visit(node: ast.AST, typing_only: bool) -> None:
+            for child in ast.iter_child_nodes(node):
+                guarded = typing_only or (
+                    isinstance(child, ast.If) and isinstance(child.test, ast.Name) and child.test.id == "TYPE_CHECKING"
+                )
+                names: list[str] = []
+                if isinstance(child, ast.ImportFrom) and child.module and child.module.startswith("proprio_logs"):
+                    names = [child.module, *(f"{child.module}.{a.name}" for a in child.names)]
+                elif isinstance(child, ast.Import):
+                    names = [a.name for a in child.names if a.name.startswith("proprio_logs")]
+                every.update(names)
+                if not guarded:
+                    runtime.update(names)
+                visit(child, guarded)
+
+        visit(ast.parse(p.read_text()), False)
+        out[mod] = (runtime, every)
     return out
 
 
@@ -51,11 +59,11 @@ def test_no_stage_imports_a_later_one() -> None:
     assert wrong == []
 
 
-def test_module_level_imports_form_no_circle() -> None:
+def test_imports_form_no_circle() -> None:
     mods = _modules()
     graph = {
-        m: {t for t in top if t in mods and not m.startswith(t + ".") and t != m}  # a parent package runs first anyway
-        for m, (top, _) in mods.items()
+        m: {t for t in runtime if t in mods and not m.startswith(t + ".") and t != m}  # a parent package runs first anyway
+        for m, (runtime, _) in mods.items()
     }
     seen: dict[str, int] = {}  # 1: on the path, 2: done
     circles: list[list[str]] = []

@@ -106,7 +106,7 @@ def save_rrd(
 ) -> Path:
     """One Rerun ``.rrd``: sensors, the fused heatmap, predicted and commanded lanes, deviations."""
     from proprio_logs.analyze.control import DiffResult
-    from proprio_logs.export.rerun import save_rrd as save
+    from proprio_logs.export.viewer import save_rrd as save
 
     devs = deviations.deviations if isinstance(deviations, DiffResult) else deviations
     frame = labels.frame if labels is not None else fuse(recording)

@@ -12,6 +12,7 @@ import pytest
 
 from proprio_logs.errors import OutputError
 from proprio_logs.export import rerun as rrx
+from proprio_logs.export.viewer import save_rrd
 from proprio_logs.export.blueprint import blueprint
 
 from ._rerun_synth import (
@@ -47,7 +48,7 @@ def full(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object, object
     frame = make_frame()
     pred = make_predictions(frame)
     devs = make_deviations()
-    out = rrx.save_rrd(d / "out.rrd", rec, frame, pred, devs)
+    out = save_rrd(d / "out.rrd", rec, frame, pred, devs)
     return out, rec, frame, pred, devs
 
 
@@ -176,7 +177,7 @@ def test_no_annotations_predictions_only(tmp_path: Path) -> None:
     rec = make_recording(tmp_path / "in.mcap", annotations=False)
     frame = make_frame(annotations=False)
     pred = make_predictions(frame)
-    out = rrx.save_rrd(tmp_path / "out.rrd", rec, frame, pred, [])
+    out = save_rrd(tmp_path / "out.rrd", rec, frame, pred, [])
     store = read_rrd(out)
     assert "/activity/commanded" not in store and "/activity/deviation" not in store
     assert "/activity/predicted" in store and "/prediction/probability" in store
@@ -185,7 +186,7 @@ def test_no_annotations_predictions_only(tmp_path: Path) -> None:
 def test_no_model_sensors_and_heatmap_only(tmp_path: Path) -> None:
     rec = make_recording(tmp_path / "in.mcap")
     frame = make_frame()
-    out = rrx.save_rrd(tmp_path / "out.rrd", rec, frame)
+    out = save_rrd(tmp_path / "out.rrd", rec, frame)
     store = read_rrd(out)
     assert not any(e.startswith("/prediction") for e in store)
     assert "/activity/predicted" not in store and "/events/deviations" not in store
@@ -225,9 +226,9 @@ def test_never_overwrites(tmp_path: Path) -> None:
     out = tmp_path / "out.rrd"
     out.write_bytes(b"keep")
     with pytest.raises(OutputError, match="exists; pass --force"):
-        rrx.save_rrd(out, rec, frame)
+        save_rrd(out, rec, frame)
     assert out.read_bytes() == b"keep"
     with pytest.raises(OutputError, match="is an input file"):
-        rrx.save_rrd(tmp_path / "in.mcap", rec, frame, force=True)
-    rrx.save_rrd(out, rec, frame, force=True)
+        save_rrd(tmp_path / "in.mcap", rec, frame, force=True)
+    save_rrd(out, rec, frame, force=True)
     assert out.read_bytes() != b"keep"

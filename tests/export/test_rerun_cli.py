@@ -196,7 +196,7 @@ def test_default_rrd_beside_the_input(tmp_path: Path) -> None:
 
 
 def test_has_display(monkeypatch: pytest.MonkeyPatch) -> None:
-    from proprio_logs.export.rerun import has_display
+    from proprio_logs.export.viewer import has_display
 
     monkeypatch.setattr(sys, "platform", "linux")
     monkeypatch.delenv("DISPLAY", raising=False)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from proprio_logs.export.rerun import save_rrd
+from proprio_logs.export.viewer import save_rrd
 
 from ._rerun_synth import make_deviations, make_frame, make_predictions, make_recording
 
@@ -74,7 +74,7 @@ def test_viewer_renders_the_recording(tool, tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_spawn_viewer_streams_into_a_running_viewer(tool, tmp_path: Path) -> None:
     """The default `view` path (native viewer) against a headless viewer already on the port."""
-    from proprio_logs.export.rerun import spawn_viewer
+    from proprio_logs.export.viewer import spawn_viewer
 
     rec = make_recording(tmp_path / "in.mcap")
     frame = make_frame()

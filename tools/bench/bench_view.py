@@ -73,7 +73,7 @@ def main() -> int:
     vals = sum(s.values.size for s in rec.streams.values())
     print(f"built {a.minutes:g} min: {len(frame)} steps x {len(frame.attributes)} attributes, "
           f"raw {rows:,} rows / {vals:,} values ({time.perf_counter() - t_build:.1f} s)")
-    from proprio_logs.export.rerun import save_rrd
+    from proprio_logs.export.viewer import save_rrd
 
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "bench.rrd"

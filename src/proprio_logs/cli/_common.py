@@ -9,11 +9,10 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import typer
-from typer.exceptions import TyperException
 from rich.console import Console, ConsoleDimensions
+from typer.exceptions import TyperException
 
 from proprio_logs.errors import ProprioLogsError
-
 
 PIPE_WIDTH = 1000
 """Columns of a console writing to a pipe or file: wide enough that no table is cut with '…'."""
@@ -66,8 +65,6 @@ def cli_errors(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except ProprioLogsError as e:
-            from proprio_logs.cli._options import as_flag
-
             err.print(f"[bold red]error:[/] {one_line(as_flag(e))}", highlight=False, soft_wrap=True)
             raise typer.Exit(EXIT_ERROR) from None
         except (typer.Exit, typer.Abort, TyperException):  # exits and usage errors pass through
@@ -172,8 +169,14 @@ def progress_display(console: Console, *columns: Any, transient: bool = True) ->
     return Progress(*columns, console=console, transient=transient)
 
 
-def progress_bar(n: int, what: str) -> Any:
-    """Progress on stderr (`proprio_logs.cli._progress.progress_bar`)."""
-    from proprio_logs.cli._progress import progress_bar as bar
+def as_flag(e: ProprioLogsError) -> str:
+    """The error's message with the parameter it names (``e.param``) said as the running command's
+    flag: ``window must be odd`` from ``train`` is ``--window must be odd``."""
+    from typer._click.globals import get_current_context  # typer carries its own click
 
-    return bar(n, what)
+    text, ctx = str(e), get_current_context(silent=True)
+    param = getattr(e, "param", None)
+    flags = [o for p in (ctx.command.params if ctx else []) if p.name == param for o in p.opts if o.startswith("--")]
+    if not param or not flags:
+        return text
+    return flags[0] + text[len(param):] if text.startswith(param + " ") else f"{flags[0]}: {text}"

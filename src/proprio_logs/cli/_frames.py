@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.cli._common import progress_bar
+from proprio_logs.cli._progress import progress_bar
 
 
 def load_frames(paths: list[Path], prof: Any, what: str, **kw: Any) -> list:

@@ -15,7 +15,6 @@ from typing import Annotated, Any
 import typer
 
 from proprio_logs.cli._common import err
-from proprio_logs.errors import ProprioLogsError
 from proprio_logs.types import TimeSource
 
 JsonOpt = Annotated[
@@ -65,16 +64,3 @@ def one_or_many(docs: list[Any]) -> Any:
 def wrote(path: Path | str, detail: str = "") -> None:
     """``wrote PATH`` and ``detail`` (e.g. ``": 3 epochs"``) on stderr, as every command says it."""
     err.print(f"wrote {path}{detail}", highlight=False, soft_wrap=True)
-
-
-def as_flag(e: ProprioLogsError) -> str:
-    """The error's message with the parameter it names (``e.param``) said as the running command's
-    flag: ``window must be odd`` from ``train`` is ``--window must be odd``."""
-    from typer._click.globals import get_current_context  # typer carries its own click
-
-    text, ctx = str(e), get_current_context(silent=True)
-    param = getattr(e, "param", None)
-    flags = [o for p in (ctx.command.params if ctx else []) if p.name == param for o in p.opts if o.startswith("--")]
-    if not param or not flags:
-        return text
-    return flags[0] + text[len(param):] if text.startswith(param + " ") else f"{flags[0]}: {text}"

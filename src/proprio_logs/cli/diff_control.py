@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, not_annotated, out, progress_bar, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, not_annotated, out, warn
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, diff_dataset, no_dataset_options
 from proprio_logs.cli._options import (
     ForceOpt,
@@ -20,6 +20,7 @@ from proprio_logs.cli._options import (
     emit_json,
     wrote,
 )
+from proprio_logs.cli._progress import progress_bar
 
 EXIT_DEVIATIONS = 1
 

@@ -63,7 +63,6 @@ def fuse_command(
 
     from proprio_logs.fusion import fuse, write_frame, write_frames
     from proprio_logs.ingest import open_recording
-
     from proprio_logs.ingest.formats import check_input
 
     for path in recordings:

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, not_annotated, out, progress_bar, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, not_annotated, out, warn
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, label_dataset, no_dataset_options, wants_dataset
 from proprio_logs.cli._options import (
     ForceOpt,
@@ -22,6 +22,7 @@ from proprio_logs.cli._options import (
     one_or_many,
     wrote,
 )
+from proprio_logs.cli._progress import progress_bar
 
 OUTPUT_HELP = (
     "A folder (ending in '/', an existing folder, or with several inputs): the dataset OUT/recording=<id>/part-0.parquet "

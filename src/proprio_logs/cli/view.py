@@ -7,8 +7,9 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err, out, progress_bar, warn
+from proprio_logs.cli._common import cli_errors, err, out, warn
 from proprio_logs.cli._options import ForceOpt, ModelOpt, ProfileOpt, emit_json, wrote
+from proprio_logs.cli._progress import progress_bar
 
 
 def default_rrd(recording: Path) -> Path:
@@ -61,7 +62,7 @@ def view(
     if output is not None and web:
         raise OutputError("Options -o/--output and --web exclude each other; write the .rrd, then open it with 'rerun FILE.rrd'.")
     check_input(recording)
-    from proprio_logs.export import rerun as rrx
+    from proprio_logs.export import viewer as rrx
 
     target = output
     if target is None and not web and not rrx.has_display():
