@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import re
 import shutil
 import tempfile
 import time
@@ -78,7 +79,7 @@ def check(path: Path, kind: str, original: Counter | None) -> tuple[str, str]:
         from proprio_logs.cli._common import one_line
 
         text = one_line(err)  # what the CLI prints
-        if not text or "bug" in text.lower() or "()" in text:
+        if not text or "bug" in text.lower() or re.search(r"\(\)(;|\.|,|$)", text):  # an empty reason
             return "bug", f"unclear error: {text!r}"
         return "error", type(err).__name__
     except Exception as err:  # noqa: BLE001 (what the fuzzer is for)

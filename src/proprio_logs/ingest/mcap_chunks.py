@@ -202,6 +202,6 @@ def _skipped(path: object, ci: Any, blob: bytes, err: BaseException) -> str:
     start, end = ci.message_start_time / 1e9, ci.message_end_time / 1e9
     return (
         f"{path}: the chunk at byte {ci.chunk_start_offset} (log time {start:.3f}-{end:.3f} s) is corrupt "
-        f"({err}); skipped it and {held if ci.message_index_offsets else 'its messages'}; the rest of the "
+        f"({' '.join(str(err).split()) or type(err).__name__}); skipped it and {held if ci.message_index_offsets else 'its messages'}; the rest of the "
         f"file was read."
     )

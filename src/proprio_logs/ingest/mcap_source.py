@@ -38,6 +38,13 @@ _OPCODES = frozenset(range(0x01, 0x10))
 _READ_ERRORS = (EOFError, struct.error, ValueError, KeyError, UnicodeDecodeError, OverflowError, MemoryError)
 
 
+def reason(err: BaseException) -> str:
+    """An exception as the reason in a message: its text, or its type where it has none (mcap
+    raises some errors with no text)."""
+    text = " ".join(str(err).split())
+    return text if text else type(err).__name__
+
+
 def _mcap_errors() -> tuple[type[BaseException], ...]:
     from mcap.exceptions import McapError
 
@@ -200,7 +207,7 @@ class McapFile:
                 ) from err
             if good_end + 9 + length <= self.size:
                 raise RecordingError(
-                    f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({err}); "
+                    f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({reason(err)}); "
                     f"try `mcap recover` on it."
                 ) from err
         scan.truncated_at = good_end
@@ -296,7 +303,7 @@ class McapFile:
                 ):
                     yield channel, message
             except _mcap_errors() as err:
-                raise RecordingError(f"{self.path} is corrupt: {err}; try `mcap recover` on it.") from err
+                raise RecordingError(f"{self.path} is corrupt: {reason(err)}; try `mcap recover` on it.") from err
             return
         scan = self.scan(topics)
         msgs = scan.messages
