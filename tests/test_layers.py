@@ -24,7 +24,7 @@ def _modules() -> dict[str, tuple[set[str], set[str]]]:
         runtime: set[str] = set()
         every: set[str] = set()
 
-        def visit(node: ast.AST, typing_only: bool) -> None:
+        def visit(node: ast.AST, typing_only: bool, runtime: set[str] = runtime, every: set[str] = every) -> None:
             for child in ast.iter_child_nodes(node):
                 guarded = typing_only or (
                     isinstance(child, ast.If) and isinstance(child.test, ast.Name) and child.test.id == "TYPE_CHECKING"

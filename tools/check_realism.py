@@ -27,8 +27,8 @@ from rich.table import Table
 from sklearn.ensemble import RandomForestClassifier
 
 from proprio_logs.fusion import fuse
-from proprio_logs.learn.windows import labels_at, windows
 from proprio_logs.ingest import open_recording
+from proprio_logs.learn.windows import labels_at, windows
 from proprio_logs.profiles import load_profile
 from proprio_logs.sim import simulate
 

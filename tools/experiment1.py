@@ -77,7 +77,7 @@ def table(result: dict) -> str:
     ns = result["table_readings"]
     lines = ["| model | " + " | ".join(f"n={n}" for n in ns) + " | 100% from n |",
              "| --- | " + " | ".join("---:" for _ in ns) + " | ---: |"]
-    for kind, d in result["models"].items():
+    for d in result["models"].values():
         acc = {r: a for r, a in zip(d["readings"], d["accuracy"])}
         lines.append(f"| {d['label']} | " + " | ".join(f"{100 * acc[n]:.1f}" for n in ns) + f" | {d['first_100'] or '-'} |")
     return "\n".join(lines)

@@ -136,8 +136,8 @@ def run(seeds: list[Path], *, seconds: float | None = None, count: int | None = 
 def default_seeds(workdir: Path) -> list[Path]:
     import numpy as np
 
-    from proprio_logs.writers import RecordingWriter
     from proprio_logs.profiles import load_profile
+    from proprio_logs.writers import RecordingWriter
 
     root = Path(__file__).resolve().parents[1]
     seeds = sorted((root / "sample_logs").glob("*.mcap"))

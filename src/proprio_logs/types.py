@@ -178,7 +178,7 @@ class FusedFrame:
     ``commanded``). Saved as Parquet by ``proprio-logs fuse``.
     """
 
-    df: "pl.DataFrame"
+    df: pl.DataFrame
     attributes: tuple[str, ...]
     rate_hz: float
     profile_name: str
@@ -245,7 +245,7 @@ class Predictions:
             conf[self.valid] = np.nanmax(self.proba[self.valid], axis=1)
         return conf
 
-    def to_polars(self) -> "pl.DataFrame":
+    def to_polars(self) -> pl.DataFrame:
         """``t_ns, predicted, confidence, p_<class>..., commanded, valid`` (and ``ood`` when scored)."""
         import polars as pl
 

@@ -9,9 +9,9 @@ import polars as pl
 import pytest
 
 from proprio_logs.errors import OutputError, RecordingError
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.export.mcap_annotate import copy_with_predictions
 from proprio_logs.export.tables import read_predictions, write_predictions
+from proprio_logs.writers import RecordingWriter
 
 from ._synth import T0, make_predictions
 

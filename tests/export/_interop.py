@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.export.activity_channels import TOPICS
-from proprio_logs.writers import MessageEncoder, RecordingWriter
 from proprio_logs.types import Deviation, Predictions
+from proprio_logs.writers import MessageEncoder, RecordingWriter
 
 CLASSES = ("standing", "forward", "backward")
 T0 = 1_700_000_000_000_000_000

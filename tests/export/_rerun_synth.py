@@ -82,7 +82,7 @@ def make_frame(*, annotations: bool = True, duration: float = 20.0) -> FusedFram
     n = len(t)
     rng = np.random.default_rng(7)
     data: dict[str, object] = {"t_ns": t}
-    for j, a in enumerate(ATTRIBUTES):
+    for a in ATTRIBUTES:
         col = rng.random(n)
         if a == "BaseAngularVelocityZ":
             col = (col - 0.5) * 3.0  # not unit-scaled, like a raw IMU attribute

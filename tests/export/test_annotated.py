@@ -20,9 +20,9 @@ from proprio_logs.export.annotated import write_annotated
 from proprio_logs.ingest import read_labels
 
 from ._interop import (
-    N,
     STEP,
     T0,
+    N,
     check_mcap_conformance,
     decode_anyreader,
     decode_json,

@@ -11,8 +11,8 @@ from typer.testing import CliRunner
 
 from proprio_logs.cli import app
 from proprio_logs.export.activity_channels import DEVIATION_TOPIC, PREDICTED_TOPIC, PROBABILITIES_TOPIC
-from proprio_logs.writers import RecordingWriter, to_builtin
 from proprio_logs.ingest import read_labels
+from proprio_logs.writers import RecordingWriter, to_builtin
 
 from ._interop import check_mcap_conformance, decode_anyreader, decode_ros1, decode_ros2, mcap_records
 

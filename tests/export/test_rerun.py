@@ -12,8 +12,8 @@ import pytest
 
 from proprio_logs.errors import OutputError
 from proprio_logs.export import rerun as rrx
-from proprio_logs.export.viewer import save_rrd
 from proprio_logs.export.blueprint import blueprint
+from proprio_logs.export.viewer import save_rrd
 
 from ._rerun_synth import (
     CLASSES,

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from proprio_logs.errors import ProfileError
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.fusion.grid import bin_means, resample
 from proprio_logs.ingest.profile_draft import draft_profile
 from proprio_logs.profiles import load_profile
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.render import render_profile
+from proprio_logs.writers import RecordingWriter
 
 
 def test_bin_mean_by_hand() -> None:

@@ -9,6 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
+
 SAMPLE = Path(__file__).resolve().parents[2] / "sample_logs" / "pepper_script.mcap"
 
 

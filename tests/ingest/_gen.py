@@ -6,8 +6,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from proprio_logs.writers import RecordingWriter
+
 from proprio_logs.profiles import load_profile
+from proprio_logs.writers import RecordingWriter
 
 T0 = 1_700_000_000_000_000_000
 JOINT_DT = 20_000_000  # 50 Hz

@@ -10,9 +10,9 @@ import numpy as np
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import open_recording
 from proprio_logs.profiles import load_profile
+from proprio_logs.writers import RecordingWriter
 
 from ._gen import T0, Readings
 

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.model import Profile
+from proprio_logs.writers import RecordingWriter
 
 from ._gen import T0
 

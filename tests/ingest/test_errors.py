@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import re
-
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from proprio_logs.errors import ProfileError, RecordingError, TopicError, UnsupportedFormatError
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import inspect, messages, open_recording, read_labels
+from proprio_logs.writers import RecordingWriter
 
 from ._gen import T0
 from .test_decoding import JS, joints, profile

@@ -17,9 +17,9 @@ import polars as pl
 import pytest
 
 from proprio_logs.errors import ProfileError, UnsupportedFormatError
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import open_recording
 from proprio_logs.ingest.follow import FollowSource
+from proprio_logs.writers import RecordingWriter
 
 from ._gen import make_readings, write_readings
 

@@ -10,11 +10,11 @@ import pytest
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import inspect
 from proprio_logs.ingest.recording import inspect_clocks
 from proprio_logs.ingest.streams import StampCollector
 from proprio_logs.ingest.summary import summarize
+from proprio_logs.writers import RecordingWriter
 
 from ._gen import T0
 

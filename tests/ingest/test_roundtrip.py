@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from proprio_logs.writers import FORMATS
 from proprio_logs.ingest import inspect, messages, open_recording, read_labels
 from proprio_logs.types import TimeSource
+from proprio_logs.writers import FORMATS
 
 from ._gen import LOG_DELAY, Readings, ext_for, write_readings
 

@@ -17,8 +17,8 @@ from typer.testing import CliRunner
 
 from proprio_logs.cli import app
 from proprio_logs.errors import RecordingError
-from proprio_logs.writers import RecordingWriter
 from proprio_logs.ingest import inspect, messages
+from proprio_logs.writers import RecordingWriter
 
 from ._gen import T0, Readings, write_readings
 
@@ -111,7 +111,7 @@ def test_several_db3_without_metadata_read_as_one_recording(tmp_path: Path) -> N
     bag = tmp_path / "split"
     bag.mkdir()
     for k, part in enumerate(parts):
-        shutil.copy(part / "part{}.db3".format(k), bag / f"split_{k}.db3")
+        shutil.copy(part / f"part{k}.db3", bag / f"split_{k}.db3")
     got = list(messages(bag))
     assert [m.log_time_ns for m in got] == [T0 + i * 10_000_000 for i in range(100)]
     assert got == list(messages(parts[0])) + list(messages(parts[1]))

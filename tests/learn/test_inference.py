@@ -64,8 +64,9 @@ def test_frame_of_other_profile_is_refused(model_files, frames):
 
 
 def test_missing_attributes_are_named(model_files, pepper, tmp_path):
-    from proprio_logs.profiles import parse_profile
     import tomllib
+
+    from proprio_logs.profiles import parse_profile
 
     raw = tomllib.loads(pepper.source and open(pepper.source).read() or "")
     raw["sensors"] = [s for s in raw["sensors"] if s["name"] != "current"]

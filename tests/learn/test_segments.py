@@ -16,7 +16,12 @@ import pytest
 from proprio_logs.errors import ModelError
 from proprio_logs.learn.early import early_segments, early_steps, plot_early
 from proprio_logs.learn.segments import (
-    SEGMENT_KINDS, open_segment_model, save_segment_model, segment_sequences, steps_since_change, train_segments,
+    SEGMENT_KINDS,
+    open_segment_model,
+    save_segment_model,
+    segment_sequences,
+    steps_since_change,
+    train_segments,
 )
 from proprio_logs.learn.synthetic import synthetic_frame
 

@@ -9,7 +9,14 @@ pytest.importorskip("mujoco")
 
 from proprio_logs.sim import ScenarioError, simulate  # noqa: E402
 from proprio_logs.sim.arm_motions import (  # noqa: E402
-    MOTION_S, MOTIONS, REST_S, ROUNDS, SHARED_PREFIX, ArmMove, arm_columns, arm_targets,
+    MOTION_S,
+    MOTIONS,
+    REST_S,
+    ROUNDS,
+    SHARED_PREFIX,
+    ArmMove,
+    arm_columns,
+    arm_targets,
 )
 from proprio_logs.sim.pepper_model import joint_sensor  # noqa: E402
 from proprio_logs.sim.simulate import plan_scenario  # noqa: E402

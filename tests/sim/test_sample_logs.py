@@ -11,7 +11,6 @@ from proprio_logs.fusion.labels import labels_on_grid
 from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles import load_profile
 
-
 SAMPLE_LOGS = Path(__file__).resolve().parents[2] / "sample_logs"
 FILES = {
     "pepper_script.mcap": "pepper",

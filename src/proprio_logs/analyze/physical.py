@@ -39,6 +39,7 @@ from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST, JointStateSensor, Profile
 from proprio_logs.types import Deviation, Predictions, Recording
 
+
 def axis_labels(twist: dict[str, tuple[float, float, float]]) -> np.ndarray:
     """object[3, 2]: [axis (vx, vy, wz), sign (-, +)] -> the class whose unit twist points that
     way (within 30 degrees), None where the profile has no such class."""

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from proprio_logs.writers import MessageEncoder
 from proprio_logs.types import UNKNOWN, Deviation, Predictions
+from proprio_logs.writers import MessageEncoder
 
 PREDICTED_TOPIC = "/activity/predicted"
 PROBABILITIES_TOPIC = "/activity/probabilities"

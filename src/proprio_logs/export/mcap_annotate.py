@@ -15,6 +15,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+
 from proprio_logs._io import atomic_path, check_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import PREDICTED_TOPIC, TOPICS, EncodedChannel, activity_channels

@@ -34,6 +34,7 @@ import rerun as rr
 from proprio_logs.errors import OutputError
 from proprio_logs.types import UNKNOWN, Deviation, FusedFrame, Predictions, Recording, Stream
 
+
 class ViewerError(OutputError):
     """The native viewer could not be started or fed (no display, no graphics driver)."""
 

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import ProfileError
-from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.fields import get
+from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.recording import open_recording, read_labels
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.model import BASE_TWIST

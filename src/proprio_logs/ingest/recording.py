@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs.errors import ProfileError, ProprioLogsError, RecordingError, TopicError
+from proprio_logs.errors import ProfileError, ProprioLogsError, TopicError
 from proprio_logs.ingest.columnar import ChannelReader, MessageDecoder
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.mcap_source import McapSource

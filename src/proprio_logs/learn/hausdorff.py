@@ -59,7 +59,7 @@ class HausdorffNN:
         self.classes_ = tuple(sorted(set(labels)))
         cents = []
         for c in self.classes_:
-            members = [s for s, l in zip(seqs, labels) if l == c]
+            members = [s for s, lab in zip(seqs, labels) if lab == c]
             length = int(np.median([len(s) for s in members]))
             cents.append(np.mean([resample(s, length) for s in members], axis=0))
         self.centroids_ = cents

@@ -14,7 +14,6 @@ from proprio_logs.profiles import BASE_TWIST
 from proprio_logs.types import FusedFrame
 
 
-
 def synthetic_frame(
     profile,
     *,

@@ -6,6 +6,14 @@ ranges, the IMU preprocessing, the annotation topic, the class list and the grid
 on load and raises `ProfileError` with the offending key.
 """
 
+from proprio_logs.profiles.loader import (
+    available_profiles,
+    load_profile,
+    loads_profile,
+    match_profile,
+    parse_profile,
+    profile_path,
+)
 from proprio_logs.profiles.model import (
     BASE_TWIST,
     AnnotationSpec,
@@ -15,14 +23,6 @@ from proprio_logs.profiles.model import (
     JointStateSensor,
     Profile,
     Sensor,
-)
-from proprio_logs.profiles.loader import (
-    available_profiles,
-    load_profile,
-    loads_profile,
-    match_profile,
-    parse_profile,
-    profile_path,
 )
 from proprio_logs.profiles.render import profile_toml, render_profile
 

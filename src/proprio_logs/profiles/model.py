@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import asdict, dataclass, field
-from typing import Literal, Union
+from typing import Literal
 
 BASE_TWIST: dict[str, tuple[float, float, float]] = {
     "standing": (0.0, 0.0, 0.0),
@@ -135,7 +135,7 @@ class FieldsSensor:
         return self.paths
 
 
-Sensor = Union[JointStateSensor, ImuSensor, FieldsSensor]
+Sensor = JointStateSensor | ImuSensor | FieldsSensor
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ def gait_targets(
     path twist float64[n, 3] with heading float64[n], and stance weights float64[n, 2] (L, R)."""
     names = joint_sensor().names
     idx = {j: k for k, j in enumerate(names)}
-    n, dt = len(t), t[1] - t[0]
+    dt = t[1] - t[0]
     rel = cmd / np.array([p.speed, p.speed, p.yaw_rate])[None, :]
     env = np.clip(_lag(np.abs(rel).max(axis=1), dt, 0.25), 0.0, 1.0)  # gait envelope 0..1
     dirn = _lag(np.sign(rel) * (np.abs(rel) > 0.05), dt, 0.2)  # smoothed direction

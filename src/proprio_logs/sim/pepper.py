@@ -65,7 +65,6 @@ def posture_targets(
 ) -> np.ndarray:
     """Servo targets float64[n, J]: rest posture + per-recording offset + slow wander + the
     balancer's lean into the commanded motion (hip) and the head turning into rotations."""
-    n = len(t)
     rest = np.array([REST[j] for j in names]) + np.asarray(p.posture)
     # Slow wander: random walk at 2 Hz smoothed to ~3 s, scaled to posture_wander_sd.
     coarse_t = np.arange(0.0, t[-1] + 1.0, 0.5)
