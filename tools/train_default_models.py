@@ -142,8 +142,8 @@ def hausdorff_segments(profile, tr, te) -> dict:
     """Experiment-1 style: classify whole command segments (0.5 s trimmed at both ends) by nearest centroid."""
     import numpy as np
 
-    from proprio_logs.learn.windows import fit_scaler
     from proprio_logs.learn.hausdorff import HausdorffNN, segments
+    from proprio_logs.learn.windows import fit_scaler
 
     attrs = tuple(profile.attributes)
     sc = fit_scaler(tr, attrs)
@@ -244,7 +244,25 @@ def write_readme(results: dict, path: Path) -> None:
                 "respond to base motion, so this row says more about the simulator than about the method.",
                 "",
             ]
+    lines += kept_sections(path)
     path.write_text("\n".join(lines))
+
+
+KEPT = ("## Training time",)
+"""Sections of models/README.md another tool's figures fill (bench_train.py): kept on rewrite."""
+
+
+def kept_sections(path: Path) -> list[str]:
+    """The lines of the existing README's `KEPT` sections, each up to the next ``## `` heading."""
+    if not path.exists():
+        return []
+    out, keep = [], False
+    for line in path.read_text().splitlines():
+        if line.startswith("## "):
+            keep = line.startswith(KEPT)
+        if keep:
+            out.append(line)
+    return out + ([""] if out and out[-1] else [])
 
 
 PUBLISHED_ORDER = ("combined", "joint", "current", "imu", "imu+current", "acceleration", "angular_velocity", "orientation")
