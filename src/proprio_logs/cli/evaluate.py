@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -157,6 +157,7 @@ def evaluate_cmd(
         from rich.table import Table
 
         t = Table(title=f"Ablation ({md.kind}, trained on {len(train_recs or [])} recordings, tested on {len(frames)})", title_justify="left")
+        just: Any
         for col, just in (("input", "left"), ("attributes", "right"), ("acc % (all)", "right"), ("acc % (core)", "right"), ("acc % (near transitions)", "right"), ("macro-F1 % (all)", "right"), ("published %", "right")):
             t.add_column(col, justify=just)
         for r in rows:

@@ -144,6 +144,7 @@ def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels
             from proprio_logs.learn.inference import open_model
 
             prof = open_model(model, profile).profile
+            assert prof is not None  # open_model gives every model a profile
         else:
             prof = load_profile(profile) if profile is not None else recording_profile(recording)
         with progress_bar(1, "viewing") as track:

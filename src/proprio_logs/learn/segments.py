@@ -28,6 +28,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -99,8 +100,8 @@ def steps_since_change(frame: FusedFrame) -> np.ndarray:
 class SegmentTrainResult:
     """A trained segment model (`torch.nn.Module`, raw prefixes in, probabilities out) and its metadata."""
 
-    model: object
-    metadata: object
+    model: Any
+    metadata: Any
     seconds: float = 0.0
     n_train: int = 0
     history: list[float] = field(default_factory=list)
@@ -158,6 +159,7 @@ def train_segments(
     torch.use_deterministic_algorithms(True)
     t0 = time.perf_counter()
     history: list[float] = []
+    model: torch.nn.Module
     if kind == "hausdorff-nn":
         cents = np.stack([x[y == k].mean(axis=0) for k in range(len(classes))])
         model = sm.HausdorffCentroids(cents, HAUSDORFF_TAU)
@@ -165,7 +167,7 @@ def train_segments(
         mean, scale = _scaler(seqs)
         xs = ((x - mean) / scale).astype(np.float32)
         if kind == "lstm-mixed":
-            net = sm.fit_mixed(xs, y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed, history=history, on_epoch=on_epoch)
+            net: Any = sm.fit_mixed(xs, y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed, history=history, on_epoch=on_epoch)
             model = sm.MixedLstm(net, mean, scale, max_len)
         elif kind == "lstm-per-n":
             nets = [sm.fit_fixed(xs[:, :n], y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed + n, history=history, on_epoch=on_epoch) for n in lengths]
