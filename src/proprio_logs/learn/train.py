@@ -229,7 +229,7 @@ def train(
             if noise or offset:  # per-step noise and a per-window constant bias (scaled units)
                 xb = xb + noise * torch.randn(xb.shape, generator=rng) + offset * torch.randn((len(b), 1, xb.shape[2]), generator=rng)
             logits = net(xb)
-            loss = ce(logits, ys[b]) + net.penalty()
+            loss = ce(logits, ys[b]) + net.penalty()  # type: ignore[operator]  # every kind has one (models.py)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -251,7 +251,7 @@ def train(
         history.append(log)
         if on_epoch:
             on_epoch(log)
-        if val_acc is not None:
+        if val_acc is not None and val_loss is not None:
             score = (val_acc, -val_loss)
             if best is None or score > best:
                 best, best_state, best_epoch = score, copy.deepcopy(net.state_dict()), epoch
