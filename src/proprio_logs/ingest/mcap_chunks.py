@@ -91,17 +91,24 @@ def walk(data: bytes, wanted: set[int]) -> dict[int, list[int]]:
     return out
 
 
+def _entries(blob: bytes, rel: int, cid: int) -> np.ndarray | None:
+    """The (log_time, offset) entries of channel ``cid``'s MessageIndex record at ``blob[rel:]``
+    (``mcap.records.MessageIndex``'s layout), or None where no such record is there."""
+    if rel < 0 or rel + 15 > len(blob):
+        return None
+    opcode, _length, channel, records = struct.unpack_from("<BQHI", blob, rel)
+    if opcode != MESSAGE_INDEX or channel != cid or records % 16 or rel + 15 + records > len(blob):
+        return None
+    return np.frombuffer(blob, dtype=_INDEX_ENTRY, count=records // 16, offset=rel + 15)
+
+
 def _indexed(blob: bytes, base: int, offsets: dict[int, int], wanted: set[int]) -> dict[int, np.ndarray] | None:
     """Record offsets from the MessageIndex records after the chunk (None where they disagree)."""
     out = {}
     for cid in sorted(wanted & offsets.keys()):
-        rel = offsets[cid] - base
-        if rel < 0 or rel + 15 > len(blob):
+        entries = _entries(blob, offsets[cid] - base, cid)
+        if entries is None:
             return None
-        opcode, length, channel, records = struct.unpack_from("<BQHI", blob, rel)
-        if opcode != MESSAGE_INDEX or channel != cid or records % 16 or rel + 15 + records > len(blob):
-            return None
-        entries = np.frombuffer(blob, dtype=_INDEX_ENTRY, count=records // 16, offset=rel + 15)
         out[cid] = np.sort(entries["offset"].astype(np.int64), kind="stable")
     return out
 
@@ -120,13 +127,9 @@ def index_log_times(fh: BinaryIO, summary: Any, wanted: set[int]) -> dict[int, l
         fh.seek(base)
         blob = fh.read(ci.message_index_length)
         for cid in sorted(mine):
-            rel = ci.message_index_offsets[cid] - base
-            if rel < 0 or rel + 15 > len(blob):
+            entries = _entries(blob, ci.message_index_offsets[cid] - base, cid)
+            if entries is None:
                 return None
-            opcode, _length, channel, records = struct.unpack_from("<BQHI", blob, rel)
-            if opcode != MESSAGE_INDEX or channel != cid or records % 16 or rel + 15 + records > len(blob):
-                return None
-            entries = np.frombuffer(blob, dtype=_INDEX_ENTRY, count=records // 16, offset=rel + 15)
             out.setdefault(cid, []).append(entries["log_time"].astype(np.int64))
     return out
 

@@ -20,7 +20,7 @@ import heapq
 import io
 import json
 import struct
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -61,6 +61,20 @@ class _Scan:
     count: int = 0
     truncated_at: int | None = None
     size: int = 0
+
+    def take(self, records: Iterable[Any]) -> Iterator[Any]:
+        """Note the schemas and channels among ``records``, count and yield their messages."""
+        from mcap.records import Channel as McapChannel
+        from mcap.records import Message, Schema
+
+        for r in records:
+            if isinstance(r, Schema):
+                self.schemas[r.id] = r
+            elif isinstance(r, McapChannel):
+                self.channels[r.id] = r
+            elif isinstance(r, Message):
+                self.count += 1
+                yield r
 
 
 class McapFile:
@@ -133,8 +147,7 @@ class McapFile:
         """Schema, Channel and Message records in file order (chunks opened), filling ``scan``'s
         schemas, channels, count and cut; a cut tail is recovered, a damaged chunk skipped with a
         warning. Memory: one chunk."""
-        from mcap.records import Channel as McapChannel
-        from mcap.records import Chunk, Footer, Message, Schema
+        from mcap.records import Chunk, Footer
         from mcap.stream_reader import StreamReader, breakup_chunk
 
         self._fh.seek(0)
@@ -168,14 +181,7 @@ class McapFile:
                     continue
             else:
                 chunk_records = [rec]
-            for r in chunk_records:
-                if isinstance(r, Schema):
-                    scan.schemas[r.id] = r
-                elif isinstance(r, McapChannel):
-                    scan.channels[r.id] = r
-                elif isinstance(r, Message):
-                    scan.count += 1
-                    yield r
+            yield from scan.take(chunk_records)
             if isinstance(rec, Footer):
                 footer_seen = True
         if self._scan is None:
@@ -188,8 +194,6 @@ class McapFile:
     def _recover_tail(self, scan: _Scan, good_end: int, err: BaseException) -> Iterator[Any]:
         """The record starting at ``good_end`` failed: truncation (recover) or corruption (raise)."""
         from mcap.opcode import Opcode
-        from mcap.records import Channel as McapChannel
-        from mcap.records import Message, Schema
 
         self._fh.seek(good_end)
         head = self._fh.read(9)
@@ -212,14 +216,7 @@ class McapFile:
                 ) from err
         scan.truncated_at = good_end
         if len(head) == 9 and opcode == Opcode.CHUNK:
-            for rec in self._partial_chunk(self._fh.read()):
-                if isinstance(rec, Schema):
-                    scan.schemas[rec.id] = rec
-                elif isinstance(rec, McapChannel):
-                    scan.channels[rec.id] = rec
-                elif isinstance(rec, Message):
-                    scan.count += 1
-                    yield rec
+            yield from scan.take(self._partial_chunk(self._fh.read()))
 
     @staticmethod
     def _partial_chunk(body: bytes) -> Iterator[Any]:
