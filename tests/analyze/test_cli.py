@@ -121,6 +121,10 @@ def test_diff_control_finds_the_interference(sims, shipped, tmp_path, floor) -> 
     assert hits[0]["observed"] != "forward" and hits[0]["duration_s"] > 1.0
     csv = pl.read_csv(tmp_path / "d.csv")
     assert csv.height == len(devs) and set(csv["kind"]) <= {"interference", "ignored-command", "stalled"}
+    assert csv.columns == list(devs[0])  # one serialiser: the CSV says what the JSON says
+    assert csv["recording"].to_list() == [d["recording"] for d in devs]
+    assert csv["start_s"].to_list() == pytest.approx([d["start_s"] for d in devs])
+    assert csv["observed_sequence"].to_list() == [">".join(d["observed_sequence"]) for d in devs]
     assert "deviation(s)" in r.output
 
 

@@ -144,7 +144,7 @@ def diff_control_command(
                     announced.add(lab.model_path)
                 t0 = _report(rec, res, physical, as_json)
                 records += deviation_records(res.deviations, recording=str(rec), t0_ns=t0)
-                frames.append(deviations_frame(res.deviations, source=str(rec)))
+                frames.append(deviations_frame(res.deviations, recording=str(rec), t0_ns=t0))
                 if clean_targets is not None:
                     from proprio_logs.fusion import write_frame
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import polars as pl
@@ -122,29 +123,20 @@ def predictions_from_frame(df: pl.DataFrame, classes: tuple[str, ...], model: st
     )
 
 
-def deviations_frame(deviations: Iterable[Deviation], *, source: str = "") -> pl.DataFrame:
-    """One row per deviation: ``source, start_ns, end_ns, duration_s, commanded,
-    observed, observed_sequence ("a>b>c"), confidence, kind``."""
-    rows = [
-        {
-            "source": source,
-            "start_ns": d.start_ns,
-            "end_ns": d.end_ns,
-            "duration_s": d.duration_s,
-            "commanded": d.commanded,
-            "observed": d.observed,
-            "observed_sequence": ">".join(d.observed_sequence),
-            "confidence": d.confidence,
-            "kind": d.kind,
-        }
-        for d in deviations
-    ]
-    schema = {
-        "source": pl.Utf8, "start_ns": pl.Int64, "end_ns": pl.Int64, "duration_s": pl.Float64,
-        "commanded": pl.Utf8, "observed": pl.Utf8, "observed_sequence": pl.Utf8,
-        "confidence": pl.Float64, "kind": pl.Utf8,
-    }
-    return pl.DataFrame(rows, schema=schema)
+DEVIATION_COLUMNS: dict[str, Any] = {
+    "recording": pl.Utf8, "start_ns": pl.Int64, "end_ns": pl.Int64, "start_s": pl.Float64, "end_s": pl.Float64,
+    "duration_s": pl.Float64, "commanded": pl.Utf8, "observed": pl.Utf8, "observed_sequence": pl.Utf8,
+    "confidence": pl.Float64, "kind": pl.Utf8,
+}
+
+
+def deviations_frame(deviations: Iterable[Deviation], *, recording: str = "", t0_ns: int = 0) -> pl.DataFrame:
+    """`deviation_records` as a table (CSV, Parquet): the same columns as the JSON, with
+    ``observed_sequence`` joined as ``"a>b>c"`` and a NaN confidence as null."""
+    rows = deviation_records(deviations, recording=recording, t0_ns=t0_ns)
+    for r in rows:
+        r["observed_sequence"] = ">".join(r["observed_sequence"])
+    return pl.DataFrame(rows, schema=DEVIATION_COLUMNS)
 
 
 def deviation_records(deviations: Iterable[Deviation], *, recording: str, t0_ns: int) -> list[dict]:

@@ -86,9 +86,7 @@ def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) ->
                        time_source=spec.time_source, onnx=onnx)
     lab = res.label
     t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
-    df = deviations_frame(res.deviations, source=str(rec.path)).with_columns(
-        ((pl.col("start_ns") - t0) / 1e9).alias("start_s"), ((pl.col("end_ns") - t0) / 1e9).alias("end_s"),
-    )
+    df = deviations_frame(res.deviations, recording=rec.id, t0_ns=t0).with_columns(pl.lit(str(rec.path)).alias("path"))
     figures = {
         "steps": len(lab.predictions), "agreement": summarize(lab.predictions, lab.frame).agreement,
         "deviations": len(res.deviations), "duration_s": lab.recording.meta.duration_s, "model": str(lab.model_path),

@@ -128,8 +128,7 @@ def _with_deviations(report: FleetReport) -> FleetReport:
 
     from proprio_logs.export.tables import deviations_frame, write_table
 
-    empty = deviations_frame([]).with_columns(pl.lit(None, pl.Float64).alias("start_s"), pl.lit(None, pl.Float64).alias("end_s"))
-    empty = empty.select(pl.lit(None, pl.Utf8).alias("recording"), pl.all())
+    empty = deviations_frame([]).with_columns(pl.lit(None, pl.Utf8).alias("path"))
     devs = pl.concat([empty, *report.tables.values()], how="diagonal_relaxed")
     if report.spec.out is not None:
         write_table(devs, Path(report.spec.out) / DEVIATIONS)
