@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from proprio_logs.errors import FusionError
+from proprio_logs.errors import FusionError, ModelError
 from proprio_logs.fusion import fuse
 from proprio_logs.learn.windows import fit_scaler, labels_at, split_by_recording, windows
 from proprio_logs.profiles import load_profile
@@ -38,7 +38,7 @@ def test_even_centred_window_and_errors(frame) -> None:
     np.testing.assert_array_equal(X[0, :, 0], frame.matrix(("j_HeadYaw",))[idx[0] - 2:idx[0] + 2, 0].astype(np.float32))
     with pytest.raises(FusionError, match=r"mode must be 'causal' or 'centred', got 'future'"):
         windows(frame, ("j_HeadYaw",), 5, "future")  # type: ignore[arg-type]
-    with pytest.raises(FusionError, match=r"lacks the attribute\(s\) \['AngleX'\]; choose attributes of that profile"):
+    with pytest.raises(ModelError, match=r"lacks the attribute\(s\) AngleX that the model reads; fuse the recording with the profile"):
         windows(frame, ("AngleX",), 5, "causal")
 
 

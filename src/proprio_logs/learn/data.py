@@ -13,25 +13,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from proprio_logs.errors import ModelError
+from proprio_logs.learn.windows import check_attributes
 from proprio_logs.types import FusedFrame
 
 if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress
 
 
-def _check(frame: FusedFrame, attributes: tuple[str, ...]) -> None:
-    missing = [a for a in attributes if a not in frame.df.columns]
-    if missing:
-        raise ModelError(
-            f"Frame {frame.source or '(unnamed)'} lacks attributes {', '.join(missing[:5])}"
-            f"{' ...' if len(missing) > 5 else ''} that the model needs; fuse it with profile {frame.profile_name!r} "
-            "or choose a model trained on these attributes."
-        )
-
-
 def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
     """float32[m, window, d] inputs and int64[m] row index of t, only where every row is valid."""
-    _check(frame, attributes)
+    check_attributes(frame, attributes)
     from proprio_logs.learn.windows import windows as cut_all
 
     return cut_all(frame, attributes, window, mode)  # type: ignore[arg-type]
@@ -39,7 +30,7 @@ def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: s
 
 def window_rows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
     """The windows of `windows`, uncut: rows float32[n, d], valid window starts, offset of t."""
-    _check(frame, attributes)
+    check_attributes(frame, attributes)
     from proprio_logs.learn.windows import window_rows as rows_of
 
     return rows_of(frame, attributes, window, mode)  # type: ignore[arg-type]

@@ -13,17 +13,13 @@ import numpy as np
 from proprio_logs.errors import ModelError
 from proprio_logs.learn import data
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
+from proprio_logs.learn.windows import check_attributes, first_few
 from proprio_logs.types import FusedFrame, Predictions
 
 if TYPE_CHECKING:
     from proprio_logs.profiles import Profile
 
 BATCH = 1024
-
-
-def _first_few(names: list[str], k: int = 5) -> str:
-    """``a, b, c, d, e and 3 more``: a list of names short enough for an error message."""
-    return ", ".join(names[:k]) + (f" and {len(names) - k} more" if len(names) > k else "")
 
 
 def _session(source: str | bytes, name: str):
@@ -90,11 +86,7 @@ class OnnxModel:
                 f"{frame.source or ''} was fused with profile {frame.profile_name!r}; use a {frame.profile_name} model "
                 f"or fuse with --profile {m.profile_name}."
             )
-        missing = [a for a in m.attributes if a not in frame.attributes]
-        if missing:
-            raise ModelError(
-                f"Model {self.name} needs attributes the frame lacks: {_first_few(missing)}."
-            )
+        check_attributes(frame, m.attributes, reader=f"model {self.name}")
         if abs(frame.rate_hz - m.rate_hz) > 1e-9:
             raise ModelError(
                 f"Model {self.name} was trained on a {m.rate_hz:g} Hz grid, the frame is {frame.rate_hz:g} Hz; "
@@ -237,7 +229,7 @@ def load_model(path: Path | str, profile: Profile | None = None) -> OnnxModel:
     missing = [a for a in meta.attributes if a not in profile.attributes]
     if missing:
         raise ModelError(
-            f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {_first_few(missing)}; "
+            f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {first_few(missing)}; "
             "retrain it with this profile."
         )
     if tuple(meta.classes) != tuple(profile.classes):

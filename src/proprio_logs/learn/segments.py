@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import ModelError
+from proprio_logs.learn.windows import check_attributes
 from proprio_logs.types import FusedFrame
 
 SEGMENT_KINDS: dict[str, str] = {
@@ -61,9 +62,7 @@ def segment_sequences(
     seqs: list[np.ndarray] = []
     labs: list[str] = []
     for f in frames:
-        missing = [a for a in attributes if a not in f.df.columns]
-        if missing:
-            raise ModelError(f"Frame {f.source or '(unnamed)'} lacks attributes {', '.join(missing[:5])} the segment model needs.")
+        check_attributes(f, attributes, reader="the segment model")
         if "commanded" not in f.df.columns:
             continue
         x = f.matrix(attributes).astype(np.float32)

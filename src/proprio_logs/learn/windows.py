@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from proprio_logs.errors import FusionError
+from proprio_logs.errors import FusionError, ModelError
 from proprio_logs.types import FusedFrame
 
 if TYPE_CHECKING:
@@ -30,12 +30,20 @@ def window_offset(window: int, mode: WindowMode) -> int:
     raise FusionError(f"windows: mode must be 'causal' or 'centred', got {mode!r}.")
 
 
-def _check_attributes(frame: FusedFrame, attributes: Sequence[str]) -> None:
+def first_few(names: Sequence[str], k: int = 5) -> str:
+    """``a, b, c, d, e and 3 more``: a list of names short enough for an error message."""
+    return ", ".join(names[:k]) + (f" and {len(names) - k} more" if len(names) > k else "")
+
+
+def check_attributes(frame: FusedFrame, attributes: Sequence[str], *, reader: str = "the model") -> None:
+    """`ModelError` where ``frame`` lacks any of the ``attributes`` that ``reader`` reads (the one
+    check of windows, training, inference and the segment models)."""
     missing = [a for a in attributes if a not in frame.attributes]
     if missing:
-        raise FusionError(
-            f"Frame of {frame.source or 'a recording'} (profile {frame.profile_name!r}) lacks the attribute(s) "
-            f"{missing}; choose attributes of that profile."
+        raise ModelError(
+            f"Frame {frame.source or '(unnamed)'} (profile {frame.profile_name!r}) lacks the attribute(s) "
+            f"{first_few(missing)} that {reader} reads; fuse the recording with the profile {reader} was made "
+            f"for, or choose attributes of this one."
         )
 
 
@@ -48,7 +56,7 @@ def window_rows(
     if window < 1:
         raise FusionError(f"windows: window must be >= 1 row, got {window}.")
     off = window_offset(window, mode)
-    _check_attributes(frame, attributes)
+    check_attributes(frame, attributes)
     x = frame.matrix(tuple(attributes))
     if len(x) < window:
         return x.astype(np.float32), np.zeros(0, dtype=np.int64), off
@@ -105,7 +113,7 @@ def fit_scaler(frames: Sequence[FusedFrame], attributes: Sequence[str]) -> Stand
     from sklearn.preprocessing import StandardScaler  # scikit-learn's import costs ~0.9 s: training only
     rows = []
     for f in frames:
-        _check_attributes(f, attributes)
+        check_attributes(f, attributes)
         x = f.matrix(tuple(attributes))
         rows.append(x[f.valid.astype(bool) & np.isfinite(x).all(axis=1)])
     data = np.concatenate(rows) if rows else np.zeros((0, len(attributes)))
