@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from proprio_logs.errors import ModelError, ProfileError
-from proprio_logs.profiles import Profile, Sensor, load_profile, match_profile
+from proprio_logs.errors import ModelError
+from proprio_logs.profiles import Profile, Sensor, load_profile
 from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stream
 
 if TYPE_CHECKING:
@@ -60,16 +60,9 @@ class LabelResult:
 def recording_profile(path: Path) -> Profile:
     """The shipped profile whose topics the recording holds; `ProfileError` if none does."""
     from proprio_logs.ingest import inspect
+    from proprio_logs.ingest.recording import resolve_profile
 
-    meta = inspect(path)
-    topics = {t: info.type for t, info in meta.topics.items()}
-    name = match_profile(topics)
-    if name is None:
-        raise ProfileError(
-            f"No shipped profile matches the topics of {path} ({', '.join(sorted(topics)) or 'none'}); "
-            "pass --profile with your robot's profile (start one with 'proprio-logs profile init')."
-        )
-    return load_profile(name)
+    return resolve_profile(None, {t: info.type for t, info in inspect(path).topics.items()}, path)
 
 
 def resolve_model(

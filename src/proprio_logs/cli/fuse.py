@@ -12,15 +12,10 @@ from proprio_logs.cli._options import ForceOpt, JsonOpt, TimeSourceOpt, emit_jso
 
 
 def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
-    from proprio_logs.ingest import inspect, open_recording
-    from proprio_logs.profiles import load_profile, match_profile
+    from proprio_logs.analyze.label import recording_profile
+    from proprio_logs.profiles import load_profile
 
-    if profile is not None:
-        return load_profile(profile)
-    name = match_profile({t: i.type for t, i in inspect(path).topics.items()})
-    if name is None:
-        open_recording(path)  # raises the ingest's "no shipped profile matches" error
-    return load_profile(name)  # type: ignore[arg-type]
+    return load_profile(profile) if profile is not None else recording_profile(path)
 
 
 def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) -> list[Path]:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -106,7 +106,10 @@ def _decode(
     return log_times, copied
 
 
-def _resolve_profile(profile: Profile | str | Path | None, topics: dict[str, str], path: Path) -> Profile:
+def resolve_profile(profile: Profile | str | Path | None, topics: Mapping[str, str], path: Path) -> Profile:
+    """The profile to read ``path`` with: ``profile`` (a `Profile`, a shipped name or a TOML path),
+    or the shipped one whose topics ``topics`` holds; `ProfileError` naming the fix if none does.
+    The one resolution every command uses."""
     if isinstance(profile, Profile):
         return profile
     if profile is not None:
@@ -150,7 +153,7 @@ def open_recording(
     src = open_source(path)
     try:
         topics = _topic_types(src)
-        prof = _resolve_profile(profile, topics, path)
+        prof = resolve_profile(profile, topics, path)
         ts = _time_source(time_source, prof)
         for s in prof.sensors:
             if s.topic not in topics:
@@ -175,7 +178,7 @@ def _follow(
 
     if profile is None:
         raise ProfileError(f"Following {path} needs a profile (its topics are not all written yet); pass --profile or --model.")
-    prof = _resolve_profile(profile, {}, path)
+    prof = resolve_profile(profile, {}, path)
     src = FollowSource(path, idle_s=idle_s)
     main = threading.current_thread() is threading.main_thread()
     previous = signal.getsignal(signal.SIGINT) if main else None
