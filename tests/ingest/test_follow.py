@@ -48,11 +48,10 @@ def test_following_a_growing_file_reads_what_the_finished_file_holds(tmp_path: P
     live.write_bytes(b"")
     writer = threading.Thread(target=_write_slowly, args=(finished, live, 12, 0.1, close))
     writer.start()
-    start = time.monotonic()
     seen: list[int] = []
     rec = open_recording(live, "pepper", follow=True, idle_s=1.0, progress=lambda done, total: seen.append(done))
+    assert not writer.is_alive()  # it followed the file until the writer was done with it
     writer.join()
-    assert time.monotonic() - start >= 1.0  # it waited for the writer
     whole = open_recording(finished, "pepper")
     for name, s in whole.streams.items():
         got = rec.streams[name]
