@@ -50,7 +50,8 @@ def test_following_a_growing_file_reads_what_the_finished_file_holds(tmp_path: P
     writer.start()
     seen: list[int] = []
     rec = open_recording(live, "pepper", follow=True, idle_s=1.0, progress=lambda done, total: seen.append(done))
-    assert not writer.is_alive()  # it followed the file until the writer was done with it
+    expected = finished.stat().st_size - (0 if close else 200)
+    assert live.stat().st_size == expected  # it was still following when the writer's last bytes came
     writer.join()
     whole = open_recording(finished, "pepper")
     for name, s in whole.streams.items():
