@@ -21,9 +21,12 @@ OUTPUT = "proba"
 OPSET = 17
 
 
-def to_onnx_bytes(model, metadata: ModelMetadata, stats=None) -> bytes:
-    """Export ``model`` (`models.Exported`, eval mode) with batch 1 and a dynamic batch axis;
-    ``stats`` (`ood.TrainingStats`) go under their own metadata property when given.
+def to_onnx_bytes(
+    model, metadata: ModelMetadata, stats=None, *, input_axes: dict[int, str] | None = None, what: str = "model"
+) -> bytes:
+    """Export ``model`` (`models.Exported`, eval mode) with batch 1 and a dynamic batch axis (or
+    ``input_axes``: a segment model's readings axis too); ``stats`` (`ood.TrainingStats`) go
+    under their own metadata property when given. ``what`` names the model in its doc string.
 
     The legacy exporter (``dynamo=False``) handles the LSTM; exported with batch 1 because the
     exporter warns that LSTMs traced at other batch sizes can misbehave.
@@ -44,7 +47,7 @@ def to_onnx_bytes(model, metadata: ModelMetadata, stats=None) -> bytes:
             opset_version=OPSET,
             input_names=[INPUT],
             output_names=[OUTPUT],
-            dynamic_axes={INPUT: {0: "batch"}, OUTPUT: {0: "batch"}},
+            dynamic_axes={INPUT: input_axes or {0: "batch"}, OUTPUT: {0: "batch"}},
         )
     proto = onnx.load_from_string(buf.getvalue())
     del proto.metadata_props[:]
@@ -58,7 +61,7 @@ def to_onnx_bytes(model, metadata: ModelMetadata, stats=None) -> bytes:
         extra.key = STATS_KEY
         extra.value = stats.to_json()
     proto.producer_name = "proprio-logs"
-    proto.doc_string = f"proprio-logs {metadata.kind} model for profile {metadata.profile_name}"
+    proto.doc_string = f"proprio-logs {metadata.kind} {what} for profile {metadata.profile_name}"
     onnx.checker.check_model(proto)
     return proto.SerializeToString()
 

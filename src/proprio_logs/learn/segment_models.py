@@ -6,8 +6,6 @@ with a dynamic batch and length axis.
 
 from __future__ import annotations
 
-import io
-import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -211,26 +209,6 @@ def fit_gru(
 
 def to_onnx_bytes(model: nn.Module, metadata) -> bytes:
     """Export with a dynamic batch and length axis, metadata JSON in the ``proprio_logs`` property."""
-    import onnx
+    from proprio_logs.learn import artifact
 
-    from proprio_logs.learn.artifact import INPUT, OPSET, OUTPUT
-    from proprio_logs.learn.metadata import METADATA_KEY
-
-    model.eval()
-    dummy = torch.zeros(1, metadata.window, len(metadata.attributes), dtype=torch.float32)
-    buf = io.BytesIO()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        torch.onnx.export(
-            model, (dummy,), buf, dynamo=False, opset_version=OPSET, input_names=[INPUT], output_names=[OUTPUT],
-            dynamic_axes={INPUT: {0: "batch", 1: "readings"}, OUTPUT: {0: "batch"}},
-        )
-    proto = onnx.load_from_string(buf.getvalue())
-    del proto.metadata_props[:]
-    entry = proto.metadata_props.add()
-    entry.key = METADATA_KEY
-    entry.value = metadata.to_json()
-    proto.producer_name = "proprio-logs"
-    proto.doc_string = f"proprio-logs segment model {metadata.kind} for profile {metadata.profile_name}"
-    onnx.checker.check_model(proto)
-    return proto.SerializeToString()
+    return artifact.to_onnx_bytes(model, metadata, input_axes={0: "batch", 1: "readings"}, what="segment model")
