@@ -121,18 +121,23 @@ def fit_fixed(
     ce = nn.CrossEntropyLoss()
     X, Y = torch.from_numpy(xs), torch.from_numpy(y)
     for ep in range(epochs):
-        net.train()
-        total = 0.0
-        for b in _batches(len(X), batch_size, gen):
-            loss = ce(net(X[b]), Y[b]) + net.penalty()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * len(b)
-        history.append(total / len(X))
+        history.append(_lstm_epoch(net, opt, ce, X, Y, batch_size, gen))
         if on_epoch:
             on_epoch(f"length {xs.shape[1]} epoch {ep + 1}/{epochs}")
     return net.eval()
+
+
+def _lstm_epoch(net: LstmRef, opt, ce, X: torch.Tensor, Y: torch.Tensor, batch_size: int, gen: torch.Generator) -> float:
+    """One pass over ``X`` in shuffled batches (cross-entropy plus the net's bias penalty); the mean loss."""
+    net.train()
+    total = 0.0
+    for b in _batches(len(X), batch_size, gen):
+        loss = ce(net(X[b]), Y[b]) + net.penalty()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        total += float(loss.detach()) * len(b)
+    return total / len(X)
 
 
 def fit_mixed(
@@ -154,15 +159,7 @@ def fit_mixed(
         n = torch.randint(1, length + 1, (len(X),), generator=gen)
         idx = (steps - (length - n[:, None])).clamp(min=0)  # the first n readings moved to the end, zeros in front
         shifted = torch.gather(X, 1, idx[:, :, None].expand(-1, -1, d)) * (steps >= (length - n[:, None]))[:, :, None]
-        net.train()
-        total = 0.0
-        for b in _batches(len(X), batch_size, gen):
-            loss = ce(net(shifted[b]), Y[b]) + net.penalty()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * len(b)
-        history.append(total / len(X))
+        history.append(_lstm_epoch(net, opt, ce, shifted, Y, batch_size, gen))
         if on_epoch:
             on_epoch(f"epoch {ep + 1}/{epochs}")
     return net.eval()
