@@ -10,7 +10,6 @@ outputs only for the fields the recording fills (`imu_filled`).
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import tomllib
@@ -25,6 +24,7 @@ from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.recording import open_recording, read_labels
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.model import BASE_TWIST
+from proprio_logs.profiles.render import toml_value
 
 MEAN_FACTOR = 10
 """A stream at this many times the grid rate or more is drafted with ``resample = "mean"``."""
@@ -186,17 +186,6 @@ def _profile_dict(name: str, classes: list[str], sensors: list[dict[str, Any]], 
     return d
 
 
-def _value(v: Any) -> str:
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v)
-    return json.dumps(v)  # strings and ints: JSON spelling is valid TOML
-
 
 def to_toml(d: dict[str, Any], source: Path) -> str:
     lines = [f"# Starting profile drafted by `proprio-logs profile init {source}`; every key: docs/profiles.md.",
@@ -205,9 +194,9 @@ def to_toml(d: dict[str, Any], source: Path) -> str:
              "# fusion warns with the count of clipped readings per joint if a range is too narrow."]
     for k, v in d.items():
         if k not in ("sensors", "annotation"):
-            lines.append(f"{k} = {_value(v)}")
+            lines.append(f"{k} = {toml_value(v)}")
     if "annotation" in d:
-        lines += ["", "[annotation]"] + [f"{k} = {_value(v)}" for k, v in d["annotation"].items()]
+        lines += ["", "[annotation]"] + [f"{k} = {toml_value(v)}" for k, v in d["annotation"].items()]
     own = [c for c in d["classes"] if c not in BASE_TWIST]
     if own:
         lines += ["", "# For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
@@ -220,7 +209,7 @@ def to_toml(d: dict[str, Any], source: Path) -> str:
         lines += ["", "[[sensors]]"]
         for k, v in s.items():
             if k == "outputs":
-                lines.append("outputs = [\n" + "".join(f"    {_value(o)},\n" for o in v) + "]")
+                lines.append("outputs = [\n" + "".join(f"    {toml_value(o)},\n" for o in v) + "]")
             else:
-                lines.append(f"{k} = {_value(v)}")
+                lines.append(f"{k} = {toml_value(v)}")
     return "\n".join(lines) + "\n"

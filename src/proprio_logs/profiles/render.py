@@ -14,11 +14,12 @@ from proprio_logs.errors import ProfileError
 from proprio_logs.profiles.model import FieldsSensor, ImuSensor, JointStateSensor, Profile, Sensor
 
 
-def _value(v: Any) -> str:
+def toml_value(v: Any) -> str:
+    """A TOML spelling of a profile value (inline tables, arrays, booleans, numbers, strings)."""
     if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
@@ -49,17 +50,17 @@ def _sensor(s: Sensor) -> dict[str, Any]:
 
 def render_profile(p: Profile) -> str:
     """TOML text of ``p`` (no comments)."""
-    lines = [f"{k} = {_value(v)}" for k, v in (
+    lines = [f"{k} = {toml_value(v)}" for k, v in (
         ("name", p.name), ("description", p.description), ("rate_hz", p.rate_hz), ("classes", p.classes),
         ("standing_class", p.standing_class or ""), ("time_source", p.time_source),
         ("max_gap_factor", p.max_gap_factor), ("trim_s", p.trim_s),
     )]
     if p.annotation is not None:
-        lines += ["", "[annotation]", f"topic = {_value(p.annotation.topic)}", f"field = {_value(p.annotation.field)}"]
+        lines += ["", "[annotation]", f"topic = {toml_value(p.annotation.topic)}", f"field = {toml_value(p.annotation.field)}"]
     if p.twist:
-        lines += ["", "[twist]"] + [f"{_value(c)} = {_value(list(v))}" for c, v in p.twist]
+        lines += ["", "[twist]"] + [f"{toml_value(c)} = {toml_value(list(v))}" for c, v in p.twist]
     for s in p.sensors:
-        lines += ["", "[[sensors]]"] + [f"{k} = {_value(v)}" for k, v in _sensor(s).items()]
+        lines += ["", "[[sensors]]"] + [f"{k} = {toml_value(v)}" for k, v in _sensor(s).items()]
     return "\n".join(lines) + "\n"
 
 
