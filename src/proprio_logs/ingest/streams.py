@@ -69,10 +69,12 @@ class Collector:
 
     def finish(self, source: TimeSource) -> tuple[Stream, list[str]]:
         pre: list[str] = []
-        if source is TimeSource.header and self.count and self.headerless == 0 and not self.times(source).any():
+        times = self.times(source)
+        if source is TimeSource.header and self.count and self.headerless == 0 and not times.any():
             pre.append(f"{self.name} ({self.topic}): every header stamp is zero (never set); log time was used.")
             source = TimeSource.log
-        t, values, warnings = sort_dedupe(self.times(source), self.values(), f"{self.name} ({self.topic})")
+            times = self.times(source)
+        t, values, warnings = sort_dedupe(times, self.values(), f"{self.name} ({self.topic})")
         self._parts = []
         warnings = pre + warnings
         if source is TimeSource.header and self.headerless and self.headerless < self.count:
