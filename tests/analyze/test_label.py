@@ -39,6 +39,11 @@ def test_online_equals_batch_with_the_same_causal_model(sims, shipped) -> None:
     assert a.commanded == b.commanded
     assert res.batch_agrees and res.batch_max_diff < 1e-5
     assert res.latency_ns is not None and len(res.latency_ns) == len(a) and (res.latency_ns > 0).all()
+    stats = res.online_stats()
+    assert stats is not None and stats["steps"] == len(a) and stats["batch_agrees"] is True
+    assert stats["latency_median_us"] == pytest.approx(float(np.median(res.latency_ns)) / 1e3)
+    assert stats["latency_max_us"] >= stats["latency_p99_us"] >= stats["latency_median_us"] > 0
+    assert batch.online_stats() is None
 
 
 def test_online_refuses_a_centred_model(sims, shipped) -> None:

@@ -56,6 +56,16 @@ class LabelResult:
         """Time per predicted activity and agreement with the command (`summarize`)."""
         return summarize(self.predictions, self.frame)
 
+    def online_stats(self) -> dict[str, float | int | bool] | None:
+        """The online path's per-step latency (µs: median, p99, max, over ``steps``) and its
+        agreement with the batch path; None offline."""
+        if not (self.online and self.latency_ns is not None and len(self.latency_ns)):
+            return None
+        lat = self.latency_ns / 1e3
+        return {"steps": len(lat), "latency_median_us": float(np.median(lat)),
+                "latency_p99_us": float(np.percentile(lat, 99)), "latency_max_us": float(lat.max()),
+                "batch_agrees": bool(self.batch_agrees), "batch_max_diff": float(self.batch_max_diff or 0.0)}
+
 
 def recording_profile(path: Path) -> Profile:
     """The shipped profile whose topics the recording holds; `ProfileError` if none does."""
