@@ -95,7 +95,9 @@ def diff_control(
     from proprio_logs.analyze.control import DiffResult, body_check, drop_deviations, weigh_deviations
 
     res = labels if labels is not None else label(recording, model=model)
-    check = body_check(recording.meta.path, res, min_duration_s=min_duration_s) if physical else None
+    if labels is not None and not labels.extra_streams:  # labelled elsewhere: the wheels ``recording`` holds
+        res = replace(res, extra_streams=_split(recording)[1])
+    check = body_check(res, min_duration_s=min_duration_s) if physical else None
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
 

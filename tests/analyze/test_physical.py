@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from proprio_logs.analyze.physical import base_motion, physical_deviations, read_wheels, wheel_joints
+import proprio_logs as pl
+from proprio_logs.analyze.physical import base_motion, physical_deviations, wheel_joints, wheels_from
 from proprio_logs.fusion import fuse
 from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles import load_profile
@@ -22,6 +23,12 @@ def _truth_onset(path, start_ns) -> float:
     return (int(gt.t_ns[k]) - start_ns) / 1e9
 
 
+def _open(path, profile):
+    """The recording with its wheel streams (one pass, as the analyses read it) and its fused frame."""
+    rec = pl.open_recording(path, profile)
+    return rec, pl.fuse(rec)
+
+
 def _no_model_predictions(frame, profile) -> Predictions:
     n = len(frame)
     return Predictions(frame.t_ns, profile.classes, np.full((n, 7), 1 / 7, np.float32), frame.valid,
@@ -31,9 +38,8 @@ def _no_model_predictions(frame, profile) -> Predictions:
 @pytest.mark.parametrize("floor", ["slick", "grip"])
 def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> None:
     path = sims[floor]
-    rec = open_recording(path, pepper)
-    frame = fuse(rec, pepper)
-    devs = physical_deviations(path, rec, pepper, _no_model_predictions(frame, pepper))
+    rec, frame = _open(path, pepper)
+    devs = physical_deviations(rec, pepper, _no_model_predictions(frame, pepper))
     assert devs is not None
     (d,) = devs
     start = rec.meta.start_ns
@@ -44,9 +50,8 @@ def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> N
 
 def test_collision_is_a_stall_from_the_impact_on(sims, pepper) -> None:
     path = sims["collision"]
-    rec = open_recording(path, pepper)
-    frame = fuse(rec, pepper)
-    devs = physical_deviations(path, rec, pepper, _no_model_predictions(frame, pepper))
+    rec, frame = _open(path, pepper)
+    devs = physical_deviations(rec, pepper, _no_model_predictions(frame, pepper))
     assert devs is not None and len(devs) >= 1
     d = devs[0]
     assert (d.commanded, d.observed, d.kind) == ("forward", "standing", "stalled")
@@ -59,9 +64,8 @@ def test_collision_is_a_stall_from_the_impact_on(sims, pepper) -> None:
 
 def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -> None:
     path = sims["slick"]
-    rec = open_recording(path, pepper)
-    frame = fuse(rec, pepper)
-    wheels = read_wheels(path, pepper)
+    rec, frame = _open(path, pepper)
+    wheels = wheels_from(rec)
     assert wheels is not None and wheels[1].shape[1] == 3
     m = base_motion(frame.t_ns, rec, wheels)
     # wheels in profile order (FR, B, FL); forward: FR and FL turn opposite ways, the back wheel
@@ -72,6 +76,23 @@ def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -
     assert abs(float(m.fit[1] @ forward_pattern)) < 0.015  # no sideways motion from it
     backward = np.nanmin(m.residual[:, 0])
     assert backward < -0.4  # the body goes backwards while its wheels say forwards
+
+
+def test_a_recording_read_without_its_wheels_is_not_checked_nor_read_again(sims, pepper, monkeypatch) -> None:
+    """The check takes what was decoded: without wheel streams it cannot run, and it does not
+    reopen the file for them."""
+    import proprio_logs.ingest as ingest
+
+    path = sims["slick"]
+    rec = open_recording(path, pepper)
+    frame = fuse(rec, pepper)
+    assert rec.streams.keys() == {s.name for s in pepper.sensors}
+
+    def reopen(*a, **k):
+        raise AssertionError("the physical check reopened the recording")
+
+    monkeypatch.setattr(ingest, "open_recording", reopen)
+    assert physical_deviations(rec, pepper, _no_model_predictions(frame, pepper)) is None
 
 
 def test_robot_without_wheels_is_not_checked() -> None:
@@ -91,12 +112,11 @@ def test_a_profile_with_its_own_class_names_gets_them_from_its_twist_table(sims,
     mine = replace(pepper, classes=tuple(names[c] for c in pepper.classes), standing_class="idle",
                    twist=tuple((names[c], t) for c, t in pepper.base_twist.items()))
     path = sims["grip"]
-    rec = open_recording(path, pepper)
-    frame = fuse(rec, pepper)
+    rec, frame = _open(path, pepper)
     base = _no_model_predictions(frame, pepper)
     pred = replace(base, classes=mine.classes,
                    commanded=tuple(names.get(c, c) if c is not None else None for c in base.commanded))
-    devs = physical_deviations(path, rec, mine, pred)
+    devs = physical_deviations(rec, mine, pred)
     assert devs is not None and len(devs) == 1
     assert (devs[0].commanded, devs[0].observed, devs[0].kind) == ("drive", "reverse", "interference")
     lab = axis_labels({"idle": (0, 0, 0), "drive": (1, 0, 0), "turn_l": (0, 0, 2)})

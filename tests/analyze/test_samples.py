@@ -69,15 +69,20 @@ def test_sample_label_mcap_copy_reads_back(tmp_path) -> None:
 def test_wheels_come_from_the_labelling_pass(monkeypatch):
     """diff_control decodes the wheel streams with the labelled ones: no second read of the file."""
     import proprio_logs.analyze.physical as physical
+    import proprio_logs.ingest as ingest
     from proprio_logs.analyze.control import diff_control
 
     path = _sample("pepper_interference.mcap")
+    reads = []
+    read = ingest.open_recording
 
-    def second_read(*a, **k):
-        raise AssertionError("the recording was read a second time for its wheels")
+    def counted(*a, **k):
+        reads.append(a[0])
+        return read(*a, **k)
 
-    monkeypatch.setattr(physical, "read_wheels", second_read)
+    monkeypatch.setattr(ingest, "open_recording", counted)
     res = diff_control(path)
+    assert reads == [path]
     assert set(res.label.extra_streams) == set(physical.WHEEL_STREAMS)
     assert set(res.label.recording.streams) == {"joint", "imu", "current"}
     assert res.physical and res.deviations[0].kind == "interference"

@@ -105,7 +105,7 @@ def diff_control(
     and ``onnx`` as for `label_recording`."""
     res = label_recording(path, model=model, profile=profile, time_source=time_source,
                           extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx)
-    check = body_check(path, res, min_duration_s=min_duration_s) if physical else None
+    check = body_check(res, min_duration_s=min_duration_s) if physical else None
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
 
@@ -149,7 +149,7 @@ def label_checked(
     if not physical:
         return CheckedLabels(res, None)
     try:
-        return CheckedLabels(res, body_check(path, res))
+        return CheckedLabels(res, body_check(res))
     except ProprioLogsError as e:
         return CheckedLabels(res, None, f"physical cross-check skipped: {e}")
 
@@ -170,10 +170,10 @@ def weigh_deviations(
     return merge_deviations(check.deviations, confirmed), cls
 
 
-def body_check(path: Path, res: LabelResult, *, min_duration_s: float = 0.5) -> PhysicalCheck | None:
-    """The physical cross-check on a labelled recording (wheel streams from ``res.extra_streams``
-    when the labelling pass decoded them, see `wheel_sensors`); None where it cannot run."""
-    return physical_check(Path(path), _with(res.recording, res.extra_streams), res.profile, res.predictions,
+def body_check(res: LabelResult, *, min_duration_s: float = 0.5) -> PhysicalCheck | None:
+    """The physical cross-check on a labelled recording, with the wheel streams its labelling pass
+    decoded (``res.extra_streams``, see `wheel_sensors`); None where it cannot run."""
+    return physical_check(_with(res.recording, res.extra_streams), res.profile, res.predictions,
                           min_duration_s=min_duration_s)
 
 

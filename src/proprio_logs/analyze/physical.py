@@ -30,12 +30,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
 from proprio_logs.analyze.deviations import find_deviations
-from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST, JointStateSensor, Profile
 from proprio_logs.types import Deviation, Predictions, Recording
 
@@ -166,20 +164,6 @@ def wheels_from(recording: Recording) -> tuple[np.ndarray, np.ndarray] | None:
             v = np.gradient(v, t.astype(np.float64) / 1e9, axis=0)
         return t, v
     return None
-
-
-def read_wheels(path: Path, profile: Profile) -> tuple[np.ndarray, np.ndarray] | None:
-    """`wheels_from` a recording file, decoding only its wheel streams; None without wheels."""
-    from proprio_logs.ingest import open_recording
-
-    sensors = wheel_sensors(profile)
-    if not sensors:
-        return None
-    wp = replace(profile, name=f"{profile.name}-wheels", sensors=sensors, annotation=None)
-    try:
-        return wheels_from(open_recording(path, wp))
-    except ProprioLogsError:
-        return None
 
 
 def _quat_rotate_inv(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -473,7 +457,6 @@ class PhysicalCheck:
 
 
 def physical_check(
-    path: Path,
     recording: Recording,
     profile: Profile,
     pred: Predictions,
@@ -484,12 +467,11 @@ def physical_check(
     recording lacks wheel velocities or IMU orientation, or the profile's classes are no base
     motion with a rest class (nothing to check).
 
-    The wheel streams are taken from ``recording`` when it holds them (decoded in the labelling
-    pass, see `wheel_sensors`), else read from ``path``."""
+    The wheel streams come from ``recording`` (decoded with the labelled ones in one pass: see
+    `wheel_sensors`, `proprio_logs.open_recording`); the file is never read again for them."""
     if pred.commanded is None or not profile.motion_classes or profile.standing_class is None or wheel_joints(profile) is None:
         return None  # no base-motion classes with a rest class: nothing for the wheels to confirm
-    has_wheels = any(n in recording.streams for n in WHEEL_STREAMS)
-    wheels = wheels_from(recording) if has_wheels else read_wheels(path, profile)
+    wheels = wheels_from(recording)
     if wheels is None:
         return None
     motion = base_motion(pred.t_ns, recording, wheels)
@@ -508,7 +490,6 @@ def physical_check(
 
 
 def physical_deviations(
-    path: Path,
     recording: Recording,
     profile: Profile,
     pred: Predictions,
@@ -518,5 +499,5 @@ def physical_deviations(
     """Deviations found by the physical cross-check (`physical_check`), or None where it cannot run.
 
     ``confidence`` of each is the classifier's mean confidence over its span."""
-    check = physical_check(path, recording, profile, pred, min_duration_s=min_duration_s)
+    check = physical_check(recording, profile, pred, min_duration_s=min_duration_s)
     return None if check is None else check.deviations
