@@ -31,6 +31,34 @@ def test_predict_marks_steps_without_a_full_window(model_files, frames, pepper):
     assert pred.commanded == tuple(f.df["commanded"].to_list())
 
 
+@pytest.mark.parametrize("kind", ["tcn", "tcn-causal"])
+def test_sequence_pass_equals_the_window_by_window_pass(model_files, trained, frames, pepper, monkeypatch, kind):
+    """A TCN's ``proba_seq`` output (one pass over the rows) gives every window's probabilities:
+    the same as cutting the windows (the per-window path, forced) and as the torch model, across
+    pass boundaries (SEQ_ROWS made small) and around the frame's sensor gap."""
+    from proprio_logs.learn import inference
+    from proprio_logs.learn.artifact import torch_proba
+
+    f = frames[2]
+    m = load_model(model_files[kind], pepper)
+    assert m._sequence and "proba_seq" in {o.name for o in m._session.get_outputs()}
+    monkeypatch.setattr(inference, "SEQ_ROWS", 97)
+    seq = m.predict(f)
+    monkeypatch.setattr(m, "_sequence", False)
+    win = m.predict(f)
+    assert np.array_equal(seq.valid, win.valid) and seq.valid.sum() > 1000
+    np.testing.assert_allclose(seq.proba[seq.valid], win.proba[win.valid], rtol=0, atol=2e-6)
+    assert np.isnan(seq.proba[~seq.valid]).all()
+    X, idx = data.windows(f, pepper.attributes, 31, m.metadata.mode)
+    ref = torch_proba(trained[kind].model, X)
+    np.testing.assert_allclose(seq.proba[idx], ref, rtol=0, atol=2e-6)
+
+
+def test_the_lstm_has_no_sequence_output(model_files):
+    m = load_model(model_files["lstm-ref"], load_profile("pepper"))
+    assert not m._sequence
+
+
 def test_stepper_matches_batch_prediction(model_files, frames, pepper):
     f = frames[2]
     m = load_model(model_files["tcn-causal"], pepper)

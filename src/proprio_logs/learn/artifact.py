@@ -1,7 +1,9 @@
 """Writing a trained model as one self-contained ``.onnx`` file (torch + onnx; training side).
 
 The graph takes raw fused windows ``x: float32[N, W, d]`` and returns ``proba: float32[N, C]``;
-the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata properties.
+the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata properties. A TCN
+also takes ``x: float32[N, R, d]`` with R >= W rows and returns ``proba_seq: float32[N, R - W + 1,
+C]``, every window's probabilities from one pass (`models.WithSequence`; inference uses it).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 
 INPUT = "x"
 OUTPUT = "proba"
+OUTPUT_SEQ = "proba_seq"
 OPSET = 17
 
 
@@ -34,7 +37,15 @@ def to_onnx_bytes(
     import onnx
     import torch
 
+    from proprio_logs.learn.models import Exported, Tcn, WithSequence
+
     model.eval()
+    outputs, out_axes = [OUTPUT], {OUTPUT: {0: "batch"}}
+    if input_axes is None and isinstance(model, Exported) and isinstance(model.net, Tcn):
+        model = WithSequence(model).eval()
+        input_axes = {0: "batch", 1: "rows"}
+        outputs.append(OUTPUT_SEQ)
+        out_axes[OUTPUT_SEQ] = {0: "batch", 1: "steps"}
     dummy = torch.zeros(1, metadata.window, len(metadata.attributes), dtype=torch.float32)
     buf = io.BytesIO()
     with warnings.catch_warnings():
@@ -46,8 +57,8 @@ def to_onnx_bytes(
             dynamo=False,
             opset_version=OPSET,
             input_names=[INPUT],
-            output_names=[OUTPUT],
-            dynamic_axes={INPUT: input_axes or {0: "batch"}, OUTPUT: {0: "batch"}},
+            output_names=outputs,
+            dynamic_axes={INPUT: input_axes or {0: "batch"}, **out_axes},
         )
     proto = onnx.load_from_string(buf.getvalue())
     del proto.metadata_props[:]

@@ -20,6 +20,8 @@ if TYPE_CHECKING:
     from proprio_logs.profiles import Profile
 
 BATCH = 1024
+SEQ_ROWS = 8192
+"""Window starts per pass of a sequence model (`predict`): its activations stay a few MB."""
 
 
 def _session(source: str | bytes, name: str):
@@ -53,6 +55,7 @@ class OnnxModel:
         self.warnings = warnings
         self.profile = profile
         self._input = session.get_inputs()[0].name
+        self._sequence = "proba_seq" in {o.name for o in session.get_outputs()}
         from proprio_logs.learn.ood import TrainingStats
 
         self.stats = TrainingStats.from_props(session.get_modelmeta().custom_metadata_map, source=self.name)
@@ -76,6 +79,23 @@ class OnnxModel:
             return self._session.run(None, {self._input: x})[0]
         out = [self._session.run(None, {self._input: x[i : i + BATCH]})[0] for i in range(0, len(x), BATCH)]
         return np.concatenate(out).astype(np.float32, copy=False)
+
+    def _predict_sequence(self, x: np.ndarray) -> np.ndarray:
+        """float32[n - W + 1, C]: the window starting at every row of ``x`` float32[n, d], from the
+        graph's ``proba_seq`` (`models.WithSequence`), SEQ_ROWS windows per pass.
+
+        Non-finite rows become 0 first; the windows that contain them are not valid and are
+        never read, and no other window sees them (the convolutions are unpadded).
+        """
+        w = self.metadata.window
+        x = np.where(np.isfinite(x), x, np.float32(0.0)).astype(np.float32, copy=False)
+        n_win = len(x) - w + 1
+        out = np.empty((n_win, len(self.metadata.classes)), np.float32)
+        for i in range(0, n_win, SEQ_ROWS):
+            k = min(SEQ_ROWS, n_win - i)
+            rows = np.ascontiguousarray(x[None, i : i + k + w - 1])
+            out[i : i + k] = self._session.run(["proba_seq"], {self._input: rows})[0][0]
+        return out
 
     def check_frame(self, frame: FusedFrame) -> None:
         """`ModelError` if ``frame`` comes from another profile or lacks the model's attributes."""
@@ -106,9 +126,12 @@ class OnnxModel:
         x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
         valid = np.zeros(len(frame), dtype=bool)
-        for i in range(0, len(starts), BATCH):  # one batch of windows in memory at a time
-            part = starts[i : i + BATCH]
-            proba[part + off] = self.predict_windows(cut_windows(x, part, m.window))
+        if self._sequence and len(starts):
+            proba[starts + off] = self._predict_sequence(x)[starts]
+        else:
+            for i in range(0, len(starts), BATCH):  # one batch of windows in memory at a time
+                part = starts[i : i + BATCH]
+                proba[part + off] = self.predict_windows(cut_windows(x, part, m.window))
         valid[starts + off] = True
         commanded = tuple(frame.df["commanded"].to_list()) if "commanded" in frame.df.columns else None
         return Predictions(
