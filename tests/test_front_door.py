@@ -43,3 +43,24 @@ def test_front_door_matches_the_file_level_functions() -> None:
     assert [(d.start_ns, d.end_ns, d.kind) for d in devs.deviations] == [(d.start_ns, d.end_ns, d.kind) for d in ref.deviations]
     assert set(pl.__all__) >= {"open_recording", "fuse", "label", "diff_control", "save_rrd", "train", "evaluate"}
     assert pl.fuse(rec).df.equals(res.frame.df)
+
+
+def test_load_view_is_what_diff_control_and_fuse_give(tmp_path, monkeypatch) -> None:
+    """`view`'s one call: labels and deviations as diff-control finds them; with labels=False or
+    without a shipped model, sensors and heatmap only, and the warning says why."""
+    import proprio_logs as pl
+    from proprio_logs.analyze.control import diff_control
+    from proprio_logs.api import load_view
+
+    sample = ROOT / "sample_logs" / "pepper_interference.mcap"
+    shown = load_view(sample)
+    ref = diff_control(sample)
+    assert shown.predictions is not None
+    np.testing.assert_array_equal(shown.predictions.proba, ref.label.predictions.proba)
+    assert [(d.start_ns, d.kind) for d in shown.deviations] == [(d.start_ns, d.kind) for d in ref.deviations] != []
+    bare = load_view(sample, labels=False)
+    assert bare.predictions is None and bare.deviations == [] and bare.frame.df.equals(pl.fuse(pl.open_recording(sample)).df)
+    monkeypatch.setenv("PROPRIO_LOGS_MODELS", str(tmp_path))
+    fallback = load_view(sample)
+    assert fallback.predictions is None and fallback.layers()[1].df.equals(bare.frame.df)
+    assert fallback.warnings[0].startswith("showing sensors and heatmap only: No shipped default model for profile 'pepper'")

@@ -7,15 +7,15 @@
     pl.save_rrd("run.rrd", rec, res, devs)
     frame = pl.fuse(rec)
 
-Only `open_recording` takes a path; every other call takes what the one before gave. The
-stages underneath (``ingest``, ``fusion``, ``learn``, ``analyze``, ``export``) are the same
-the CLI runs.
+Only `open_recording` takes a path (and `load_view`, the whole of ``proprio-logs view``'s
+reading from a file); every other call takes what the one before gave. The stages underneath
+(``ingest``, ``fusion``, ``learn``, ``analyze``, ``export``) are the same the CLI runs.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -33,7 +33,10 @@ if TYPE_CHECKING:
 
 
 def open_recording(
-    path: Path | str, profile: Profile | str | None = None, *, time_source: str | None = None,
+    path: Path | str,
+    profile: Profile | str | None = None,
+    *,
+    time_source: str | None = None,
     progress: Progress | None = None,
 ) -> Recording:
     """Read a recording for ``profile`` (None: the shipped profile its topics match), plus, in
@@ -62,8 +65,11 @@ def _split(recording: Recording) -> tuple[Recording, dict]:
     """The recording with its profile's streams only, and the others (the analyses' extras)."""
     own = {s.name for s in _profile(recording).sensors}
     extra = {k: v for k, v in recording.streams.items() if k not in own}
-    return (replace(recording, streams={k: v for k, v in recording.streams.items() if k in own}), extra) if extra \
+    return (
+        (replace(recording, streams={k: v for k, v in recording.streams.items() if k in own}), extra)
+        if extra
         else (recording, {})
+    )
 
 
 def fuse(recording: Recording, *, rate_hz: float | None = None) -> FusedFrame:
@@ -80,15 +86,20 @@ def label(recording: Recording, *, model: Path | str | None = None, online: bool
     from proprio_logs.learn.inference import load_model
 
     prof = _profile(recording)
-    model_path, prof = resolve_model(recording.meta.path, model=None if model is None else Path(model), profile=prof,
-                                     online=online)
+    model_path, prof = resolve_model(
+        recording.meta.path, model=None if model is None else Path(model), profile=prof, online=online
+    )
     own, extra = _split(recording)
     return label_opened(own, prof, load_model(model_path, prof), model_path, online=online, extra_streams=extra)
 
 
 def diff_control(
-    recording: Recording, labels: LabelResult | None = None, *, model: Path | str | None = None,
-    physical: bool = True, min_duration_s: float = 0.5,
+    recording: Recording,
+    labels: LabelResult | None = None,
+    *,
+    model: Path | str | None = None,
+    physical: bool = True,
+    min_duration_s: float = 0.5,
 ) -> DiffResult:
     """Where the body did other than commanded: `label`'s disagreements (``labels``, else
     labelled here) weighed by the physical cross-check on the wheel streams already read."""
@@ -103,8 +114,12 @@ def diff_control(
 
 
 def save_rrd(
-    path: Path | str, recording: Recording, labels: LabelResult | None = None,
-    deviations: DiffResult | Sequence[Deviation] = (), *, force: bool = False,
+    path: Path | str,
+    recording: Recording,
+    labels: LabelResult | None = None,
+    deviations: DiffResult | Sequence[Deviation] = (),
+    *,
+    force: bool = False,
 ) -> Path:
     """One Rerun ``.rrd``: sensors, the fused heatmap, predicted and commanded lanes, deviations."""
     from proprio_logs.analyze.control import DiffResult
@@ -116,8 +131,87 @@ def save_rrd(
     return save(Path(path), recording, frame, pred, list(devs), force=force)
 
 
+@dataclass(frozen=True)
+class ViewData:
+    """What ``proprio-logs view`` shows of a recording: its streams, fused grid, the labels
+    (None without a model) and the deviations (empty without a commanded activity), and the
+    warnings met on the way, in order."""
+
+    recording: Recording
+    frame: FusedFrame
+    predictions: Predictions | None
+    deviations: list[Deviation]
+    warnings: tuple[str, ...] = ()
+
+    def layers(self) -> tuple[Recording, FusedFrame, Predictions | None, list[Deviation]]:
+        """The arguments of `proprio_logs.export.viewer.save_rrd` and the other viewer calls."""
+        return self.recording, self.frame, self.predictions, self.deviations
+
+
+def load_view(
+    path: Path | str,
+    *,
+    model: Path | str | None = None,
+    profile: str | None = None,
+    labels: bool = True,
+    progress: Progress | None = None,
+) -> ViewData:
+    """Read, fuse and (with ``labels``) label a recording file for the viewer, deviations as
+    ``diff-control`` finds them. Without a shipped model for its profile (no ``model`` given) it
+    falls back to sensors and heatmap, and says so in ``warnings``; a given ``model`` that fails
+    raises."""
+    from proprio_logs.errors import ModelError
+
+    path, model = Path(path), None if model is None else Path(model)
+    warnings: list[str] = []
+    if labels:
+        from proprio_logs.analyze.control import diff_control as diff_stage
+
+        try:
+            result = diff_stage(path, model=model, profile=profile, progress=progress)
+        except ModelError as e:
+            if model is not None:
+                raise
+            warnings.append(f"showing sensors and heatmap only: {e}")
+        else:
+            res = result.label
+            warnings += res.warnings
+            pred = res.predictions
+            if pred.commanded is None or not any(c is not None for c in pred.commanded):
+                warnings.append(
+                    f"{path} has no commanded activity (annotations): showing predictions only, no deviations."
+                )
+                return ViewData(res.recording, res.frame, pred, [], tuple(warnings))
+            return ViewData(res.recording, res.frame, pred, list(result.deviations), tuple(warnings))
+    return _view_unlabelled(path, model, profile, progress, warnings)
+
+
+def _view_unlabelled(
+    path: Path, model: Path | None, profile: str | None, progress: Progress | None, warnings: list[str]
+) -> ViewData:
+    """Sensors and heatmap only, for the profile ``model`` carries, else ``profile`` or the matching one."""
+    from proprio_logs.analyze.label import recording_profile
+    from proprio_logs.fusion import fuse as fuse_stage
+    from proprio_logs.ingest import open_recording as open_stage
+    from proprio_logs.profiles import load_profile
+
+    if model is not None:
+        from proprio_logs.learn.inference import open_model
+
+        prof = open_model(model, profile).profile
+        assert prof is not None  # open_model gives every model a profile
+    else:
+        prof = load_profile(profile) if profile is not None else recording_profile(path)
+    rec = open_stage(path, prof, progress=progress)
+    frame = fuse_stage(rec, prof)
+    return ViewData(rec, frame, None, [], (*warnings, *rec.meta.warnings, *frame.warnings))
+
+
 def train(
-    recordings: Sequence[Recording | FusedFrame], *, profile: Profile | str | None = None, kind: str = "tcn",
+    recordings: Sequence[Recording | FusedFrame],
+    *,
+    profile: Profile | str | None = None,
+    kind: str = "tcn",
     **options: object,
 ) -> TrainResult:
     """Train a ``kind`` model on recordings (or fused frames) of one profile (needs the ``train``

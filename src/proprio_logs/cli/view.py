@@ -24,11 +24,21 @@ def register(app: typer.Typer) -> None:
     app.command("view")(view)
 
 
-def _report(as_json: bool, recording: Path, how: str, parts: tuple, *, output: Path | None = None, url: str | None = None) -> None:
+def _report(
+    as_json: bool, recording: Path, how: str, parts: tuple, *, output: Path | None = None, url: str | None = None
+) -> None:
     if as_json:
         _, _, pred, devs = parts
-        emit_json({"recording": str(recording), "viewer": how, "output": output, "url": url,
-                   "predictions": pred is not None, "deviations": len(devs)})
+        emit_json(
+            {
+                "recording": str(recording),
+                "viewer": how,
+                "output": output,
+                "url": url,
+                "predictions": pred is not None,
+                "deviations": len(devs),
+            }
+        )
 
 
 @cli_errors
@@ -36,16 +46,31 @@ def view(
     recording: Annotated[Path, typer.Argument(help="Recording: .mcap, .bag, or a rosbag2 folder.")],
     model: ModelOpt = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", dir_okay=False, help="Write an .rrd file instead of opening a viewer.")
+        Path | None,
+        typer.Option("--output", "-o", dir_okay=False, help="Write an .rrd file instead of opening a viewer."),
     ] = None,
-    save: Annotated[Path | None, typer.Option("--save", dir_okay=False, hidden=True, help="Deprecated: -o/--output.")] = None,
-    web: Annotated[bool, typer.Option("--web", help="Serve the web viewer on localhost and print its address.")] = False,
-    no_labels: Annotated[bool, typer.Option("--no-labels", help="Sensors and heatmap only: no model, no predictions.")] = False,
+    save: Annotated[
+        Path | None, typer.Option("--save", dir_okay=False, hidden=True, help="Deprecated: -o/--output.")
+    ] = None,
+    web: Annotated[
+        bool, typer.Option("--web", help="Serve the web viewer on localhost and print its address.")
+    ] = False,
+    no_labels: Annotated[
+        bool, typer.Option("--no-labels", help="Sensors and heatmap only: no model, no predictions.")
+    ] = False,
     profile: ProfileOpt = None,
     force: ForceOpt = False,
     web_port: Annotated[int, typer.Option("--web-port", help="HTTP port of the web viewer (with --web).")] = 9090,
-    grpc_port: Annotated[int, typer.Option("--grpc-port", help="Port the web viewer reads the data from (with --web).")] = 9876,
-    as_json: Annotated[bool, typer.Option("--json", help="Print what was shown or written as one JSON object on stdout (recording, viewer, output, url, predictions, deviations).")] = False,
+    grpc_port: Annotated[
+        int, typer.Option("--grpc-port", help="Port the web viewer reads the data from (with --web).")
+    ] = 9876,
+    as_json: Annotated[
+        bool,
+        typer.Option(
+            "--json",
+            help="Print what was shown or written as one JSON object on stdout (recording, viewer, output, url, predictions, deviations).",
+        ),
+    ] = False,
 ) -> None:
     """Show a recording in Rerun: raw sensors, fused heatmap, commanded vs predicted activity, deviations.
 
@@ -60,7 +85,9 @@ def view(
         warn("--save is deprecated; use -o/--output.")
         output = output or save
     if output is not None and web:
-        raise OutputError("Options -o/--output and --web exclude each other; write the .rrd, then open it with 'rerun FILE.rrd'.")
+        raise OutputError(
+            "Options -o/--output and --web exclude each other; write the .rrd, then open it with 'rerun FILE.rrd'."
+        )
     check_input(recording)
     from proprio_logs.export import viewer as rrx
 
@@ -75,7 +102,15 @@ def view(
     if target is not None:
         check_output(target, inputs=[recording], force=force)
 
-    parts = _load(recording, model=model, profile=profile, no_labels=no_labels)
+    from proprio_logs.api import load_view
+
+    with progress_bar(1, "viewing") as track:
+        shown = load_view(
+            recording, model=model, profile=profile, labels=not no_labels, progress=track.reading(recording.name)
+        )
+    for w in shown.warnings:
+        warn(w)
+    parts = shown.layers()
     if target is not None:
         rrx.save_rrd(target, *parts, force=force)
         wrote(target)
@@ -114,52 +149,3 @@ def view(
         return _report(as_json, recording, "file", parts, output=fallback)
     err.print(f"Opened {recording} in the Rerun viewer.", highlight=False, soft_wrap=True)
     _report(as_json, recording, "native", parts)
-
-
-def _load(recording: Path, *, model: Path | None, profile: str | None, no_labels: bool):  # type: ignore[no-untyped-def]
-    """(Recording, FusedFrame, Predictions | None, deviations) of a file; says why labels are missing.
-
-    Deviations are those of ``diff-control`` (classifier and physical cross-check merged).
-    """
-    from proprio_logs.errors import ModelError
-
-    result = None
-    if not no_labels:
-        from proprio_logs.analyze.control import diff_control
-
-        try:
-            with progress_bar(1, "viewing") as track:
-                result = diff_control(recording, model=model, profile=profile, progress=track.reading(recording.name))
-        except ModelError as e:
-            if model is not None:
-                raise
-            warn(f"showing sensors and heatmap only: {e}")
-    if result is None:
-        from proprio_logs.analyze.label import recording_profile
-        from proprio_logs.fusion import fuse
-        from proprio_logs.ingest import open_recording
-        from proprio_logs.profiles import load_profile
-
-        if model is not None:
-            from proprio_logs.learn.inference import open_model
-
-            prof = open_model(model, profile).profile
-            assert prof is not None  # open_model gives every model a profile
-        else:
-            prof = load_profile(profile) if profile is not None else recording_profile(recording)
-        with progress_bar(1, "viewing") as track:
-            rec = open_recording(recording, prof, progress=track.reading(recording.name))
-        for w in rec.meta.warnings:
-            warn(w)
-        frame = fuse(rec, prof)
-        for w in frame.warnings:
-            warn(w)
-        return rec, frame, None, []
-    label = result.label
-    for w in label.warnings:
-        warn(w)
-    pred = label.predictions
-    if pred.commanded is None or not any(c is not None for c in pred.commanded):
-        warn(f"{recording} has no commanded activity (annotations): showing predictions only, no deviations.")
-        return label.recording, label.frame, pred, []
-    return label.recording, label.frame, pred, list(result.deviations)
