@@ -1,0 +1,110 @@
+"""What ``evaluate`` prints: the model line, per-recording, score, confusion and ablation tables."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from proprio_logs.cli._common import not_annotated, out
+from proprio_logs.cli._frames import pct
+
+
+def print_report(model: Path, md: Any, ev: Any, rows: list, n_train: int, n_test: int) -> None:
+    """The tables under the model line; the ablation's (``rows``) last, where it ran."""
+    out.print(
+        f"[bold]{model.name}[/]: {md.kind}, profile {md.profile_name}, {'causal' if md.causal else 'centred'} window {md.window}, "
+        f"{len(ev.recordings)} recordings, coverage {pct(ev.coverage)}% of labelled steps"
+    )
+    if len(ev.recordings) > 1:
+        out.print(_recordings_table(ev))
+    out.print(_scores_table(ev, "Accuracy (core: steps near a transition removed)"))
+    not_annotated(ev.other_annotations_s, "not scored")
+    out.print(_confusion_table(ev.all, ev.classes, "Confusion, all steps"))
+    if rows:
+        out.print(_ablation_table(rows, md.kind, n_train, n_test))
+
+
+def _scores_table(ev: Any, title: str) -> Any:
+    from rich.table import Table
+
+    t = Table(title=title, title_justify="left")
+    t.add_column("class")
+    t.add_column("steps", justify="right")
+    t.add_column("acc % (all)", justify="right")
+    t.add_column("steps core", justify="right")
+    t.add_column("acc % (core)", justify="right")
+    for c in ev.classes:
+        t.add_row(
+            c,
+            str(ev.all.per_class_n[c]),
+            pct(ev.all.per_class_accuracy[c]),
+            str(ev.core.per_class_n[c]),
+            pct(ev.core.per_class_accuracy[c]),
+        )
+    t.add_section()
+    t.add_row(
+        "[bold]overall",
+        str(ev.all.n),
+        f"[bold]{pct(ev.all.accuracy)}",
+        str(ev.core.n),
+        f"[bold]{pct(ev.core.accuracy)}",
+    )
+    t.add_row("macro-F1", "", pct(ev.all.macro_f1), "", pct(ev.core.macro_f1))
+    if ev.near is not None:
+        t.add_row("near transitions", str(ev.near.n), pct(ev.near.accuracy), "", "")
+    return t
+
+
+def _confusion_table(scores: Any, classes: Any, title: str) -> Any:
+    from rich.table import Table
+
+    short = {c: c.replace("rotate_", "rot_") for c in classes}
+    t = Table(title=title, title_justify="left")
+    t.add_column("commanded ↓ predicted →", no_wrap=True)
+    for c in classes:
+        t.add_column(short[c], justify="right")
+    for i, c in enumerate(classes):
+        row = scores.confusion[i]
+        t.add_row(c, *[f"[bold]{v}[/]" if i == j else (str(v) if v else "[dim]0[/]") for j, v in enumerate(row)])
+    return t
+
+
+def _recordings_table(ev: Any) -> Any:
+    """Per-recording accuracy under the pooled figures."""
+    from rich.table import Table
+
+    t = Table(title="Per recording", title_justify="left")
+    for col in ("recording", "steps", "acc % (all)", "acc % (core)"):
+        t.add_column(col, justify="left" if col == "recording" else "right")
+    for r in ev.recordings:
+        t.add_row(r["recording"], str(r["n"]), pct(r["accuracy"]), pct(r["accuracy_core"]))
+    return t
+
+
+def _ablation_table(rows: list, kind: str, n_train: int, n_test: int) -> Any:
+    from rich.table import Table
+
+    t = Table(title=f"Ablation ({kind}, trained on {n_train} recordings, tested on {n_test})", title_justify="left")
+    just: Any
+    for col, just in (
+        ("input", "left"),
+        ("attributes", "right"),
+        ("acc % (all)", "right"),
+        ("acc % (core)", "right"),
+        ("acc % (near transitions)", "right"),
+        ("macro-F1 % (all)", "right"),
+        ("published %", "right"),
+    ):
+        t.add_column(col, justify=just)
+    for r in rows:
+        e = r.evaluation
+        t.add_row(
+            r.group,
+            str(r.n_attributes),
+            pct(e.all.accuracy),
+            pct(e.core.accuracy),
+            pct(e.near.accuracy if e.near else None),
+            pct(e.all.macro_f1),
+            f"{r.published:.2f}" if r.published else "-",
+        )
+    return t
