@@ -133,10 +133,24 @@ DEVIATION_COLUMNS: dict[str, Any] = {
 def deviations_frame(deviations: Iterable[Deviation], *, recording: str = "", t0_ns: int = 0) -> pl.DataFrame:
     """`deviation_records` as a table (CSV, Parquet): the same columns as the JSON, with
     ``observed_sequence`` joined as ``"a>b>c"`` and a NaN confidence as null."""
-    rows = deviation_records(deviations, recording=recording, t0_ns=t0_ns)
-    for r in rows:
-        r["observed_sequence"] = ">".join(r["observed_sequence"])
+    return _records_frame(deviation_records(deviations, recording=recording, t0_ns=t0_ns))
+
+
+def _records_frame(records: Iterable[dict]) -> pl.DataFrame:
+    rows = [{**r, "observed_sequence": ">".join(r["observed_sequence"])} for r in records]
     return pl.DataFrame(rows, schema=DEVIATION_COLUMNS)
+
+
+def write_deviation_records(records: list[dict], *, json_path: Path | None = None, csv_path: Path | None = None) -> None:
+    """`deviation_records` of one or many recordings, atomically: as the JSON list ``diff-control
+    --json`` prints (``json_path``) and as `deviations_frame`'s CSV (``csv_path``), whatever the
+    paths' extensions."""
+    if json_path is not None:
+        with atomic_path(json_path) as tmp:
+            tmp.write_text(json.dumps(records, indent=2) + "\n")
+    if csv_path is not None:
+        with atomic_path(csv_path) as tmp:
+            _records_frame(records).write_csv(tmp)
 
 
 def deviation_records(deviations: Iterable[Deviation], *, recording: str, t0_ns: int) -> list[dict]:

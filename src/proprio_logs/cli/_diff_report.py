@@ -1,0 +1,63 @@
+"""What ``diff-control`` prints per recording: warnings, the deviation table, the classifier's health."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from proprio_logs.cli._common import err, not_annotated, out, warn
+
+
+def _seconds(t_ns: int, t0_ns: int) -> str:
+    return f"{(t_ns - t0_ns) / 1e9:.2f}"
+
+
+def _print_deviations(path: Path, devs: list, t0: int) -> None:
+    from rich.table import Table
+
+    if not devs:
+        out.print(f"{path.name}: no deviation between control and body", soft_wrap=True)
+        return
+    table = Table(title=f"{path.name}: {len(devs)} deviation(s) (s from recording start)", title_justify="left")
+    seq = any(d.observed_sequence not in ((), (d.observed,)) for d in devs)
+    for col in ("start", "end", "dur", "commanded", "observed", "conf", "kind", *(("sequence",) if seq else ())):
+        right = col in ("start", "end", "dur", "conf")
+        table.add_column(col, justify="right" if right else "left", no_wrap=col != "sequence", overflow="fold")
+    colour = {"interference": "red", "ignored-command": "yellow", "stalled": "magenta"}
+    for d in devs:
+        table.add_row(
+            _seconds(d.start_ns, t0),
+            _seconds(d.end_ns, t0),
+            f"{d.duration_s:.1f}",
+            d.commanded,
+            d.observed,
+            f"{d.confidence:.2f}",
+            f"[{colour.get(d.kind, 'white')}]{d.kind}[/]",
+            *((">".join(d.observed_sequence),) if seq else ()),
+        )
+    out.print(table)
+
+
+def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
+    """Warnings on stderr, the table and health on stdout (not with --json); the recording's t0."""
+    from proprio_logs.fusion.labels import other_annotations
+
+    lab = res.label
+    if lab.ood is not None and lab.ood.flagged:
+        warn(f"{rec}: {lab.ood.message()}")
+    p = lab.predictions
+    if p.commanded is None:
+        warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")
+    elif physical and res.physical is None:
+        err.print(
+            f"{rec.name}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped",
+            highlight=False,
+            soft_wrap=True,
+        )
+    t0 = int(lab.recording.meta.start_ns or p.t_ns[0])
+    if not as_json:
+        _print_deviations(rec, res.deviations, t0)
+        if p.commanded is not None:
+            out.print(res.health.message(), highlight=False, soft_wrap=True)
+            not_annotated(other_annotations(p.commanded, p.classes, 1.0 / lab.frame.rate_hz), "never a deviation")
+    return t0
