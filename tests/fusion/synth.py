@@ -119,3 +119,14 @@ def write_mcap(rec: Recording, profile: Profile, path: Path) -> Path:
         for t, topic, typ, msg in msgs:
             w.write(topic, typ, t, msg, log_time_ns=t + 1_000_000)
     return path
+
+
+def assert_equal_to_rounding(actual: np.ndarray, desired: np.ndarray, rel: float = 1e-12) -> None:
+    """``actual`` equals ``desired`` within ``rel`` of their largest magnitude (at least 1), NaNs
+    in the same places: batch and streaming fusion sum the IMU low-pass in different orders
+    (`fusion.filters.lfilter` vs the recursion), and ``high = raw - low`` keeps the rounding of
+    ``raw``'s magnitude, not its own."""
+    actual, desired = np.atleast_2d(actual), np.atleast_2d(desired)
+    np.testing.assert_array_equal(np.isnan(actual), np.isnan(desired))
+    scale = max(float(np.nanmax(np.abs(desired), initial=0.0)), 1.0)
+    np.testing.assert_allclose(actual, desired, rtol=0, atol=rel * scale)

@@ -9,7 +9,7 @@ from proprio_logs.fusion import fuse, fuse_streaming
 from proprio_logs.ingest import open_recording
 from proprio_logs.profiles import load_profile, match_profile, parse_profile
 
-from .synth import pepper_like, script_annotations, write_mcap
+from .synth import assert_equal_to_rounding, pepper_like, script_annotations, write_mcap
 
 SAMPLES = sorted(p for p in (__import__("pathlib").Path(__file__).resolve().parents[2] / "sample_logs").glob("*")
                  if p.suffix in (".mcap", ".bag") or (p / "metadata.yaml").is_file())
@@ -19,7 +19,7 @@ def _assert_same(a, b) -> None:
     np.testing.assert_array_equal(a.t_ns, b.t_ns)
     xa, xb = a.matrix(), b.matrix()
     np.testing.assert_array_equal(np.isnan(xa), np.isnan(xb))
-    np.testing.assert_allclose(xb, xa, rtol=0, atol=1e-12)
+    assert_equal_to_rounding(xb, xa)
     assert a.df["commanded"].to_list() == b.df["commanded"].to_list() and a.warnings == b.warnings
 
 

@@ -10,7 +10,7 @@ from proprio_logs.errors import FusionError
 from proprio_logs.fusion.preprocess import Preprocessor, euler_angles, quaternion_signs
 from proprio_logs.profiles import load_profile, parse_profile
 
-from .synth import yaw_quaternion
+from .synth import assert_equal_to_rounding, yaw_quaternion
 
 
 def _profile(outputs: list[dict]) -> object:
@@ -28,7 +28,7 @@ def _both(pre_batch: Preprocessor, pre_step: Preprocessor, t: np.ndarray, v: np.
     out = pre_batch.batch(t, v)
     steps = np.stack([pre_step.step(int(ti), vi) for ti, vi in zip(t, v)])
     np.testing.assert_array_equal(np.isnan(out), np.isnan(steps))
-    np.testing.assert_allclose(steps, out, rtol=0, atol=1e-12)
+    assert_equal_to_rounding(steps, out)
     return out
 
 

@@ -9,6 +9,8 @@ from proprio_logs.fusion import fuse, fuse_streaming
 from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles import load_profile
 
+from .synth import assert_equal_to_rounding
+
 
 @pytest.mark.slow
 def test_simulated_pepper_script(tmp_path) -> None:
@@ -18,7 +20,7 @@ def test_simulated_pepper_script(tmp_path) -> None:
     rec = open_recording(res.path, p)
     a, b = fuse(rec, p), fuse_streaming(rec, p)
     np.testing.assert_array_equal(a.t_ns, b.t_ns)
-    np.testing.assert_array_equal(a.matrix(), b.matrix())  # bit for bit
+    assert_equal_to_rounding(b.matrix(), a.matrix())
     assert a.valid.all() and a.warnings == b.warnings == ()
     assert set(a.df["commanded"].drop_nulls().unique()) >= {"standing", "rotate_cw", "forward"}
     # The simulator starts each motion 0.05-0.2 s after its annotation and then ramps up

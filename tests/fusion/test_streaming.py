@@ -11,7 +11,7 @@ from proprio_logs.errors import FusionError
 from proprio_logs.fusion import StreamingFuser, fuse, fuse_streaming, nominal_periods
 from proprio_logs.profiles import load_profile
 
-from .synth import pepper_like, script_annotations
+from .synth import assert_equal_to_rounding, pepper_like, script_annotations
 
 PROFILES = {name: load_profile(name) for name in ("pepper", "nao")}
 
@@ -31,7 +31,7 @@ def _assert_same(a, b) -> None:
     np.testing.assert_array_equal(a.t_ns, b.t_ns)
     xa, xb = a.matrix(), b.matrix()
     np.testing.assert_array_equal(np.isnan(xa), np.isnan(xb))
-    np.testing.assert_allclose(xb, xa, rtol=0, atol=1e-12)
+    assert_equal_to_rounding(xb, xa)
     np.testing.assert_array_equal(a.valid, b.valid)
     assert a.df["commanded"].to_list() == b.df["commanded"].to_list()
     assert a.warnings == b.warnings
@@ -67,7 +67,9 @@ def test_streaming_equals_batch(profile, seed, rates, jitter, grid_hz, gap, inte
     _assert_same(batch, online)
 
 
-def test_streaming_equals_batch_bit_for_bit_with_gaps_and_clipping() -> None:
+def test_streaming_equals_batch_with_gaps_and_clipping() -> None:
+    """To rounding: the IMU low-pass runs as a recursion online and block by block in batch
+    (`fusion.filters.lfilter`); every other attribute bit for bit."""
     p = PROFILES["pepper"]
     rec = pepper_like(p, 30.0, seed=5, jitter=0.3, gaps={"joint": [(10.0, 12.0)], "imu": [(20.0, 21.0)]},
                       annotations=script_annotations(30.0))
@@ -76,7 +78,9 @@ def test_streaming_equals_batch_bit_for_bit_with_gaps_and_clipping() -> None:
     batch, online = fuse(rec, p), fuse_streaming(rec, p)
     _assert_same(batch, online)
     xa, xb = batch.matrix(), online.matrix()
-    assert (xa[np.isfinite(xa)] == xb[np.isfinite(xb)]).all()
+    filtered = [i for i, a in enumerate(batch.attributes) if "Low" in a or "High" in a]
+    exact = np.setdiff1d(np.arange(xa.shape[1]), filtered)
+    assert filtered and (xa[:, exact] == xb[:, exact])[np.isfinite(xa[:, exact])].all()
     assert 30 <= (~batch.valid).sum() <= 34  # 2 s + 1 s of jittered dropouts
     assert any("clipped" in w and "c_LShoulderRoll 10 of " in w for w in batch.warnings)
 
@@ -101,7 +105,7 @@ def test_rows_are_emitted_as_soon_as_every_sensor_passed_them() -> None:
         k += 1
     rows = fuser.push("joint", int(j.t_ns[k]), j.values[k])
     assert [r.i for r in rows] == [0] and rows[0].t_ns == t0 and rows[0].valid
-    np.testing.assert_array_equal(rows[0].values, fuse(rec, p).matrix()[0])
+    assert_equal_to_rounding(rows[0].values, fuse(rec, p).matrix()[0])
 
 
 def test_bounded_wait_for_a_silent_sensor_and_input_errors() -> None:
@@ -148,17 +152,20 @@ def test_explicit_t0_starts_the_grid_there() -> None:
             rows += fuser.push(name, int(s.t_ns[k]), s.values[k])
     t = np.array([r.t_ns for r in rows])
     np.testing.assert_array_equal(t, batch.t_ns)
-    np.testing.assert_allclose(np.stack([r.values for r in rows]), batch.matrix(), rtol=0, atol=1e-12)
+    assert_equal_to_rounding(np.stack([r.values for r in rows]), batch.matrix())
 
 
 @pytest.mark.parametrize("mode", ["mean", "mixed"])
 def test_bin_means_stream_bit_for_bit(mode: str) -> None:
-    """``resample = "mean"``: the streaming path sums each bin in the batch path's order."""
+    """``resample = "mean"``: the streaming path sums each bin in the batch path's order (every
+    bit of every attribute but the IMU low/high-pass ones, which `_assert_same` checks to rounding)."""
     p = with_resample(PROFILES["pepper"], mode)
     rec = pepper_like(p, 30.0, seed=7, jitter=0.3, rates={"joint": 200.0, "current": 50.0, "imu": 100.0},
                       gaps={"imu": [(20.0, 21.0)]}, annotations=script_annotations(30.0))
     batch, online = fuse(rec, p), fuse_streaming(rec, p)
     _assert_same(batch, online)
     xa, xb = batch.matrix(), online.matrix()
-    assert np.array_equal(xa.view(np.int64), xb.view(np.int64))  # every bit, NaNs included
+    exact = [i for i, name in enumerate(batch.attributes) if "Low" not in name and "High" not in name]
+    assert 0 < len(exact) < xa.shape[1]
+    assert np.array_equal(xa[:, exact].view(np.int64), xb[:, exact].view(np.int64))  # every bit, NaNs included
     assert not np.array_equal(xa, fuse(rec, PROFILES["pepper"]).matrix(), equal_nan=True)

@@ -188,9 +188,7 @@ def base_motion(
     t_ns: np.ndarray, recording: Recording, wheels: tuple[np.ndarray, np.ndarray], *, imu: str = "imu"
 ) -> BaseMotion | None:
     """Wheel speed and slip residual on the grid ``t_ns`` (None without a usable IMU stream)."""
-    from scipy.ndimage import median_filter
-    from scipy.signal import butter, sosfiltfilt
-
+    from proprio_logs.fusion.filters import butter, filtfilt, running_median
     from proprio_logs.fusion.preprocess import quaternion_signs
 
     s = recording.streams.get(imu)
@@ -225,9 +223,9 @@ def base_motion(
     vel = np.cumsum(lin[:, :2] * dt[:, None], axis=0)
     y = np.column_stack([vel, gz_])
     rate = 1.0 / float(np.median(np.diff(tt)))
-    sos = butter(2, HIGHPASS_HZ, btype="highpass", fs=rate, output="sos")
-    hy = sosfiltfilt(sos, y, axis=0)
-    hw = sosfiltfilt(sos, w_, axis=0)
+    b, a = butter(2, HIGHPASS_HZ, rate, "high")
+    hy = filtfilt(b, a, y)
+    hw = filtfilt(b, a, w_)
     # Fit on time derivatives (accelerations), only where the wheels clearly speed up or slow
     # down (the moves' ramps) and away from jolts (|acceleration| > fit_jolt, which no
     # commanded ramp reaches): a drag moves the body while the wheels keep their speed, so it
@@ -273,7 +271,7 @@ def base_motion(
         v_res[i] = v_res[i - 1] * decay[i] + a_res[i] * dt[i]
     yaw = gz_ - w_ @ a_map[2]
     size = max(3, int(round(DETREND_S * rate)) | 1)
-    yaw = yaw - median_filter(yaw, size=size, mode="nearest")
+    yaw = yaw - running_median(yaw, size)
     res = np.column_stack([v_res, yaw])
     k = max(1, int(round(SMOOTH_S * rate)))
     kernel = np.ones(k) / k

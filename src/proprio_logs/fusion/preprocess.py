@@ -1,8 +1,8 @@
 """Per-sensor preprocessing (the method's Phi_j), on each stream's native time base.
 
 One `Preprocessor` per profile sensor serves both paths: `batch` transforms a whole stream with
-numpy/scipy, `step` transforms one reading at a time, and both compute the same numbers
-(bit-for-bit for scaling, quaternion signs and the filter; trigonometry within a few ulps).
+numpy, `step` transforms one reading at a time, and both compute the same numbers (bit-for-bit
+for scaling and quaternion signs; the filter and trigonometry within a few ulps).
 
 - JointState / fields sensors with ``lo``/``hi``: ``(x - lo) / (hi - lo)``, clipped to
   ``[0, 1]``; every clipped value is counted per attribute and reported in `warnings`.
@@ -11,7 +11,8 @@ numpy/scipy, `step` transforms one reading at a time, and both compute the same 
   the previous finite reading is negative; the first is negated when its W is negative).
 - IMU ``euler``: roll, pitch, yaw (X, Y, Z, radians) of the normalised quaternion, unwrapped
   over time like `numpy.unwrap` so a +-pi wrap never looks like motion.
-- IMU ``low``: a causal 2nd-order Butterworth low-pass (scipy ``butter`` + ``lfilter``) at
+- IMU ``low``: a causal 2nd-order Butterworth low-pass (`fusion.filters`: scipy's ``butter`` and
+  ``lfilter`` without scipy's import, `batch` block by block, `step` by the recursion) at
   ``cutoff_hz``, designed for the sensor's nominal rate (1 / its period). The filter starts in
   steady state on the first reading and restarts the same way after every gap (readings further
   apart than ``max_gap_ns``) and after non-finite readings. ``high`` = raw - low.
@@ -22,9 +23,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import signal
 
 from proprio_logs.errors import FusionError
+from proprio_logs.fusion import filters
 from proprio_logs.profiles.model import FieldsSensor, ImuOutput, ImuSensor, JointStateSensor, Sensor
 
 FILTER_ORDER = 2
@@ -125,8 +126,8 @@ class Preprocessor:
                             f"Sensor {sensor.name!r} output {o.name!r}: cutoff_hz {o.cutoff_hz} must be below "
                             f"half the sensor's rate ({fs:.3g} Hz / 2); lower cutoff_hz in the profile."
                         )
-                    b, a = signal.butter(FILTER_ORDER, o.cutoff_hz, btype="low", fs=fs)
-                    self._filters[o.cutoff_hz] = (b, a, signal.lfilter_zi(b, a))
+                    b, a = filters.butter(FILTER_ORDER, o.cutoff_hz, fs)
+                    self._filters[o.cutoff_hz] = (b, a, filters.lfilter_zi(b, a))
         # streaming state
         self._last_t: int | None = None
         self._q_prev: np.ndarray | None = None
@@ -186,8 +187,9 @@ class Preprocessor:
         for k, s in enumerate(starts):
             stop = starts[k + 1] if k + 1 < len(starts) else len(x)
             e = s + int(np.argmin(finite[s:stop])) if not finite[s:stop].all() else stop
-            y, _ = signal.lfilter(b, a, x[s:e], axis=0, zi=zi[:, None] * x[s][None, :])
-            out[s:e] = y
+            # Started in steady state on x[s], a low-pass (DC gain 1) is x[s] plus the filtered change
+            # from it: rounding then scales with the motion, not with gravity (at rest, high = 0).
+            out[s:e] = x[s] + filters.lfilter(b, a, x[s:e] - x[s])
         return out
 
     # ---- streaming ---------------------------------------------------------------------------
