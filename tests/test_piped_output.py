@@ -10,8 +10,9 @@ import pytest
 from rich.table import Table
 from typer.testing import CliRunner
 
-from proprio_logs.cli import _common, app
-from proprio_logs.cli._common import PipeAwareConsole, PlainProgress
+from proprio_logs.cli import _common, _progress, app
+from proprio_logs.cli._common import PipeAwareConsole
+from proprio_logs.cli._progress import PlainProgress
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "sample_logs" / "pepper_interference.mcap"
@@ -59,12 +60,12 @@ def test_evaluate_and_diff_control_tables_are_whole_when_piped() -> None:
 def test_plain_progress_lines_when_not_a_terminal(monkeypatch: pytest.MonkeyPatch) -> None:
     buf = io.StringIO()
     p = PlainProgress(PipeAwareConsole(file=buf))
-    monkeypatch.setattr(_common, "PLAIN_EVERY_S", 1e9)
+    monkeypatch.setattr(_progress, "PLAIN_EVERY_S", 1e9)
     quiet = p.add_task("reading a.mcap", total=100, what="messages")
     p.update(quiet, completed=50)
     p.update(quiet, completed=100)
     assert buf.getvalue() == ""  # a job shorter than the interval prints nothing
-    monkeypatch.setattr(_common, "PLAIN_EVERY_S", 0.0)
+    monkeypatch.setattr(_progress, "PLAIN_EVERY_S", 0.0)
     task = p.add_task("reading b.mcap", total=4096, what="messages")
     p.update(task, completed=2048)
     p.update(task, completed=4096, total=4096)
@@ -75,7 +76,7 @@ def test_plain_progress_lines_when_not_a_terminal(monkeypatch: pytest.MonkeyPatc
 
 
 def test_label_piped_prints_progress_lines(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    monkeypatch.setattr(_common, "PLAIN_EVERY_S", 0.0)
+    monkeypatch.setattr(_progress, "PLAIN_EVERY_S", 0.0)
     r = runner.invoke(app, ["label", str(ROOT / "sample_logs" / "pepper_script.mcap"), "-o", str(tmp_path / "l.parquet")])
     assert r.exit_code == 0, r.output
     lines = [line for line in r.stderr.splitlines() if line.startswith("reading pepper_script.mcap: ")]

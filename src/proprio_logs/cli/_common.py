@@ -1,10 +1,9 @@
-"""What every command shares: consoles, one-line errors, exit codes."""
+"""What every command shares: consoles, one-line errors and their flags, exit codes."""
 
 from __future__ import annotations
 
 import functools
 import os
-import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -16,9 +15,6 @@ from proprio_logs.errors import ProprioLogsError
 
 PIPE_WIDTH = 1000
 """Columns of a console writing to a pipe or file: wide enough that no table is cut with '…'."""
-
-PLAIN_EVERY_S = 5.0
-"""Seconds between the plain progress lines printed where a console is no terminal."""
 
 
 class PipeAwareConsole(Console):
@@ -75,7 +71,8 @@ def cli_errors(fn: F) -> F:
             err.print(
                 f"[bold red]error:[/] unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; "
                 "rerun with PROPRIO_LOGS_DEBUG=1 for the traceback and report it.",
-                highlight=False, soft_wrap=True,
+                highlight=False,
+                soft_wrap=True,
             )
             raise typer.Exit(EXIT_ERROR) from None
 
@@ -90,7 +87,9 @@ def not_annotated(other_s: dict[str, float], what: str) -> None:
         more = f" and {len(other_s) - k} more" if len(other_s) > k else ""
         out.print(
             f"not annotated: {sum(other_s.values()):.1f} s whose annotation is no class of the profile "
-            f"({names}{more}); {what}", highlight=False, soft_wrap=True,
+            f"({names}{more}); {what}",
+            highlight=False,
+            soft_wrap=True,
         )
 
 
@@ -100,83 +99,18 @@ def warn(message: str) -> None:
     err.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
 
 
-class PlainProgress:
-    """What rich's ``Progress`` does on a terminal, as occasional plain lines where the console is
-    none (a pipe, a file, CI logs): per task at most one line every `PLAIN_EVERY_S` seconds, and
-    one when it completes (if it printed any: a job shorter than that prints nothing). The same calls as ``Progress`` (the part this CLI uses)."""
-
-    def __init__(self, console: Console) -> None:
-        self.console = console
-        self._tasks: dict[int, dict[str, Any]] = {}
-        self._next = 0
-
-    def __enter__(self) -> PlainProgress:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def add_task(self, description: str, total: float | None = None, **fields: Any) -> int:
-        self._next += 1
-        self._tasks[self._next] = {"description": description, "total": total, "completed": 0, "fields": fields,
-                                   "start": time.monotonic(), "shown": time.monotonic(), "done": False, "lines": 0}
-        return self._next
-
-    def remove_task(self, task: int) -> None:
-        self._tasks.pop(task, None)
-
-    def update(self, task: int, *, advance: float | None = None, completed: float | None = None,
-               total: float | None = None, description: str | None = None, **fields: Any) -> None:
-        t = self._tasks.get(task)
-        if t is None:
-            return
-        if total is not None:
-            t["total"] = total
-        if description is not None:
-            t["description"] = description
-        if completed is not None:
-            t["completed"] = completed
-        if advance is not None:
-            t["completed"] += advance
-        t["fields"].update(fields)
-        now = time.monotonic()
-        finished = t["total"] is not None and t["completed"] >= t["total"]
-        if (finished and not t["done"] and t["lines"]) or (not finished and now - t["shown"] >= PLAIN_EVERY_S):
-            t["shown"], t["done"] = now, finished
-            t["lines"] += 1
-            self._line(t, now)
-
-    def _line(self, t: dict[str, Any], now: float) -> None:
-        from rich.markup import escape
-
-        done, total = t["completed"], t["total"]
-        of = f"{done:,.0f} of {total:,.0f}" if total else f"{done:,.0f}"
-        pct = f" ({100 * done / total:.0f}%)" if total else ""
-        extra = " ".join(str(v) for k, v in t["fields"].items() if k != "what" and v)
-        what = t["fields"].get("what", "")
-        self.console.print(
-            escape(f"{t['description']}: {of} {what}{pct}, {now - t['start']:.0f} s" + (f"; {extra}" if extra else "")),
-            highlight=False, soft_wrap=True,
-        )
-
-
-def progress_display(console: Console, *columns: Any, transient: bool = True) -> Any:
-    """Rich's live ``Progress`` on a terminal; `PlainProgress` lines otherwise."""
-    if not console.is_terminal:
-        return PlainProgress(console)
-    from rich.progress import Progress
-
-    return Progress(*columns, console=console, transient=transient)
-
-
 def as_flag(e: ProprioLogsError) -> str:
     """The error's message with the parameter it names (``e.param``) said as the running command's
-    flag: ``window must be odd`` from ``train`` is ``--window must be odd``."""
+    flag: ``window must be odd`` from ``train`` is ``--window must be odd``. A parameter is the
+    command's of that name or with that flag (``time_source``: ``--time-source``); a message that
+    does not start with its name gets the flag in front; a command without it, the message as is."""
     from typer._click.globals import get_current_context  # typer carries its own click
 
-    text, ctx = str(e), get_current_context(silent=True)
-    param = getattr(e, "param", None)
-    flags = [o for p in (ctx.command.params if ctx else []) if p.name == param for o in p.opts if o.startswith("--")]
-    if not param or not flags:
+    text, ctx, param = str(e), get_current_context(silent=True), e.param
+    if not param or ctx is None:
         return text
-    return flags[0] + text[len(param):] if text.startswith(param + " ") else f"{flags[0]}: {text}"
+    flag = "--" + param.replace("_", "-")
+    flags = [o for p in ctx.command.params if p.name == param or flag in p.opts for o in p.opts if o.startswith("--")]
+    if not flags:
+        return text
+    return flags[0] + text[len(param) :] if text.startswith((param + " ", param + ":")) else f"{flags[0]}: {text}"

@@ -1,16 +1,108 @@
 """Progress on stderr for reading recordings: a rich bar on a terminal, plain lines elsewhere
-(`proprio_logs.cli._common.PlainProgress`)."""
+(`PlainProgress`)."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
-from proprio_logs.cli._common import err, progress_display
+from rich.console import Console
+
+from proprio_logs.cli._common import err
 
 if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress as ReadProgress
+
+PLAIN_EVERY_S = 5.0
+"""Seconds between the plain progress lines printed where a console is no terminal."""
+
+
+class PlainProgress:
+    """What rich's ``Progress`` does on a terminal, as occasional plain lines where the console is
+    none (a pipe, a file, CI logs): per task at most one line every `PLAIN_EVERY_S` seconds, and
+    one when it completes (if it printed any: a job shorter than that prints nothing). The same calls as ``Progress`` (the part this CLI uses)."""
+
+    def __init__(self, console: Console) -> None:
+        self.console = console
+        self._tasks: dict[int, dict[str, Any]] = {}
+        self._next = 0
+
+    def __enter__(self) -> PlainProgress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def add_task(self, description: str, total: float | None = None, **fields: Any) -> int:
+        self._next += 1
+        self._tasks[self._next] = {
+            "description": description,
+            "total": total,
+            "completed": 0,
+            "fields": fields,
+            "start": time.monotonic(),
+            "shown": time.monotonic(),
+            "done": False,
+            "lines": 0,
+        }
+        return self._next
+
+    def remove_task(self, task: int) -> None:
+        self._tasks.pop(task, None)
+
+    def update(
+        self,
+        task: int,
+        *,
+        advance: float | None = None,
+        completed: float | None = None,
+        total: float | None = None,
+        description: str | None = None,
+        **fields: Any,
+    ) -> None:
+        t = self._tasks.get(task)
+        if t is None:
+            return
+        if total is not None:
+            t["total"] = total
+        if description is not None:
+            t["description"] = description
+        if completed is not None:
+            t["completed"] = completed
+        if advance is not None:
+            t["completed"] += advance
+        t["fields"].update(fields)
+        now = time.monotonic()
+        finished = t["total"] is not None and t["completed"] >= t["total"]
+        if (finished and not t["done"] and t["lines"]) or (not finished and now - t["shown"] >= PLAIN_EVERY_S):
+            t["shown"], t["done"] = now, finished
+            t["lines"] += 1
+            self._line(t, now)
+
+    def _line(self, t: dict[str, Any], now: float) -> None:
+        from rich.markup import escape
+
+        done, total = t["completed"], t["total"]
+        of = f"{done:,.0f} of {total:,.0f}" if total else f"{done:,.0f}"
+        pct = f" ({100 * done / total:.0f}%)" if total else ""
+        extra = " ".join(str(v) for k, v in t["fields"].items() if k != "what" and v)
+        what = t["fields"].get("what", "")
+        self.console.print(
+            escape(f"{t['description']}: {of} {what}{pct}, {now - t['start']:.0f} s" + (f"; {extra}" if extra else "")),
+            highlight=False,
+            soft_wrap=True,
+        )
+
+
+def progress_display(console: Console, *columns: Any, transient: bool = True) -> Any:
+    """Rich's live ``Progress`` on a terminal; `PlainProgress` lines otherwise."""
+    if not console.is_terminal:
+        return PlainProgress(console)
+    from rich.progress import Progress
+
+    return Progress(*columns, console=console, transient=transient)
 
 
 class Tracker:
@@ -49,8 +141,13 @@ def progress_bar(n: int, what: str) -> Iterator[Tracker]:
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
     with progress_display(
-        err, TextColumn("[bold]{task.description}[/]"), BarColumn(), MofNCompleteColumn(),
-        TextColumn("{task.fields[what]}"), TimeElapsedColumn(), transient=True,
+        err,
+        TextColumn("[bold]{task.description}[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[what]}"),
+        TimeElapsedColumn(),
+        transient=True,
     ) as progress:
         task = progress.add_task(what, total=n, what="recordings") if n > 1 else None
         yield Tracker(progress, task)

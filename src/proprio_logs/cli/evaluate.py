@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, progress_display, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, warn
 from proprio_logs.cli._evaluate_options import (
     AblationOpt,
     EarlyOpt,
@@ -28,6 +28,7 @@ from proprio_logs.cli._evaluate_tables import print_report
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, evaluate_many
 from proprio_logs.cli._frames import load_frames, pct
 from proprio_logs.cli._options import emit_json
+from proprio_logs.cli._progress import progress_display
 
 
 def evaluate_cmd(

@@ -50,6 +50,36 @@ def near_transition(frame: FusedFrame) -> np.ndarray:
     return frame.df["near_transition"].fill_null(False).to_numpy().astype(bool)
 
 
+def attributes_of(profile, sensors: str | None) -> tuple[str, ...] | None:
+    """The profile's attributes of the comma-separated sensor groups ``sensors`` (sensor names or
+    IMU parts, `Profile.attribute_groups`), in the profile's order; None (all) without any."""
+    if not sensors:
+        return None
+    groups = profile.attribute_groups()
+    chosen: set[str] = set()
+    for name in (s.strip() for s in sensors.split(",") if s.strip()):
+        if name not in groups:
+            raise ModelError(
+                f"sensors: {name!r} is no sensor group of profile {profile.name!r}; expected some of {', '.join(groups)}.",
+                param="sensors",
+            )
+        chosen.update(groups[name])
+    return tuple(a for a in profile.attributes if a in chosen)
+
+
+def other_annotations_of(frames: Sequence[FusedFrame], classes: Sequence[str]) -> dict[str, float]:
+    """Seconds per annotation that is no class, summed over ``frames``, longest first: what
+    training leaves out (`proprio_logs.fusion.labels.other_annotations`)."""
+    from proprio_logs.fusion.labels import other_annotations
+
+    total: dict[str, float] = {}
+    for f in frames:
+        if "commanded" in f.df.columns:
+            for lab, sec in other_annotations(f.df["commanded"].to_list(), classes, 1.0 / f.rate_hz).items():
+                total[lab] = total.get(lab, 0.0) + sec
+    return dict(sorted(total.items(), key=lambda kv: -kv[1]))
+
+
 def load_frames(
     paths: Sequence[Path], profile, *, trim_s: float | None = None,
     progress: Progress | None = None, workers: int = 1,
