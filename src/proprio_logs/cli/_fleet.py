@@ -15,15 +15,27 @@ from proprio_logs.cli._options import emit_json
 
 FromListOpt = Annotated[
     Path | None,
-    typer.Option("--from-list", help="A text file naming recordings, one path, folder or glob per line (relative to the file's folder).", dir_okay=False),
+    typer.Option(
+        "--from-list",
+        help="A text file naming recordings, one path, folder or glob per line (relative to the file's folder).",
+        dir_okay=False,
+    ),
 ]
 WorkersOpt = Annotated[
     int | None,
-    typer.Option("--workers", "-j", min=1, help="Worker processes on this machine for a dataset job (default: the number of cores)."),
+    typer.Option(
+        "--workers",
+        "-j",
+        min=1,
+        help="Worker processes on this machine for a dataset job (default: the number of cores).",
+    ),
 ]
 RayOpt = Annotated[
     str | None,
-    typer.Option("--ray", help="Run a dataset job on Ray: a cluster address, 'auto' (RAY_ADDRESS or a running local cluster) or 'local' (a throwaway one here); needs the 'fleet' extra."),
+    typer.Option(
+        "--ray",
+        help="Run a dataset job on Ray: a cluster address, 'auto' (RAY_ADDRESS or a running local cluster) or 'local' (a throwaway one here); needs the 'fleet' extra.",
+    ),
 ]
 
 
@@ -59,17 +71,34 @@ def run(spec: Any, paths: list[Path], *, workers: int | None, ray: str | None, f
 def report_line(report: Any, done: str) -> str:
     from proprio_logs.fleet import Status
 
-    n, ok, skipped, failed = len(report.results), report.count(Status.OK), report.count(Status.SKIPPED), len(report.failed)
-    where = f"; wrote {report.spec.out} (summary: {Path(report.spec.out) / 'summary.parquet'})" if report.spec.out else ""
+    n, ok, skipped, failed = (
+        len(report.results),
+        report.count(Status.OK),
+        report.count(Status.SKIPPED),
+        len(report.failed),
+    )
+    where = (
+        f"; wrote {report.spec.out} (summary: {Path(report.spec.out) / 'summary.parquet'})" if report.spec.out else ""
+    )
     return f"{done} {n} recording(s): {ok} ok, {skipped} skipped (unchanged), {failed} failed{where}"
 
 
-def label_dataset(paths: list[Path], out_dir: Path, *, workers: int | None, ray: str | None, force: bool,
-                  as_json: bool = False, **options: Any) -> None:
+def label_dataset(
+    paths: list[Path],
+    out_dir: Path,
+    *,
+    workers: int | None,
+    ray: str | None,
+    force: bool,
+    as_json: bool = False,
+    **options: Any,
+) -> None:
     """``label`` over many recordings into ``out_dir`` (``--json``: the summary rows); exits 2 if any failed."""
     from proprio_logs.fleet import Command, JobSpec
 
-    report = run(JobSpec(Command.LABEL, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="labelling")
+    report = run(
+        JobSpec(Command.LABEL, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="labelling"
+    )
     err.print(report_line(report, "labelled"), highlight=False, soft_wrap=True)
     if as_json:
         emit_json({"output": str(out_dir), "recordings": report.summary.to_dicts()})
@@ -77,8 +106,18 @@ def label_dataset(paths: list[Path], out_dir: Path, *, workers: int | None, ray:
         raise typer.Exit(EXIT_ERROR)
 
 
-def diff_dataset(paths: list[Path], out_dir: Path, *, as_json: bool, json_file: Path | None, csv_out: Path | None,
-                 workers: int | None, ray: str | None, force: bool, **options: Any) -> None:
+def diff_dataset(
+    paths: list[Path],
+    out_dir: Path,
+    *,
+    as_json: bool,
+    json_file: Path | None,
+    csv_out: Path | None,
+    workers: int | None,
+    ray: str | None,
+    force: bool,
+    **options: Any,
+) -> None:
     """``diff-control`` over many recordings: ``OUT/deviations.parquet`` with a ``recording``
     column (and ``--json``/``--json-file``/``--csv``); exits 2 if any failed, else 1 if any deviation, else 0."""
     import json
@@ -89,7 +128,9 @@ def diff_dataset(paths: list[Path], out_dir: Path, *, as_json: bool, json_file: 
     for target in (json_file, csv_out):
         if target is not None:
             check_output(target, inputs=paths, force=force)
-    report = run(JobSpec(Command.DIFF, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="checking")
+    report = run(
+        JobSpec(Command.DIFF, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="checking"
+    )
     devs = report.deviations
     if as_json:
         emit_json(devs.to_dicts())
@@ -107,13 +148,27 @@ def diff_dataset(paths: list[Path], out_dir: Path, *, as_json: bool, json_file: 
         raise typer.Exit(1)
 
 
-def evaluate_many(model: Path, profile: Any, paths: list[Path], *, out_dir: Path | None, workers: int | None,
-                  ray: str | None, force: bool) -> tuple[Any, dict[str, Any], int]:
+def evaluate_many(
+    model: Path,
+    profile: Any,
+    paths: list[Path],
+    *,
+    out_dir: Path | None,
+    workers: int | None,
+    ray: str | None,
+    force: bool,
+) -> tuple[Any, dict[str, Any], int]:
     """``evaluate`` on many recordings: ``(Evaluation or None, {file stem: predictions table}, failed)``."""
     from proprio_logs.fleet import Command, JobSpec
 
-    report = run(JobSpec(Command.EVALUATE, model=model, profile=profile, out=out_dir), paths,
-                 workers=workers, ray=ray, force=force, what="evaluating")
+    report = run(
+        JobSpec(Command.EVALUATE, model=model, profile=profile, out=out_dir),
+        paths,
+        workers=workers,
+        ray=ray,
+        force=force,
+        what="evaluating",
+    )
     stems = {r.recording: Path(r.path).stem or "recording" for r in report.results}
     tables = {stems[rid]: df.drop("recording") for rid, df in report.tables.items()}
     if out_dir is not None:

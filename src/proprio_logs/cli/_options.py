@@ -18,24 +18,36 @@ from proprio_logs.cli._common import err
 from proprio_logs.types import TimeSource
 
 JsonOpt = Annotated[
-    bool, typer.Option("--json", help="Print one JSON document on stdout instead of the tables (messages stay on stderr).")
+    bool,
+    typer.Option("--json", help="Print one JSON document on stdout instead of the tables (messages stay on stderr)."),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Replace existing outputs.")]
 ModelOpt = Annotated[
     Path | None,
-    typer.Option("--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile).", dir_okay=False),
+    typer.Option(
+        "--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile).", dir_okay=False
+    ),
 ]
 ProfileOpt = Annotated[
     str | None,
-    typer.Option("--profile", "-p", help="Profile name or .toml (default: the one the model carries, or the matching shipped one); with --model, must be the one it was trained with."),
+    typer.Option(
+        "--profile",
+        "-p",
+        help="Profile name or .toml (default: the one the model carries, or the matching shipped one); with --model, must be the one it was trained with.",
+    ),
 ]
 RecordingsArg = Annotated[
     list[Path] | None,
-    typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder), folders searched for them, or globs.", show_default=False),
+    typer.Argument(
+        help="Recordings (.mcap, .bag, rosbag2 folder), folders searched for them, or globs.", show_default=False
+    ),
 ]
 TimeSourceOpt = Annotated[
     TimeSource | None,
-    typer.Option("--time-source", help="Reading times from the header stamp (default, else log time), the log time or the publish time."),
+    typer.Option(
+        "--time-source",
+        help="Reading times from the header stamp (default, else log time), the log time or the publish time.",
+    ),
 ]
 
 

@@ -34,18 +34,38 @@ def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) 
     targets = [output / default_output(r, ".parquet").name for r in recordings]
     dup = sorted({t.name for t in targets if targets.count(t) > 1})
     if dup:
-        raise OutputError(f"Recordings would share the output name(s) {dup} in {output}; fuse them separately or use --one-file.")
+        raise OutputError(
+            f"Recordings would share the output name(s) {dup} in {output}; fuse them separately or use --one-file."
+        )
     return [check_output(t, inputs=recordings, force=force) for t in targets]
 
 
 def fuse_command(
     recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Output .parquet (or a folder for several recordings).")],
-    profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
-    rate: Annotated[float | None, typer.Option("--rate", help="Grid rate in Hz (default: the profile's).", min=0.001)] = None,
-    max_gap_factor: Annotated[float | None, typer.Option("--max-gap-factor", help="Gap limit in median sensor periods (default: the profile's).", min=0.001)] = None,
-    trim: Annotated[float | None, typer.Option("--trim", help="Seconds around a label change marked near_transition (default: the profile's).", min=0.0)] = None,
-    one_file: Annotated[bool, typer.Option("--one-file", help="Write all recordings into one file with a 'recording' column.")] = False,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Output .parquet (or a folder for several recordings).")
+    ],
+    profile: Annotated[
+        str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")
+    ] = None,
+    rate: Annotated[
+        float | None, typer.Option("--rate", help="Grid rate in Hz (default: the profile's).", min=0.001)
+    ] = None,
+    max_gap_factor: Annotated[
+        float | None,
+        typer.Option(
+            "--max-gap-factor", help="Gap limit in median sensor periods (default: the profile's).", min=0.001
+        ),
+    ] = None,
+    trim: Annotated[
+        float | None,
+        typer.Option(
+            "--trim", help="Seconds around a label change marked near_transition (default: the profile's).", min=0.0
+        ),
+    ] = None,
+    one_file: Annotated[
+        bool, typer.Option("--one-file", help="Write all recordings into one file with a 'recording' column.")
+    ] = False,
     force: ForceOpt = False,
     time_source: TimeSourceOpt = None,
     as_json: JsonOpt = False,
@@ -65,8 +85,15 @@ def fuse_command(
     targets = _outputs(recordings, output, one_file, force)
     frames, docs = [], []
     table = Table("recording", "rows", "valid", "span s", "lag s", "warnings")
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=err, transient=True, disable=len(recordings) < 2) as progress:
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err,
+        transient=True,
+        disable=len(recordings) < 2,
+    ) as progress:
         task = progress.add_task("fusing", total=len(recordings))
         for k, path in enumerate(recordings):
             progress.update(task, description=f"fusing {path.name}")
@@ -81,11 +108,25 @@ def fuse_command(
                 frames.append(frame)
             n = len(frame)
             span = (frame.t_ns[-1] - frame.t_ns[0]) / 1e9 if n else 0.0
-            table.add_row(path.name, str(n), f"{100 * frame.valid.mean():.1f}%", f"{span:.1f}",
-                          "-" if frame.lag_s is None else f"{frame.lag_s:.3f}", str(len(frame.warnings)))
-            docs.append({"recording": str(path), "output": str(targets[0 if one_file else k]), "rows": n,
-                         "valid": float(frame.valid.mean()) if n else 0.0, "span_s": float(span), "lag_s": frame.lag_s,
-                         "warnings": [*rec.meta.warnings, *frame.warnings]})
+            table.add_row(
+                path.name,
+                str(n),
+                f"{100 * frame.valid.mean():.1f}%",
+                f"{span:.1f}",
+                "-" if frame.lag_s is None else f"{frame.lag_s:.3f}",
+                str(len(frame.warnings)),
+            )
+            docs.append(
+                {
+                    "recording": str(path),
+                    "output": str(targets[0 if one_file else k]),
+                    "rows": n,
+                    "valid": float(frame.valid.mean()) if n else 0.0,
+                    "span_s": float(span),
+                    "lag_s": frame.lag_s,
+                    "warnings": [*rec.meta.warnings, *frame.warnings],
+                }
+            )
             progress.advance(task)
     if one_file:
         write_frames(frames, targets[0])

@@ -15,9 +15,23 @@ from proprio_logs.types import TimeSource
 @cli_errors
 def info_command(
     recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder, .db3).")],
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout: the summary object of the recording (a list of them for several).")] = False,
-    profile: Annotated[str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")] = None,
-    time_source: Annotated[TimeSource | None, typer.Option("--time-source", help="Measure rates and gaps on the header stamps (log time where a message has none), the log time or the publish time; default: the profile's, as fusion reads it (normally header).")] = None,
+    as_json: Annotated[
+        bool,
+        typer.Option(
+            "--json",
+            help="Print one JSON document on stdout: the summary object of the recording (a list of them for several).",
+        ),
+    ] = False,
+    profile: Annotated[
+        str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")
+    ] = None,
+    time_source: Annotated[
+        TimeSource | None,
+        typer.Option(
+            "--time-source",
+            help="Measure rates and gaps on the header stamps (log time where a message has none), the log time or the publish time; default: the profile's, as fusion reads it (normally header).",
+        ),
+    ] = None,
 ) -> None:
     """Per topic: type, encoding, count, duration, rate, largest gap (on the clock fusion uses, or
     --time-source; the clock column says which); annotations; profile; warnings."""
@@ -33,22 +47,34 @@ def info_command(
             continue
         out.print(
             f"[bold]{s['path']}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
-            f"profile: {s['profile'] or 'none'}, times: {s['time_source']}", highlight=False, soft_wrap=True,
+            f"profile: {s['profile'] or 'none'}, times: {s['time_source']}",
+            highlight=False,
+            soft_wrap=True,
         )
         table = Table()
         for col in ("topic", "type", "encoding", "count", "rate Hz", "max gap s", "clock"):
-            table.add_column(col, justify="right" if col in ("count", "rate Hz", "max gap s") else "left", overflow="fold")
+            table.add_column(
+                col, justify="right" if col in ("count", "rate Hz", "max gap s") else "left", overflow="fold"
+            )
         for t in s["topics"]:
             gap = "" if t["max_gap_s"] is None else f"{t['max_gap_s']:.3f}"
             table.add_row(t["topic"], t["type"], t["encoding"], str(t["count"]), f"{t['rate_hz']:.2f}", gap, t["clock"])
         out.print(table)
         for t in s["topics"]:
             if "joints" in t:
-                out.print(f"{t['topic']}: joints {', '.join(t['joints']) or '(no names)'}", highlight=False, soft_wrap=True)
+                out.print(
+                    f"{t['topic']}: joints {', '.join(t['joints']) or '(no names)'}", highlight=False, soft_wrap=True
+                )
             if "imu_fields" in t:
-                absent = [f for f in ("angular_velocity", "linear_acceleration", "orientation") if f not in t["imu_fields"]]
-                out.print(f"{t['topic']}: fills {', '.join(t['imu_fields']) or 'nothing'}"
-                          + (f" (no {', '.join(absent)})" if absent else ""), highlight=False, soft_wrap=True)
+                absent = [
+                    f for f in ("angular_velocity", "linear_acceleration", "orientation") if f not in t["imu_fields"]
+                ]
+                out.print(
+                    f"{t['topic']}: fills {', '.join(t['imu_fields']) or 'nothing'}"
+                    + (f" (no {', '.join(absent)})" if absent else ""),
+                    highlight=False,
+                    soft_wrap=True,
+                )
         if s["annotations"]:
             ann = Table(title=f"annotations on {s['annotation_topic']}")
             ann.add_column("label")

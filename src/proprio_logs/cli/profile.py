@@ -17,7 +17,9 @@ profile_app = typer.Typer(help="Robot profiles: what a recording's topics and fi
 @cli_errors
 def init_command(
     recording: Annotated[Path, typer.Argument(help="Recording to draft the profile from.")],
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="Output .toml (default: <recording name>.toml here).")] = None,
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="Output .toml (default: <recording name>.toml here).")
+    ] = None,
     name: Annotated[str | None, typer.Option("--name", help="Profile name (default: the recording's name).")] = None,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
@@ -33,13 +35,21 @@ def init_command(
     text = draft_profile(recording, name=name)
     with atomic_path(out) as tmp:
         tmp.write_text(text, encoding="utf-8")
-    err.print(f"wrote {out}: check its ranges (observed values) against the robot's limits.", highlight=False, soft_wrap=True)
+    err.print(
+        f"wrote {out}: check its ranges (observed values) against the robot's limits.", highlight=False, soft_wrap=True
+    )
     if as_json:
         import tomllib
 
         doc = tomllib.loads(text)
-        emit_json({"output": str(out), "name": doc.get("name"), "sensors": [x.get("name") for x in doc.get("sensors", [])],
-                   "classes": doc.get("classes", [])})
+        emit_json(
+            {
+                "output": str(out),
+                "name": doc.get("name"),
+                "sensors": [x.get("name") for x in doc.get("sensors", [])],
+                "classes": doc.get("classes", []),
+            }
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -44,7 +44,9 @@ class Format(str, Enum):
 
 @cli_errors
 def simulate_cmd(
-    output: Annotated[Path, typer.Option("-o", "--output", help="Recording to write (.mcap, .bag, or a rosbag2 folder).")],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Recording to write (.mcap, .bag, or a rosbag2 folder).")
+    ],
     robot: Annotated[Robot, typer.Option(help="Which robot model.")] = Robot.pepper,
     scenario: Annotated[Scenario, typer.Option(help="What happens in the recording.")] = Scenario.script,
     seed: Annotated[int, typer.Option(help="Random seed: same seed, same recording.")] = 0,
@@ -55,7 +57,11 @@ def simulate_cmd(
         int, typer.Option(min=0, help="Which simulated robot: recordings of one unit share its sensor biases.")
     ] = 0,
     randomise: Annotated[
-        bool, typer.Option("--randomise", help="Domain randomisation: draw this unit's body and sensors (lean, arm sway, servo gains, IMU mounting, current gain/offset) and this recording's floor traction, latency, noise, drop-outs and jitter; off: today's simulator.")
+        bool,
+        typer.Option(
+            "--randomise",
+            help="Domain randomisation: draw this unit's body and sensors (lean, arm sway, servo gains, IMU mounting, current gain/offset) and this recording's floor traction, latency, noise, drop-outs and jitter; off: today's simulator.",
+        ),
     ] = False,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
@@ -70,19 +76,38 @@ def simulate_cmd(
 
     check_output(output, force=force)
     res = simulate(
-        robot.value, scenario.value, seed, output, format=format.value, duration_s=duration, floor=floor.value,
+        robot.value,
+        scenario.value,
+        seed,
+        output,
+        format=format.value,
+        duration_s=duration,
+        floor=floor.value,
         realism=Realism(unit=unit, randomise=randomise),
     )
-    wrote(res.path, f" ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
-          f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s")
+    wrote(
+        res.path,
+        f" ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
+        f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s",
+    )
     from dataclasses import asdict
 
     domain = asdict(res.domain) if randomise else None
     if as_json:
-        return emit_json({"output": str(res.path), "robot": res.robot, "scenario": res.scenario, "seed": res.seed,
-                          "floor": res.floor, "duration_s": res.duration_s, "wall_s": res.wall_s,
-                          "messages": dict(sorted(res.counts.items())), "events": [[t, w] for t, w in res.events],
-                          "domain": domain})
+        return emit_json(
+            {
+                "output": str(res.path),
+                "robot": res.robot,
+                "scenario": res.scenario,
+                "seed": res.seed,
+                "floor": res.floor,
+                "duration_s": res.duration_s,
+                "wall_s": res.wall_s,
+                "messages": dict(sorted(res.counts.items())),
+                "events": [[t, w] for t, w in res.events],
+                "domain": domain,
+            }
+        )
     if domain is not None:
         d = {k: (tuple(round(x, 4) for x in v) if isinstance(v, tuple) else round(v, 4)) for k, v in domain.items()}
         out.print("  domain: " + ", ".join(f"{k}={v}" for k, v in d.items()), highlight=False, soft_wrap=True)
