@@ -84,7 +84,13 @@ class ChannelReader:
         self.misses = 0
         self.copied = 0
 
-    def read(self, batch: RawBatch, decoded: dict[int, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def read(
+        self, batch: RawBatch, decoded: dict[int, Any], masks: dict[bytes, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``decoded`` (messages the library decoded) and ``masks`` (`Layout.conforming` over the
+        whole batch, by `Layout.signature`) are shared by the readers of one batch, so neither
+        decoding nor the structural check runs twice for two collectors of one topic."""
+        masks = {} if masks is None else masks
         n = len(batch)
         rows = np.empty((n, len(self.collector.fields)), dtype=np.float64)
         stamp = batch.log_ns.copy()
@@ -92,7 +98,7 @@ class ChannelReader:
         todo = np.ones(n, dtype=bool)
         if self.fast and batch.channel.encoding in FAST_ENCODINGS:
             for entry in self.layouts:
-                self._apply(entry, batch, todo, rows, stamp, header)
+                self._apply(entry, batch, todo, rows, stamp, header, masks)
             while self.misses < MAX_MISSES and np.count_nonzero(todo) >= MIN_GROUP:
                 i = int(np.argmax(todo))
                 learnt = self._learn(batch, i, decoded)
@@ -100,7 +106,7 @@ class ChannelReader:
                     self.misses += 1
                     break
                 self.layouts.append(learnt)
-                if self._apply(learnt, batch, todo, rows, stamp, header) < MIN_GROUP:
+                if self._apply(learnt, batch, todo, rows, stamp, header, masks) < MIN_GROUP:
                     self.misses += 1
         for i in np.flatnonzero(todo).tolist():
             msg = decoded.get(i)
@@ -137,13 +143,17 @@ class ChannelReader:
 
     def _apply(
         self, entry: tuple[Layout, Plan, int], batch: RawBatch, todo: np.ndarray,
-        rows: np.ndarray, stamp: np.ndarray, header: np.ndarray,
+        rows: np.ndarray, stamp: np.ndarray, header: np.ndarray, masks: dict[bytes, np.ndarray],
     ) -> int:
         layout, plan, nstamp = entry
         idx = np.flatnonzero(todo)
         if not len(idx):
             return 0
-        hit = idx[layout.conforming(batch.buf, batch.start[idx], batch.size[idx])]
+        sig = layout.signature
+        full = masks.get(sig)
+        if full is None:
+            full = masks[sig] = layout.conforming(batch.buf, batch.start, batch.size)
+        hit = idx[full[idx]]
         if not len(hit):
             return 0
         cols = layout.take(batch.buf, batch.start[hit])

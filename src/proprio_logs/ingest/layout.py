@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -85,17 +85,48 @@ class Layout:
     size: int
     fixed: tuple[tuple[int, np.ndarray], ...]
     runs: tuple[tuple[int, int, str], ...]
+    _check: tuple[int, int, np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # The structural bytes as one masked compare: the span from the first to the last fixed
+        # byte (widened inside the message to whole 8-byte words), the template's bytes there,
+        # and a mask of which bytes must match. One row copy per message instead of one per range.
+        if not self.fixed:
+            return
+        lo = self.fixed[0][0]
+        hi = self.fixed[-1][0] + len(self.fixed[-1][1])
+        width = -(-(hi - lo) // 8) * 8
+        if width <= self.size:
+            lo = min(lo, self.size - width)
+            hi = lo + width
+        tmpl = np.zeros(hi - lo, dtype=np.uint8)
+        mask = np.zeros(hi - lo, dtype=np.uint8)
+        for off, want in self.fixed:
+            tmpl[off - lo : off - lo + len(want)] = want
+            mask[off - lo : off - lo + len(want)] = 0xFF
+        word = np.uint64 if (hi - lo) % 8 == 0 else np.uint8
+        object.__setattr__(self, "_check", (lo, hi - lo, tmpl.view(word), mask.view(word)))
+
+    @property
+    def signature(self) -> bytes:
+        """Equal for layouts that accept the same messages (same size and structural bytes), e.g.
+        two collectors' layouts of one JointState topic: their `conforming` masks are one."""
+        parts = [np.int64(self.size).tobytes()]
+        for off, want in self.fixed:
+            parts += [np.int64(off).tobytes(), np.int64(len(want)).tobytes(), want.tobytes()]
+        return b"".join(parts)
 
     def conforming(self, buf: np.ndarray, start: np.ndarray, size: np.ndarray) -> np.ndarray:
         """Boolean mask of the messages (data at ``buf[start:start+size]``) with this layout."""
         ok = size == self.size
         idx = np.flatnonzero(ok)
-        for off, want in self.fixed:
-            if not len(idx):
-                break
-            same = (_rows(buf, start[idx] + off, len(want)) == want).all(axis=1)
-            ok[idx[~same]] = False
-            idx = idx[same]
+        if self._check is None or not len(idx):
+            return ok
+        lo, width, tmpl, mask = self._check
+        rows = np.ascontiguousarray(_rows(buf, start[idx] + lo, width)).view(tmpl.dtype)
+        np.bitwise_xor(rows, tmpl, out=rows)
+        np.bitwise_and(rows, mask, out=rows)
+        ok[idx[rows.any(axis=1)]] = False
         return ok
 
     def take(self, buf: np.ndarray, start: np.ndarray) -> list[np.ndarray]:

@@ -80,6 +80,7 @@ def _decode(
         if dec is None:
             dec = decoders[ch.key] = MessageDecoder(src.decoder(ch), src_name(src))
         decoded: dict[int, Any] = {}
+        masks: dict[bytes, np.ndarray] = {}
         for h in handlers[ch.topic]:
             if isinstance(h, LabelCollector):
                 for i in range(len(batch)):
@@ -91,7 +92,7 @@ def _decode(
             reader = readers.get((ch.key, id(h)))
             if reader is None:
                 reader = readers[(ch.key, id(h))] = ChannelReader(h, dec, fast=fast_path)
-            stamp, header, rows = reader.read(batch, decoded)
+            stamp, header, rows = reader.read(batch, decoded, masks)
             h.extend(ch.type, stamp, header, batch.log_ns, batch.pub_ns, rows)
         log_times[ch.topic].append(batch.log_ns)
         done += len(batch)
