@@ -3,7 +3,8 @@
 The graph takes raw fused windows ``x: float32[N, W, d]`` and returns ``proba: float32[N, C]``;
 the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata properties. A TCN
 also takes ``x: float32[N, R, d]`` with R >= W rows and returns ``proba_seq: float32[N, R - W + 1,
-C]``, every window's probabilities from one pass (`models.WithSequence`; inference uses it).
+C]``, every window's probabilities from one pass, and ``features_seq: float32[N, R - W + 1, F]``,
+every window's penultimate features (`features.WithFeatures`; inference uses both).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 INPUT = "x"
 OUTPUT = "proba"
 OUTPUT_SEQ = "proba_seq"
+OUTPUT_FEATURES = "features_seq"
 OPSET = 17
 
 
@@ -37,15 +39,16 @@ def to_onnx_bytes(
     import onnx
     import torch
 
-    from proprio_logs.learn.models import Exported, Tcn, WithSequence
+    from proprio_logs.learn.features import WithFeatures
+    from proprio_logs.learn.models import Exported, Tcn
 
     model.eval()
     outputs, out_axes = [OUTPUT], {OUTPUT: {0: "batch"}}
     if input_axes is None and isinstance(model, Exported) and isinstance(model.net, Tcn):
-        model = WithSequence(model).eval()
+        model = WithFeatures(model).eval()
         input_axes = {0: "batch", 1: "rows"}
-        outputs.append(OUTPUT_SEQ)
-        out_axes[OUTPUT_SEQ] = {0: "batch", 1: "steps"}
+        outputs += [OUTPUT_SEQ, OUTPUT_FEATURES]
+        out_axes |= {OUTPUT_SEQ: {0: "batch", 1: "steps"}, OUTPUT_FEATURES: {0: "batch", 1: "steps"}}
     dummy = torch.zeros(1, metadata.window, len(metadata.attributes), dtype=torch.float32)
     buf = io.BytesIO()
     with warnings.catch_warnings():

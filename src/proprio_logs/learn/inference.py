@@ -55,7 +55,9 @@ class OnnxModel:
         self.warnings = warnings
         self.profile = profile
         self._input = session.get_inputs()[0].name
-        self._sequence = "proba_seq" in {o.name for o in session.get_outputs()}
+        outputs = {o.name for o in session.get_outputs()}
+        self._sequence = "proba_seq" in outputs
+        self._features = "features_seq" in outputs
         from proprio_logs.learn.ood import TrainingStats
 
         self.stats = TrainingStats.from_props(session.get_modelmeta().custom_metadata_map, source=self.name)
@@ -143,10 +145,39 @@ class OnnxModel:
             model=self.name,
         )
 
+    def features(self, frame: FusedFrame) -> np.ndarray | None:
+        """float32[n, F] the network's penultimate features per grid step (NaN where the window is
+        not whole), from the graph's ``features_seq``; None for a model that does not export them."""
+        if not self._features:
+            return None
+        self.check_frame(frame)
+        m = self.metadata
+        x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
+        x = np.where(np.isfinite(x), x, np.float32(0.0)).astype(np.float32, copy=False)
+        w, n_win = m.window, len(x) - m.window + 1
+        parts = []
+        for i in range(0, max(n_win, 0), SEQ_ROWS):
+            k = min(SEQ_ROWS, n_win - i)
+            parts.append(self._session.run(["features_seq"], {self._input: np.ascontiguousarray(x[None, i : i + k + w - 1])})[0][0])
+        if not parts:
+            return np.full((len(frame), 0), np.nan, np.float32)
+        seq = np.concatenate(parts)
+        out = np.full((len(frame), seq.shape[1]), np.nan, dtype=np.float32)
+        out[starts + off] = seq[starts]
+        return out
+
     def ood(self, frame: FusedFrame):  # -> OODScore | None
-        """How unlike the training data ``frame`` is (`learn.ood.TrainingStats.score`); None
-        for a model without training statistics."""
-        return None if self.stats is None else self.stats.score(frame)
+        """How unlike the training data ``frame`` is (`learn.ood.TrainingStats.score`, with the
+        penultimate features' score when the model has both); None without training statistics."""
+        if self.stats is None:
+            return None
+        score = self.stats.score(frame)
+        feats = self.features(frame) if self.stats.penultimate is not None else None
+        if feats is None or feats.shape[1] == 0:
+            return score
+        from dataclasses import replace
+
+        return replace(score, features=self.stats.penultimate.score(feats, self.stats.warn_share))  # type: ignore[union-attr]
 
     def stepper(self) -> Stepper:
         """Step-by-step inference for online use; only causal models (they never need the future)."""

@@ -5,11 +5,11 @@ A model file may carry `TrainingStats` (JSON under the ONNX metadata property
 attribute the mean, standard deviation and quantiles of the valid training rows (raw fused
 units, before the model's scaler), plus the window score's calibration.
 
-What is scored: the **input attributes only**, one at a time, and a window-level score built from
-them; not the network's penultimate features (exporting them would change the graph of models
-already shipped). So the score catches values a training recording never took (an IMU mounted at
-another angle, a current sensor with another gain or offset, a joint calibrated elsewhere) but not
-a new *combination* of familiar values (a body that does not lean when it drives).
+What is scored: the **input attributes**, one at a time, and a window-level score built from
+them, which catches values a training recording never took (an IMU mounted at another angle, a
+current sensor with another gain or offset, a joint calibrated elsewhere); and, for models that
+export them (TCNs, ``features_seq``), the network's **penultimate features** (`FeatureStats`),
+which also catch a new *combination* of familiar values (a body that does not lean when it drives).
 
 Per step t and attribute a, the excess is how far the value lies outside the training's
 [0.1 %, 99.9 %] quantiles, in units of the attribute's training spread (its 1 %..99 % width,
@@ -21,7 +21,10 @@ the bias of the one robot that recorded the training data)::
 
 A window's score is ``max_a mean_{t in window} e[t, a]`` (the model's window, placed as the model
 places it); a window is out of distribution above ``threshold``, a recording when more than
-``warn_share`` of its windows are. Torch-free and onnxruntime-free (numpy only).
+``warn_share`` of its windows are. The feature score of a window is its Mahalanobis distance to
+the nearest class mean of the training windows' features (one covariance shared by the classes),
+averaged over `SMOOTH_STEPS` steps, out of distribution above the training recordings' 99.9 %
+quantile of it. A recording is flagged when either score flags it. Torch-free and onnxruntime-free (numpy only).
 """
 
 from __future__ import annotations
@@ -46,6 +49,15 @@ THRESHOLD = 0.5
 training's extreme quantiles in at least one attribute (calibrated in tests/learn/test_ood.py)."""
 WARN_SHARE = 0.10
 """A recording is out of distribution when more than this share of its windows are."""
+FEATURE_QUANTILE = 0.999
+FEATURE_MARGIN = 1.0
+SMOOTH_STEPS = 11
+"""The feature threshold: this factor on the training recordings' `FEATURE_QUANTILE` step score,
+each step's score the mean window distance over `SMOOTH_STEPS` (1.1 s at 10 Hz) around it
+(calibrated by tools/ood_calibration.py: held-out recordings score at most 1 % of steps above it,
+recordings beyond the training range up to 100 %; tests/learn/test_ood_features.py)."""
+RIDGE = 1e-3
+"""Shrinkage of the feature covariance towards its mean variance (dead ReLU channels are constant)."""
 
 
 @dataclass(frozen=True)
@@ -64,21 +76,129 @@ class OODScore:
     warn_share: float
     top: tuple[tuple[str, str, float], ...] = ()
     n_windows: int = 0
+    features: OODScore | None = None
+    """The same for the network's penultimate features (`FeatureStats`; None: not scored)."""
+
+    @property
+    def attributes_flagged(self) -> bool:
+        return self.n_windows > 0 and self.share > self.warn_share
 
     @property
     def flagged(self) -> bool:
-        return self.n_windows > 0 and self.share > self.warn_share
+        return self.attributes_flagged or (self.features is not None and self.features.attributes_flagged)
+
+    @property
+    def relative(self) -> np.ndarray:
+        """float32[n]: per step the larger of the attribute and feature scores over their
+        thresholds (above 1: out of distribution; NaN where neither is scored)."""
+        r = self.per_step / np.float32(self.threshold)
+        if self.features is not None and len(self.features.per_step) == len(r):
+            f = self.features.per_step / np.float32(self.features.threshold)
+            r = np.where(np.isnan(r), f, np.where(np.isnan(f), r, np.maximum(r, f)))
+        return r.astype(np.float32)
 
     def message(self) -> str:
         """The one-line warning (also when not flagged, for reports)."""
+        feat = self.features
+        if feat is not None and feat.attributes_flagged and not self.attributes_flagged:
+            return (
+                f"unlike the model's training data: {100 * feat.share:.0f}% of {feat.n_windows} windows look to the "
+                "network like no activity it was trained on, though every attribute is within its training range (another "
+                "body or way of moving?); labels may be wrong here: train on your robot with `proprio-logs train`"
+            )
         names = ", ".join(f"{a} ({s})" if s else a for a, s, _ in self.top[:3]) or "no single attribute"
         sensors = sorted({s for _, s, _ in self.top[:3] if s})
+        also = f"; to the network {100 * feat.share:.0f}% of windows" if feat is not None and feat.attributes_flagged else ""
         return (
             f"unlike the model's training data: {100 * self.share:.0f}% of {self.n_windows} windows out of "
-            f"distribution, most in {names}; labels may be wrong here"
+            f"distribution, most in {names}{also}; labels may be wrong here"
             + (f" (check the {'/'.join(sensors)} mounting and calibration)" if sensors else "")
             + ": train on your robot with `proprio-logs train`"
         )
+
+
+@dataclass(frozen=True)
+class FeatureStats:
+    """Class-conditional Gaussian of the penultimate features of the training windows.
+
+    ``means`` float64[C, F] per class (rows of classes without a window are NaN and never
+    nearest), ``precision`` float64[F, F] the inverse of the covariance shared by the classes,
+    ``threshold`` the step score above which a step is out of distribution (the score: the
+    window's distance to the nearest class mean, averaged over `SMOOTH_STEPS` steps around it),
+    ``calibration`` the training recordings' step-score quantiles (``p50``, ``p99``, ``p999``).
+    """
+
+    means: np.ndarray
+    precision: np.ndarray
+    threshold: float
+    calibration: dict[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def fit(
+        cls, sequences: Sequence[tuple[np.ndarray, np.ndarray]], n_classes: int, *, margin: float = FEATURE_MARGIN
+    ) -> FeatureStats:
+        """From the training recordings, each as (float[n, F] per-step features, NaN where the
+        window is not whole; int[n] class index per step, -1 for none)."""
+        rows = [(np.asarray(f, np.float64), np.asarray(y, np.int64)) for f, y in sequences]
+        keep = [(f[(y >= 0) & ~np.isnan(f).any(axis=1)], y[(y >= 0) & ~np.isnan(f).any(axis=1)]) for f, y in rows]
+        f = np.concatenate([k[0] for k in keep]) if keep else np.zeros((0, 0))
+        y = np.concatenate([k[1] for k in keep]) if keep else np.zeros(0, np.int64)
+        if len(f) < 2:
+            raise ModelError("Feature statistics need at least two labelled training windows.")
+        means = np.full((n_classes, f.shape[1]), np.nan)
+        for c in np.unique(y):
+            means[c] = f[y == c].mean(axis=0)
+        centred = f - means[y]
+        cov = centred.T @ centred / len(f)
+        cov += RIDGE * max(float(np.trace(cov)) / len(cov), 1e-12) * np.eye(len(cov))
+        stats = cls(means, np.linalg.inv(cov), 1.0)
+        d = np.concatenate([stats.step_scores(f_) for f_, _ in rows])
+        d = d[~np.isnan(d)]
+        cal = {k: float(np.quantile(d, q)) for k, q in (("p50", 0.5), ("p99", 0.99), ("p999", FEATURE_QUANTILE))}
+        return cls(means, stats.precision, margin * cal["p999"], cal)
+
+    def distance(self, features: np.ndarray) -> np.ndarray:
+        """float64[m]: Mahalanobis distance of each feature row to the nearest class mean."""
+        f = np.asarray(features, dtype=np.float64)
+        mu = self.means[~np.isnan(self.means).any(axis=1)]
+        fp = f @ self.precision
+        d2 = (fp * f).sum(axis=1)[:, None] - 2.0 * fp @ mu.T + ((mu @ self.precision) * mu).sum(axis=1)[None, :]
+        return np.sqrt(np.maximum(d2.min(axis=1), 0.0))
+
+    def step_scores(self, features: np.ndarray) -> np.ndarray:
+        """float64[n]: per step the mean distance of the scored windows among the `SMOOTH_STEPS`
+        around it (a lone far window is noise, a run of them is not); NaN where not scored."""
+        f = np.asarray(features, dtype=np.float64)
+        ok = ~np.isnan(f).any(axis=1) if f.ndim == 2 and f.shape[1] else np.zeros(len(f), bool)
+        d = np.zeros(len(f))
+        if ok.any():
+            d[ok] = self.distance(f[ok])
+        k = np.ones(SMOOTH_STEPS)
+        num, den = np.convolve(d, k, mode="same"), np.convolve(ok.astype(np.float64), k, mode="same")
+        return np.where(ok, num / np.maximum(den, 1.0), np.nan)
+
+    def score(self, features: np.ndarray, warn_share: float = WARN_SHARE) -> OODScore:
+        """`step_scores` of per-step features float32[n, F] (NaN rows: not scored) and the share
+        of scored steps above ``threshold``."""
+        d = self.step_scores(features)
+        ok = ~np.isnan(d)
+        per_step = d.astype(np.float32)
+        if not ok.any():
+            return OODScore(per_step, 0.0, self.threshold, warn_share)
+        return OODScore(per_step, float((d[ok] > self.threshold).mean()), self.threshold, warn_share, n_windows=int(ok.sum()))
+
+    def to_dict(self) -> dict[str, Any]:
+        means = [[None if np.isnan(v) else float(v) for v in row] for row in self.means]
+        return {"means": means, "precision": self.precision.tolist(),
+                "threshold": self.threshold, "calibration": self.calibration}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> FeatureStats:
+        means = np.asarray([[np.nan if v is None else v for v in row] for row in d["means"]], dtype=np.float64)
+        precision = np.asarray(d["precision"], dtype=np.float64)
+        if means.ndim != 2 or precision.shape != (means.shape[1], means.shape[1]):
+            raise ValueError("penultimate feature statistics have inconsistent shapes")
+        return cls(means, precision, float(d["threshold"]), {str(k): float(v) for k, v in (d.get("calibration") or {}).items()})
 
 
 @dataclass(frozen=True)
@@ -106,6 +226,8 @@ class TrainingStats:
     recordings: tuple[str, ...] = ()
     calibration: dict[str, float] = field(default_factory=dict)
     features: str = "attributes"
+    penultimate: FeatureStats | None = None
+    """Statistics of the network's penultimate features (None: the model exports none)."""
 
     # -- fitting -------------------------------------------------------------------------
     @classmethod
@@ -205,6 +327,7 @@ class TrainingStats:
                 "n_rows": self.n_rows,
                 "recordings": list(self.recordings),
                 "calibration": self.calibration,
+                **({"penultimate": self.penultimate.to_dict()} if self.penultimate is not None else {}),
             },
             sort_keys=True,
         )
@@ -235,6 +358,7 @@ class TrainingStats:
                 recordings=tuple(str(r) for r in d.get("recordings") or ()),
                 calibration={str(k): float(v) for k, v in (d.get("calibration") or {}).items()},
                 features=str(d.get("features", "attributes")),
+                penultimate=FeatureStats.from_dict(d["penultimate"]) if d.get("penultimate") else None,
             )
         except ModelError:
             raise

@@ -18,6 +18,7 @@ import numpy as np
 
 from proprio_logs.errors import ModelError
 from proprio_logs.learn import data
+from proprio_logs.learn.augment import Augmentation, group_index
 from proprio_logs.learn.metadata import ModelMetadata, model_kind
 from proprio_logs.types import FusedFrame
 
@@ -120,7 +121,7 @@ def train(
     exclude_near_transition: bool = False,
     trim_s: float | None = None,
     patience: int = 6,
-    augment: tuple[float, float] | None = None,
+    augment: tuple[float, float] | Augmentation | None = None,
     window: int | None = None,
     on_epoch: Callable[[EpochLog], None] | None = None,
     holdout: float = 0.0,
@@ -136,7 +137,8 @@ def train(
     validation frames. ``batch_size`` defaults to the kind's (`BATCH_SIZE`); ``threads`` are
     torch's compute threads (1 is the fastest on a 2-core machine, and the reproducible one). ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
     Gaussian constant per window and attribute, against sensor noise and the per-recording
-    bias and drift a model would otherwise memorise (default: the kind's). ``window``: steps per
+    bias and drift a model would otherwise memorise (default: the kind's); or an
+    `augment.Augmentation`, which adds per-window gains and attribute and sensor-group drop-out. ``window``: steps per
     input (default: the kind's; odd for the TCNs, see `metadata.check_window`). Reproducible for a seed on one machine (one thread, deterministic kernels).
     """
     import torch
@@ -203,7 +205,8 @@ def train(
         xvs = torch.from_numpy(((xv - mean) / scale).astype(np.float32))
         yvs = torch.from_numpy(yv)
 
-    noise, offset = spec.augment if augment is None else augment
+    aug = augment if isinstance(augment, Augmentation) else Augmentation(*(spec.augment if augment is None else augment))
+    groups = torch.from_numpy(group_index(profile, attributes))
     net = build(kind, len(attributes), len(classes), window)
     seed_dropout(net, seed)
     timings = {"windows": time.perf_counter() - t_windows, "validation": 0.0}
@@ -226,8 +229,8 @@ def train(
             if len(b) < 2:  # BatchNorm needs two samples
                 continue
             xb = xs[b]
-            if noise or offset:  # per-step noise and a per-window constant bias (scaled units)
-                xb = xb + noise * torch.randn(xb.shape, generator=rng) + offset * torch.randn((len(b), 1, xb.shape[2]), generator=rng)
+            if aug.active:
+                xb = aug.apply(xb, rng, groups)
             logits = net(xb)
             loss = ce(logits, ys[b]) + net.penalty()  # type: ignore[operator]  # every kind has one (models.py)
             opt.zero_grad()
@@ -286,7 +289,7 @@ def train(
             "best_epoch": best_epoch,
             "stopped_early": stopped_early,
             "batch_size": batch_size,
-            "augment": {"noise": noise, "offset": offset},
+            "augment": aug.as_dict(),
             "exclude_near_transition": exclude_near_transition,
             "trim_s": trim_s,
             "n_windows": int(len(x)),
@@ -300,9 +303,34 @@ def train(
 
     t_stats = time.perf_counter()
     stats = TrainingStats.fit(frames, attributes, window=window, mode=_mode(spec.causal), sensors=sensor_map(profile))
+    stats = _with_features(stats, net, frames, classes, mean, scale)
     timings["stats"] = time.perf_counter() - t_stats
     return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)), stats=stats,
                        best_epoch=best_epoch, stopped_early=stopped_early, timings=timings)
+
+
+def _with_features(stats, net, frames: Sequence[FusedFrame], classes: tuple[str, ...], mean, scale):
+    """``stats`` with the statistics of the network's penultimate features over the training
+    recordings (`ood.FeatureStats`), for a network that has them (`features.penultimate`)."""
+    from dataclasses import replace
+
+    import torch
+
+    from proprio_logs.learn.features import penultimate
+    from proprio_logs.learn.ood import FeatureStats
+
+    seqs = []
+    for f in frames:
+        x, idx = data.windows(f, stats.attributes, stats.window, stats.mode)
+        feats = penultimate(net, torch.from_numpy(((x - mean) / scale).astype(np.float32)))
+        if feats is None:
+            return stats
+        per_step = np.full((len(f), feats.shape[1]), np.nan, np.float32)
+        per_step[idx] = feats
+        y = np.full(len(f), -1, np.int64)
+        y[idx] = data.labels(f, classes)[idx]
+        seqs.append((per_step, y))
+    return replace(stats, penultimate=FeatureStats.fit(seqs, len(classes)))
 
 
 def plateau(history: Sequence[EpochLog], patience: int) -> bool:
