@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import pytest
 import typer.main
@@ -138,3 +138,67 @@ def test_library_errors_name_the_parameter_and_the_cli_the_flag(tmp_path: Path) 
     assert e.value.param == "window" and str(e.value).startswith("window must be")
     r = runner.invoke(app, ["train", str(SAMPLE), "-p", "pepper", "--window", "8", "-o", str(tmp_path / "m.onnx")])
     assert r.exit_code == 2 and r.stderr.startswith("error: --window must be an odd number")
+
+
+def _flag_cases(tmp: Path) -> list[tuple[list[str], str]]:
+    """(command line, what its one error line starts with) for errors a user triggers through a flag."""
+    missing, taken = tmp / "nope.onnx", tmp / "taken.csv"
+    taken.write_text("")
+    rec = f"error: {SAMPLE}: "  # label and diff-control say which recording failed
+    return [
+        (["label", str(SAMPLE), "-m", str(missing), "-o", str(tmp / "l.parquet")], f"{rec}--model: Model file {missing} does not exist"),
+        (["label", str(SAMPLE), "-p", "nosuch", "-o", str(tmp / "l.parquet")], f"{rec}--profile: No profile named 'nosuch'"),
+        (["diff-control", str(SAMPLE), "-p", "nao"], f"{rec}--profile: Recording {SAMPLE} has no topic /imu/torso"),
+        (["label", str(SAMPLE), "-o", str(taken)], f"error: --output: Output {taken} exists; pass --force to replace it."),
+        (["diff-control", str(SAMPLE), "--csv", str(taken)], f"error: --csv: Output {taken} exists"),
+        (["diff-control", str(SAMPLE), "--json-file", str(taken)], f"error: --json-file: Output {taken} exists"),
+        (["evaluate", str(missing), str(SAMPLE)], f"error: MODEL: Model file {missing} does not exist"),
+        (["evaluate", str(MODEL), str(SAMPLE), "-p", "nao"], "error: --profile: Model pepper.onnx was trained for profile 'pepper', not 'nao'"),
+        (["fuse", str(SAMPLE), "-p", "nosuch", "-o", str(tmp / "f.parquet")], "error: --profile: No profile named 'nosuch'"),
+        (["train", str(SAMPLE), "-p", "pepper", "--sensors", "joint,lidar", "-o", str(tmp / "m.onnx")], "error: --sensors: 'lidar' is no sensor group"),
+    ]
+
+
+def test_errors_through_flags_name_the_flag(tmp_path: Path) -> None:
+    for args, said in _flag_cases(tmp_path):
+        r = runner.invoke(app, args)
+        assert r.exit_code == 2, (args, r.output)
+        assert r.stderr.startswith(said) and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
+        assert "Traceback" not in r.output
+
+
+def test_the_library_names_the_parameter_the_flag_maps(tmp_path: Path) -> None:
+    """What the CLI maps is the library's: each error carries the name of the parameter at fault."""
+    from proprio_logs._io import check_output
+    from proprio_logs.errors import ModelError, OutputError, ProfileError
+    from proprio_logs.fleet.runner import FleetError, run_local
+    from proprio_logs.learn.named import open_named_model
+    from proprio_logs.profiles import load_profile
+
+    taken = tmp_path / "taken.csv"
+    taken.write_text("")
+    for call, kind, param in (
+        (lambda: load_profile("nosuch"), ProfileError, "profile"),
+        (lambda: open_named_model(tmp_path / "nope.onnx"), ModelError, "model"),
+        (lambda: open_named_model(MODEL, "nao"), ModelError, "profile"),
+        (lambda: check_output(taken, param="csv_out"), OutputError, "csv_out"),
+        (lambda: run_local(None, [], workers=0), FleetError, "workers"),
+    ):
+        with pytest.raises(kind) as e:
+            call()
+        assert e.value.param == param, (param, e.value)
+
+
+def test_a_parameter_is_found_by_its_flag_and_a_leading_name_replaced() -> None:
+    from proprio_logs.cli._common import cli_errors
+    from proprio_logs.errors import ProfileError
+
+    mini = typer.Typer()
+
+    @mini.command()
+    @cli_errors
+    def show(source: Annotated[str, typer.Option("--time-source")] = "log") -> None:
+        raise ProfileError(f"time_source {source!r} is not one of 'header', 'log', 'publish'.", param="time_source")
+
+    r = runner.invoke(mini, ["--time-source", "wall"])
+    assert r.exit_code == 2 and r.stderr == "error: --time-source 'wall' is not one of 'header', 'log', 'publish'.\n"

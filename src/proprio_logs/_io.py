@@ -16,21 +16,24 @@ def _real(path: Path) -> Path:
     return Path(os.path.realpath(path))
 
 
-def check_output(out: Path, *, inputs: Iterable[Path] = (), force: bool = False) -> Path:
+def check_output(out: Path, *, inputs: Iterable[Path] = (), force: bool = False, param: str = "output") -> Path:
     """Validate an output path before any work is done.
 
     Raises `OutputError` if ``out`` is one of ``inputs`` (inputs are never modified), or exists
-    and ``force`` is False, or its folder does not exist.
+    and ``force`` is False, or its folder does not exist; its ``param`` is ``param``, the
+    caller's name for the path (``output``, ``json_file``, ...), which the CLI says as its flag.
     """
     out = Path(out)
     resolved = _real(out)
     for p in inputs:
         if _real(Path(p)) == resolved:
-            raise OutputError(f"Output {out} is an input file; inputs are never overwritten. Choose another -o.")
+            raise OutputError(
+                f"Output {out} is an input file; inputs are never overwritten. Choose another output.", param=param
+            )
     if out.exists() and not force:
-        raise OutputError(f"Output {out} exists; pass --force to replace it.")
+        raise OutputError(f"Output {out} exists; pass --force to replace it.", param=param)
     if not resolved.parent.is_dir():
-        raise OutputError(f"Folder {out.parent} of output {out} does not exist.")
+        raise OutputError(f"Folder {out.parent} of output {out} does not exist.", param=param)
     return out
 
 
@@ -70,15 +73,20 @@ def default_output(recording: Path, suffix: str) -> Path:
     return rec.with_name(f"{stem}{suffix}")
 
 
-def output_targets(recordings: list[Path], output: Path | None, suffix: str, *, force: bool = False) -> list[Path]:
+def output_targets(
+    recordings: list[Path], output: Path | None, suffix: str, *, force: bool = False, param: str = "output"
+) -> list[Path]:
     """One checked output per recording: ``output`` for one, ``output/<default name>`` when
     ``output`` is a folder (not a rosbag2 bag), else `default_output` beside each input.
 
-    `OutputError` if several recordings get one file, two share a name, or `check_output` refuses one.
+    `OutputError` (its ``param`` as for `check_output`) if several recordings get one file, two
+    share a name, or `check_output` refuses one.
     """
     if output is not None and len(recordings) > 1 and not output.is_dir():
         raise OutputError(
-            f"With {len(recordings)} recordings, -o must be an existing folder (one output per recording); got {output}."
+            f"With {len(recordings)} recordings, the output must be an existing folder (one output per recording); "
+            f"got {output}.",
+            param=param,
         )
     if output is None:
         targets = [default_output(r, suffix) for r in recordings]
@@ -88,7 +96,7 @@ def output_targets(recordings: list[Path], output: Path | None, suffix: str, *, 
         targets = [output]
     dup = sorted({t.name for t in targets if targets.count(t) > 1})
     if dup:
-        raise OutputError(f"Recordings would share the output name(s) {dup}; write them separately.")
+        raise OutputError(f"Recordings would share the output name(s) {dup}; write them separately.", param=param)
     for t in targets:
-        check_output(t, inputs=recordings, force=force)
+        check_output(t, inputs=recordings, force=force, param=param)
     return targets

@@ -10,8 +10,13 @@ from __future__ import annotations
 class ProprioLogsError(Exception):
     """Root of every error a user can cause (bad file, bad profile, missing topic, ...).
 
-    ``param`` names the function parameter at fault (``"window"``, ``"kind"``), where there is
-    one; the message then says it by that name, and the CLI replaces the name with its flag.
+    ``param`` names the function parameter at fault, where there is one: ``window``, ``kind``,
+    ``epochs``, ``sensors``, ``workers``, ``ray`` (a value out of range), ``model`` (the model
+    file), ``profile`` (no such profile, or not the recording's or the model's), ``time_source``,
+    ``output`` or the caller's name for an output path (exists, is an input, no folder). A
+    message about the value starts with that name ("window must be odd"); the CLI replaces it
+    with the command's flag ("--window must be odd"), or puts the flag in front ("--profile: No
+    profile named 'x' ...").
     """
 
     def __init__(self, *args: object, param: str | None = None) -> None:

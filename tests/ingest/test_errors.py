@@ -97,5 +97,6 @@ def test_joint_state_lacking_a_profile_joint(tmp_path: Path) -> None:
 
 
 def test_bad_time_source(pepper_mcap: Path) -> None:
-    with pytest.raises(ProfileError, match=r"^Time source 'wall' is not one of 'header', 'log', 'publish'\.$"):
+    with pytest.raises(ProfileError, match=r"^time_source 'wall' is not one of 'header', 'log', 'publish'\.$") as e:
         open_recording(pepper_mcap, "pepper", time_source="wall")
+    assert e.value.param == "time_source"

@@ -102,15 +102,28 @@ def warn(message: str) -> None:
 def as_flag(e: ProprioLogsError) -> str:
     """The error's message with the parameter it names (``e.param``) said as the running command's
     flag: ``window must be odd`` from ``train`` is ``--window must be odd``. A parameter is the
-    command's of that name or with that flag (``time_source``: ``--time-source``); a message that
-    does not start with its name gets the flag in front; a command without it, the message as is."""
+    command's of that name or with that flag (``time_source``: ``--time-source``); an argument is
+    said as in the usage line (``MODEL``). A message that does not start with its name gets the
+    flag in front; a command without the parameter gives the message as is."""
     from typer._click.globals import get_current_context  # typer carries its own click
 
     text, ctx, param = str(e), get_current_context(silent=True), e.param
     if not param or ctx is None:
         return text
     flag = "--" + param.replace("_", "-")
-    flags = [o for p in ctx.command.params if p.name == param or flag in p.opts for o in p.opts if o.startswith("--")]
-    if not flags:
+    names = [
+        str(p.name).upper()
+        if p.param_type_name == "argument"
+        else next((o for o in p.opts if o.startswith("--")), p.opts[0])
+        for p in ctx.command.params
+        if p.name == param or flag in p.opts
+    ]
+    if not names:
         return text
-    return flags[0] + text[len(param) :] if text.startswith((param + " ", param + ":")) else f"{flags[0]}: {text}"
+    return names[0] + text[len(param) :] if text.startswith((param + " ", param + ":")) else f"{names[0]}: {text}"
+
+
+def error_line(e: BaseException) -> str:
+    """What the CLI prints after ``error:`` for a recording that failed: `one_line`, with the
+    parameter at fault of a `ProprioLogsError` said as its flag (`as_flag`)."""
+    return one_line(as_flag(e) if isinstance(e, ProprioLogsError) else e)

@@ -125,9 +125,9 @@ def diff_dataset(
     from proprio_logs._io import atomic_path, check_output
     from proprio_logs.fleet import Command, JobSpec
 
-    for target in (json_file, csv_out):
+    for target, name in ((json_file, "json_file"), (csv_out, "csv_out")):
         if target is not None:
-            check_output(target, inputs=paths, force=force)
+            check_output(target, inputs=paths, force=force, param=name)
     report = run(
         JobSpec(Command.DIFF, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="checking"
     )

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line
 from proprio_logs.cli._diff_options import (
     CheckPhysicalOpt,
     CleanOpt,
@@ -83,10 +83,12 @@ def diff_control_command(
             force=force,
         )
     no_dataset_options(workers, ray)
-    for target in (json_file, csv_out):
+    for target, name in ((json_file, "json_file"), (csv_out, "csv_out")):
         if target is not None:
-            check_output(target, inputs=paths, force=force)
-    clean_targets = output_targets(paths, clean, ".clean.parquet", force=force) if clean is not None else None
+            check_output(target, inputs=paths, force=force, param=name)
+    clean_targets = (
+        output_targets(paths, clean, ".clean.parquet", force=force, param="clean") if clean is not None else None
+    )
     failed = 0
     records: list[dict] = []
     announced: set[Path] = set()
@@ -118,7 +120,7 @@ def diff_control_command(
                     wrote(clean_targets[k], f" ({dropped} steps dropped)")
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
-                err.print(f"[bold red]error:[/] {rec}: {e}", highlight=False, soft_wrap=True)
+                err.print(f"[bold red]error:[/] {rec}: {error_line(e)}", highlight=False, soft_wrap=True)
             track.advance(rec.name)
     if as_json:
         emit_json(records)

@@ -61,7 +61,8 @@ def check_annotated(src: Path, dst: Path) -> str:
         choices = ", ".join([*(names[k] for k in ok), ".parquet", ".csv"])
         raise OutputError(
             f"Cannot write {dst} as a labelled copy of {src}, which is {fmt}; its labels can be written as "
-            f"{choices}. Choose one of those for -o."
+            f"{choices}. Choose one of those for the output.",
+            param="output",
         )
     assert kind is not None  # in ok
     return kind

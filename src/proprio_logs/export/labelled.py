@@ -23,7 +23,8 @@ def check_label_targets(recordings: list[Path], output: Path | None, *, force: b
         if output.suffix.lower() not in TABLE_SUFFIXES:
             raise OutputError(
                 f"Output {output} has extension {output.suffix or '(none)'!r}; expected .parquet, .csv, .mcap, "
-                ".bag or a rosbag2 folder (a path without extension)."
+                ".bag or a rosbag2 folder (a path without extension).",
+                param="output",
             )
     targets = output_targets(recordings, output, LABELS_SUFFIX, force=force)
     for rec, target in zip(recordings, targets):

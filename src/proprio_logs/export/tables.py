@@ -30,7 +30,8 @@ def _suffix(path: Path) -> str:
     if suffix not in TABLE_SUFFIXES:
         raise OutputError(
             f"Output {path} has extension {path.suffix or '(none)'!r}; expected one of "
-            f"{', '.join(TABLE_SUFFIXES)}. Rename the output."
+            f"{', '.join(TABLE_SUFFIXES)}. Rename the output.",
+            param="output",
         )
     return suffix
 

@@ -54,7 +54,7 @@ def run_local(spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | N
 
     n = min(workers or os.cpu_count() or 1, len(recs))
     if workers is not None and workers < 1:
-        raise FleetError(f"--workers must be at least 1, got {workers}.")
+        raise FleetError(f"workers must be at least 1, got {workers}.", param="workers")
     results: dict[str, JobResult] = {}
 
     def done(r: JobResult) -> None:
@@ -83,7 +83,9 @@ def _ray_init(address: str, workers: int | None) -> bool:
     try:
         import ray
     except ImportError as err:
-        raise FleetError("--ray needs the ray package; install it with: pip install 'proprio-logs[fleet]'.") from err
+        raise FleetError(
+            "ray needs the ray package; install it with: pip install 'proprio-logs[fleet]'.", param="ray"
+        ) from err
     if ray.is_initialized():
         return False
     kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "WARNING",

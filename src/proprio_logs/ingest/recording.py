@@ -20,12 +20,15 @@ from proprio_logs.types import Annotations, Recording, RecordingMeta, TimeSource
 
 
 def _time_source(value: TimeSource | str | None, profile: Profile | None) -> TimeSource:
+    param = "time_source" if value is not None else "profile"  # the argument, else the profile's choice
     if value is None:
         value = profile.time_source if profile is not None else "header"
     try:
         return TimeSource(value)
     except ValueError:
-        raise ProfileError(f"Time source {value!r} is not one of 'header', 'log', 'publish'.") from None
+        raise ProfileError(
+            f"time_source {value!r} is not one of 'header', 'log', 'publish'.", param=param
+        ) from None
 
 
 def _source_warnings(src: Source) -> list[str]:
@@ -119,7 +122,8 @@ def resolve_profile(profile: Profile | str | Path | None, topics: Mapping[str, s
     if name is None:
         raise ProfileError(
             f"No shipped profile matches {path}: its topics are {sorted(topics) or 'none'}. Pass "
-            f"--profile NAME_OR_TOML, or start one with `proprio-logs profile init {path}`."
+            f"--profile NAME_OR_TOML, or start one with `proprio-logs profile init {path}`.",
+            param="profile",
         )
     return load_profile(name)
 
@@ -161,7 +165,8 @@ def open_recording(
                 raise TopicError(
                     f"Recording {path} has no topic {s.topic}, which sensor {s.name!r} of profile "
                     f"{prof.name!r} reads; its topics are {sorted(topics)}. Pick the right --profile "
-                    f"or fix the sensor's topic."
+                    f"or fix the sensor's topic.",
+                    param="profile",
                 )
         return read_source(src, prof, path=path, time_source=ts, progress=progress, fast_path=fast_path)
     finally:

@@ -57,13 +57,18 @@ def profile_path(name_or_path: str | Path) -> Path:
 
 
 def load_profile(name_or_path: str | Path) -> Profile:
-    """Load a shipped profile by name (``"pepper"``) or a profile file by path, validated."""
-    path = profile_path(name_or_path)
+    """Load a shipped profile by name (``"pepper"``) or a profile file by path, validated; its
+    `ProfileError` names ``param`` ``profile`` (no such profile, or an invalid one)."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise ProfileError(f"Profile {path} is not valid TOML: {err}.") from err
-    return loads_profile(text, source=str(path))
+        path = profile_path(name_or_path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as err:
+            raise ProfileError(f"Profile {path} is not valid TOML: {err}.") from err
+        return loads_profile(text, source=str(path))
+    except ProfileError as e:
+        e.param = e.param or "profile"
+        raise
 
 
 def loads_profile(text: str, *, source: str = "<text>") -> Profile:
