@@ -156,6 +156,8 @@ def _flag_cases(tmp: Path) -> list[tuple[list[str], str]]:
         (["evaluate", str(MODEL), str(SAMPLE), "-p", "nao"], "error: --profile: Model pepper.onnx was trained for profile 'pepper', not 'nao'"),
         (["fuse", str(SAMPLE), "-p", "nosuch", "-o", str(tmp / "f.parquet")], "error: --profile: No profile named 'nosuch'"),
         (["train", str(SAMPLE), "-p", "pepper", "--sensors", "joint,lidar", "-o", str(tmp / "m.onnx")], "error: --sensors: 'lidar' is no sensor group"),
+        (["train", str(SAMPLE), "-p", "pepper", "--epochs", "0", "-o", str(tmp / "m.onnx")], "error: --epochs must be at least 1, got 0."),
+        (["train", str(SAMPLE), "-p", "pepper", "--holdout", "1.5", "-o", str(tmp / "m.onnx")], "error: --holdout must be a share"),
     ]
 
 
@@ -163,7 +165,8 @@ def test_errors_through_flags_name_the_flag(tmp_path: Path) -> None:
     for args, said in _flag_cases(tmp_path):
         r = runner.invoke(app, args)
         assert r.exit_code == 2, (args, r.output)
-        assert r.stderr.startswith(said) and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
+        errors = [ln for ln in r.stderr.splitlines() if not ln.startswith("warning:")]  # a sample's own warnings
+        assert len(errors) == 1 and errors[0].startswith(said), (args, r.stderr)
         assert "Traceback" not in r.output
 
 

@@ -163,12 +163,12 @@ def train(
     classes = tuple(profile.classes)
     epochs = spec.epochs if epochs is None else epochs
     if epochs < 1:
-        raise ModelError(f"--epochs must be at least 1, got {epochs}.")
+        raise ModelError(f"epochs must be at least 1, got {epochs}.", param="epochs")
     batch_size = BATCH_SIZE.get(kind, 100) if batch_size is None else int(batch_size)
     if batch_size < 2:
         raise ModelError(f"batch size must be at least 2 windows (BatchNorm), got {batch_size}.")
     if not 0.0 <= holdout < 1.0:
-        raise ModelError(f"holdout must be a share of the recordings in [0, 1), got {holdout}.")
+        raise ModelError(f"holdout must be a share of the recordings in [0, 1), got {holdout}.", param="holdout")
     frames, val_frames = list(frames), list(val_frames)
     if holdout > 0 and not val_frames and len(frames) >= 3:
         from proprio_logs.learn.windows import split_by_recording
