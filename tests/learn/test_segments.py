@@ -62,7 +62,7 @@ def motion_frames(pepper):
 def segment_files(motion_frames, pepper, tmp_path_factory):
     d = tmp_path_factory.mktemp("segment_models")
     out = {}
-    for kind, ep in (("hausdorff-nn", None), ("lstm-mixed", 25), ("lstm-per-n", 80), ("gru-prefix", 25)):
+    for kind, ep in (("hausdorff-nn", None), ("lstm-mixed", 25), ("lstm-per-n", 80), ("gru-prefix", 25), ("lda-prefix", None)):
         res = train_segments(motion_frames[:2], pepper, kind=kind, attributes=ARM, max_len=L, epochs=ep, lengths=(1, 5, 10, 15), batch_size=8)
         out[kind] = (res, save_segment_model(res, d / f"{kind}.onnx"))
     return out

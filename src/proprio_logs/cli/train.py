@@ -40,6 +40,7 @@ class Kind(str, Enum):
     lstm_mixed = "lstm-mixed"
     lstm_per_n = "lstm-per-n"
     gru_prefix = "gru-prefix"
+    lda_prefix = "lda-prefix"
 
 
 def train_cmd(

@@ -101,6 +101,49 @@ class PrefixGru(_Scaled):
         return torch.softmax(self.net(self.scaled(x))[:, -1], dim=-1)
 
 
+class PrefixLda(nn.Module):
+    """A linear discriminant per prefix length: n readings score ``(x - m)[:, :n] . W[n-1, :n] +
+    b[n-1]`` (``W`` float32[L, L, d, C], zero past its length; ``b`` float32[L, C]; ``m``
+    float32[L, d] the training mean, subtracted so that float32 keeps the small score differences
+    of motions that still share their start), the class posterior with equal priors as ``proba``."""
+
+    def __init__(self, weights: np.ndarray, bias: np.ndarray, center: np.ndarray) -> None:
+        super().__init__()
+        self.register_buffer("weights", torch.as_tensor(np.asarray(weights, np.float32)))
+        self.register_buffer("bias", torch.as_tensor(np.asarray(bias, np.float32)))
+        self.register_buffer("center", torch.as_tensor(np.asarray(center, np.float32)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        n = x.shape[1]
+        k = (torch.ones((), dtype=torch.int64) * n - 1).reshape(1)
+        w = self.weights.index_select(0, k)[0, :n]  # (n, d, C)
+        xc = x - self.center[:n]
+        return torch.softmax(torch.einsum("bnd,ndc->bc", xc, w) + self.bias.index_select(0, k), dim=-1)
+
+
+def fit_lda(x: np.ndarray, y: np.ndarray, n_classes: int, *, shrinkage: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`PrefixLda`'s weights float64[L, L, d, C], biases float64[L, C] and centre float64[L, d]
+    from sequences float[m, L, d]: for each n, the class means of the first n readings (flattened)
+    and their pooled within-class covariance, shrunk by ``shrinkage`` towards its mean variance
+    (so that its n * d dimensions can be estimated from m sequences)."""
+    m, length, d = x.shape
+    weights = np.zeros((length, length, d, n_classes))
+    bias = np.zeros((length, n_classes))
+    x = x.astype(np.float64)
+    center = x.mean(axis=0)
+    xc = x - center
+    for n in range(1, length + 1):
+        f = xc[:, :n].reshape(m, n * d)
+        mu = np.stack([f[y == k].mean(axis=0) for k in range(n_classes)])
+        r = f - mu[y]
+        cov = r.T @ r / max(m - n_classes, 1)
+        cov = (1.0 - shrinkage) * cov + shrinkage * max(float(np.trace(cov)) / (n * d), 1e-12) * np.eye(n * d)
+        w = np.linalg.solve(cov, mu.T)  # (n * d, C)
+        weights[n - 1, :n] = w.reshape(n, d, n_classes)
+        bias[n - 1] = -0.5 * (mu * w.T).sum(axis=1)
+    return weights, bias, center
+
+
 def _batches(m: int, batch_size: int, gen: torch.Generator):
     perm = torch.randperm(m, generator=gen)
     for i in range(0, m, batch_size):

@@ -16,6 +16,11 @@ float32[B, C]``; its classes are the annotations it was trained on. Kinds (`SEGM
   query of n readings goes to the network of the largest trained length <= n.
 - ``gru-prefix``: this project's mixed-length model, a causal GRU read over the n readings only
   (no padding), trained with a loss at every step so that every prefix length is trained at once.
+- ``lda-prefix``: this project's time-aligned classifier, one linear discriminant per n over the
+  n readings as one vector (the query's i-th reading against the classes' i-th), its pooled
+  covariance shrunk by `LDA_SHRINKAGE`; the covariance carries how a repetition's speed, start
+  and posture move its readings, which a distance to the centroid (Hausdorff or Euclidean) cannot
+  discount. Fitted in closed form (no epochs); torch only exports it.
 
 Every kind is stored as one ONNX file like the per-step models (the nearest-centroid's
 centroids are the graph's constants), with `ModelMetadata` (``window`` = the longest prefix,
@@ -41,44 +46,68 @@ SEGMENT_KINDS: dict[str, str] = {
     "lstm-mixed": "the method's mixed-length LSTM: one network, prefixes zero-padded in front",
     "lstm-per-n": "the method's length-dependent LSTMs: one network per prefix length",
     "gru-prefix": "a causal GRU over the prefix, trained at every step (this project's)",
+    "lda-prefix": "a shrinkage linear discriminant per prefix length on the time-aligned readings (this project's)",
 }
 DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
 DEFAULT_LENGTHS = (1, 2, 3, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70)
 HAUSDORFF_TAU = 0.05
-EPOCHS = {"hausdorff-nn": 0, "lstm-mixed": 20, "lstm-per-n": 20, "gru-prefix": 30}
+LDA_SHRINKAGE = 3e-4
+"""Chosen on recording 3006 held out of 3000-3005 (mean accuracy over n = 1..70 among 3e-4 .. 0.1),
+never on experiment 1's test seeds."""
+EPOCHS = {"hausdorff-nn": 0, "lstm-mixed": 20, "lstm-per-n": 20, "gru-prefix": 30, "lda-prefix": 0}
 
 
 def is_segment_kind(kind: str) -> bool:
     return kind in SEGMENT_KINDS
 
 
+@dataclass(frozen=True)
+class SegmentRun:
+    """One annotated segment of a frame: grid steps ``[start, end)`` annotated ``label``, of which
+    ``[start, stop)`` are its readings (up to the first invalid step, at most ``max_len``)."""
+
+    label: str
+    start: int
+    stop: int
+    end: int
+
+
+def segment_runs(
+    frame: FusedFrame, attributes: tuple[str, ...], *, max_len: int = DEFAULT_LENGTH,
+    exclude: Sequence[str | None] = ("standing", None), min_len: int = 1,
+) -> tuple[list[SegmentRun], np.ndarray]:
+    """The frame's segments (runs of ``commanded`` not in ``exclude``, with at least ``min_len``
+    readings) and its readings float32[n, d] of ``attributes``."""
+    check_attributes(frame, attributes, reader="the segment model")
+    x = frame.matrix(attributes).astype(np.float32)
+    if "commanded" not in frame.df.columns:
+        return [], x
+    ok = frame.valid.astype(bool) & ~np.isnan(x).any(axis=1)
+    cmd = np.asarray(frame.df["commanded"].to_list(), dtype=object)
+    change = np.flatnonzero(np.r_[True, cmd[1:] != cmd[:-1]])
+    ends = np.r_[change[1:], len(cmd)]
+    runs = []
+    for s, e in zip(change, ends):
+        if cmd[s] in exclude:
+            continue
+        bad = np.flatnonzero(~ok[s:e])
+        stop = min(s + (int(bad[0]) if len(bad) else e - s), s + max_len)
+        if stop - s >= min_len:
+            runs.append(SegmentRun(str(cmd[s]), int(s), int(stop), int(e)))
+    return runs, x
+
+
 def segment_sequences(
     frames: Sequence[FusedFrame], attributes: tuple[str, ...], *, max_len: int = DEFAULT_LENGTH,
     exclude: Sequence[str | None] = ("standing", None), min_len: int = 1,
 ) -> tuple[list[np.ndarray], list[str]]:
-    """Segments of every frame as float32[len_i, d] sequences (from the segment's first step up to
-    its first invalid step, at most ``max_len``) and their labels; runs labelled in ``exclude``
-    and sequences shorter than ``min_len`` are left out."""
+    """Segments of every frame (`segment_runs`) as float32[len_i, d] sequences and their labels."""
     seqs: list[np.ndarray] = []
     labs: list[str] = []
     for f in frames:
-        check_attributes(f, attributes, reader="the segment model")
-        if "commanded" not in f.df.columns:
-            continue
-        x = f.matrix(attributes).astype(np.float32)
-        ok = f.valid.astype(bool) & ~np.isnan(x).any(axis=1)
-        cmd = np.asarray(f.df["commanded"].to_list(), dtype=object)
-        change = np.flatnonzero(np.r_[True, cmd[1:] != cmd[:-1]])
-        ends = np.r_[change[1:], len(cmd)]
-        for s, e in zip(change, ends):
-            if cmd[s] in exclude:
-                continue
-            bad = np.flatnonzero(~ok[s:e])
-            stop = s + (int(bad[0]) if len(bad) else e - s)
-            stop = min(stop, s + max_len)
-            if stop - s >= min_len:
-                seqs.append(x[s:stop])
-                labs.append(str(cmd[s]))
+        runs, x = segment_runs(f, attributes, max_len=max_len, exclude=exclude, min_len=min_len)
+        seqs += [x[r.start : r.stop] for r in runs]
+        labs += [r.label for r in runs]
     return seqs, labs
 
 
@@ -162,6 +191,8 @@ def train_segments(
     if kind == "hausdorff-nn":
         cents = np.stack([x[y == k].mean(axis=0) for k in range(len(classes))])
         model = sm.HausdorffCentroids(cents, HAUSDORFF_TAU)
+    elif kind == "lda-prefix":
+        model = sm.PrefixLda(*sm.fit_lda(x, y, len(classes), shrinkage=LDA_SHRINKAGE))
     else:
         mean, scale = _scaler(seqs)
         xs = ((x - mean) / scale).astype(np.float32)
