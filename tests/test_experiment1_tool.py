@@ -1,4 +1,5 @@
-"""tools/experiment1.py end to end on a small grid: two short recordings, every kind, curves out."""
+"""tools/experiment1.py end to end on a small grid: two short recordings, every kind (the method's three
+and ours, lda-prefix and gru-prefix), curves and margins out."""
 
 from __future__ import annotations
 
@@ -27,7 +28,10 @@ def test_tool_runs_end_to_end_on_a_small_grid(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "| model | n=1 | n=10 | n=20 | 100% from n |" in proc.stdout
     res = json.loads(out.read_text())
-    assert set(res["models"]) == {"hausdorff-nn", "lstm-per-n", "lstm-mixed", "gru-prefix"}
+    assert set(res["models"]) == {"hausdorff-nn", "lstm-per-n", "lstm-mixed", "gru-prefix", "lda-prefix"}
+    # ours against the best of the method's three at every n, as models/README.md quotes it
+    assert "lda-prefix less the method's best: worst " in proc.stdout and "gru-prefix less the method's best" in proc.stdout
+    assert res["models"]["lda-prefix"]["n_train"] == res["models"]["hausdorff-nn"]["n_train"] > 0
     for d in res["models"].values():
         assert d["readings"] == list(range(1, 21)) and len(d["accuracy"]) == 20
         assert all(0.0 <= a <= 1.0 for a in d["accuracy"])

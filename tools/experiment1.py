@@ -2,8 +2,9 @@
 
 Simulates the data set (`simulate --scenario arm-motions`: 20 motions x 5 per recording; 7
 training and 3 test recordings = 35 + 15 samples per motion, 700 / 300, as the method), trains
-the four segment classifiers on the joint angles, and prints accuracy after n readings on the
-test recordings; ``--json`` and ``--plot`` write the curves. Recordings already in ``--data``
+the five segment classifiers on the joint angles, and prints accuracy after n readings on the
+test recordings and, for each of ours, its margin to the best of the method's three at every n;
+``--json`` and ``--plot`` write the curves. Recordings already in ``--data``
 are reused (same seed, same file). Every figure in models/README.md's experiment-1 table is
 one this tool prints.
 
@@ -19,12 +20,13 @@ from pathlib import Path
 
 TRAIN_SEEDS = tuple(range(3000, 3007))
 TEST_SEEDS = tuple(range(3007, 3010))
-KINDS = ("hausdorff-nn", "lstm-per-n", "lstm-mixed", "gru-prefix")
+KINDS = ("hausdorff-nn", "lstm-per-n", "lstm-mixed", "gru-prefix", "lda-prefix")
 LABELS = {
     "hausdorff-nn": "nearest centroid, Hausdorff (method)",
     "lstm-per-n": "length-dependent LSTM (method)",
     "lstm-mixed": "mixed-length LSTM, zero-padded (method)",
     "gru-prefix": "causal GRU over the prefix (ours)",
+    "lda-prefix": "linear discriminant per n, time-aligned (ours)",
 }
 
 
@@ -83,6 +85,28 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+METHOD = ("hausdorff-nn", "lstm-per-n", "lstm-mixed")
+
+
+def margins(result: dict) -> list[str]:
+    """Per model of ours: its accuracy less the best of the method's models at each n, the worst
+    of them and every n where it is behind."""
+    method = [result["models"][k]["accuracy"] for k in METHOD if k in result["models"]]
+    if not method:
+        return []
+    best = [max(a) for a in zip(*method)]
+    lines = []
+    for k, d in result["models"].items():
+        if k in METHOD:
+            continue
+        diff = [a - b for a, b in zip(d["accuracy"], best)]
+        worst = min(range(len(diff)), key=lambda i: diff[i])
+        behind = [f"n={d['readings'][i]} ({100 * d['accuracy'][i]:.1f} < {100 * best[i]:.1f})" for i in range(len(diff)) if diff[i] < -1e-12]
+        lines.append(f"{k} less the method's best: worst {100 * diff[worst]:+.1f} points at n={d['readings'][worst]}; "
+                     + (f"behind at {', '.join(behind)}" if behind else "at least as accurate at every n"))
+    return lines
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, default=Path("/tmp/proprio-experiment1"), help="Folder of the simulated recordings and models.")
@@ -103,6 +127,10 @@ def main() -> None:
     print(f"\nAccuracy % after n readings: {n_train} training segments ({len(res['train_seeds'])} recordings), "
           f"{res['n_test']} test segments ({len(res['test_seeds'])} held-out recordings)\n")
     print(table(res))
+    if res["models"]:
+        classes = len(next(iter(res["models"].values()))["classes"])
+        print(f"\nchance: {100 / classes:.1f}% (1 of {classes} classes); one test segment is {100 / max(res['n_test'], 1):.2f} points")
+    print("\n" + "\n".join(margins(res)))
     if a.json:
         a.json.write_text(json.dumps(res, indent=1))
     if a.plot:
