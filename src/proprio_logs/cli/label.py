@@ -25,6 +25,7 @@ from proprio_logs.cli._options import (
     wrote,
 )
 from proprio_logs.cli._progress import progress_bar
+from proprio_logs.cli._segments import SegmentsOpt, label_segments_command
 
 
 def _label_one(rec: Path, target: Path, options: dict, force: bool, track: Any, as_json: bool, announce: Any) -> dict:
@@ -79,13 +80,14 @@ def label_command(
     ray: RayOpt = None,
     follow: FollowOpt = False,
     idle: IdleOpt = None,
+    segments: SegmentsOpt = False,
     as_json: JsonOpt = False,
 ) -> None:
     """Label every grid step with the activity the body performed.
 
     --json prints, per recording, the time per activity, agreement, body check and output as one
     object (a list of them for several recordings; a failed one is {"recording", "error"}); with a
-    dataset -o OUT/, the summary rows."""
+    dataset -o OUT/, the summary rows; with --segments, the segments (class, annotation, stable from)."""
     from proprio_logs.errors import ProprioLogsError
     from proprio_logs.export.labelled import check_label_targets
     from proprio_logs.fleet import expand_inputs
@@ -93,6 +95,13 @@ def label_command(
 
     paths = expand_inputs(recordings or [], from_list=from_list)
     ts = time_source.value if time_source else None
+    if segments:
+        no_dataset_options(workers, ray)
+        if online or follow:
+            raise typer.BadParameter("--segments labels the annotated segments of a whole recording; drop --online/--follow.")
+        return label_segments_command(
+            paths, model=model, out_arg=out_arg, profile=profile, time_source=ts, force=force, as_json=as_json
+        )
     if wants_dataset(out_arg, len(paths)):
         return label_dataset(
             paths,
