@@ -5,7 +5,9 @@ JointState topics become ``joint_state`` sensors (effort-only or ``*current*`` t
 sensor with the reference method's four outputs; Float32/Float64MultiArray topics a
 ``fields`` sensor over ``data[i]``; a String topic (preferably ``*command*``/``*activity*``)
 the annotation. Scaling ranges are the observed minimum and maximum widened by `MARGIN`; IMU
-outputs only for the fields the recording fills (`imu_filled`).
+outputs only for the fields the recording fills (`imu_filled`). Wheels (joints named ``*wheel*``,
+or whose angle spans more than a turn in the recording) turn without bound, so their angle is no
+attribute: they become a ``wheel`` sensor of their velocities (when the topic has them).
 """
 
 from __future__ import annotations
@@ -124,6 +126,9 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
         sname = sensor_name("current" if is_current else "joint", topic)
         sensors.append({"name": sname, "kind": "joint_state", "topic": topic, "field": field,
                         "prefix": "c_" if is_current else "j_", "names": names})
+        if not is_current and has["velocity"]:  # read once, to propose wheel velocities (`_split_wheels`)
+            sensors.append({"name": f"{sname}{PROBE}", "kind": "joint_state", "topic": topic, "field": "velocity",
+                            "prefix": "v_", "names": names})
     for topic in sorted(t for t, k in kinds.items() if k == "imu"):
         base = _camel(topic) or "Imu"
         filled = imu_filled(first[topic])
@@ -169,10 +174,44 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
         t = rec.streams[s["name"]].t_ns
         if len(t) > 1 and 1e9 / float(np.median(np.diff(t))) >= MEAN_FACTOR * provisional["rate_hz"]:
             s["resample"] = "mean"  # much faster than the grid: average each step, not point-sample it
+    sensors = _split_wheels(sensors, {s["name"]: rec.streams[s["name"]].values for s in sensors}, sensor_name)
     data = _profile_dict(provisional["name"], classes, sensors, annotation)
     text = to_toml(data, path)
     parse_profile(tomllib.loads(text), source=f"draft for {path}")  # the draft must load
     return text
+
+
+PROBE = "__velocity"
+"""Suffix of the provisional velocity sensor beside each joint-position sensor (never drafted)."""
+
+
+def _split_wheels(sensors: list[dict[str, Any]], values: dict[str, np.ndarray], sensor_name) -> list[dict[str, Any]]:
+    """``sensors`` with each position sensor's wheels (named ``*wheel*``, or spanning more than a
+    turn: unbounded) moved into a ``wheel`` velocity sensor on the same topic, ranged from the
+    provisional velocity read; without velocities they are left out. Probes removed."""
+    out = []
+    for s in sensors:
+        if s["name"].endswith(PROBE):
+            continue
+        out.append(s)
+        if s["kind"] != "joint_state" or s["field"] != "position":
+            continue
+        v = values[s["name"]]
+        span = np.nanmax(v, axis=0) - np.nanmin(v, axis=0) if len(v) else np.zeros(len(s["names"]))
+        wheels = [i for i, n in enumerate(s["names"]) if "wheel" in n.lower() or span[i] > 2 * math.pi]
+        if not wheels or len(wheels) == len(s["names"]):
+            continue
+        keep = [i for i in range(len(s["names"])) if i not in wheels]
+        wheel_names = [s["names"][i] for i in wheels]
+        for k in ("names", "lo", "hi"):
+            s[k] = [s[k][i] for i in keep]
+        probe = values.get(s["name"] + PROBE)
+        if probe is not None:
+            lo, hi = _ranges(probe[:, wheels])
+            out.append({"name": sensor_name("wheel", s["topic"] + "/wheels"), "kind": "joint_state", "topic": s["topic"],
+                        "field": "velocity", "prefix": "w_", "names": wheel_names,
+                        "lo": lo, "hi": hi})
+    return out
 
 
 def _profile_dict(name: str, classes: list[str], sensors: list[dict[str, Any]], annotation: str | None) -> dict[str, Any]:
