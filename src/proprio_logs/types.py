@@ -115,6 +115,9 @@ class RecordingMeta:
     ``profile`` is the robot profile the recording was read with (matched or given).
     ``copied`` counts, per sensor, the messages whose fields were copied by byte layout instead
     of decoded one by one (the columnar fast path; the values are the same either way).
+    ``start_ns`` is the recording's start, the one origin of every "seconds from the start" (a
+    deviation's ``start_s``, ``info``'s times): its first message (sensor readings in the time
+    source, annotations and other messages by their times), not its first sensor reading.
     """
 
     path: Path

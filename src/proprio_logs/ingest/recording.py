@@ -244,7 +244,10 @@ def read_source(
     chans = {c.topic: c for c in src.channels()}
     meta = RecordingMeta(path=path, format=src.format, warnings=warnings, copied=copied, profile=prof)
     meta.topics = {t: _topic_info(t, chans.get(t), _joined(v)) for t, v in log_times.items() if v}
-    starts = [int(s.t_ns[0]) for s in streams.values() if len(s)]
+    # The recording's start, the origin of every "seconds from the start" (deviations' start_s,
+    # the reports): its first message, as `inspect` (`info`) gives it, not its first sensor reading.
+    starts = [int(s.t_ns[0]) for s in streams.values() if len(s)] + ([int(annots.t_ns[0])] if len(annots) else [])
+    starts += [i.start_ns for i in meta.topics.values() if i.start_ns is not None]
     ends = [int(s.t_ns[-1]) for s in streams.values() if len(s)]
     meta.start_ns = min(starts) if starts else None
     meta.end_ns = max(ends) if ends else None
