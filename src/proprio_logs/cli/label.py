@@ -98,7 +98,9 @@ def label_command(
     if segments:
         no_dataset_options(workers, ray)
         if online or follow:
-            raise typer.BadParameter("--segments labels the annotated segments of a whole recording; drop --online/--follow.")
+            raise typer.BadParameter(
+                "--segments labels the annotated segments of a whole recording; drop --online/--follow."
+            )
         return label_segments_command(
             paths, model=model, out_arg=out_arg, profile=profile, time_source=ts, force=force, as_json=as_json
         )
