@@ -45,10 +45,26 @@ def test_fuse_many_to_a_folder_or_one_file(recordings, tmp_path) -> None:
     assert [f.source for f in read_frames(one)] == list(map(str, recordings))
 
 
+def test_fuse_names_outputs_as_label_does(recordings, tmp_path) -> None:
+    """One naming rule (`proprio_logs._io.output_targets`): a folder gets ``<rec>.parquet`` even
+    for one recording (this was an "exists" error before), and two inputs of one name are refused."""
+    r = runner.invoke(app, ["fuse", str(recordings[0]), "-o", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert read_frame(tmp_path / "run1.parquet").source == str(recordings[0])
+    twin = tmp_path / "twin"
+    twin.mkdir()
+    (twin / "run1.mcap").write_bytes(recordings[0].read_bytes())
+    out = tmp_path / "out"
+    out.mkdir()
+    r = runner.invoke(app, ["fuse", str(recordings[0]), str(twin / "run1.mcap"), "-o", str(out)])
+    assert r.exit_code == 2 and r.stderr.startswith("error: --output: Recordings would share the output name(s) ['run1.parquet']")
+
+
 def test_fuse_errors_are_one_line(recordings, tmp_path) -> None:
     r = runner.invoke(app, ["fuse", *map(str, recordings), "-o", str(tmp_path / "x.parquet")])
     assert r.exit_code == 2
-    assert "With 2 recordings, -o must be an existing folder" in r.output and "Traceback" not in r.output
+    assert r.stderr.startswith("error: --output: With 2 recordings, the output must be an existing folder")
+    assert "Or pass --one-file" in r.stderr and "Traceback" not in r.output
     r = runner.invoke(app, ["fuse", str(recordings[0]), "-o", str(recordings[0]), "--force"])
     assert r.exit_code == 2 and "is an input file; inputs are never overwritten" in r.output
     r = runner.invoke(app, ["fuse", str(recordings[0]), "-o", str(tmp_path / "n.parquet"), "--profile", "nao"])

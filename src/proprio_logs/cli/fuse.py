@@ -19,31 +19,32 @@ def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imp
 
 
 def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) -> list[Path]:
-    from proprio_logs._io import check_output
+    """``--one-file``: ``output`` alone; else one output per recording by the naming rule
+    label, diff-control and view use (`proprio_logs._io.output_targets`, ``<rec>.parquet``)."""
+    from proprio_logs._io import check_output, output_targets
     from proprio_logs.errors import OutputError
 
-    if one_file or len(recordings) == 1:
+    if one_file:
         return [check_output(output, inputs=recordings, force=force)]
-    if not output.is_dir():
-        raise OutputError(
-            f"With {len(recordings)} recordings, -o must be an existing folder (one .parquet per "
-            f"recording) or pass --one-file to write {output} with a 'recording' column."
-        )
-    from proprio_logs._io import default_output
-
-    targets = [output / default_output(r, ".parquet").name for r in recordings]
-    dup = sorted({t.name for t in targets if targets.count(t) > 1})
-    if dup:
-        raise OutputError(
-            f"Recordings would share the output name(s) {dup} in {output}; fuse them separately or use --one-file."
-        )
-    return [check_output(t, inputs=recordings, force=force) for t in targets]
+    try:
+        return output_targets(recordings, output, ".parquet", force=force)
+    except OutputError as e:
+        if len(recordings) > 1 and not output.is_dir():
+            raise OutputError(
+                f"{e} Or pass --one-file to write {output} with a 'recording' column.", param=e.param
+            ) from e
+        raise
 
 
 def fuse_command(
     recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")],
     output: Annotated[
-        Path, typer.Option("-o", "--output", help="Output .parquet (or a folder for several recordings).")
+        Path,
+        typer.Option(
+            "-o",
+            "--output",
+            help="Output .parquet, or a folder: <rec>.parquet in it per recording (as label names its outputs).",
+        ),
     ],
     profile: Annotated[
         str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")
