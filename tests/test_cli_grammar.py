@@ -170,6 +170,23 @@ def test_errors_through_flags_name_the_flag(tmp_path: Path) -> None:
         assert "Traceback" not in r.output
 
 
+def test_label_json_error_documents_say_the_flag(tmp_path: Path) -> None:
+    """A recording that fails in ``label --json`` (and ``--segments``) is {"recording", "error"}
+    with the error as its one line on stderr says it: the parameter at fault as its flag."""
+    missing = tmp_path / "nope.onnx"
+    for args, said in (
+        (["-m", str(missing), "-o", str(tmp_path / "l.parquet")], f"--model: Model file {missing} does not exist"),
+        (["-p", "nosuch", "-o", str(tmp_path / "l.parquet")], "--profile: No profile named 'nosuch'"),
+        (["--segments", "-m", str(missing), "-o", str(tmp_path / "s.parquet")], "--model: label --segments needs a segment model"),
+    ):
+        r = runner.invoke(app, ["label", str(SAMPLE), *args, "--json"])
+        assert r.exit_code == 2, (args, r.output)
+        doc = json.loads(r.stdout)
+        assert doc["recording"] == str(SAMPLE) and doc["error"].startswith(said), (args, doc)
+        line = next(ln for ln in r.stderr.splitlines() if ln.startswith("error:"))
+        assert line == f"error: {SAMPLE}: {doc['error']}", (args, r.stderr)
+
+
 def test_the_library_names_the_parameter_the_flag_maps(tmp_path: Path) -> None:
     """What the CLI maps is the library's: each error carries the name of the parameter at fault."""
     from proprio_logs._io import check_output

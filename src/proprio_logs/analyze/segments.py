@@ -75,7 +75,10 @@ def label_recording_segments(
     try:
         sm = open_segment_model(model)
     except ModelError as e:
-        raise ModelError(f"label --segments needs a segment model (train --kind lda-prefix or another segment kind): {e}") from e
+        raise ModelError(
+            f"label --segments needs a segment model (train --kind lda-prefix or another segment kind): {e}",
+            param="model",
+        ) from e
     prof = profile or sm.profile
     if prof is None:
         raise ModelError(f"Model {sm.name} carries no profile; pass --profile with the one it was trained with.")

@@ -123,7 +123,16 @@ def as_flag(e: ProprioLogsError) -> str:
     return names[0] + text[len(param) :] if text.startswith((param + " ", param + ":")) else f"{names[0]}: {text}"
 
 
+def error_text(e: BaseException) -> str:
+    """A failed recording's message as the CLI says it, plain (the ``"error"`` of a ``--json``
+    document): whitespace runs collapsed, the parameter at fault of a `ProprioLogsError` said as
+    its flag (`as_flag`)."""
+    return " ".join((as_flag(e) if isinstance(e, ProprioLogsError) else str(e)).split())
+
+
 def error_line(e: BaseException) -> str:
-    """What the CLI prints after ``error:`` for a recording that failed: `one_line`, with the
-    parameter at fault of a `ProprioLogsError` said as its flag (`as_flag`)."""
-    return one_line(as_flag(e) if isinstance(e, ProprioLogsError) else e)
+    """What the CLI prints after ``error:`` for a recording that failed: `error_text` with rich
+    markup in it escaped."""
+    from rich.markup import escape
+
+    return escape(error_text(e))

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, err, out, warn
+from proprio_logs.cli._common import EXIT_ERROR, err, error_line, error_text, out, warn
 from proprio_logs.cli._options import emit_json, one_or_many, wrote
 
 SegmentsOpt = Annotated[
@@ -116,8 +116,8 @@ def label_segments_command(
             )
         except (ProprioLogsError, OSError) as e:
             failed += 1
-            err.print(f"[bold red]error:[/] {rec}: {e}", highlight=False, soft_wrap=True)
-            docs.append({"recording": str(rec), "error": str(e)})
+            err.print(f"[bold red]error:[/] {rec}: {error_line(e)}", highlight=False, soft_wrap=True)
+            docs.append({"recording": str(rec), "error": error_text(e)})
     if as_json:
         emit_json(one_or_many(docs))
     if failed:
