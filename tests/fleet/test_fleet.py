@@ -152,14 +152,31 @@ def test_each_worker_loads_the_model_once(fleet, tmp_path) -> None:
     assert {r.model_loads for r in report.results} == {1}  # one model file: loaded once in each worker
 
 
+def _same_deviation_columns(one: list, single_csv: Path, fleet_json: Path, fleet_csv: Path, printed: str, r1: Path) -> None:
+    """A dataset's deviations (--json, --json-file, --csv) have the single-file columns (one
+    serialiser, `export.tables.write_deviation_records`), plus ``path``; r1's rows equal its own."""
+    many = json.loads(fleet_json.read_text())
+    assert many == json.loads(printed) and one and many
+    assert {tuple(d) for d in many} == {(*one[0], "path")}
+    assert pl.read_csv(fleet_csv).columns == [*pl.read_csv(single_csv).columns, "path"]
+    mine = [d for d in many if d["recording"] == "robotA__r1.mcap"]
+    assert {d["path"] for d in mine} == {str(r1)} and len(mine) == len(one)
+    for a, b in zip(sorted(mine, key=lambda d: d["start_ns"]), one):
+        for k, v in b.items():
+            if k != "recording":
+                assert a[k] == (pytest.approx(v) if isinstance(v, float) else v), (k, a[k], v)
+
+
 def test_diff_control_and_evaluate_over_many(fleet, tmp_path) -> None:
     r1 = fleet / "robotA" / "r1.mcap"
-    single = _run("diff-control", r1, "--json-file", tmp_path / "single.json")
+    single = _run("diff-control", r1, "--json-file", tmp_path / "single.json", "--csv", tmp_path / "single.csv")
     assert single.exit_code == 1, single.output
     one = json.loads((tmp_path / "single.json").read_text())
     out = tmp_path / "DEV"
-    r = _run("diff-control", fleet / "robotA", fleet / "robotB" / "run1", "-o", out, "--json", "--workers", 2)
+    r = _run("diff-control", fleet / "robotA", fleet / "robotB" / "run1", "-o", out, "--json", "--workers", 2,
+             "--json-file", tmp_path / "fleet.json", "--csv", tmp_path / "fleet.csv")
     assert r.exit_code == 1, r.output  # deviations found, none failed
+    _same_deviation_columns(one, tmp_path / "single.csv", tmp_path / "fleet.json", tmp_path / "fleet.csv", r.stdout, r1)
     table = pl.read_parquet(out / "deviations.parquet")
     assert table["recording"].to_list().count("robotA__r1.mcap") == len(one)
     mine = table.filter(pl.col("recording") == "robotA__r1.mcap")

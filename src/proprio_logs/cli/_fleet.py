@@ -11,7 +11,7 @@ from typing import Annotated, Any
 import typer
 
 from proprio_logs.cli._common import EXIT_ERROR, err
-from proprio_logs.cli._options import emit_json
+from proprio_logs.cli._options import emit_json, wrote
 
 FromListOpt = Annotated[
     Path | None,
@@ -119,10 +119,10 @@ def diff_dataset(
     **options: Any,
 ) -> None:
     """``diff-control`` over many recordings: ``OUT/deviations.parquet`` with a ``recording``
-    column (and ``--json``/``--json-file``/``--csv``); exits 2 if any failed, else 1 if any deviation, else 0."""
-    import json
-
-    from proprio_logs._io import atomic_path, check_output
+    column (and ``--json``/``--json-file``/``--csv``, `write_deviation_records`' columns and a
+    ``path``); exits 2 if any failed, else 1 if any deviation, else 0."""
+    from proprio_logs._io import check_output
+    from proprio_logs.export.tables import frame_deviation_records, write_deviation_records
     from proprio_logs.fleet import Command, JobSpec
 
     for target, name in ((json_file, "json_file"), (csv_out, "csv_out")):
@@ -132,14 +132,13 @@ def diff_dataset(
         JobSpec(Command.DIFF, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="checking"
     )
     devs = report.deviations
+    records = frame_deviation_records(devs)
     if as_json:
-        emit_json(devs.to_dicts())
-    if json_file is not None:
-        with atomic_path(json_file) as tmp:
-            tmp.write_text(json.dumps(devs.to_dicts(), indent=2) + "\n")
-    if csv_out is not None:
-        with atomic_path(csv_out) as tmp:
-            devs.write_csv(tmp)
+        emit_json(records)
+    write_deviation_records(records, json_path=json_file, csv_path=csv_out, extra=("path",))
+    for target in (json_file, csv_out):
+        if target is not None:
+            wrote(target)
     line = report_line(report, "checked") + f"; {devs.height} deviation(s) in {Path(out_dir) / 'deviations.parquet'}"
     err.print(line, highlight=False, soft_wrap=True)
     if report.failed:

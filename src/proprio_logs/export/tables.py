@@ -137,21 +137,37 @@ def deviations_frame(deviations: Iterable[Deviation], *, recording: str = "", t0
     return _records_frame(deviation_records(deviations, recording=recording, t0_ns=t0_ns))
 
 
-def _records_frame(records: Iterable[dict]) -> pl.DataFrame:
+def _records_frame(records: Iterable[dict], extra: Iterable[str] = ()) -> pl.DataFrame:
     rows = [{**r, "observed_sequence": ">".join(r["observed_sequence"])} for r in records]
-    return pl.DataFrame(rows, schema=DEVIATION_COLUMNS)
+    return pl.DataFrame(rows, schema={**DEVIATION_COLUMNS, **dict.fromkeys(extra, pl.Utf8)})
 
 
-def write_deviation_records(records: list[dict], *, json_path: Path | None = None, csv_path: Path | None = None) -> None:
+def write_deviation_records(
+    records: list[dict], *, json_path: Path | None = None, csv_path: Path | None = None, extra: Iterable[str] = ()
+) -> None:
     """`deviation_records` of one or many recordings, atomically: as the JSON list ``diff-control
     --json`` prints (``json_path``) and as `deviations_frame`'s CSV (``csv_path``), whatever the
-    paths' extensions."""
+    paths' extensions.
+
+    ``extra``: names of further string columns the records carry, after `DEVIATION_COLUMNS` in
+    the CSV (a dataset job's ``path``, the recording's file beside its id in ``recording``); the
+    JSON has every key of the records, in their order. Without ``extra`` the CSV has exactly
+    `DEVIATION_COLUMNS`."""
     if json_path is not None:
         with atomic_path(json_path) as tmp:
             tmp.write_text(json.dumps(records, indent=2) + "\n")
     if csv_path is not None:
         with atomic_path(csv_path) as tmp:
-            _records_frame(records).write_csv(tmp)
+            _records_frame(records, extra).write_csv(tmp)
+
+
+def frame_deviation_records(df: pl.DataFrame) -> list[dict]:
+    """The records back from a `deviations_frame` table (a dataset's ``deviations.parquet``):
+    `deviation_records`' dicts, ``observed_sequence`` a list again, any further columns kept."""
+    return [
+        {**r, "observed_sequence": r["observed_sequence"].split(">") if r["observed_sequence"] else []}
+        for r in df.to_dicts()
+    ]
 
 
 def deviation_records(deviations: Iterable[Deviation], *, recording: str, t0_ns: int) -> list[dict]:
