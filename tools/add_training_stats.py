@@ -6,7 +6,9 @@ the first 7 of each robot), checks that they are the ones the model was trained 
 folded into the graph must equal their mean and standard deviation), computes the statistics and
 rewrites only the ``proprio_logs.training_stats`` metadata property of each ``models/*.onnx``:
 the graph and its weights stay byte-identical (checked). Prints, per model, the share of
-windows out of distribution on the held-out recordings.
+windows out of distribution on the held-out recordings. Models that ``tools/train_default_models.py``
+writes now carry their statistics (with the penultimate features') from training; this is for
+files trained before (a model trained on other recordings is refused, naming them).
 
     .venv/bin/python tools/add_training_stats.py [--robots pepper,nao] [--cache ~/.cache/proprio-logs/sim]
 """

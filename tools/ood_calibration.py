@@ -5,7 +5,8 @@ Scores (`learn.ood`: per attribute and, when the model has them, its penultimate
 held-out recordings of ``tools/train_default_models.py`` (today's corner and randomised: in
 distribution, must not warn) and ``script`` recordings with one randomised factor beyond the range
 the model was trained on (`DOMAIN_RANGES`; every other factor randomised): should warn. Prints one
-row per recording (share of windows out by attributes and by features, warned) and the warn rates.
+row per recording (share of windows out by attributes and by features, warned, the model's
+accuracy there) and the warn rates.
 
     nice -n 10 .venv/bin/python tools/ood_calibration.py [--model models/pepper.onnx] [--json FILE]
 """
@@ -58,6 +59,7 @@ def main() -> int:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
 
+    from proprio_logs.learn.evaluate import evaluate
     from proprio_logs.learn.inference import load_model
 
     model = load_model(args.model)
@@ -67,14 +69,16 @@ def main() -> int:
     for name, paths in beyond_recordings(args.cache / "beyond").items():
         groups[f"beyond: {name}"] = frames_for("pepper", paths, args.cache / "beyond")[1]
     rows = []
-    print(f"{'recordings':44s} {'recording':34s} {'attributes %':>12s} {'features %':>10s}  warns")
+    print(f"{'recordings':44s} {'recording':34s} {'attributes %':>12s} {'features %':>10s}  warns  accuracy %")
     for gname, frames in groups.items():
         for f in frames:
             s = model.ood(f)
             feat = s.features.share if s.features is not None else float("nan")
+            acc = evaluate(model, [f])[0].all.accuracy
             rows.append({"group": gname, "recording": Path(f.source).name, "attributes": s.share, "features": feat,
-                         "warned": s.flagged})
-            print(f"{gname:44s} {Path(f.source).name:34s} {100 * s.share:12.1f} {100 * feat:10.1f}  {'yes' if s.flagged else 'no'}")
+                         "warned": s.flagged, "accuracy": acc})
+            print(f"{gname:44s} {Path(f.source).name:34s} {100 * s.share:12.1f} {100 * feat:10.1f}  "
+                  f"{'yes' if s.flagged else 'no ':5s} {100 * acc:10.2f}")
     ind = [r for r in rows if r["group"].startswith("in distribution")]
     out = [r for r in rows if r["group"].startswith("beyond")]
     print(f"warn rate in distribution: {sum(r['warned'] for r in ind)}/{len(ind)}; "

@@ -261,6 +261,18 @@ def write_readme(results: dict, path: Path) -> None:
             ]
         by = {(r["kind"], r["group"]): r for r in res["rows"]}
         d, ref = by.get(("tcn", "combined")), by.get(("lstm-ref", "combined"))
+        if not any(r.get("recipe") == "randomised" for r in res["rows"]):
+            lines += [f"Not retrained on the randomised mix: every {robot} model here learnt today's corner alone.", ""]
+        elif d and "accuracy_randomised" in d:
+            mixed = sorted({r["group"] for r in res["rows"] if r.get("recipe") == "randomised"})
+            lines += [
+                f"Trained on the mix ({', '.join(mixed)} input): the default labels {100 * d['accuracy']:.2f}% of the held-out "
+                f"steps of today's corner and {100 * d['accuracy_randomised']:.2f}% of the randomised held-out recordings"
+                + (f" (lstm-ref, trained on the corner with the method's recipe: {100 * ref['accuracy_randomised']:.2f}%)"
+                   if ref and "accuracy_randomised" in ref else "")
+                + ". Rows marked *corner* were not retrained on the mix.",
+                "",
+            ]
         if d and ref and "accuracy_near" in d and "accuracy_near" in ref:
             lines += [
                 f"Near transitions (within 0.5 s of a command change) the default labels "
@@ -325,8 +337,8 @@ def lofo_section(rows: list[dict] | None) -> list[str]:
     return out + [""]
 
 
-KEPT = ("## Training time",)
-"""Sections of models/README.md another tool's figures fill (bench_train.py): kept on rewrite."""
+KEPT = ("## Experiment 1", "## Training time")
+"""Sections of models/README.md other tools' figures fill (experiment1.py, bench_train.py): kept on rewrite."""
 
 
 def kept_sections(path: Path) -> list[str]:

@@ -1,7 +1,7 @@
 """Out-of-distribution score: training statistics in the model, per window and per recording.
 
 Calibration: the shipped models' held-out simulated recordings score 0 % out of distribution
-(printed by tools/add_training_stats.py); here the shipped Pepper sample stays silent and the
+(printed by tools/ood_calibration.py); here the shipped Pepper sample stays silent and the
 same recording seen through a rotated IMU, a current sensor with 3x gain or a joint offset far
 outside the training range is flagged, naming the sensor.
 """

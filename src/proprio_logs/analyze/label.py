@@ -175,13 +175,13 @@ def label_opened(
 
 
 def _score(onnx: OnnxModel, frame: FusedFrame, pred: Predictions) -> tuple[Predictions, OODScore | None]:
-    """``pred`` with its ``ood`` column (the window score over the model's threshold: above 1 is
-    out of distribution), and the recording's score (a model without training statistics:
-    unchanged, None)."""
+    """``pred`` with its ``ood`` column (`OODScore.relative`: the larger of the attribute and
+    penultimate-feature scores over their thresholds, above 1 out of distribution), and the
+    recording's score (a model without training statistics: unchanged, None)."""
     ood = onnx.ood(frame)
     if ood is None or len(ood.per_step) != len(pred):
         return pred, None
-    return replace(pred, ood=(ood.per_step / ood.threshold).astype(np.float32)), ood
+    return replace(pred, ood=ood.relative), ood
 
 
 def _ood_warning(ood: OODScore | None) -> list[str]:

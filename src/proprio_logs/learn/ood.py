@@ -23,8 +23,9 @@ A window's score is ``max_a mean_{t in window} e[t, a]`` (the model's window, pl
 places it); a window is out of distribution above ``threshold``, a recording when more than
 ``warn_share`` of its windows are. The feature score of a window is its Mahalanobis distance to
 the nearest class mean of the training windows' features (one covariance shared by the classes),
-averaged over `SMOOTH_STEPS` steps, out of distribution above the training recordings' 99.9 %
-quantile of it. A recording is flagged when either score flags it. Torch-free and onnxruntime-free (numpy only).
+averaged over `SMOOTH_STEPS` steps, out of distribution above `FEATURE_MARGIN` times the training
+recordings' 99.9 % quantile of it. A recording is flagged when either score flags it. Torch-free
+and onnxruntime-free (numpy only).
 """
 
 from __future__ import annotations
@@ -50,12 +51,14 @@ training's extreme quantiles in at least one attribute (calibrated in tests/lear
 WARN_SHARE = 0.10
 """A recording is out of distribution when more than this share of its windows are."""
 FEATURE_QUANTILE = 0.999
-FEATURE_MARGIN = 1.0
+FEATURE_MARGIN = 1.1
 SMOOTH_STEPS = 11
 """The feature threshold: this factor on the training recordings' `FEATURE_QUANTILE` step score,
-each step's score the mean window distance over `SMOOTH_STEPS` (1.1 s at 10 Hz) around it
-(calibrated by tools/ood_calibration.py: held-out recordings score at most 1 % of steps above it,
-recordings beyond the training range up to 100 %; tests/learn/test_ood_features.py)."""
+each step's score the mean window distance over `SMOOTH_STEPS` (1.1 s at 10 Hz) around it. The
+network has fit its training windows, so held-out ones lie a little further: the shipped
+default's training recordings reach 1.10x that quantile, its held-out ones 1.18x (on at most
+0.1 % of their steps), recordings beyond the training range up to 1.9x on up to 93 % of their
+steps (tools/ood_calibration.py; tests/learn/test_ood_features.py)."""
 RIDGE = 1e-3
 """Shrinkage of the feature covariance towards its mean variance (dead ReLU channels are constant)."""
 
@@ -103,8 +106,9 @@ class OODScore:
         if feat is not None and feat.attributes_flagged and not self.attributes_flagged:
             return (
                 f"unlike the model's training data: {100 * feat.share:.0f}% of {feat.n_windows} windows look to the "
-                "network like no activity it was trained on, though every attribute is within its training range (another "
-                "body or way of moving?); labels may be wrong here: train on your robot with `proprio-logs train`"
+                "network like no activity it was trained on, though every attribute is within its training range; labels "
+                "may be wrong there: for another body or way of moving, train on your robot with `proprio-logs train`; "
+                "for something done to the robot (a drag, a collision), `proprio-logs diff-control` checks its physics"
             )
         names = ", ".join(f"{a} ({s})" if s else a for a, s, _ in self.top[:3]) or "no single attribute"
         sensors = sorted({s for _, s, _ in self.top[:3] if s})
