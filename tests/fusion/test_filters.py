@@ -38,7 +38,8 @@ def test_butter_refuses_a_cutoff_at_or_past_nyquist():
 )
 def test_lfilter_matches_scipy_at_every_length(n, d, order, cutoff, seed, steady):
     """Any length (blocks, a partial last block, shorter than a block, empty), any order, with
-    and without an initial state: the block form equals the recursion to rounding."""
+    and without an initial state: the block form equals the recursion to rounding, and what
+    goes to scipy (order > 2, a pole beyond MAX_POLE) is scipy's result exactly."""
     rng = np.random.default_rng(seed)
     x = rng.normal(size=(n, d)) * 10 + 3
     b, a = filters.butter(order, cutoff, 1.0)
@@ -46,7 +47,28 @@ def test_lfilter_matches_scipy_at_every_length(n, d, order, cutoff, seed, steady
     got = filters.lfilter(b, a, x, zi)
     ref = signal.lfilter(b, a, x, axis=0, zi=zi)[0] if zi is not None else signal.lfilter(b, a, x, axis=0)
     assert got.shape == (n, d)
-    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-11)
+    if order > 2 or np.abs(np.roots(a)).max() > filters.MAX_POLE:
+        assert np.array_equal(got, ref)
+    else:
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-11)
+
+
+def test_block_form_stays_near_a_long_double_recursion_where_it_is_used():
+    """At the lowest cutoff the block form takes (pole radius MAX_POLE), over 36,000 readings of a
+    random walk: within 1e-11 of the signal's scale of the exact recursion."""
+    cutoff = 0.0041  # of the rate: the order-2 Butterworth's pole radius is just under MAX_POLE
+    b, a = filters.butter(2, cutoff, 1.0)
+    assert 0.98 < np.abs(np.roots(a)).max() <= filters.MAX_POLE
+    x = np.cumsum(np.random.default_rng(3).normal(size=36_000))
+    bl, al = b.astype(np.longdouble), a.astype(np.longdouble)
+    z0 = z1 = np.longdouble(0)
+    exact = np.empty(len(x), dtype=np.longdouble)
+    for i, v in enumerate(x.astype(np.longdouble)):
+        y = z0 + bl[0] * v
+        z0, z1 = z1 + bl[1] * v - al[1] * y, bl[2] * v - al[2] * y
+        exact[i] = y
+    err = np.abs(filters.lfilter(b, a, x) - exact.astype(np.float64)).max()
+    assert err < 1e-11 * np.abs(x).max()
 
 
 def test_lfilter_of_a_vector_and_of_a_long_slow_filter():
@@ -76,9 +98,20 @@ def test_filtfilt_needs_more_readings_than_its_padding():
 
 
 @pytest.mark.parametrize("size", [1, 3, 211])
-def test_running_median_is_median_filter_nearest(size):
+@pytest.mark.parametrize("block", [filters.MEDIAN_BLOCK, 1000])
+def test_running_median_is_median_filter_nearest(size, block, monkeypatch):
+    """Bit for bit, across the blocks it works in (block 1000: 4 windows of 211 per block)."""
+    monkeypatch.setattr(filters, "MEDIAN_BLOCK", block)
     x = np.random.default_rng(size).normal(size=500)
     x[100:140] = 7.0
     assert np.array_equal(filters.running_median(x, size), ndimage.median_filter(x, size=size, mode="nearest"))
+
+
+def test_running_median_is_nan_where_a_window_holds_a_nan():
+    x = np.arange(50, dtype=float)
+    x[20] = np.nan
+    got = filters.running_median(x, 5)
+    assert np.isnan(got[18:23]).all() and not np.isnan(np.delete(got, range(18, 23))).any()
+    assert got[10] == 10.0
     with pytest.raises(ValueError, match="odd"):
         filters.running_median(x, 4)

@@ -11,8 +11,12 @@ tests/fusion/test_filters.py:
   time: inside a block the output is the block's inputs times the impulse response (a lower
   triangular Toeplitz matrix) plus the block's initial state times the state's response, and only
   the state is carried from block to block in Python. The same linear map as the recursion,
-  summed in another order: results within ~1e-15 relative of scipy's, not bit-equal (the
-  streaming twin, `fusion.preprocess.Preprocessor.step`, runs the recursion itself).
+  summed in another order, so not bit-equal to scipy (the streaming twin,
+  `fusion.preprocess.Preprocessor.step`, runs the recursion itself). Its rounding grows as poles
+  near the unit circle: measured against a long-double recursion, order 2 at a cutoff of 0.03 of
+  the rate is as exact as scipy (2e-14), at 0.005 within 2e-12 (scipy 2e-13), at 0.0015 5e-11.
+  So filters of order > 2 or with a pole beyond `MAX_POLE` (cutoff below ~0.004 of the rate) go
+  to scipy.signal.lfilter itself, paying its import only then.
 - `filtfilt` is scipy's ``sosfiltfilt`` for one section (odd extension, steady-state start,
   forward then backward); `running_median` is ``median_filter(mode="nearest")`` (odd sizes: a
   median is one of the values, so it is exact).
@@ -28,6 +32,14 @@ from numpy.lib.stride_tricks import sliding_window_view
 BLOCK = 64
 """Readings per block of `lfilter`: large enough that the Python loop over blocks is cheap,
 small enough that the block matrices (BLOCK x BLOCK) cost little."""
+
+MAX_POLE = 0.985
+"""Largest pole radius `lfilter` computes block by block (a 2nd-order Butterworth at 0.005 of
+the rate has 0.978); beyond it, or above order 2, scipy's recursion keeps the accuracy."""
+
+
+MEDIAN_BLOCK = 1 << 18
+"""Window elements per block of `running_median` (2 MB of float64)."""
 
 
 def butter(order: int, cutoff_hz: float, fs: float, btype: Literal["low", "high"] = "low") -> tuple[np.ndarray, np.ndarray]:
@@ -73,6 +85,11 @@ def lfilter(b: np.ndarray, a: np.ndarray, x: np.ndarray, zi: np.ndarray | None =
     n, d = x2.shape
     order = len(a) - 1
     z = np.zeros((order, d)) if zi is None else np.asarray(zi, dtype=np.float64).reshape(order, -1) * np.ones((1, d))
+    if order > 2 or (order and float(np.abs(np.roots(a)).max()) > MAX_POLE):
+        from scipy import signal  # the library, where the block form would lose accuracy
+
+        y = signal.lfilter(b, a, x2, axis=0, zi=z)[0]
+        return y[:, 0] if vector else y
     if n == 0 or order == 0:
         y = b[0] * x2
         return y[:, 0] if vector else y
@@ -115,8 +132,16 @@ def running_median(x: np.ndarray, size: int) -> np.ndarray:
         raise ValueError(f"running_median: size must be odd and positive, got {size}")
     x = np.asarray(x, dtype=np.float64)
     h = size // 2
-    padded = np.pad(x, (h, h), mode="edge")
-    return np.median(sliding_window_view(padded, size), axis=1)
+    windows = sliding_window_view(np.pad(x, (h, h), mode="edge"), size)
+    if np.isnan(x).any():
+        return np.median(windows, axis=1)  # NaN where a window holds one, as np.median says
+    out = np.empty(len(x))
+    step = max(1, MEDIAN_BLOCK // size)
+    for i in range(0, len(x), step):  # a few MB at a time: the copy stays in cache, no fresh pages
+        block = windows[i : i + step].copy()
+        block.partition(h, axis=1)
+        out[i : i + step] = block[:, h]
+    return out
 
 
 def _normalise(b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
