@@ -6,9 +6,19 @@ Each command group lives in its own module with a ``register(app)`` function; he
 
 from __future__ import annotations
 
-import typer
+import os
+import sys
 
-from proprio_logs.cli import diff_control, evaluate, fuse, info, label, profile, simulate, train, view
+# The commands' matrix products are small (an hour of labels: 36k x 32 by 32 x 32), where
+# OpenBLAS's thread pool spends ~10% more CPU for no time saved (measured on `label` of 1 h), so
+# BLAS runs on one thread unless the user set it; `train` keeps the library's default. Only
+# effective before numpy is imported, i.e. when the console script starts.
+if "numpy" not in sys.modules and sys.argv[1:2] != ["train"]:
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import typer  # noqa: E402
+
+from proprio_logs.cli import diff_control, evaluate, fuse, info, label, profile, simulate, train, view  # noqa: E402
 
 app = typer.Typer(
     name="proprio-logs",
