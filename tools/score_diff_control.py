@@ -9,7 +9,9 @@ recordings, runs `proprio_logs.analyze.diff_control` on each, and compares with 
   body "standing" for up to ~0.5 s after each command: latency plus acceleration; that is a
   transition, not an event. The injected events last 3 s or more.)
 * an event is found when a reported deviation starts within ``--tolerance`` (0.5 s) of its onset;
-* a false alarm is a reported deviation that overlaps no truth event (on clean recordings: any).
+* a false alarm is a reported deviation that overlaps no truth event and not the injected drag or
+  push (a sideways push the body's dominant direction hides from the truth's labels; on clean
+  recordings: any).
 
 Also runs on ``sample_logs/*.mcap`` (when present) and lists what each shows.
 
@@ -158,6 +160,13 @@ def main(argv: list[str] | None = None) -> int:
         r = score_one(p, args.model, args.tolerance, not args.no_physical)
         r["scenario"] = f"{scenario}/{floor}"
         r["injected"] = injected(scenario, seed, floor, realism(seed), r)
+        if r["injected"]:  # a deviation over the injected force is no false alarm, whatever the truth's labels say
+            i = r["injected"]
+            r["false_alarms"] = sum(
+                1 for d in r["deviations"]
+                if not any(d["start_s"] < e["end_s"] and e["onset_s"] < d["end_s"] for e in r["events"])
+                and not (d["start_s"] < i["end_s"] and i["start_s"] < d["end_s"])
+            )
         results["events"].append(r)
         for ev in r["events"]:
             how = "MISSED" if not ev["found"] else f"found ({ev['onset_error_s']:+.2f} s, {ev['kind']})"

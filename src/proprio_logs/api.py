@@ -103,12 +103,13 @@ def diff_control(
 ) -> DiffResult:
     """Where the body did other than commanded: `label`'s disagreements (``labels``, else
     labelled here) weighed by the physical cross-check on the wheel streams already read."""
-    from proprio_logs.analyze.control import DiffResult, body_check, drop_deviations, weigh_deviations
+    from proprio_logs.analyze.control import DiffResult, body_check, drop_deviations, explained, weigh_deviations
 
     res = labels if labels is not None else label(recording, model=model)
     if labels is not None and not labels.extra_streams:  # labelled elsewhere: the wheels ``recording`` holds
         res = replace(res, extra_streams=_split(recording)[1])
     check = body_check(res, min_duration_s=min_duration_s) if physical else None
+    res = explained(res, check)
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
 from proprio_logs.analyze.physical import PhysicalCheck, physical_check, wheel_sensors
@@ -75,8 +77,6 @@ class ClassifierHealth:
 
 def classifier_health(res: DiffResult) -> ClassifierHealth:
     """`ClassifierHealth` of a `diff_control` result."""
-    import numpy as np
-
     from proprio_logs.fusion.labels import is_class
 
     p = res.label.predictions
@@ -106,6 +106,7 @@ def diff_control(
     res = label_recording(path, model=model, profile=profile, time_source=time_source,
                           extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx)
     check = body_check(res, min_duration_s=min_duration_s) if physical else None
+    res = explained(res, check)
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
 
@@ -149,9 +150,35 @@ def label_checked(
     if not physical:
         return CheckedLabels(res, None)
     try:
-        return CheckedLabels(res, body_check(res))
+        check = body_check(res)
     except ProprioLogsError as e:
         return CheckedLabels(res, None, f"physical cross-check skipped: {e}")
+    return CheckedLabels(explained(res, check), check)
+
+
+EVENT_REACH_S = 2.0
+"""How far from a physical deviation a model window still sees it: half the default's 3.1 s
+window plus the feature score's smoothing (`learn.ood.SMOOTH_STEPS`), rounded up."""
+
+
+def explained(res: LabelResult, check: PhysicalCheck | None) -> LabelResult:
+    """``res`` whose out-of-distribution verdict leaves out the steps of the physical check's
+    deviations and the model windows around them: a drag or a collision is unlike the training
+    data too, but says nothing about the robot (its warning would say to retrain)."""
+    ood = res.ood
+    if ood is None or check is None or not check.deviations or not ood.flagged:
+        return res
+    t = res.predictions.t_ns
+    inside = np.zeros(len(t), dtype=bool)
+    for d in check.deviations:
+        inside |= (t >= d.start_ns) & (t < d.end_ns)
+    step_s = float(np.median(np.diff(t))) / 1e9 if len(t) > 1 else 0.1
+    k = 2 * int(round(EVENT_REACH_S / step_s)) + 1
+    near = np.convolve(inside.astype(float), np.ones(k), "same") > 0
+    again = ood.without(near)
+    old = ood.message()
+    warnings = tuple(w for w in res.warnings if w != old) + ((again.message(),) if again.flagged else ())
+    return replace(res, ood=again, warnings=warnings)
 
 
 def weigh_deviations(

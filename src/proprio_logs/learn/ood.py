@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -99,6 +99,20 @@ class OODScore:
             f = self.features.per_step / np.float32(self.features.threshold)
             r = np.where(np.isnan(r), f, np.where(np.isnan(f), r, np.maximum(r, f)))
         return r.astype(np.float32)
+
+    def without(self, steps: np.ndarray) -> OODScore:
+        """The verdict over the scored steps outside bool[n] ``steps`` (an event the physics
+        explains, such as a drag: unlike training, but no reason to retrain); ``per_step`` kept."""
+        def share(per_step: np.ndarray, threshold: float) -> tuple[float, int]:
+            keep = ~np.isnan(per_step) & ~steps
+            return (float((per_step[keep] > threshold).mean()) if keep.any() else 0.0), int(keep.sum())
+
+        a, n = share(self.per_step, self.threshold)
+        feat = self.features
+        if feat is not None and len(feat.per_step) == len(steps):
+            f, m = share(feat.per_step, feat.threshold)
+            feat = replace(feat, share=f, n_windows=m)
+        return replace(self, share=a, n_windows=n, features=feat)
 
     def message(self) -> str:
         """The one-line warning (also when not flagged, for reports)."""
