@@ -30,9 +30,12 @@ message consumed). Each command's wall and CPU time is reported as a ratio to th
 ``info``, ``label`` and the baseline run (``--big-commands``). The file is read once into the
 page cache before the first command. A child's peak RSS can never be below this process's own
 (Linux carries the forked copy's high-water mark across exec), so this process stays lean
-(building runs in a subprocess) and row "floor" (a no-op ``true``) shows that lower bound. Usage:
+(building runs in a subprocess) and row "floor" (a no-op ``true``) shows that lower bound.
+Steady state, as a tool in use runs: every command first runs once untimed on the shipped
+sample (bytecode cached; PYTHONDONTWRITEBYTECODE is dropped from the children's environment),
+then each runs ``--repeat`` times (default 3) in turn and its least wall time is kept. Usage:
 
-    .venv/bin/python tools/bench/bench_label.py [--minutes 60] [--hours 4] [--skip-big]
+    .venv/bin/python tools/bench/bench_label.py [--minutes 60] [--hours 4] [--skip-big] [--repeat 3]
         [--commands info,label,diff-control,view,mcap_ros2] [--json /tmp/bench_label.json]
 """
 
@@ -219,12 +222,25 @@ def argv_of(command: str, path: Path, exe: str, stem: str) -> list[str]:
     return [sys.executable, "-c", BASELINE_CODE, str(path), *TOPICS]
 
 
+CHILD_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+"""The children's environment: an installed tool runs from cached bytecode, so a shell that
+forbids writing it (PYTHONDONTWRITEBYTECODE, set on some CI machines) would time compilation."""
+
+
+def warm_up(commands: list[str], exe: str, timeout: float) -> None:
+    """Each command once, untimed, on the shipped sample: its modules' bytecode gets cached and
+    the binaries paged in, as for a tool in use (the first run after an install is not timed)."""
+    for command in commands:
+        if command != "floor":
+            run(command, argv_of(command, SAMPLE, exe, "proprio_bench_warmup"), "proprio_bench_warmup", timeout)
+
+
 def run(command: str, argv: list[str], stem: str, timeout: float) -> dict:
     """One subprocess: wall time, user+sys CPU and peak RSS of the child (os.wait4)."""
     out, err = Path(f"/tmp/{stem}.{command}.stdout"), Path(f"/tmp/{stem}.{command}.stderr")
     with out.open("wb") as fo, err.open("wb") as fe:
         t0 = time.perf_counter()
-        proc = subprocess.Popen(argv, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen(argv, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env=CHILD_ENV)
         timer = threading.Timer(timeout, proc.kill)
         timer.start()
         _pid, status, ru = os.wait4(proc.pid, 0)
@@ -242,17 +258,24 @@ def run(command: str, argv: list[str], stem: str, timeout: float) -> dict:
     return res
 
 
-def measure(info: dict, commands: list[str], exe: str, timeout: float) -> list[dict]:
+def measure(info: dict, commands: list[str], exe: str, timeout: float, repeat: int = 1) -> list[dict]:
+    """Each command ``repeat`` times in turn; per command the run of least wall time is kept
+    (``walls_s`` lists them all), so a moment of load from elsewhere does not set the figure."""
     path = Path(info["path"])
     stem = path.stem
     buf = bytearray(1 << 20)  # small: this process's RSS is every child's floor (see main)
     with path.open("rb", buffering=0) as f:  # into the page cache, so no command pays for the first read
         while f.readinto(buf):
             pass
+    runs: dict[str, list[dict]] = {c: [] for c in commands}
+    for _ in range(repeat):
+        for command in commands:
+            runs[command].append(run(command, argv_of(command, path, exe, stem), stem, timeout))
     results = []
     for command in commands:
         print(f"  {command} ...", end=" ", flush=True)
-        res = run(command, argv_of(command, path, exe, stem), stem, timeout)
+        res = min(runs[command], key=lambda r: (not r["ok"], r["wall_s"]))
+        res["walls_s"] = [r["wall_s"] for r in runs[command]]
         print(f"{res['wall_s']:.1f} s wall, {res['cpu_s']:.1f} s CPU, {res['peak_rss_mb']:.0f} MB"
               + ("" if res["ok"] else f"  FAILED (exit {res['rc']})"), flush=True)
         res["file"] = path.name
@@ -308,6 +331,7 @@ def main() -> None:
                     help="commands on the big recording (also filtered by --commands)")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds before a command is killed")
     ap.add_argument("--json", type=Path, help="write the results as JSON here")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per command; the least wall time is kept (default 3)")
     ap.add_argument("--_build", nargs=3, help=argparse.SUPPRESS)
     ap.add_argument("--_topics", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -340,12 +364,13 @@ def main() -> None:
     small = recording(args.minutes * 60, camera=False)
     infos.append(small)
     big = None if args.skip_big else recording(args.hours * 3600, camera=True)
-    print(f"measuring {Path(small['path']).name}", flush=True)
-    results += measure(small, order, exe, args.timeout)
+    warm_up(order, exe, args.timeout)
+    print(f"measuring {Path(small['path']).name} (best of {args.repeat})", flush=True)
+    results += measure(small, order, exe, args.timeout, args.repeat)
     if big is not None:
         infos.append(big)
-        print(f"measuring {Path(big['path']).name}", flush=True)
-        results += measure(big, big_order, exe, args.timeout)
+        print(f"measuring {Path(big['path']).name} (best of {args.repeat})", flush=True)
+        results += measure(big, big_order, exe, args.timeout, args.repeat)
     print(table(infos, results))
     if args.json:
         args.json.write_text(json.dumps({"cpus": os.cpu_count(), "recordings": infos, "results": results,

@@ -184,6 +184,18 @@ def _interp(t: np.ndarray, ts: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(x, xs, v[:, k], left=np.nan, right=np.nan) for k in range(v.shape[1])], 1)
 
 
+def _leaky_sum(decay: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """v[0] = 0, v[i] = v[i-1] * decay[i] + u[i]: a first-order recursion with a varying factor
+    (scipy.signal.lfilter's are fixed), over Python floats (the same IEEE operations as numpy's,
+    one element at a time, ~10x faster than indexing numpy rows)."""
+    v, acc = [0.0] * len(u), 0.0
+    for i, (d, x) in enumerate(zip(decay.tolist(), u.tolist())):
+        if i:
+            acc = acc * d + x
+            v[i] = acc
+    return np.asarray(v, dtype=np.float64).reshape(len(u))
+
+
 def base_motion(
     t_ns: np.ndarray, recording: Recording, wheels: tuple[np.ndarray, np.ndarray], *, imu: str = "imu"
 ) -> BaseMotion | None:
@@ -266,9 +278,7 @@ def base_motion(
     # Hold the slip while the wheels turn at a steady speed (a drag at constant speed leaves no
     # trace in the IMU until it ends); forget it when they change speed (LEAK_S) or rest (4x faster).
     decay = np.where(steady, 1.0, np.exp(-dt / np.where(at_rest, 0.25 * LEAK_S, LEAK_S)))
-    v_res = np.zeros_like(a_res)
-    for i in range(1, len(a_res)):  # a first-order recursion (scipy.signal.lfilter needs a fixed dt)
-        v_res[i] = v_res[i - 1] * decay[i] + a_res[i] * dt[i]
+    v_res = np.column_stack([_leaky_sum(decay, a_res[:, j] * dt) for j in range(a_res.shape[1])])
     yaw = gz_ - w_ @ a_map[2]
     size = max(3, int(round(DETREND_S * rate)) | 1)
     yaw = yaw - running_median(yaw, size)

@@ -163,12 +163,13 @@ class Preprocessor:
         return self._field_cols[o.field]
 
     def _scale(self, raw: np.ndarray) -> np.ndarray:
+        """In place on ``raw`` (the caller's own copy): an hour of 50 Hz joints is 25 MB an array."""
         if self._lo is None or self._span is None:
             return raw
-        x = (raw - self._lo) / self._span
-        outside = (x < 0.0) | (x > 1.0)
-        self.clipped += outside.sum(axis=0)
-        return np.clip(x, 0.0, 1.0)
+        x = np.subtract(raw, self._lo, out=raw)
+        x /= self._span
+        self.clipped += np.count_nonzero(x < 0.0, axis=0) + np.count_nonzero(x > 1.0, axis=0)
+        return np.clip(x, 0.0, 1.0, out=x)
 
     def _batch_orientation(self, q: np.ndarray, o: ImuOutput) -> np.ndarray:
         if o.transform == "euler":
