@@ -136,3 +136,20 @@ def test_wrong_window_shape(model_files):
     m = load_model(model_files["lstm-ref"])
     with pytest.raises(ModelError, match=r"takes windows of shape \(N, 5, 50\), got \(2, 4, 50\)"):
         m.predict_windows(np.zeros((2, 4, 50), np.float32))
+
+
+def test_features_come_from_the_prediction_pass(model_files, frames, pepper):
+    """``predict`` fetches the penultimate features in its own pass; ``features`` of that frame
+    returns them (no second run), equal to a fresh computation, and another frame is computed."""
+    m = load_model(model_files["tcn"], pepper)
+    assert m._features
+    f = frames[2]
+    m.predict(f)
+    memo = m.features(f)
+    assert memo is m._memo[1]
+    m._memo = None
+    fresh = m.features(f)
+    np.testing.assert_array_equal(np.isnan(memo), np.isnan(fresh))
+    np.testing.assert_allclose(memo[~np.isnan(memo)], fresh[~np.isnan(fresh)], rtol=0, atol=1e-6)
+    other = m.features(frames[1])
+    assert other is not memo and other.shape[0] == len(frames[1])

@@ -5,6 +5,7 @@ No torch here: labelling and viewing need only onnxruntime.
 
 from __future__ import annotations
 
+import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -58,6 +59,7 @@ class OnnxModel:
         outputs = {o.name for o in session.get_outputs()}
         self._sequence = "proba_seq" in outputs
         self._features = "features_seq" in outputs
+        self._memo: tuple[weakref.ref[FusedFrame], np.ndarray] | None = None  # the last frame's features
         from proprio_logs.learn.ood import TrainingStats
 
         self.stats = TrainingStats.from_props(session.get_modelmeta().custom_metadata_map, source=self.name)
@@ -84,7 +86,12 @@ class OnnxModel:
 
     def _predict_sequence(self, x: np.ndarray) -> np.ndarray:
         """float32[n - W + 1, C]: the window starting at every row of ``x`` float32[n, d], from the
-        graph's ``proba_seq`` (`models.WithSequence`), SEQ_ROWS windows per pass.
+        graph's ``proba_seq`` (`features.WithFeatures`)."""
+        return self._sequence_pass(x, ["proba_seq"])[0]
+
+    def _sequence_pass(self, x: np.ndarray, outputs: list[str]) -> list[np.ndarray]:
+        """The graph's per-window ``outputs`` (``proba_seq``, ``features_seq``) for the window
+        starting at every row of ``x`` float32[n, d], SEQ_ROWS windows per run.
 
         Non-finite rows become 0 first; the windows that contain them are not valid and are
         never read, and no other window sees them (the convolutions are unpadded).
@@ -92,12 +99,13 @@ class OnnxModel:
         w = self.metadata.window
         x = np.where(np.isfinite(x), x, np.float32(0.0)).astype(np.float32, copy=False)
         n_win = len(x) - w + 1
-        out = np.empty((n_win, len(self.metadata.classes)), np.float32)
-        for i in range(0, n_win, SEQ_ROWS):
+        parts: list[list[np.ndarray]] = [[] for _ in outputs]
+        for i in range(0, max(n_win, 0), SEQ_ROWS):
             k = min(SEQ_ROWS, n_win - i)
             rows = np.ascontiguousarray(x[None, i : i + k + w - 1])
-            out[i : i + k] = self._session.run(["proba_seq"], {self._input: rows})[0][0]
-        return out
+            for part, got in zip(parts, self._session.run(outputs, {self._input: rows})):
+                part.append(got[0])
+        return [np.concatenate(p) if p else np.zeros((0, 0), np.float32) for p in parts]
 
     def check_frame(self, frame: FusedFrame) -> None:
         """`ModelError` if ``frame`` comes from another profile or lacks the model's attributes."""
@@ -129,7 +137,14 @@ class OnnxModel:
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
         valid = np.zeros(len(frame), dtype=bool)
         if self._sequence and len(starts):
-            proba[starts + off] = self._predict_sequence(x)[starts]
+            # the penultimate features come from the same pass: `features` (the OOD score) reuses them
+            names = ["proba_seq", "features_seq"] if self._features else ["proba_seq"]
+            got = self._sequence_pass(x, names)
+            proba[starts + off] = got[0][starts]
+            if self._features:
+                feats = np.full((len(frame), got[1].shape[1]), np.nan, dtype=np.float32)
+                feats[starts + off] = got[1][starts]
+                self._memo = (weakref.ref(frame), feats)
         else:
             for i in range(0, len(starts), BATCH):  # one batch of windows in memory at a time
                 part = starts[i : i + BATCH]
@@ -150,18 +165,15 @@ class OnnxModel:
         not whole), from the graph's ``features_seq``; None for a model that does not export them."""
         if not self._features:
             return None
+        memo = self._memo
+        if memo is not None and memo[0]() is frame:
+            return memo[1]
         self.check_frame(frame)
         m = self.metadata
         x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
-        x = np.where(np.isfinite(x), x, np.float32(0.0)).astype(np.float32, copy=False)
-        w, n_win = m.window, len(x) - m.window + 1
-        parts = []
-        for i in range(0, max(n_win, 0), SEQ_ROWS):
-            k = min(SEQ_ROWS, n_win - i)
-            parts.append(self._session.run(["features_seq"], {self._input: np.ascontiguousarray(x[None, i : i + k + w - 1])})[0][0])
-        if not parts:
+        if len(x) < m.window:
             return np.full((len(frame), 0), np.nan, np.float32)
-        seq = np.concatenate(parts)
+        seq = self._sequence_pass(x, ["features_seq"])[0]
         out = np.full((len(frame), seq.shape[1]), np.nan, dtype=np.float32)
         out[starts + off] = seq[starts]
         return out
