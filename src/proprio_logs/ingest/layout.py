@@ -69,8 +69,12 @@ stricter check, in fewer and longer contiguous compares."""
 
 
 def _rows(buf: np.ndarray, start: np.ndarray, width: int) -> np.ndarray:
-    """``buf[start[i] : start[i] + width]`` for every i, as an (n, width) copy (row-wise gather)."""
-    return np.lib.stride_tricks.sliding_window_view(buf, width)[start]
+    """``buf[start[i] : start[i] + width]`` for every i, as an (n, width) copy (row-wise gather
+    from a strided view of ``buf``: sliding_window_view's without its per-call checks, which cost
+    more than the gather on a chunk's worth of messages)."""
+    step = buf.strides[0]
+    windows = np.ndarray((len(buf) - width + 1, width), dtype=buf.dtype, buffer=buf, strides=(step, step))
+    return windows[start]
 
 
 @dataclass(frozen=True)
@@ -86,8 +90,15 @@ class Layout:
     fixed: tuple[tuple[int, np.ndarray], ...]
     runs: tuple[tuple[int, int, str], ...]
     _check: tuple[int, int, np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False, compare=False)
+    signature: bytes = field(default=b"", init=False, repr=False, compare=False)
+    """Equal for layouts that accept the same messages (same size and structural bytes), e.g.
+    two collectors' layouts of one JointState topic: their `conforming` masks are one."""
 
     def __post_init__(self) -> None:
+        parts = [np.int64(self.size).tobytes()]
+        for off, want in self.fixed:
+            parts += [np.int64(off).tobytes(), np.int64(len(want)).tobytes(), want.tobytes()]
+        object.__setattr__(self, "signature", b"".join(parts))
         # The structural bytes as one masked compare: the span from the first to the last fixed
         # byte (widened inside the message to whole 8-byte words), the template's bytes there,
         # and a mask of which bytes must match. One row copy per message instead of one per range.
@@ -106,15 +117,6 @@ class Layout:
             mask[off - lo : off - lo + len(want)] = 0xFF
         word = np.uint64 if (hi - lo) % 8 == 0 else np.uint8
         object.__setattr__(self, "_check", (lo, hi - lo, tmpl.view(word), mask.view(word)))
-
-    @property
-    def signature(self) -> bytes:
-        """Equal for layouts that accept the same messages (same size and structural bytes), e.g.
-        two collectors' layouts of one JointState topic: their `conforming` masks are one."""
-        parts = [np.int64(self.size).tobytes()]
-        for off, want in self.fixed:
-            parts += [np.int64(off).tobytes(), np.int64(len(want)).tobytes(), want.tobytes()]
-        return b"".join(parts)
 
     def conforming(self, buf: np.ndarray, start: np.ndarray, size: np.ndarray) -> np.ndarray:
         """Boolean mask of the messages (data at ``buf[start:start+size]``) with this layout."""
