@@ -24,14 +24,22 @@ def motion_energy(t_ns: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarr
     if len(t_ns) < 2:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     dx = np.diff(x, axis=0)
+    whole = bool(np.isfinite(dx).all())  # the usual case: the same numbers without the NaN masks' copies
     with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns (an unfilled IMU field) give NaN, said elsewhere
-        sd = np.nanstd(dx, axis=0) if np.isfinite(dx).any() else np.zeros(dx.shape[1])
+        if whole:
+            sd = np.std(dx, axis=0)
+        else:
+            sd = np.nanstd(dx, axis=0) if np.isfinite(dx).any() else np.zeros(dx.shape[1])
     keep = np.isfinite(sd) & (sd > 0)
     mid = t_ns[:-1] + (t_ns[1:] - t_ns[:-1]) // 2
     if not keep.any():
         return mid, np.full(len(mid), np.nan)
-    z = (dx[:, keep] / sd[keep]) ** 2
+    z = dx[:, keep] if not keep.all() else dx
+    z /= sd[keep]
+    z *= z
+    if whole:
+        return mid, z.sum(axis=1) / z.shape[1]
     fin = np.isfinite(z)
     cnt = fin.sum(axis=1)
     e = np.where(cnt > 0, np.where(fin, z, 0.0).sum(axis=1) / np.maximum(cnt, 1), np.nan)
