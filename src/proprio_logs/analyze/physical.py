@@ -19,7 +19,9 @@ obstacle). Both are physics, checked here with what the recording holds:
   fixed m/s^2: a noisier IMU or a rougher floor raises them.
 * **side motion**: the base moves across its command (a sideways push the wheels give way to)
   by more than `SIDE_FRACTION` of its own typical speed.
-* **stall**: a move is commanded but the wheels are (nearly) still.
+* **stall**: a move is commanded but the wheels are (nearly) still, or they lose most of their
+  speed at once and stay slow (`blocked_base`: with little traction they keep spinning against
+  the obstacle, and a 10 Hz IMU misses the impact itself).
 
 The findings become per-step pseudo-predictions (``standing`` where the wheels are still, the
 direction of the slip where the body moves otherwise than its wheels, the command elsewhere)
@@ -426,6 +428,54 @@ def side_motion(
     return out
 
 
+BLOCK_FRACTION = 0.6
+"""Under one motion command, wheels whose speed falls below this fraction of its level within
+`BLOCK_S` have hit something: a commanded slow-down is jerk- and acceleration-limited (NAOqi's
+MaxAccXY) and needs 0.9 s or more to lose that much."""
+BLOCK_S = 0.3
+BLOCK_RECOVER = 0.8
+"""... and the base counts as blocked until they are back to this fraction of that level."""
+
+
+def blocked_base(labels: np.ndarray, motion: BaseMotion, commanded: tuple[str | None, ...], *, standing: str) -> np.ndarray:
+    """``labels`` with ``standing`` where the base was blocked: under one motion command its
+    wheels lost `BLOCK_FRACTION` of their speed within `BLOCK_S` and stay below `BLOCK_RECOVER`
+    of it (spinning or slipping against an obstacle: with little traction they keep turning, so
+    they never look stalled, and a 10 Hz IMU misses the impact itself). Only steps labelled as
+    commanded change (a slip or a push the IMU saw keeps its label)."""
+    s = np.nan_to_num(motion.wheel_speed, nan=0.0)
+    n = len(s)
+    if n < 3:
+        return labels
+    rate = 1e9 / float(np.median(np.diff(motion.t_ns)))
+    k = max(1, int(round(BLOCK_S * rate)))
+    cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
+    out = labels.copy()
+    bounds = np.concatenate([[0], np.flatnonzero(cmd[1:] != cmd[:-1]) + 1, [n]])
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if not cmd[a] or cmd[a] == standing or b - a <= k:
+            continue
+        seg = s[a:b]
+        level = np.lib.stride_tricks.sliding_window_view(seg[:-1], k).max(axis=1)  # max of the k steps before j
+        drop = (seg[k:] < BLOCK_FRACTION * level) & (level > 2 * motion.idle_threshold)
+        j = 0
+        while True:
+            hit = np.flatnonzero(drop[j:])
+            if not len(hit):
+                break
+            j0 = j + int(hit[0])
+            lvl = level[j0]
+            back = np.flatnonzero(seg[j0 + k :] >= BLOCK_RECOVER * lvl)
+            end = j0 + k + (int(back[0]) if len(back) else len(seg) - j0 - k)
+            span = slice(a + j0 + k, a + end)
+            same = out[span] == cmd[a]
+            out[span] = np.where(same, standing, out[span])
+            j = end - k + 1
+            if j >= len(drop):
+                break
+    return out
+
+
 def physical_predictions(
     pred: Predictions, motion: BaseMotion, *, standing: str = "standing",
     twist: dict[str, tuple[float, float, float]] | None = None,
@@ -437,6 +487,7 @@ def physical_predictions(
     labels = body_labels(motion, standing=standing, twist=twist)
     if pred.commanded is not None:
         labels = side_motion(labels, motion, pred.commanded, twist=twist)
+        labels = blocked_base(labels, motion, pred.commanded, standing=standing)
     valid = np.array([lab is not None and lab in classes for lab in labels], dtype=bool)
     proba = np.full((n, len(classes)), np.nan, dtype=np.float32)
     proba[valid] = 0.0
