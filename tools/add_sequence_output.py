@@ -4,9 +4,11 @@
 A TCN's graph ends ``... Relu -> Gather(axis 2, index -1) -> Gemm(fc) -> Softmax``: the last
 step of an unpadded convolution stack. With the time axis made dynamic, the same stack over R
 rows yields R - W + 1 steps; ``Transpose -> MatMul(fc weight^T) -> Add(bias) -> Softmax`` over
-them is every window's probabilities in one pass (what `learn.models.WithSequence` exports for
-new models). The file is rewritten only when onnxruntime gives the same ``proba`` as before and
-``proba_seq`` equals ``proba`` window by window on random rows (float32 tolerance).
+them is every window's probabilities in one pass (what `learn.features.WithFeatures` exports for
+new models, beside their penultimate features). The file is rewritten only when onnxruntime gives the same ``proba`` as before and
+``proba_seq`` equals ``proba`` window by window on random rows (to 1e-4: float32 convolutions
+over a longer input sum in another order) with the same class wherever the top two differ by
+more than 1e-3.
 
     .venv/bin/python tools/add_sequence_output.py models/nao.onnx models/nao-causal.onnx [--check-only]
 """
@@ -69,8 +71,13 @@ def check(before: bytes, after: bytes, name: str) -> str | None:
     p_old = old.predict_windows(np.ascontiguousarray(windows))
     if not np.allclose(new.predict_windows(np.ascontiguousarray(windows)), p_old, rtol=0, atol=1e-6):
         return "proba changed"
-    if not np.allclose(new._predict_sequence(x), p_old, rtol=0, atol=1e-5):
+    p_seq = new._predict_sequence(x)
+    if not np.allclose(p_seq, p_old, rtol=0, atol=1e-4):  # float32 convolutions summed in another order
         return "proba_seq differs from proba"
+    top2 = np.sort(p_old, axis=1)[:, -2:]
+    clear = top2[:, 1] - top2[:, 0] > 1e-3
+    if not np.array_equal(p_seq[clear].argmax(axis=1), p_old[clear].argmax(axis=1)):
+        return "proba_seq picks other classes than proba"
     return None
 
 

@@ -86,7 +86,7 @@ class OnnxModel:
 
     def _predict_sequence(self, x: np.ndarray) -> np.ndarray:
         """float32[n - W + 1, C]: the window starting at every row of ``x`` float32[n, d], from the
-        graph's ``proba_seq`` (`features.WithFeatures`)."""
+        graph's ``proba_seq`` (`features.WithFeatures`, or `tools/add_sequence_output.py` for older files)."""
         return self._sequence_pass(x, ["proba_seq"])[0]
 
     def _sequence_pass(self, x: np.ndarray, outputs: list[str]) -> list[np.ndarray]:

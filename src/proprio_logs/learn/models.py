@@ -171,26 +171,3 @@ class Exported(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.softmax(self.net((x - self.mean) / self.scale), dim=-1)
 
-
-class WithSequence(nn.Module):
-    """An `Exported` TCN with a second output: ``proba_seq`` float32[N, R - W + 1, C], the
-    probabilities of every window of R >= W rows, from one pass of the convolutions.
-
-    The TCN has no padding, so its last layer's step k sees exactly rows k .. k + W - 1: one
-    pass over a recording's rows gives every window's output with W times less work than cutting
-    the windows (`proba` stays the last window's, so a W-row input reads as before).
-    """
-
-    def __init__(self, exported: Exported) -> None:
-        super().__init__()
-        if not isinstance(exported.net, Tcn):
-            raise TypeError("WithSequence needs an exported Tcn")
-        self.exported = exported
-
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        e = self.exported
-        net = e.net
-        assert isinstance(net, Tcn)
-        h = net.body(((x - e.mean) / e.scale).transpose(1, 2))  # (N, channels, R - W + 1)
-        seq = torch.softmax(net.fc(h.transpose(1, 2)), dim=-1)
-        return seq[:, -1], seq
