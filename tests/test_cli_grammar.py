@@ -192,15 +192,15 @@ def test_the_library_names_the_parameter_the_flag_maps(tmp_path: Path) -> None:
     from proprio_logs._io import check_output
     from proprio_logs.errors import ModelError, OutputError, ProfileError
     from proprio_logs.fleet.runner import FleetError, run_local
-    from proprio_logs.learn.named import open_named_model
+    from proprio_logs.learn.inference import open_model
     from proprio_logs.profiles import load_profile
 
     taken = tmp_path / "taken.csv"
     taken.write_text("")
     for call, kind, param in (
         (lambda: load_profile("nosuch"), ProfileError, "profile"),
-        (lambda: open_named_model(tmp_path / "nope.onnx"), ModelError, "model"),
-        (lambda: open_named_model(MODEL, "nao"), ModelError, "profile"),
+        (lambda: open_model(tmp_path / "nope.onnx"), ModelError, "model"),
+        (lambda: open_model(MODEL, "nao"), ModelError, "profile"),
         (lambda: check_output(taken, param="csv_out"), OutputError, "csv_out"),
         (lambda: run_local(None, [], workers=0), FleetError, "workers"),
     ):

@@ -197,9 +197,9 @@ def _view_unlabelled(
     from proprio_logs.profiles import load_profile
 
     if model is not None:
-        from proprio_logs.learn.named import open_named_model
+        from proprio_logs.learn.inference import open_model
 
-        prof = open_named_model(model, profile).profile
+        prof = open_model(model, profile).profile
         assert prof is not None  # open_model gives every model a profile
     else:
         prof = load_profile(profile) if profile is not None else recording_profile(path)
@@ -235,9 +235,9 @@ def train(
 def evaluate(model: Path | str, recordings: Sequence[Recording | FusedFrame]) -> Evaluation:
     """Accuracy, per-class scores and confusion of ``model`` on recordings with a commanded activity."""
     from proprio_logs.learn.evaluate import evaluate as evaluate_stage
-    from proprio_logs.learn.named import open_named_model
+    from proprio_logs.learn.inference import open_model
     from proprio_logs.types import FusedFrame
 
-    onnx = open_named_model(Path(model), None)
+    onnx = open_model(Path(model), None)
     frames = [r if isinstance(r, FusedFrame) else fuse(r) for r in recordings]
     return evaluate_stage(onnx, frames)[0]

@@ -85,11 +85,11 @@ def resolve_model(
     (centred) offline, ``causal`` online.
     """
     from proprio_logs.learn.defaults import default_model_path
-    from proprio_logs.learn.named import open_named_model
+    from proprio_logs.learn.inference import open_model
 
     prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
     if model is not None:
-        own = open_named_model(model, prof).profile
+        own = open_model(model, prof).profile
         assert own is not None  # open_model raises otherwise
         return Path(model), own
     if prof is None:

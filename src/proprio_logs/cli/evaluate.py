@@ -54,7 +54,7 @@ def evaluate_cmd(
     from proprio_logs.errors import ModelError
     from proprio_logs.learn.data import near_transition
     from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
-    from proprio_logs.learn.named import open_named_model
+    from proprio_logs.learn.inference import open_model
 
     if early:
         from proprio_logs.fleet import expand_inputs
@@ -69,7 +69,7 @@ def evaluate_cmd(
         else:
             out.print(early_table(curve), highlight=False)
         return
-    m = open_named_model(model, profile)
+    m = open_model(model, profile)
     prof = m.profile
     for w in m.warnings:
         warn(w)

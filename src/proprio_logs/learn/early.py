@@ -108,8 +108,7 @@ def early_steps(model, frames: Sequence[FusedFrame], *, max_n: int = DEFAULT_STE
 def evaluate_early(model_path: Path | str, recordings: Sequence[Path], *, profile=None, max_n: int | None = None) -> EarlyCurve:
     """Open the model (segment or per-step) and its recordings (fused with its profile) and compute its curve."""
     from proprio_logs.learn.data import load_frames
-    from proprio_logs.learn.inference import _metadata, _session
-    from proprio_logs.learn.named import open_named_model
+    from proprio_logs.learn.inference import _metadata, _session, open_model
     from proprio_logs.learn.segments import is_segment_metadata, open_segment_model
 
     path = Path(model_path)
@@ -125,7 +124,7 @@ def evaluate_early(model_path: Path | str, recordings: Sequence[Path], *, profil
 
             prof = load_profile(prof)
         return early_segments(sm, load_frames(list(recordings), prof), max_n=max_n)
-    om = open_named_model(path, profile)
+    om = open_model(path, profile)
     return early_steps(om, load_frames(list(recordings), om.profile), max_n=max_n or DEFAULT_STEPS)
 
 

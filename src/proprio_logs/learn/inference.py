@@ -36,7 +36,9 @@ def _session(source: str | bytes, name: str):
     try:
         return ort.InferenceSession(source, sess_options=opts, providers=["CPUExecutionProvider"])
     except Exception as err:  # onnxruntime raises its own untyped errors
-        raise ModelError(f"{name} is not a readable ONNX model ({type(err).__name__}: {str(err).splitlines()[0]}).") from err
+        raise ModelError(
+            f"{name} is not a readable ONNX model ({type(err).__name__}: {str(err).splitlines()[0]}).", param="model"
+        ) from err
 
 
 class OnnxModel:
@@ -236,9 +238,14 @@ def _metadata(session, name: str) -> ModelMetadata:
     if METADATA_KEY not in props:
         raise ModelError(
             f"{name} is an ONNX model without proprio-logs metadata (property {METADATA_KEY!r}); "
-            "only models written by 'proprio-logs train' can be used."
+            "only models written by 'proprio-logs train' can be used.",
+            param="model",
         )
-    return ModelMetadata.from_json(props[METADATA_KEY], source=name)
+    try:
+        return ModelMetadata.from_json(props[METADATA_KEY], source=name)
+    except ModelError as err:
+        err.param = err.param or "model"
+        raise
 
 
 def model_profile(meta: ModelMetadata, name: str) -> Profile | None:
@@ -251,11 +258,15 @@ def model_profile(meta: ModelMetadata, name: str) -> Profile | None:
         try:
             prof = loads_profile(meta.profile_toml, source=f"{name} (embedded profile {meta.profile_name!r})")
         except ProfileError as err:
-            raise ModelError(f"{name}: its embedded profile does not load ({err}); pass --profile with the profile it was trained with.") from err
+            raise ModelError(
+                f"{name}: its embedded profile does not load ({err}); pass --profile with the profile it was trained with.",
+                param="profile",
+            ) from err
         if prof.hash != meta.profile_hash:
             raise ModelError(
                 f"{name}: its embedded profile {meta.profile_name!r} does not match the hash the model records "
-                "(the file was altered); retrain the model or pass --profile with the profile it was trained with."
+                "(the file was altered); retrain the model or pass --profile with the profile it was trained with.",
+                param="profile",
             )
         return prof
     if meta.profile_name in available_profiles():
@@ -282,7 +293,10 @@ def load_model(path: Path | str, profile: Profile | None = None) -> OnnxModel:
     """
     path = Path(path)
     if not path.is_file():
-        raise ModelError(f"Model file {path} does not exist; train one with 'proprio-logs train' or pick a shipped one in models/.")
+        raise ModelError(
+            f"Model file {path} does not exist; train one with 'proprio-logs train' or pick a shipped one in models/.",
+            param="model",
+        )
     session = _session(str(path), str(path))
     meta = _metadata(session, str(path))
     if profile is None:
@@ -290,31 +304,36 @@ def load_model(path: Path | str, profile: Profile | None = None) -> OnnxModel:
     if meta.profile_name != profile.name:
         raise ModelError(
             f"Model {path.name} was trained for profile {meta.profile_name!r}, not {profile.name!r}; "
-            f"pass a model trained with --profile {profile.name}."
+            f"pass a model trained with --profile {profile.name}.",
+            param="profile",
         )
     missing = [a for a in meta.attributes if a not in profile.attributes]
     if missing:
         raise ModelError(
             f"Model {path.name} needs attributes that profile {profile.name!r} lacks: {first_few(missing)}; "
-            "retrain it with this profile."
+            "retrain it with this profile.",
+            param="profile",
         )
     if tuple(meta.classes) != tuple(profile.classes):
         raise ModelError(
             f"Model {path.name} predicts classes {list(meta.classes)}, profile {profile.name!r} has "
-            f"{list(profile.classes)}; retrain it with this profile."
+            f"{list(profile.classes)}; retrain it with this profile.",
+            param="profile",
         )
     if meta.profile_hash != profile.hash:
         raise ModelError(
             f"Profile {profile.name!r} from {profile.source or 'code'} (hash {profile.hash[:12]}) is not the one "
             f"model {path.name} was trained with ({meta.profile_name!r}, hash {meta.profile_hash[:12]}); "
-            "drop --profile to use the model's own, or retrain the model with this profile."
+            "drop --profile to use the model's own, or retrain the model with this profile.",
+            param="profile",
         )
     return OnnxModel(session, meta, path, profile=profile)
 
 
 def open_model(path: Path | str, profile: Profile | str | Path | None = None) -> OnnxModel:
     """`load_model` for the commands: ``profile`` may be a name or TOML path (loaded here), and
-    the result always has a profile (`ModelError` naming the fix when the model carries none)."""
+    the result always has a profile (`ModelError` naming the fix when the model carries none).
+    Its errors name ``param`` ``model`` where the file is no readable model, else ``profile``."""
     from proprio_logs.profiles import load_profile
 
     prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
@@ -324,6 +343,7 @@ def open_model(path: Path | str, profile: Profile | str | Path | None = None) ->
         raise ModelError(
             f"Model {Path(path).name} names profile {md.profile_name!r} (hash {md.profile_hash[:12]}) but does not carry it "
             "(trained before models embedded their profile) and no shipped profile matches; pass --profile with "
-            "the profile it was trained with."
+            "the profile it was trained with.",
+            param="profile",
         )
     return m
