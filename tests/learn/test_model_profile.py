@@ -43,8 +43,9 @@ def test_model_of_an_unshipped_profile_needs_nothing_else(model_files, pepper, t
 
 def test_old_models_fall_back_to_the_shipped_profile_of_their_hash(model_files, pepper, tmp_path):
     shipped = default_model_path("pepper")
-    assert shipped is not None and load_model(shipped).metadata.profile_toml == ""  # trained before profiles travelled
-    assert open_model(shipped).profile == pepper
+    assert shipped is not None and load_model(shipped).metadata.profile_toml == pepper.text  # retrained: it carries it
+    before = _rewrite(model_files["tcn"], tmp_path / "before.onnx", profile_toml="")  # trained before profiles travelled
+    assert load_model(before).metadata.profile_toml == "" and open_model(before).profile == pepper
     old = _rewrite(model_files["tcn"], tmp_path / "old.onnx", profile_toml="", profile_name="myrobot")
     with pytest.raises(ModelError, match=(
         r"^Model old.onnx names profile 'myrobot' \(hash [0-9a-f]{12}\) but does not carry it \(trained before models "
