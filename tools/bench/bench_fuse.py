@@ -58,9 +58,12 @@ def main() -> None:
     print(f"streaming: {len(online)} rows in {dt:.3f} s -> {len(online) / dt:,.0f} rows/s, "
           f"{readings / dt:,.0f} readings/s ({1e6 * dt / readings:.1f} us per pushed reading)")
     xa, xb = batch.matrix(), online.matrix()
-    same = np.array_equal(batch.t_ns, online.t_ns) and np.array_equal(xa, xb, equal_nan=True)
-    print(f"streaming == batch bit-for-bit: {same}; max |diff| {np.nanmax(np.abs(xa - xb)):.3g}; "
-          f"invalid rows {int((~batch.valid).sum())}; lag {batch.lag_s}")
+    exact = [bool(np.array_equal(xa[:, j], xb[:, j], equal_nan=True)) for j in range(xa.shape[1])]
+    diff = float(np.nanmax(np.abs(xa - xb)))
+    scale = max(float(np.nanmax(np.abs(xa))), 1.0)
+    print(f"streaming vs batch: same times {np.array_equal(batch.t_ns, online.t_ns)}; bit for bit in {sum(exact)} of "
+          f"{len(exact)} attributes (the rest: the IMU low-pass, summed block-wise in batch); max |diff| {diff:.3g} "
+          f"({diff / scale:.2g} of the largest value); invalid rows {int((~batch.valid).sum())}; lag {batch.lag_s}")
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
