@@ -19,11 +19,19 @@ __version__ = "0.1.0"
 
 _API = ("open_recording", "fuse", "label", "diff_control", "save_rrd", "train", "evaluate")
 _TYPES = {
-    "Recording": "proprio_logs.types", "Stream": "proprio_logs.types", "Annotations": "proprio_logs.types",
-    "FusedFrame": "proprio_logs.types", "Predictions": "proprio_logs.types", "TimeSource": "proprio_logs.types",
-    "Profile": "proprio_logs.profiles", "load_profile": "proprio_logs.profiles",
-    "Deviation": "proprio_logs.analyze.deviations", "LabelResult": "proprio_logs.analyze.label",
-    "DiffResult": "proprio_logs.analyze.control", "messages": "proprio_logs.ingest", "inspect": "proprio_logs.ingest",
+    "Recording": "proprio_logs.types",
+    "Stream": "proprio_logs.types",
+    "Annotations": "proprio_logs.types",
+    "FusedFrame": "proprio_logs.types",
+    "Predictions": "proprio_logs.types",
+    "TimeSource": "proprio_logs.types",
+    "Profile": "proprio_logs.profiles",
+    "load_profile": "proprio_logs.profiles",
+    "Deviation": "proprio_logs.analyze.deviations",
+    "LabelResult": "proprio_logs.analyze.label",
+    "DiffResult": "proprio_logs.analyze.control",
+    "messages": "proprio_logs.ingest",
+    "inspect": "proprio_logs.ingest",
 }
 __all__ = ["ProprioLogsError", "__version__", *_API, *_TYPES]
 

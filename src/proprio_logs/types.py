@@ -55,8 +55,7 @@ class Stream:
             raise TypeError(f"Stream {self.name!r}: t_ns must be int64, got {self.t_ns.dtype}")
         if self.values.ndim != 2 or self.values.shape != (n, len(self.fields)):
             raise ValueError(
-                f"Stream {self.name!r}: values has shape {self.values.shape}, "
-                f"expected ({n}, {len(self.fields)})"
+                f"Stream {self.name!r}: values has shape {self.values.shape}, expected ({n}, {len(self.fields)})"
             )
 
     def __len__(self) -> int:

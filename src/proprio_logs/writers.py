@@ -28,16 +28,38 @@ __all__ = ["FORMATS", "MessageEncoder", "RecordingWriter", "to_builtin"]
 FORMATS = ("mcap-ros2", "mcap-ros1", "mcap-json", "mcap-protobuf", "bag", "rosbag2", "rosbag2-mcap")
 
 _DTYPES: dict[str, Any] = {
-    "bool": np.bool_, "byte": np.uint8, "char": np.uint8, "octet": np.uint8,
-    "int8": np.int8, "uint8": np.uint8, "int16": np.int16, "uint16": np.uint16,
-    "int32": np.int32, "uint32": np.uint32, "int64": np.int64, "uint64": np.uint64,
-    "float32": np.float32, "float64": np.float64,
+    "bool": np.bool_,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "octet": np.uint8,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
 }
 _PROTO_TYPES = {
-    "bool": "TYPE_BOOL", "byte": "TYPE_UINT32", "char": "TYPE_UINT32", "octet": "TYPE_UINT32",
-    "int8": "TYPE_INT32", "uint8": "TYPE_UINT32", "int16": "TYPE_INT32", "uint16": "TYPE_UINT32",
-    "int32": "TYPE_INT32", "uint32": "TYPE_UINT32", "int64": "TYPE_INT64", "uint64": "TYPE_UINT64",
-    "float32": "TYPE_FLOAT", "float64": "TYPE_DOUBLE", "string": "TYPE_STRING", "wstring": "TYPE_STRING",
+    "bool": "TYPE_BOOL",
+    "byte": "TYPE_UINT32",
+    "char": "TYPE_UINT32",
+    "octet": "TYPE_UINT32",
+    "int8": "TYPE_INT32",
+    "uint8": "TYPE_UINT32",
+    "int16": "TYPE_INT32",
+    "uint16": "TYPE_UINT32",
+    "int32": "TYPE_INT32",
+    "uint32": "TYPE_UINT32",
+    "int64": "TYPE_INT64",
+    "uint64": "TYPE_UINT64",
+    "float32": "TYPE_FLOAT",
+    "float64": "TYPE_DOUBLE",
+    "string": "TYPE_STRING",
+    "wstring": "TYPE_STRING",
 }
 _JSON_TYPES = {"bool": "boolean", "string": "string", "wstring": "string", "float32": "number", "float64": "number"}
 
@@ -110,9 +132,7 @@ class _Types:
         known = {n for n, _ in fields}
         extra = set(msg) - known
         if extra:
-            raise OutputError(
-                f"{where}: {msgtype} has no field(s) {sorted(extra)}; its fields are {sorted(known)}."
-            )
+            raise OutputError(f"{where}: {msgtype} has no field(s) {sorted(extra)}; its fields are {sorted(known)}.")
         out: dict[str, Any] = {}
         for name, desc in fields:
             out[name] = self._value(desc, msg[name], f"{where}.{name}") if name in msg else self._filled(desc)
@@ -200,7 +220,8 @@ def _json_schema(types: _Types, msgtype: str, *, nullable_floats: bool = False) 
 
     def obj(t: str) -> dict[str, Any]:
         return {
-            "title": t, "type": "object",
+            "title": t,
+            "type": "object",
             "properties": {name: of(desc) for name, desc in types.fields(t)},
         }
 
@@ -233,7 +254,9 @@ class MessageEncoder:
 
     def __init__(self, encoding: str) -> None:
         if encoding not in self.SCHEMA_ENCODINGS:
-            raise OutputError(f"Unknown message encoding {encoding!r}; expected one of {', '.join(self.SCHEMA_ENCODINGS)}.")
+            raise OutputError(
+                f"Unknown message encoding {encoding!r}; expected one of {', '.join(self.SCHEMA_ENCODINGS)}."
+            )
         self.encoding = encoding
         self._types = _Types(_typestore(encoding == "ros1"))
 
@@ -292,7 +315,8 @@ class _ProtoTypes:
                 f = mdp.field.add(name=fname, number=number)
                 inner = (kind, sub) if kind in (1, 2) else sub[0]
                 f.label = (
-                    descriptor_pb2.FieldDescriptorProto.LABEL_REPEATED if kind in (3, 4)
+                    descriptor_pb2.FieldDescriptorProto.LABEL_REPEATED
+                    if kind in (3, 4)
                     else descriptor_pb2.FieldDescriptorProto.LABEL_OPTIONAL
                 )
                 if inner[0] == 2:
@@ -303,9 +327,7 @@ class _ProtoTypes:
                     f.type = getattr(descriptor_pb2.FieldDescriptorProto, _PROTO_TYPES[inner[1][0]])
             fdp.dependency.extend(sorted(deps))
             self.pool.Add(fdp)
-            self.classes[t] = message_factory.GetMessageClass(
-                self.pool.FindMessageTypeByName(self.full_name(t))
-            )
+            self.classes[t] = message_factory.GetMessageClass(self.pool.FindMessageTypeByName(self.full_name(t)))
         return self.classes[msgtype]
 
     def build(self, msgtype: str, norm: Mapping[str, Any]) -> Any:
@@ -403,8 +425,10 @@ class RecordingWriter:
                 from mcap.writer import CompressionType, Writer
 
                 self._file = open(self._target, "wb")  # noqa: SIM115 (closed in close())
-                opts: dict[str, Any] = {"chunk_size": self._chunk_size,
-                                        "compression": CompressionType[self._compression.upper()]}
+                opts: dict[str, Any] = {
+                    "chunk_size": self._chunk_size,
+                    "compression": CompressionType[self._compression.upper()],
+                }
                 if self.format == "mcap-ros1":
                     from mcap_ros1.writer import Writer as Ros1Writer
 
@@ -435,7 +459,9 @@ class RecordingWriter:
     def __enter__(self) -> RecordingWriter:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         if exc_type is None:
             self.close()
         else:
@@ -552,7 +578,8 @@ class RecordingWriter:
                 buff.write(self._data)
 
             cls = type(
-                _ros1_name(msgtype).replace("/", "_"), (),
+                _ros1_name(msgtype).replace("/", "_"),
+                (),
                 {"_type": _ros1_name(msgtype), "_full_text": text, "__init__": __init__, "serialize": serialize},
             )
             self._ros1_classes[key] = cls
@@ -561,7 +588,9 @@ class RecordingWriter:
     def _write_mcap_protobuf(self, topic: str, msgtype: str, norm: dict, t_ns: int, log_ns: int, seq: int) -> None:
         assert self._proto is not None
         self._channels.setdefault(topic, (msgtype, None))
-        self._writer.write_message(topic, self._proto.build(msgtype, norm), log_time=log_ns, publish_time=t_ns, sequence=seq)
+        self._writer.write_message(
+            topic, self._proto.build(msgtype, norm), log_time=log_ns, publish_time=t_ns, sequence=seq
+        )
 
     def _write_bag(self, topic: str, msgtype: str, norm: dict, t_ns: int, log_ns: int, seq: int) -> None:
         if topic not in self._channels:

@@ -68,8 +68,10 @@ class ClassifierHealth:
         """One line for the summary."""
         if self.rate is None:
             return "classifier alone: no annotated step to compare with"
-        text = (f"classifier alone: disagrees with the command on {100 * self.rate:.1f}% of {self.annotated_steps} "
-                f"annotated steps, {self.segments} segment(s) ({self.segment_s:.1f} s)")
+        text = (
+            f"classifier alone: disagrees with the command on {100 * self.rate:.1f}% of {self.annotated_steps} "
+            f"annotated steps, {self.segments} segment(s) ({self.segment_s:.1f} s)"
+        )
         if self.physical:
             text += f"; {self.reported} of them in a reported deviation (the physical check confirms or drops the rest)"
         return text
@@ -86,8 +88,14 @@ def classifier_health(res: DiffResult) -> ClassifierHealth:
         annotated = int(has.sum())
         disagree = int((p.predicted[has] != np.asarray(p.commanded, dtype=object)[has]).sum())
     reported = sum(any(c.start_ns < d.end_ns and d.start_ns < c.end_ns for d in res.deviations) for c in res.classifier)
-    return ClassifierHealth(annotated, disagree, len(res.classifier), sum(c.duration_s for c in res.classifier),
-                            int(reported), res.physical is not None)
+    return ClassifierHealth(
+        annotated,
+        disagree,
+        len(res.classifier),
+        sum(c.duration_s for c in res.classifier),
+        int(reported),
+        res.physical is not None,
+    )
 
 
 def diff_control(
@@ -103,8 +111,15 @@ def diff_control(
 ) -> DiffResult:
     """Deviation segments of one recording (see `find_deviations` for the rules); ``progress``
     and ``onnx`` as for `label_recording`."""
-    res = label_recording(path, model=model, profile=profile, time_source=time_source,
-                          extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx)
+    res = label_recording(
+        path,
+        model=model,
+        profile=profile,
+        time_source=time_source,
+        extra_sensors=wheel_sensors if physical else None,
+        progress=progress,
+        onnx=onnx,
+    )
     check = body_check(res, min_duration_s=min_duration_s) if physical else None
     res = explained(res, check)
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
@@ -144,9 +159,17 @@ def label_checked(
     the labels. Shared by ``label`` on one file and by the fleet's workers."""
     from proprio_logs.errors import ProprioLogsError
 
-    res = label_recording(path, model=model, online=online, profile=profile, time_source=time_source,
-                          extra_sensors=wheel_sensors if physical else None, progress=progress, onnx=onnx,
-                          follow=follow)
+    res = label_recording(
+        path,
+        model=model,
+        online=online,
+        profile=profile,
+        time_source=time_source,
+        extra_sensors=wheel_sensors if physical else None,
+        progress=progress,
+        onnx=onnx,
+        follow=follow,
+    )
     if not physical:
         return CheckedLabels(res, None)
     try:
@@ -187,8 +210,13 @@ def weigh_deviations(
     """``(deviations, classifier's)`` of a labelled recording, as `diff_control` reports them;
     ``check`` None (no physical cross-check): the classifier's alone."""
     standing = res.profile.standing_class
-    cls = find_deviations(res.predictions, min_duration_s=min_duration_s, standing=standing, frame=res.frame,
-                          motion=res.profile.motion_classes)
+    cls = find_deviations(
+        res.predictions,
+        min_duration_s=min_duration_s,
+        standing=standing,
+        frame=res.frame,
+        motion=res.profile.motion_classes,
+    )
     if check is None:
         return cls, cls
     # Cross-check: a classifier deviation stands only where physics also sees the base do other
@@ -200,8 +228,9 @@ def weigh_deviations(
 def body_check(res: LabelResult, *, min_duration_s: float = 0.5) -> PhysicalCheck | None:
     """The physical cross-check on a labelled recording, with the wheel streams its labelling pass
     decoded (``res.extra_streams``, see `wheel_sensors`); None where it cannot run."""
-    return physical_check(_with(res.recording, res.extra_streams), res.profile, res.predictions,
-                          min_duration_s=min_duration_s)
+    return physical_check(
+        _with(res.recording, res.extra_streams), res.profile, res.predictions, min_duration_s=min_duration_s
+    )
 
 
 def _with(recording: Recording, extra: dict[str, Stream]) -> Recording:

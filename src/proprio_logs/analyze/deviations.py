@@ -94,7 +94,9 @@ def classify(
     Otherwise (no rest class, or a class the profile's twist does not call base motion):
     ``disagreement``, which says no more than that the body did other than commanded.
     """
-    if standing is None or (motion is not None and not (commanded in motion and (observed in motion or observed == UNKNOWN))):
+    if standing is None or (
+        motion is not None and not (commanded in motion and (observed in motion or observed == UNKNOWN))
+    ):
         return DISAGREEMENT
     if commanded == standing or observed != standing:
         return INTERFERENCE
@@ -196,10 +198,7 @@ def merge_deviations(primary: list[Deviation], secondary: list[Deviation]) -> li
     Used with the physical cross-check as primary: where physics (wheels, IMU) saw a deviation,
     its onset and span are measured, not learned; the classifier adds what physics cannot see.
     """
-    kept = [
-        d for d in secondary
-        if not any(d.start_ns < p.end_ns and p.start_ns < d.end_ns for p in primary)
-    ]
+    kept = [d for d in secondary if not any(d.start_ns < p.end_ns and p.start_ns < d.end_ns for p in primary)]
     return sorted([*primary, *kept], key=lambda d: d.start_ns)
 
 

@@ -62,9 +62,14 @@ class LabelResult:
         if not (self.online and self.latency_ns is not None and len(self.latency_ns)):
             return None
         lat = self.latency_ns / 1e3
-        return {"steps": len(lat), "latency_median_us": float(np.median(lat)),
-                "latency_p99_us": float(np.percentile(lat, 99)), "latency_max_us": float(lat.max()),
-                "batch_agrees": bool(self.batch_agrees), "batch_max_diff": float(self.batch_max_diff or 0.0)}
+        return {
+            "steps": len(lat),
+            "latency_median_us": float(np.median(lat)),
+            "latency_p99_us": float(np.percentile(lat, 99)),
+            "latency_max_us": float(lat.max()),
+            "batch_agrees": bool(self.batch_agrees),
+            "batch_max_diff": float(self.batch_max_diff or 0.0),
+        }
 
 
 def recording_profile(path: Path) -> Profile:
@@ -147,7 +152,12 @@ def label_recording(
 
 
 def label_opened(
-    rec: Recording, prof: Profile, onnx: OnnxModel, model_path: Path, *, online: bool = False,
+    rec: Recording,
+    prof: Profile,
+    onnx: OnnxModel,
+    model_path: Path,
+    *,
+    online: bool = False,
     extra_streams: dict[str, Stream] | None = None,
 ) -> LabelResult:
     """Fuse and label a recording already read with ``prof`` (``extra_streams``: streams the
@@ -162,15 +172,32 @@ def label_opened(
     batch = onnx.predict(frame)
     if not online:
         batch, ood = _score(onnx, frame, batch)
-        return LabelResult(rec, frame, batch, model_path, prof, warnings=tuple(warnings + list(frame.warnings) + _ood_warning(ood)),
-                           extra_streams=extra, ood=ood)
+        return LabelResult(
+            rec,
+            frame,
+            batch,
+            model_path,
+            prof,
+            warnings=tuple(warnings + list(frame.warnings) + _ood_warning(ood)),
+            extra_streams=extra,
+            ood=ood,
+        )
     sframe, pred, latency = _label_online(rec, prof, onnx, frame)
     diff, agrees = _compare(batch, pred)
     pred, ood = _score(onnx, sframe, pred)
     return LabelResult(
-        rec, sframe, pred, model_path, prof, online=True, latency_ns=latency,
-        batch_max_diff=diff, batch_agrees=agrees, warnings=tuple(warnings + list(sframe.warnings) + _ood_warning(ood)),
-        extra_streams=extra, ood=ood,
+        rec,
+        sframe,
+        pred,
+        model_path,
+        prof,
+        online=True,
+        latency_ns=latency,
+        batch_max_diff=diff,
+        batch_agrees=agrees,
+        warnings=tuple(warnings + list(sframe.warnings) + _ood_warning(ood)),
+        extra_streams=extra,
+        ood=ood,
     )
 
 
@@ -189,8 +216,12 @@ def _ood_warning(ood: OODScore | None) -> list[str]:
 
 
 def _open(
-    path: Path, prof: Profile, extra: Sequence[Sensor], time_source: str | None,
-    progress: Progress | None = None, follow: Follow | None = None,
+    path: Path,
+    prof: Profile,
+    extra: Sequence[Sensor],
+    time_source: str | None,
+    progress: Progress | None = None,
+    follow: Follow | None = None,
 ) -> tuple[Recording, dict[str, Stream]]:
     """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only.
     A followed recording is read once, extras included (its wheels may simply not be there)."""
@@ -198,16 +229,23 @@ def _open(
     from proprio_logs.ingest import open_recording
 
     if follow is not None:
-        both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source,
-                              progress=progress, follow=True, idle_s=follow.idle_s)
+        both = open_recording(
+            path,
+            replace(prof, sensors=(*prof.sensors, *extra)),
+            time_source=time_source,
+            progress=progress,
+            follow=True,
+            idle_s=follow.idle_s,
+        )
         both.meta.profile = prof
         own = {s.name for s in prof.sensors}
         extras = {k: v for k, v in both.streams.items() if k not in own and len(v)}
         return replace(both, streams={k: v for k, v in both.streams.items() if k in own}), extras
     if extra:
         try:
-            both = open_recording(path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source,
-                                  progress=progress)
+            both = open_recording(
+                path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source, progress=progress
+            )
         except ProprioLogsError:
             pass  # an extra the file lacks must not stop labelling: read the profile's alone
         else:
@@ -219,7 +257,9 @@ def _open(
     return open_recording(path, prof, time_source=time_source, progress=progress), {}
 
 
-def _label_online(rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame) -> tuple[FusedFrame, Predictions, np.ndarray]:
+def _label_online(
+    rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame
+) -> tuple[FusedFrame, Predictions, np.ndarray]:
     """Replay the recording reading by reading through StreamingFuser and the model's Stepper."""
     from proprio_logs.fusion import StreamingFuser
     from proprio_logs.fusion.frame import build_frame, nominal_periods
@@ -256,7 +296,12 @@ def _label_online(rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame) 
     x = np.vstack(x_rows) if n else np.zeros((0, len(prof.attributes)))
     t = np.asarray(t_rows, dtype=np.int64)
     frame = build_frame(
-        t, x, prof, recording=rec, rate_hz=onnx.metadata.rate_hz, trim_s=prof.trim_s,
+        t,
+        x,
+        prof,
+        recording=rec,
+        rate_hz=onnx.metadata.rate_hz,
+        trim_s=prof.trim_s,
         warnings=list(fuser.warnings),
     )
     classes = onnx.metadata.classes

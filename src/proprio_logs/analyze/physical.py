@@ -56,6 +56,7 @@ def axis_labels(twist: dict[str, tuple[float, float, float]]) -> np.ndarray:
             out[axis, k] = best
     return out
 
+
 GRAVITY = 9.80665
 SLIP_MS = 0.3
 """Slip speed (m/s) above which the IMU overrules the wheels; a drag slips 0.6-0.8 m/s."""
@@ -172,11 +173,14 @@ def _quat_rotate_inv(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate world vectors ``v`` [n, 3] into the body frame of unit quaternions ``q`` [n, 4] (w, x, y, z)."""
     w, x, y, z = (q[:, i] for i in range(4))
     # rows of R (body -> world); R^T v takes world to body
-    r = np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], 1)
+    r = np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        1,
+    )
     return np.einsum("nji,nj->ni", r, v)
 
 
@@ -246,8 +250,10 @@ def base_motion(
     # cannot bend the fit. Then refit without the worst-fitting third.
     dy, dw = np.gradient(hy, axis=0), np.gradient(hw, axis=0)
     mag = np.linalg.norm(dw, axis=1)
-    jolted = np.convolve((np.linalg.norm(lin[:, :2], axis=1) > fit_jolt).astype(float),
-                         np.ones(2 * int(rate) + 1), "same") > 0
+    jolted = (
+        np.convolve((np.linalg.norm(lin[:, :2], axis=1) > fit_jolt).astype(float), np.ones(2 * int(rate) + 1), "same")
+        > 0
+    )
     # after a jolt the base's motion is unknown until its wheels next stop (a drag, its release)
     since_jolt = np.maximum.accumulate(np.where(jolted, np.arange(len(jolted)), -1))
     since_rest = np.maximum.accumulate(np.where(at_rest, np.arange(len(at_rest)), -1))
@@ -287,7 +293,9 @@ def base_motion(
     res = np.column_stack([v_res, yaw])
     k = max(1, int(round(SMOOTH_S * rate)))
     kernel = np.ones(k) / k
-    res = np.column_stack([np.convolve(np.pad(res[:, j], (k // 2, k - 1 - k // 2), mode="edge"), kernel, "valid") for j in range(3)])
+    res = np.column_stack(
+        [np.convolve(np.pad(res[:, j], (k // 2, k - 1 - k // 2), mode="edge"), kernel, "valid") for j in range(3)]
+    )
     residual = np.full((len(t), 3), np.nan)
     residual[lo:hi] = res
     body = np.full((len(t), 3), np.nan)
@@ -330,7 +338,7 @@ def _velocity_slip(lin: np.ndarray, v_wheel: np.ndarray, tt: np.ndarray, quiet: 
     runs = np.convolve(trig.astype(float), np.ones(hold), "full")[:n] >= hold  # ends of runs of >= hold steps
     trig = np.convolve(runs.astype(float)[::-1], np.ones(hold), "full")[:n][::-1] > 0  # the runs themselves
     # a trigger at i covers its whole window (i-w, i]: the slip built up over it
-    return np.convolve(trig.astype(float)[::-1], np.ones(w + 1), "full")[: n][::-1] > 0
+    return np.convolve(trig.astype(float)[::-1], np.ones(w + 1), "full")[:n][::-1] > 0
 
 
 def _normalisers(v: np.ndarray) -> tuple[float, float]:
@@ -387,8 +395,11 @@ def body_labels(
 
 
 def side_motion(
-    labels: np.ndarray, motion: BaseMotion, commanded: tuple[str | None, ...],
-    *, twist: dict[str, tuple[float, float, float]] | None = None,
+    labels: np.ndarray,
+    motion: BaseMotion,
+    commanded: tuple[str | None, ...],
+    *,
+    twist: dict[str, tuple[float, float, float]] | None = None,
 ) -> np.ndarray:
     """``labels`` where the base does what is commanded, except where it also moves *across* the
     command by more than `SIDE_FRACTION` of its typical speed (and `SIDE_SIGMAS` noise floors)
@@ -437,7 +448,9 @@ BLOCK_RECOVER = 0.8
 """... and the base counts as blocked until they are back to this fraction of that level."""
 
 
-def blocked_base(labels: np.ndarray, motion: BaseMotion, commanded: tuple[str | None, ...], *, standing: str) -> np.ndarray:
+def blocked_base(
+    labels: np.ndarray, motion: BaseMotion, commanded: tuple[str | None, ...], *, standing: str
+) -> np.ndarray:
     """``labels`` with ``standing`` where the base was blocked: under one motion command its
     wheels lost `BLOCK_FRACTION` of their speed within `BLOCK_S` and stay below `BLOCK_RECOVER`
     of it (spinning or slipping against an obstacle: with little traction they keep turning, so
@@ -477,7 +490,10 @@ def blocked_base(labels: np.ndarray, motion: BaseMotion, commanded: tuple[str | 
 
 
 def physical_predictions(
-    pred: Predictions, motion: BaseMotion, *, standing: str = "standing",
+    pred: Predictions,
+    motion: BaseMotion,
+    *,
+    standing: str = "standing",
     twist: dict[str, tuple[float, float, float]] | None = None,
 ) -> Predictions:
     """Pseudo-predictions from physics (`body_labels`), on the grid of ``pred`` with its commands.
@@ -528,7 +544,12 @@ def physical_check(
 
     The wheel streams come from ``recording`` (decoded with the labelled ones in one pass: see
     `wheel_sensors`, `proprio_logs.open_recording`); the file is never read again for them."""
-    if pred.commanded is None or not profile.motion_classes or profile.standing_class is None or wheel_joints(profile) is None:
+    if (
+        pred.commanded is None
+        or not profile.motion_classes
+        or profile.standing_class is None
+        or wheel_joints(profile) is None
+    ):
         return None  # no base-motion classes with a rest class: nothing for the wheels to confirm
     wheels = wheels_from(recording)
     if wheels is None:
@@ -537,8 +558,9 @@ def physical_check(
     if motion is None:
         return None
     phys = physical_predictions(pred, motion, standing=profile.standing_class, twist=profile.base_twist)
-    devs = find_deviations(phys, min_duration_s=min_duration_s, standing=profile.standing_class,
-                           motion=profile.motion_classes)
+    devs = find_deviations(
+        phys, min_duration_s=min_duration_s, standing=profile.standing_class, motion=profile.motion_classes
+    )
     conf = pred.confidence
     out = []
     for d in devs:

@@ -18,9 +18,18 @@ from proprio_logs.profiles import Profile
 
 SEGMENTS_SUFFIX = ".segments.parquet"
 TABLE_COLUMNS = {
-    "segment": "Int64", "start_s": "Float64", "end_s": "Float64", "start_ns": "Int64", "end_ns": "Int64",
-    "annotated": "String", "predicted": "String", "correct": "Boolean", "confidence": "Float64",
-    "readings": "Int64", "stable_from": "Int64", "stable_s": "Float64",
+    "segment": "Int64",
+    "start_s": "Float64",
+    "end_s": "Float64",
+    "start_ns": "Int64",
+    "end_ns": "Int64",
+    "annotated": "String",
+    "predicted": "String",
+    "correct": "Boolean",
+    "confidence": "Float64",
+    "readings": "Int64",
+    "stable_from": "Int64",
+    "stable_s": "Float64",
 }
 """The ``.segments`` table's columns (`SegmentLabel.record`) and their polars types."""
 
@@ -60,7 +69,11 @@ class SegmentReport:
 
 
 def label_recording_segments(
-    path: Path | str, model: Path | str, *, profile: Profile | str | None = None, time_source: str | None = None,
+    path: Path | str,
+    model: Path | str,
+    *,
+    profile: Profile | str | None = None,
+    time_source: str | None = None,
     progress=None,
 ) -> SegmentReport:
     """Open the segment model and ``path`` (fused with the model's profile, or ``profile``) and
@@ -88,7 +101,11 @@ def label_recording_segments(
     frame = fuse(rec, prof)
     warnings: tuple[str, ...] = tuple(frame.warnings)
     if "commanded" not in frame.df.columns or frame.df["commanded"].null_count() == len(frame):
-        where = f"on {prof.annotation.topic}" if prof.annotation else f"(profile {prof.name!r} names no annotation topic)"
+        where = (
+            f"on {prof.annotation.topic}" if prof.annotation else f"(profile {prof.name!r} names no annotation topic)"
+        )
         warnings += (f"{Path(path).name} has no annotations {where}: no segments to label.",)
     t0 = int(rec.meta.start_ns or (frame.t_ns[0] if len(frame) else 0))
-    return SegmentReport(Path(path), Path(model), prof, tuple(sm.metadata.classes), label_segments(sm, frame), t0, warnings)
+    return SegmentReport(
+        Path(path), Path(model), prof, tuple(sm.metadata.classes), label_segments(sm, frame), t0, warnings
+    )

@@ -127,7 +127,9 @@ def deviation_states(t_ns: np.ndarray, deviations: Sequence[Deviation]) -> list[
     return states
 
 
-def _channel(enc: MessageEncoder, topic: str, msgtype: str, messages: list[tuple[int, dict]], meta: dict[str, str]) -> EncodedChannel:
+def _channel(
+    enc: MessageEncoder, topic: str, msgtype: str, messages: list[tuple[int, dict]], meta: dict[str, str]
+) -> EncodedChannel:
     name, schema_encoding, schema = enc.schema(msgtype)
     encoded = [(t, enc.encode(msgtype, m)) for t, m in messages]
     return EncodedChannel(topic, msgtype, name, schema_encoding, schema, enc.encoding, encoded, {**GENERATOR, **meta})
@@ -146,7 +148,9 @@ def activity_channels(
     if encoding == "json":
         name = JSON_SCHEMA_NAME
         schema = json.dumps(prediction_schema(pred.classes)).encode()
-        predicted = EncodedChannel(PREDICTED_TOPIC, STRING, name, "jsonschema", schema, "json", _json_predictions(pred), dict(GENERATOR))
+        predicted = EncodedChannel(
+            PREDICTED_TOPIC, STRING, name, "jsonschema", schema, "json", _json_predictions(pred), dict(GENERATOR)
+        )
     else:
         labels = pred.predicted.astype(str).tolist()
         predicted = _channel(enc, PREDICTED_TOPIC, STRING, [(ti, {"data": s}) for ti, s in zip(t, labels)], {})

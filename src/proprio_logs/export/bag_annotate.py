@@ -152,7 +152,9 @@ class _BagSink:
             from rosbags.rosbag2 import Writer as Writer2
 
             mcap = src.is_dir() and any(f.suffix == ".mcap" for f in src.iterdir())
-            self._writer = Writer2(path, version=9, storage_plugin=StoragePlugin.MCAP if mcap else StoragePlugin.SQLITE3)
+            self._writer = Writer2(
+                path, version=9, storage_plugin=StoragePlugin.MCAP if mcap else StoragePlugin.SQLITE3
+            )
         self._writer.open()
         self._ros1, self._default = ros1, default
         self._conns: list[Any] = []
@@ -163,16 +165,27 @@ class _BagSink:
 
     def copy_connection(self, conn: Any) -> int:
         if self._ros1:
-            return self._add(self._writer.add_connection(
-                conn.topic, conn.msgtype, msgdef=conn.msgdef.data, md5sum=conn.digest,
-                callerid=conn.ext.callerid, latching=conn.ext.latching,
-            ))
+            return self._add(
+                self._writer.add_connection(
+                    conn.topic,
+                    conn.msgtype,
+                    msgdef=conn.msgdef.data,
+                    md5sum=conn.digest,
+                    callerid=conn.ext.callerid,
+                    latching=conn.ext.latching,
+                )
+            )
         _, text, digest = _ros2_definition(conn, self._default)
-        return self._add(self._writer.add_connection(
-            conn.topic, conn.msgtype, msgdef=text, rihs01=digest,
-            serialization_format=conn.ext.serialization_format,
-            offered_qos_profiles=list(conn.ext.offered_qos_profiles),
-        ))
+        return self._add(
+            self._writer.add_connection(
+                conn.topic,
+                conn.msgtype,
+                msgdef=text,
+                rihs01=digest,
+                serialization_format=conn.ext.serialization_format,
+                offered_qos_profiles=list(conn.ext.offered_qos_profiles),
+            )
+        )
 
     def add_channel(self, ch: EncodedChannel, typestore: Any) -> int:
         return self._add(self._writer.add_connection(ch.topic, ch.msgtype, typestore=typestore))

@@ -55,11 +55,15 @@ def blueprint(
     """
     t0 = time_origin(recording, frame)
     axis = whole_range(time_end(recording, frame, t0))
-    has_lanes = predictions is not None or bool(deviations) or (recording is not None and len(recording.annotations) > 0)
+    has_lanes = (
+        predictions is not None or bool(deviations) or (recording is not None and len(recording.annotations) > 0)
+    )
     rows: list[rrb.Container | rrb.View] = []
     shares: list[float] = []
     if has_lanes:
-        rows.append(rrb.StateTimelineView(origin=ACTIVITY, name="Activity: commanded, predicted, deviations", time_view=axis))
+        rows.append(
+            rrb.StateTimelineView(origin=ACTIVITY, name="Activity: commanded, predicted, deviations", time_view=axis)
+        )
         shares.append(2)
     if frame is not None and len(frame):
         rows.append(

@@ -41,8 +41,11 @@ def _channel_encodings(src: Path) -> set[str]:
         if summary is not None and summary.channels:
             return {c.message_encoding for c in summary.channels.values() if c.topic not in TOPICS}
         f.seek(0)
-        return {r.message_encoding for r in StreamReader(f, record_size_limit=1 << 31).records
-                if isinstance(r, Channel) and r.topic not in TOPICS}
+        return {
+            r.message_encoding
+            for r in StreamReader(f, record_size_limit=1 << 31).records
+            if isinstance(r, Channel) and r.topic not in TOPICS
+        }
 
 
 def mcap_encoding(profile: str, src: Path) -> str:
@@ -140,7 +143,9 @@ def copy_with_predictions(
                     if rec.channel_id in skipped:
                         continue
                     flush(rec.log_time)
-                    writer.add_message(channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
+                    writer.add_message(
+                        channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence
+                    )
                 elif isinstance(rec, Attachment):
                     writer.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
                 elif isinstance(rec, Metadata):

@@ -317,14 +317,18 @@ def log_predictions(rec: rr.RecordingStream, predictions: Predictions, t0: int) 
     log_lane(rec, PREDICTED, predictions.t_ns, list(predictions.predicted), t0, (*classes, UNKNOWN))
     index = time_columns(predictions.t_ns, t0)
     rec.log(
-        PROBABILITY, rr.SeriesLines(names=list(classes), colors=_rgba([class_color(c, classes) for c in classes])), static=True
+        PROBABILITY,
+        rr.SeriesLines(names=list(classes), colors=_rgba([class_color(c, classes) for c in classes])),
+        static=True,
     )
     rec.send_columns(
         PROBABILITY,
         indexes=index,
         columns=rr.Scalars.columns(scalars=np.ascontiguousarray(predictions.proba, dtype=np.float64)),
     )
-    rec.log(CONFIDENCE, rr.SeriesLines(names=["confidence"], colors=_rgba([CONFIDENCE_COLOR]), widths=[2.5]), static=True)
+    rec.log(
+        CONFIDENCE, rr.SeriesLines(names=["confidence"], colors=_rgba([CONFIDENCE_COLOR]), widths=[2.5]), static=True
+    )
     rec.send_columns(
         CONFIDENCE, indexes=index, columns=rr.Scalars.columns(scalars=predictions.confidence.astype(np.float64))
     )

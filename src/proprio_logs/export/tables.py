@@ -57,9 +57,7 @@ def _write_parquet(df: pl.DataFrame, tmp: Path, metadata: dict[str, str]) -> Non
     pq.write_table(table, tmp)
 
 
-def write_predictions(
-    pred: Predictions, path: Path, *, inputs: Iterable[Path] = (), force: bool = False
-) -> Path:
+def write_predictions(pred: Predictions, path: Path, *, inputs: Iterable[Path] = (), force: bool = False) -> Path:
     """Write per-step predictions to ``path`` (.parquet or .csv), never over an input.
 
     Raises `OutputError` for another extension, an existing file without ``force``, or an input.
@@ -104,7 +102,9 @@ def read_predictions(path: Path) -> Predictions:
     return predictions_from_frame(df, classes, model, source=str(path))
 
 
-def predictions_from_frame(df: pl.DataFrame, classes: tuple[str, ...], model: str = "", *, source: str = "table") -> Predictions:
+def predictions_from_frame(
+    df: pl.DataFrame, classes: tuple[str, ...], model: str = "", *, source: str = "table"
+) -> Predictions:
     """`Predictions` from the columns of a predictions table (``t_ns``, ``p_<class>``, ``valid``,
     ``commanded``); `RecordingError` naming ``source`` if some are missing."""
     missing = [c for c in ("t_ns", "valid", "commanded") if c not in df.columns]
@@ -125,9 +125,17 @@ def predictions_from_frame(df: pl.DataFrame, classes: tuple[str, ...], model: st
 
 
 DEVIATION_COLUMNS: dict[str, Any] = {
-    "recording": pl.Utf8, "start_ns": pl.Int64, "end_ns": pl.Int64, "start_s": pl.Float64, "end_s": pl.Float64,
-    "duration_s": pl.Float64, "commanded": pl.Utf8, "observed": pl.Utf8, "observed_sequence": pl.Utf8,
-    "confidence": pl.Float64, "kind": pl.Utf8,
+    "recording": pl.Utf8,
+    "start_ns": pl.Int64,
+    "end_ns": pl.Int64,
+    "start_s": pl.Float64,
+    "end_s": pl.Float64,
+    "duration_s": pl.Float64,
+    "commanded": pl.Utf8,
+    "observed": pl.Utf8,
+    "observed_sequence": pl.Utf8,
+    "confidence": pl.Float64,
+    "kind": pl.Utf8,
 }
 
 

@@ -75,7 +75,9 @@ def spawn_viewer(
             f"The Rerun viewer did not start (nothing listens on port {port}; it needs a display and a "
             "Vulkan/Metal/DX12 graphics driver). Use -o FILE.rrd, or --web for the browser viewer."
         )
-    rec.connect_grpc(f"rerun+http://127.0.0.1:{port}/proxy", default_blueprint=blueprint(recording, frame, predictions, deviations))
+    rec.connect_grpc(
+        f"rerun+http://127.0.0.1:{port}/proxy", default_blueprint=blueprint(recording, frame, predictions, deviations)
+    )
     log_all(rec, recording, frame, predictions, deviations)
     try:
         rec.flush(timeout_sec=60.0)

@@ -16,6 +16,16 @@ from proprio_logs.fleet.runner import FleetError
 from proprio_logs.fleet.spec import Command, JobResult, JobSpec, Status
 
 __all__ = [
-    "Command", "FleetError", "FleetProgress", "FleetReport", "JobResult", "JobSpec", "Status",
-    "expand_inputs", "find_recordings", "is_many", "recording_ids", "run_fleet",
+    "Command",
+    "FleetError",
+    "FleetProgress",
+    "FleetReport",
+    "JobResult",
+    "JobSpec",
+    "Status",
+    "expand_inputs",
+    "find_recordings",
+    "is_many",
+    "recording_ids",
+    "run_fleet",
 ]

@@ -23,8 +23,15 @@ SUMMARY = "summary.parquet"
 DEVIATIONS = "deviations.parquet"
 
 SUMMARY_SCHEMA: dict[str, Any] = {
-    "recording": pl.Utf8, "path": pl.Utf8, "status": pl.Utf8, "error": pl.Utf8, "steps": pl.Int64,
-    "agreement": pl.Float64, "deviations": pl.Int64, "duration_s": pl.Float64, "model": pl.Utf8,
+    "recording": pl.Utf8,
+    "path": pl.Utf8,
+    "status": pl.Utf8,
+    "error": pl.Utf8,
+    "steps": pl.Int64,
+    "agreement": pl.Float64,
+    "deviations": pl.Int64,
+    "duration_s": pl.Float64,
+    "model": pl.Utf8,
     "warnings": pl.List(pl.Utf8),
 }
 
@@ -33,8 +40,9 @@ def part_path(out: Path, recording: str) -> Path:
     return Path(out) / f"recording={recording}" / PART
 
 
-def write_part(out: Path, recording: str, df: pl.DataFrame, meta: dict[str, Any],
-               extra_metadata: dict[str, str] | None = None) -> Path:
+def write_part(
+    out: Path, recording: str, df: pl.DataFrame, meta: dict[str, Any], extra_metadata: dict[str, str] | None = None
+) -> Path:
     """Write one recording's rows (a ``recording`` column added first) atomically."""
     path = part_path(out, recording)
     path.parent.mkdir(parents=True, exist_ok=True)

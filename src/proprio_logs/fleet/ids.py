@@ -34,7 +34,4 @@ def recording_ids(paths: Sequence[Path]) -> list[str]:
     counts: dict[str, int] = {}
     for i in ids:
         counts[i] = counts.get(i, 0) + 1
-    return [
-        f"{i}-{hashlib.sha256(r.encode()).hexdigest()[:8]}" if counts[i] > 1 else i
-        for i, r in zip(ids, rel)
-    ]
+    return [f"{i}-{hashlib.sha256(r.encode()).hexdigest()[:8]}" if counts[i] > 1 else i for i, r in zip(ids, rel)]

@@ -38,8 +38,9 @@ def find_recordings(folder: Path) -> list[Path]:
         bags = [d for d in dirs if is_rosbag2_folder(here / d)]
         found += [here / d for d in bags]
         dirs[:] = [d for d in dirs if d not in bags]
-        found += [here / f for f in sorted(files)
-                  if not f.startswith(".") and Path(f).suffix.lower() in RECORDING_SUFFIXES]
+        found += [
+            here / f for f in sorted(files) if not f.startswith(".") and Path(f).suffix.lower() in RECORDING_SUFFIXES
+        ]
     return sorted(found)
 
 
@@ -49,7 +50,9 @@ def read_list(path: Path) -> list[str]:
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"Cannot read the list of recordings {path} ({err}); pass a UTF-8 text file, one path per line.") from err
+        raise InputError(
+            f"Cannot read the list of recordings {path} ({err}); pass a UTF-8 text file, one path per line."
+        ) from err
     base = Path(path).parent
     entries = []
     for line in text.splitlines():
@@ -75,7 +78,9 @@ def _expand_one(arg: str) -> list[Path]:
             p = Path(m)
             found += find_recordings(p) if p.is_dir() else [p]
         if not found:
-            raise InputError(f"Pattern {arg!r} matches no recording; check it (quote it so the shell leaves it to proprio-logs).")
+            raise InputError(
+                f"Pattern {arg!r} matches no recording; check it (quote it so the shell leaves it to proprio-logs)."
+            )
         return found
     return [path]  # a file, or a missing path that fails as its own recording
 

@@ -30,18 +30,33 @@ def run_job(spec: JobSpec, rec: RecordingInput) -> JobResult:
     except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
         message = one_line(e)
     except Exception as e:  # noqa: BLE001 (one recording's bug must not stop the fleet)
-        message = (f"unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; rerun this "
-                   "recording alone with PROPRIO_LOGS_DEBUG=1 for the traceback and report it.")
+        message = (
+            f"unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; rerun this "
+            "recording alone with PROPRIO_LOGS_DEBUG=1 for the traceback and report it."
+        )
     return JobResult(rec.id, str(rec.path), Status.ERROR, error=message, worker=os.getpid(), model_loads=cache.loads())
 
 
-def part_meta(spec: JobSpec, rec: RecordingInput, model_path: Path, sha: str, profile: str,
-              figures: dict[str, Any], warnings: tuple[str, ...]) -> dict[str, Any]:
+def part_meta(
+    spec: JobSpec,
+    rec: RecordingInput,
+    model_path: Path,
+    sha: str,
+    profile: str,
+    figures: dict[str, Any],
+    warnings: tuple[str, ...],
+) -> dict[str, Any]:
     """What a part records about its making: resuming reuses it only when all of it still holds."""
     return {
-        "path": str(rec.path), "size": rec.size, "mtime_ns": rec.mtime_ns,
-        "model_path": os.path.realpath(model_path), "model_sha256": sha, "profile": profile,
-        "options": spec.options(), "figures": figures, "warnings": list(warnings),
+        "path": str(rec.path),
+        "size": rec.size,
+        "mtime_ns": rec.mtime_ns,
+        "model_path": os.path.realpath(model_path),
+        "model_sha256": sha,
+        "profile": profile,
+        "options": spec.options(),
+        "figures": figures,
+        "warnings": list(warnings),
     }
 
 
@@ -49,14 +64,33 @@ def _messages(recording: Any) -> int:
     return int(sum(t.count for t in recording.meta.topics.values()))
 
 
-def _finish(spec: JobSpec, rec: RecordingInput, df: pl.DataFrame, figures: dict[str, Any],
-            warnings: tuple[str, ...], model_path: Path, sha: str, profile: str, messages: int,
-            extra_metadata: dict[str, str] | None = None, keep_table: bool = False) -> JobResult:
+def _finish(
+    spec: JobSpec,
+    rec: RecordingInput,
+    df: pl.DataFrame,
+    figures: dict[str, Any],
+    warnings: tuple[str, ...],
+    model_path: Path,
+    sha: str,
+    profile: str,
+    messages: int,
+    extra_metadata: dict[str, str] | None = None,
+    keep_table: bool = False,
+) -> JobResult:
     if spec.out is not None:
         meta = part_meta(spec, rec, model_path, sha, profile, figures, warnings)
         write_part(spec.out, rec.id, df, meta, extra_metadata)
-    return JobResult(rec.id, str(rec.path), Status.OK, messages=messages, warnings=warnings,
-                     worker=os.getpid(), model_loads=cache.loads(), table=df if keep_table else None, **figures)
+    return JobResult(
+        rec.id,
+        str(rec.path),
+        Status.OK,
+        messages=messages,
+        warnings=warnings,
+        worker=os.getpid(),
+        model_loads=cache.loads(),
+        table=df if keep_table else None,
+        **figures,
+    )
 
 
 def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
@@ -64,38 +98,61 @@ def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -
     from proprio_logs.analyze.label import summarize
     from proprio_logs.export.tables import predictions_frame, predictions_metadata
 
-    lc = label_checked(rec.path, online=spec.online, profile=prof, time_source=spec.time_source,
-                       physical=spec.physical, onnx=onnx)
+    lc = label_checked(
+        rec.path, online=spec.online, profile=prof, time_source=spec.time_source, physical=spec.physical, onnx=onnx
+    )
     res, pred = lc.label, lc.label.predictions
     devs = lc.deviations()
     figures = {
-        "steps": len(pred), "agreement": summarize(pred, res.frame).agreement,
+        "steps": len(pred),
+        "agreement": summarize(pred, res.frame).agreement,
         "deviations": None if devs is None else len(devs),
-        "duration_s": res.recording.meta.duration_s, "model": str(res.model_path),
+        "duration_s": res.recording.meta.duration_s,
+        "model": str(res.model_path),
     }
     warnings = res.warnings + ((lc.check_skipped,) if lc.check_skipped else ())
-    return _finish(spec, rec, predictions_frame(pred), figures, warnings, res.model_path, sha, prof.name,
-                   _messages(res.recording), predictions_metadata(pred))
+    return _finish(
+        spec,
+        rec,
+        predictions_frame(pred),
+        figures,
+        warnings,
+        res.model_path,
+        sha,
+        prof.name,
+        _messages(res.recording),
+        predictions_metadata(pred),
+    )
 
 
 def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
     from proprio_logs.analyze import diff_control, summarize
     from proprio_logs.export.tables import deviations_frame
 
-    res = diff_control(rec.path, min_duration_s=spec.min_duration_s, physical=spec.physical, profile=prof,
-                       time_source=spec.time_source, onnx=onnx)
+    res = diff_control(
+        rec.path,
+        min_duration_s=spec.min_duration_s,
+        physical=spec.physical,
+        profile=prof,
+        time_source=spec.time_source,
+        onnx=onnx,
+    )
     lab = res.label
     t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
     df = deviations_frame(res.deviations, recording=rec.id, t0_ns=t0).with_columns(pl.lit(str(rec.path)).alias("path"))
     figures = {
-        "steps": len(lab.predictions), "agreement": summarize(lab.predictions, lab.frame).agreement,
-        "deviations": len(res.deviations), "duration_s": lab.recording.meta.duration_s, "model": str(lab.model_path),
+        "steps": len(lab.predictions),
+        "agreement": summarize(lab.predictions, lab.frame).agreement,
+        "deviations": len(res.deviations),
+        "duration_s": lab.recording.meta.duration_s,
+        "model": str(lab.model_path),
     }
     warnings = lab.warnings
     if lab.predictions.commanded is None:
         warnings += ("no commanded activity (annotation topic absent): nothing to compare with",)
-    return _finish(spec, rec, df, figures, warnings, lab.model_path, sha, prof.name, _messages(lab.recording),
-                   keep_table=True)
+    return _finish(
+        spec, rec, df, figures, warnings, lab.model_path, sha, prof.name, _messages(lab.recording), keep_table=True
+    )
 
 
 def _evaluate(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
@@ -108,12 +165,25 @@ def _evaluate(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str
     pred = onnx.predict(frame)
     df = predictions_table(pred, near_transition(frame)).with_columns(pl.col(pl.Float32).fill_nan(None))
     figures = {
-        "steps": len(pred), "agreement": summarize(pred, frame).agreement, "deviations": None,
+        "steps": len(pred),
+        "agreement": summarize(pred, frame).agreement,
+        "deviations": None,
         "duration_s": (float(frame.t_ns[-1] - frame.t_ns[0]) / 1e9) if len(frame) else 0.0,
         "model": str(onnx.path),
     }
-    return _finish(spec, rec, df, figures, tuple(frame.warnings), Path(onnx.path), sha, prof.name, 0,
-                   predictions_metadata(pred), keep_table=True)
+    return _finish(
+        spec,
+        rec,
+        df,
+        figures,
+        tuple(frame.warnings),
+        Path(onnx.path),
+        sha,
+        prof.name,
+        0,
+        predictions_metadata(pred),
+        keep_table=True,
+    )
 
 
 _JOBS = {Command.LABEL: _label, Command.DIFF: _diff, Command.EVALUATE: _evaluate}

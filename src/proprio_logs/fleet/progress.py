@@ -16,8 +16,13 @@ class FleetProgress:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
         self._progress = Progress(
-            TextColumn("[bold]{task.description}[/]"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("{task.fields[stats]}"), TimeElapsedColumn(), console=console, transient=True,
+            TextColumn("[bold]{task.description}[/]"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[stats]}"),
+            TimeElapsedColumn(),
+            console=console,
+            transient=True,
         )
         self._task = self._progress.add_task(what, total=total, stats="")
         self.counts = {s: 0 for s in Status}
@@ -37,6 +42,7 @@ class FleetProgress:
         self.messages += r.messages
         rate = self.messages / max(time.perf_counter() - self._t0, 1e-9)
         c = self.counts
-        stats = (f"done {c[Status.OK]} · [red]failed {c[Status.ERROR]}[/] · skipped {c[Status.SKIPPED]} · "
-                 f"{rate:,.0f} msg/s")
+        stats = (
+            f"done {c[Status.OK]} · [red]failed {c[Status.ERROR]}[/] · skipped {c[Status.SKIPPED]} · {rate:,.0f} msg/s"
+        )
         self._progress.update(self._task, advance=1, stats=stats)

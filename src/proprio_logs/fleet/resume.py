@@ -56,6 +56,14 @@ def reusable(spec: JobSpec, rec: RecordingInput) -> JobResult | None:
     if file_sha256(model) != meta.get("model_sha256"):
         return None
     fig = meta.get("figures", {})
-    return JobResult(rec.id, str(rec.path), Status.SKIPPED, steps=fig.get("steps"), agreement=fig.get("agreement"),
-                     deviations=fig.get("deviations"), duration_s=fig.get("duration_s"), model=fig.get("model"),
-                     warnings=tuple(meta.get("warnings", ())))
+    return JobResult(
+        rec.id,
+        str(rec.path),
+        Status.SKIPPED,
+        steps=fig.get("steps"),
+        agreement=fig.get("agreement"),
+        deviations=fig.get("deviations"),
+        duration_s=fig.get("duration_s"),
+        model=fig.get("model"),
+        warnings=tuple(meta.get("warnings", ())),
+    )

@@ -102,7 +102,9 @@ def run_fleet(
         done.update((r.recording, r) for r in ran)
     results = [done[r.id] for r in recs]
     tables = _tables(spec, results)
-    summary = write_summary(spec.out, (r.row() for r in results)) if spec.out else summary_frame(r.row() for r in results)
+    summary = (
+        write_summary(spec.out, (r.row() for r in results)) if spec.out else summary_frame(r.row() for r in results)
+    )
     report = FleetReport(spec, results, summary, tables)
     if spec.command == Command.DIFF:
         report = _with_deviations(report)
@@ -117,7 +119,9 @@ def _tables(spec: JobSpec, results: list[JobResult]) -> dict[str, pl.DataFrame]:
     out: dict[str, pl.DataFrame] = {}
     for r in results:
         if r.status == Status.OK and r.table is not None:
-            out[r.recording] = r.table.select(pl.lit(r.recording, pl.Utf8).alias("recording"), pl.all().exclude("recording"))
+            out[r.recording] = r.table.select(
+                pl.lit(r.recording, pl.Utf8).alias("recording"), pl.all().exclude("recording")
+            )
         elif r.status == Status.SKIPPED and spec.out is not None:
             out[r.recording] = pl.read_parquet(part_path(spec.out, r.recording))
     return out

@@ -46,8 +46,9 @@ def _lost(rec: RecordingInput, why: str) -> JobResult:
     return JobResult(rec.id, str(rec.path), Status.ERROR, error=why)
 
 
-def run_local(spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | None = None,
-              on_result: OnResult | None = None) -> list[JobResult]:
+def run_local(
+    spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | None = None, on_result: OnResult | None = None
+) -> list[JobResult]:
     """``workers`` processes (default ``os.cpu_count()``); one worker or one recording runs here,
     in this process. Processes are spawned (not forked) so they inherit no threads or sessions."""
     import multiprocessing
@@ -66,8 +67,12 @@ def run_local(spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | N
         for rec in recs:
             done(run_job(spec, rec))
         return [results[r.id] for r in recs]
-    with one_thread_each(), ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
-                                                 initializer=_orphan_watch) as pool:
+    with (
+        one_thread_each(),
+        ProcessPoolExecutor(
+            max_workers=n, mp_context=multiprocessing.get_context("spawn"), initializer=_orphan_watch
+        ) as pool,
+    ):
         futures = {pool.submit(run_job, spec, rec): rec for rec in recs}
         for fut in as_completed(futures):
             rec = futures[fut]
@@ -88,8 +93,12 @@ def _ray_init(address: str, workers: int | None) -> bool:
         ) from err
     if ray.is_initialized():
         return False
-    kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "WARNING",
-                          "configure_logging": True}
+    kw: dict[str, Any] = {
+        "include_dashboard": False,
+        "log_to_driver": False,
+        "logging_level": "WARNING",
+        "configure_logging": True,
+    }
     try:
         if address == "local":
             ray.init(num_cpus=workers or os.cpu_count(), **kw)
@@ -103,8 +112,14 @@ def _ray_init(address: str, workers: int | None) -> bool:
     return True
 
 
-def run_ray(spec: JobSpec, recs: Sequence[RecordingInput], *, address: str = "auto", workers: int | None = None,
-            on_result: OnResult | None = None) -> list[JobResult]:
+def run_ray(
+    spec: JobSpec,
+    recs: Sequence[RecordingInput],
+    *,
+    address: str = "auto",
+    workers: int | None = None,
+    on_result: OnResult | None = None,
+) -> list[JobResult]:
     """Ray core tasks, one per recording, at most twice the cluster's CPUs in flight. Ray reuses
     its worker processes across tasks, so each keeps its model in `proprio_logs.fleet.cache`.
     ``address``: ``auto`` (``RAY_ADDRESS`` or a running local cluster), ``local`` (start one with

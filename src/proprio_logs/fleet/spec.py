@@ -91,7 +91,14 @@ class JobResult:
     def row(self) -> dict[str, Any]:
         """The summary row (`proprio_logs.fleet.dataset.SUMMARY_SCHEMA`)."""
         return {
-            "recording": self.recording, "path": self.path, "status": self.status.value, "error": self.error,
-            "steps": self.steps, "agreement": self.agreement, "deviations": self.deviations,
-            "duration_s": self.duration_s, "model": self.model, "warnings": list(self.warnings),
+            "recording": self.recording,
+            "path": self.path,
+            "status": self.status.value,
+            "error": self.error,
+            "steps": self.steps,
+            "agreement": self.agreement,
+            "deviations": self.deviations,
+            "duration_s": self.duration_s,
+            "model": self.model,
+            "warnings": list(self.warnings),
         }

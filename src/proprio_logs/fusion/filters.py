@@ -42,7 +42,9 @@ MEDIAN_BLOCK = 1 << 18
 """Window elements per block of `running_median` (2 MB of float64)."""
 
 
-def butter(order: int, cutoff_hz: float, fs: float, btype: Literal["low", "high"] = "low") -> tuple[np.ndarray, np.ndarray]:
+def butter(
+    order: int, cutoff_hz: float, fs: float, btype: Literal["low", "high"] = "low"
+) -> tuple[np.ndarray, np.ndarray]:
     """(b, a) of a digital Butterworth filter, as ``scipy.signal.butter(order, cutoff_hz, btype, fs=fs)``."""
     if not 0 < cutoff_hz < fs / 2:
         raise ValueError(f"butter: cutoff {cutoff_hz} Hz must be in (0, {fs / 2}) for a {fs} Hz signal")

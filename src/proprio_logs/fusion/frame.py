@@ -102,7 +102,12 @@ def fuse(
         gaps += g
     x = np.concatenate(columns, axis=1)
     return build_frame(
-        grid, x, profile, recording=recording, rate_hz=rate, trim_s=trim,
+        grid,
+        x,
+        profile,
+        recording=recording,
+        rate_hz=rate,
+        trim_s=trim,
         warnings=clip_warnings + gap_warnings(gaps, t0),
     )
 
@@ -125,12 +130,15 @@ def build_frame(
         missing, k = [], 0
         for s in profile.sensors:
             d = len(s.attributes)
-            m = int((~np.isfinite(x[:, k:k + d]).all(axis=1)).sum())
+            m = int((~np.isfinite(x[:, k : k + d]).all(axis=1)).sum())
             k += d
             if m:
                 missing.append(f"{s.name} {m}")
-        warnings = [*warnings, f"{int((~valid).sum())} of {len(valid)} grid rows are invalid "
-                    f"(rows missing a value, by sensor: {', '.join(missing)})."]
+        warnings = [
+            *warnings,
+            f"{int((~valid).sum())} of {len(valid)} grid rows are invalid "
+            f"(rows missing a value, by sensor: {', '.join(missing)}).",
+        ]
     data: dict[str, object] = {"t_ns": np.asarray(t_ns, dtype=np.int64)}
     for k, a in enumerate(profile.attributes):
         data[a] = x[:, k]

@@ -96,10 +96,7 @@ def read_frames(path: Path | str) -> list[FusedFrame]:
             return [_frame(df, json.loads(md[META_KEY]))]
         if MULTI_KEY in md:
             metas = json.loads(md[MULTI_KEY])
-            return [
-                _frame(df.filter(pl.col(RECORDING_COLUMN) == m["source"]).drop(RECORDING_COLUMN), m)
-                for m in metas
-            ]
+            return [_frame(df.filter(pl.col(RECORDING_COLUMN) == m["source"]).drop(RECORDING_COLUMN), m) for m in metas]
     except (KeyError, TypeError, ValueError) as err:
         raise FusionError(f"{path}: its fused-frame metadata is damaged ({err}); fuse the recording again.") from err
     raise FusionError(
@@ -111,7 +108,5 @@ def read_frame(path: Path | str) -> FusedFrame:
     """The frame in a single-recording file from `write_frame`."""
     frames = read_frames(path)
     if len(frames) != 1:
-        raise FusionError(
-            f"{path} holds {len(frames)} recordings (a 'recording' column); read it with read_frames()."
-        )
+        raise FusionError(f"{path} holds {len(frames)} recordings (a 'recording' column); read it with read_frames().")
     return frames[0]

@@ -91,9 +91,7 @@ def gap_warnings(gaps: list[Gap], origin_ns: int, *, limit: int = 10) -> list[st
         out += [g.message(origin_ns) for g in gs[:limit]]
         if len(gs) > limit:
             rest = gs[limit:]
-            out.append(
-                f"Sensor {name!r}: {len(rest)} more gap(s) ({sum(g.rows for g in rest)} grid row(s) invalid)."
-            )
+            out.append(f"Sensor {name!r}: {len(rest)} more gap(s) ({sum(g.rows for g in rest)} grid row(s) invalid).")
     return out
 
 
@@ -117,8 +115,14 @@ def bin_means(t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, width_ns: 
 
 
 def resample(
-    name: str, t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, max_gap_ns: float,
-    *, mode: str = "interp", width_ns: int | None = None,
+    name: str,
+    t_ns: np.ndarray,
+    values: np.ndarray,
+    grid: np.ndarray,
+    max_gap_ns: float,
+    *,
+    mode: str = "interp",
+    width_ns: int | None = None,
 ) -> tuple[np.ndarray, list[Gap]]:
     """float64[len(grid), d] of one preprocessed stream on the grid, and its gaps.
 

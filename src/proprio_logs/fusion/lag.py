@@ -26,7 +26,9 @@ def motion_energy(t_ns: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarr
     dx = np.diff(x, axis=0)
     whole = bool(np.isfinite(dx).all())  # the usual case: the same numbers without the NaN masks' copies
     with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns (an unfilled IMU field) give NaN, said elsewhere
+        warnings.simplefilter(
+            "ignore", RuntimeWarning
+        )  # all-NaN columns (an unfilled IMU field) give NaN, said elsewhere
         if whole:
             sd = np.std(dx, axis=0)
         else:

@@ -109,8 +109,9 @@ class StreamingFuser:
             period = float(periods_ns[s.name])
             gap = self.max_gap_factor * period
             cols = tuple(fields[s.name]) if fields and s.name in fields else s.raw_fields
-            self._sensors[s.name] = _Sensor(s.name, Preprocessor(s, cols, period_ns=period, max_gap_ns=gap), gap,
-                                            mean=s.resample == "mean")
+            self._sensors[s.name] = _Sensor(
+                s.name, Preprocessor(s, cols, period_ns=period, max_gap_ns=gap), gap, mean=s.resample == "mean"
+            )
         self._width = bin_width_ns(self.rate_hz)
 
     @property
@@ -251,9 +252,7 @@ class StreamingFuser:
         w += gap_warnings(self.gaps, self._t0 or 0)
         for x in self._sensors.values():
             if x.dropped:
-                w.append(
-                    f"Sensor {x.name!r}: {x.dropped} reading(s) not later than the previous one were dropped."
-                )
+                w.append(f"Sensor {x.name!r}: {x.dropped} reading(s) not later than the previous one were dropped.")
         if self._forced:
             w.append(
                 f"{self._forced} row(s) were emitted invalid because a sensor lagged more than "
@@ -280,7 +279,10 @@ def fuse_streaming(
     """
     periods = nominal_periods(recording, profile, periods_ns)
     fuser = StreamingFuser(
-        profile, periods_ns=periods, rate_hz=rate_hz, max_gap_factor=max_gap_factor,
+        profile,
+        periods_ns=periods,
+        rate_hz=rate_hz,
+        max_gap_factor=max_gap_factor,
         fields={s.name: recording.streams[s.name].fields for s in profile.sensors},
     )
     names = [s.name for s in profile.sensors]
@@ -305,6 +307,11 @@ def fuse_streaming(
     t = np.array([r.t_ns for r in rows], dtype=np.int64)
     x = np.stack([r.values for r in rows])
     return build_frame(
-        t, x, profile, recording=recording, rate_hz=fuser.rate_hz,
-        trim_s=profile.trim_s if trim_s is None else float(trim_s), warnings=fuser.warnings,
+        t,
+        x,
+        profile,
+        recording=recording,
+        rate_hz=fuser.rate_hz,
+        trim_s=profile.trim_s if trim_s is None else float(trim_s),
+        warnings=fuser.warnings,
     )

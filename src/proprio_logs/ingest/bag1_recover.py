@@ -64,15 +64,21 @@ class Reindexed:
 
     def warning(self) -> str:
         """One sentence in the words of the MCAP truncation warning."""
-        share = f"recovered {self.messages} complete messages from the first {self.reach} bytes " \
-                f"({100.0 * self.reach / max(self.size, 1):.1f}%); anything after is lost."
+        share = (
+            f"recovered {self.messages} complete messages from the first {self.reach} bytes "
+            f"({100.0 * self.reach / max(self.size, 1):.1f}%); anything after is lost."
+        )
         if self.stop >= self.size:
             return f"{self.source} is truncated ({self.reason}; it ends after a complete record): {share}"
         if self.cut:
-            return (f"{self.source} is truncated ({self.reason}; it ends inside the {self.inside} at byte "
-                    f"{self.stop} of {self.size}): {share}")
-        return (f"{self.source} is damaged ({self.reason}; the record at byte {self.stop} of {self.size} "
-                f"is unreadable: {self.detail}): {share}")
+            return (
+                f"{self.source} is truncated ({self.reason}; it ends inside the {self.inside} at byte "
+                f"{self.stop} of {self.size}): {share}"
+            )
+        return (
+            f"{self.source} is damaged ({self.reason}; the record at byte {self.stop} of {self.size} "
+            f"is unreadable: {self.detail}): {share}"
+        )
 
 
 def _header(raw: bytes) -> Any:
@@ -157,8 +163,9 @@ class _Out:
     def message(self, cid: int, t_ns: int, data: bytes, pos: int) -> None:
         conn = self.by_id.get(cid)
         if conn is None:
-            raise _Stop(pos, f"a message refers to connection {cid}, which no connection record before it defines",
-                        cut=False)
+            raise _Stop(
+                pos, f"a message refers to connection {cid}, which no connection record before it defines", cut=False
+            )
         self.writer.write(conn, t_ns, data)
         self.count += 1
 
@@ -274,7 +281,9 @@ def _chunk(fh: BinaryIO, pos: int, header: Any, start: int, length: int, complet
     limit = size if complete else MAX_RECORD
     reach = pos
     try:
-        for rec, data, end, read in _records(_inflate(fh, start, length, compression, limit, complete), limit, complete):
+        for rec, data, end, read in _records(
+            _inflate(fh, start, length, compression, limit, complete), limit, complete
+        ):
             reach = start + end if compression == "none" else read
             op = rec.get_uint8("op")
             if op == _OP_CONNECTION:
@@ -332,7 +341,9 @@ def _scan(fh: BinaryIO, size: int, out: _Out) -> None:
         complete = start + dlen <= size
         if op == _OP_CHUNK:
             try:
-                reach = _chunk(fh, pos, header, start, dlen if complete and dlen else size - start, complete and dlen > 0, out)
+                reach = _chunk(
+                    fh, pos, header, start, dlen if complete and dlen else size - start, complete and dlen > 0, out
+                )
             except ReaderError as err:
                 raise _Stop(pos, f"its chunk header does not parse ({err})", cut=False) from err
             if not (complete and dlen):
@@ -395,10 +406,22 @@ def reindex(path: Path, folder: Path, reason: str) -> Reindexed:
             stop = err
     if out.count == 0:
         out.close()
-        where = f"the record at byte {stop.pos} of {size}: {stop.detail}; no complete message before it" if stop \
+        where = (
+            f"the record at byte {stop.pos} of {size}: {stop.detail}; no complete message before it"
+            if stop
             else f"its {size} bytes hold no complete message"
+        )
         raise RecordingError(f"{path} is not a readable ROS bag ({reason}; {where}); is the file complete?")
     out.close()
-    return Reindexed(path, out.path, out.count, size, stop.pos if stop else size, stop.reach if stop else size,
-                     bool(stop and stop.cut), stop.detail if stop else "", reason,
-                     "chunk" if stop and stop.detail == _CUT_CHUNK else "record")
+    return Reindexed(
+        path,
+        out.path,
+        out.count,
+        size,
+        stop.pos if stop else size,
+        stop.reach if stop else size,
+        bool(stop and stop.cut),
+        stop.detail if stop else "",
+        reason,
+        "chunk" if stop and stop.detail == _CUT_CHUNK else "record",
+    )

@@ -43,8 +43,12 @@ def batch_of(channel: Channel, log_ns: list[int], pub_ns: list[int], data: list[
     start = np.zeros(len(data), dtype=np.int64)
     np.cumsum(size[:-1], out=start[1:])
     return RawBatch(
-        channel, np.asarray(log_ns, dtype=np.int64), np.asarray(pub_ns, dtype=np.int64),
-        np.frombuffer(b"".join(data), dtype=np.uint8), start, size,
+        channel,
+        np.asarray(log_ns, dtype=np.int64),
+        np.asarray(pub_ns, dtype=np.int64),
+        np.frombuffer(b"".join(data), dtype=np.uint8),
+        start,
+        size,
     )
 
 

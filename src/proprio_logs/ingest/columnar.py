@@ -142,8 +142,14 @@ class ChannelReader:
         return None if layout is None else (layout, plan, len(stamps))
 
     def _apply(
-        self, entry: tuple[Layout, Plan, int], batch: RawBatch, todo: np.ndarray,
-        rows: np.ndarray, stamp: np.ndarray, header: np.ndarray, masks: dict[bytes, np.ndarray],
+        self,
+        entry: tuple[Layout, Plan, int],
+        batch: RawBatch,
+        todo: np.ndarray,
+        rows: np.ndarray,
+        stamp: np.ndarray,
+        header: np.ndarray,
+        masks: dict[bytes, np.ndarray],
     ) -> int:
         layout, plan, nstamp = entry
         idx = np.flatnonzero(todo)

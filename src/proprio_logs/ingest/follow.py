@@ -129,8 +129,12 @@ class FollowSource:
             sc = self._schemas.get(rec.schema_id)
             self._mcap_channels[rec.id] = rec
             self._channels[rec.id] = Channel(
-                key=(0, rec.id), topic=rec.topic, type=sc.name if sc else "", encoding=rec.message_encoding,
-                schema_encoding=sc.encoding if sc else "", schema=bytes(sc.data) if sc else b"",
+                key=(0, rec.id),
+                topic=rec.topic,
+                type=sc.name if sc else "",
+                encoding=rec.message_encoding,
+                schema_encoding=sc.encoding if sc else "",
+                schema=bytes(sc.data) if sc else b"",
             )
         elif isinstance(rec, Message):
             ch = self._channels.get(rec.channel_id)
@@ -150,10 +154,16 @@ class FollowSource:
                 done = True
             elif rec is not None:
                 self._take(rec, topics, pending)
-            if pending and (done or rec is None or self._file.waiting.is_set() or sum(map(len, pending.values())) >= 4096):
+            if pending and (
+                done or rec is None or self._file.waiting.is_set() or sum(map(len, pending.values())) >= 4096
+            ):
                 for cid, msgs in pending.items():
-                    yield batch_of(self._channels[cid], [m.log_time for m in msgs], [m.publish_time for m in msgs],
-                                   [m.data for m in msgs])
+                    yield batch_of(
+                        self._channels[cid],
+                        [m.log_time for m in msgs],
+                        [m.publish_time for m in msgs],
+                        [m.data for m in msgs],
+                    )
                 pending = {}
         if self.error is not None:
             raise RecordingError(f"{self.path} is corrupt where it was being read ({self.error}).") from self.error

@@ -44,10 +44,14 @@ def check_input(path: Path, *, what: str = "Recording", folder_ok: bool = True) 
                     f"{what} {path} is a symbolic link to {os.readlink(path)}, which does not exist; fix the link."
                 ) from err
             raise RecordingError(f"{what} {path} does not exist; check the path.") from err
-        raise RecordingError(f"{what} {path} cannot be read ({err.strerror}); check the path and its permissions.") from err
+        raise RecordingError(
+            f"{what} {path} cannot be read ({err.strerror}); check the path and its permissions."
+        ) from err
     if stat.S_ISREG(mode) or (folder_ok and stat.S_ISDIR(mode)):
         return
-    kind = next((name for test, name in _SPECIAL if test(mode)), "a folder" if stat.S_ISDIR(mode) else "no regular file")
+    kind = next(
+        (name for test, name in _SPECIAL if test(mode)), "a folder" if stat.S_ISDIR(mode) else "no regular file"
+    )
     raise RecordingError(
         f"{what} {path} is {kind}, not a file; proprio-logs reads regular files"
         f"{' and rosbag2 folders' if folder_ok else ''}. Save the recording to a file and pass that."
@@ -126,9 +130,7 @@ def open_source(path: Path | str) -> Source:
         if mcaps:
             src = McapSource(split or mcaps, format="rosbag2-mcap")
             if len(mcaps) > 1:
-                src.warnings.append(
-                    f"{path} has no metadata.yaml: read its {len(mcaps)} .mcap files as one recording."
-                )
+                src.warnings.append(f"{path} has no metadata.yaml: read its {len(mcaps)} .mcap files as one recording.")
             return src
         dbs = sorted(path.glob("*.db3"))
         if dbs:

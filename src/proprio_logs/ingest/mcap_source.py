@@ -116,7 +116,9 @@ class McapFile:
         for ci in summary.chunk_indexes:
             used |= set(ci.message_index_offsets)
         return (
-            bool(summary.chunk_indexes) and bool(used) and used <= set(summary.channels)
+            bool(summary.chunk_indexes)
+            and bool(used)
+            and used <= set(summary.channels)
             and all(c.schema_id == 0 or c.schema_id in summary.schemas for c in summary.channels.values())
             and all(self._within(ci) for ci in summary.chunk_indexes)
         )
@@ -126,7 +128,9 @@ class McapFile:
         damaged, and a sequential read is the honest one: no read of a length it made up)."""
         end = ci.chunk_start_offset + ci.chunk_length
         return (
-            8 <= ci.chunk_start_offset and 9 <= ci.chunk_length and end + ci.message_index_length <= self.size
+            8 <= ci.chunk_start_offset
+            and 9 <= ci.chunk_length
+            and end + ci.message_index_length <= self.size
             and all(end <= o < end + ci.message_index_length for o in ci.message_index_offsets.values())
         )
 
@@ -233,7 +237,7 @@ class McapFile:
             hdr.read8()
         except _mcap_errors():
             return
-        data = body[hdr.count:]
+        data = body[hdr.count :]
         try:
             if compression == "zstd":
                 import zstandard
@@ -312,7 +316,9 @@ class McapFile:
             if ch is not None:
                 yield ch, m
 
-    def batches(self, topics: set[str] | None) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    def batches(
+        self, topics: set[str] | None
+    ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
         """``(channel id, log ns, publish ns, buffer, data starts, data sizes)`` in file order:
         per chunk from the index where the summary is complete, else from one sequential pass
         in groups of `BAG_BATCH` messages per channel. Memory: a chunk (or a group)."""
@@ -341,7 +347,9 @@ class McapFile:
         wanted = {cid for cid, c in self._summary.channels.items() if topics is None or c.topic in topics}
         return index_log_times(self._fh, self._summary, wanted)
 
-    def _group(self, cid: int, msgs: list[Any]) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _group(
+        self, cid: int, msgs: list[Any]
+    ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         try:
             b = batch_of(None, [m.log_time for m in msgs], [m.publish_time for m in msgs], [m.data for m in msgs])  # type: ignore[arg-type]
         except OverflowError:
@@ -357,7 +365,9 @@ class McapFile:
         if stats is None:
             return None
         chans = self._summary.channels
-        return sum(int(n) for cid, n in stats.channel_message_counts.items() if cid in chans and chans[cid].topic in topics)
+        return sum(
+            int(n) for cid, n in stats.channel_message_counts.items() if cid in chans and chans[cid].topic in topics
+        )
 
     def close(self) -> None:
         self._fh.close()
@@ -382,7 +392,9 @@ def _library_decoder(channel: Any, schema: Any, factories: list[Any]) -> Callabl
     return None
 
 
-def decoder_for(mcap_channel: Any, schema: Any, factories: list[Any], channel: Channel, path: Path) -> Callable[[bytes], Any]:
+def decoder_for(
+    mcap_channel: Any, schema: Any, factories: list[Any], channel: Channel, path: Path
+) -> Callable[[bytes], Any]:
     """The library decoder of one MCAP channel, or the error that says why there is none."""
     said = io.StringIO()
     try:
@@ -432,8 +444,11 @@ class McapSource:
                 for cid, ch in sorted(f.channels().items()):
                     sc = schemas.get(ch.schema_id)
                     c = Channel(
-                        key=(f.index, cid), topic=ch.topic, type=sc.name if sc else "",
-                        encoding=ch.message_encoding, schema_encoding=sc.encoding if sc else "",
+                        key=(f.index, cid),
+                        topic=ch.topic,
+                        type=sc.name if sc else "",
+                        encoding=ch.message_encoding,
+                        schema_encoding=sc.encoding if sc else "",
                         schema=bytes(sc.data) if sc else b"",
                     )
                     self._by_key[(f.index, cid)] = c

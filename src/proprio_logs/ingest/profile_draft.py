@@ -36,8 +36,13 @@ DEFAULT_CLASSES = ("standing", "forward", "backward", "left", "right", "rotate_c
 
 def _kind(msgtype: str) -> str:
     base = re.split(r"[/.]", msgtype)[-1]
-    return {"JointState": "joint_state", "Imu": "imu", "Float32MultiArray": "array",
-            "Float64MultiArray": "array", "String": "string"}.get(base, "")
+    return {
+        "JointState": "joint_state",
+        "Imu": "imu",
+        "Float32MultiArray": "array",
+        "Float64MultiArray": "array",
+        "String": "string",
+    }.get(base, "")
 
 
 def first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
@@ -124,28 +129,65 @@ def draft_profile(path: Path | str, *, name: str | None = None) -> str:
         if not has[field]:
             continue
         sname = sensor_name("current" if is_current else "joint", topic)
-        sensors.append({"name": sname, "kind": "joint_state", "topic": topic, "field": field,
-                        "prefix": "c_" if is_current else "j_", "names": names})
+        sensors.append(
+            {
+                "name": sname,
+                "kind": "joint_state",
+                "topic": topic,
+                "field": field,
+                "prefix": "c_" if is_current else "j_",
+                "names": names,
+            }
+        )
         if not is_current and has["velocity"]:  # read once, to propose wheel velocities (`_split_wheels`)
-            sensors.append({"name": f"{sname}{PROBE}", "kind": "joint_state", "topic": topic, "field": "velocity",
-                            "prefix": "v_", "names": names})
+            sensors.append(
+                {
+                    "name": f"{sname}{PROBE}",
+                    "kind": "joint_state",
+                    "topic": topic,
+                    "field": "velocity",
+                    "prefix": "v_",
+                    "names": names,
+                }
+            )
     for topic in sorted(t for t, k in kinds.items() if k == "imu"):
         base = _camel(topic) or "Imu"
         filled = imu_filled(first[topic])
-        outputs = [o for o in (
-            {"field": "angular_velocity", "name": f"{base}AngularVelocity"},
-            {"field": "linear_acceleration", "name": f"{base}LinearAccelerationHigh", "transform": "high", "cutoff_hz": 0.3},
-            {"field": "linear_acceleration", "name": f"{base}LinearAccelerationLow", "transform": "low", "cutoff_hz": 0.3},
-            {"field": "orientation", "name": f"{base}Orientation"},
-        ) if o["field"] in filled]
+        outputs = [
+            o
+            for o in (
+                {"field": "angular_velocity", "name": f"{base}AngularVelocity"},
+                {
+                    "field": "linear_acceleration",
+                    "name": f"{base}LinearAccelerationHigh",
+                    "transform": "high",
+                    "cutoff_hz": 0.3,
+                },
+                {
+                    "field": "linear_acceleration",
+                    "name": f"{base}LinearAccelerationLow",
+                    "transform": "low",
+                    "cutoff_hz": 0.3,
+                },
+                {"field": "orientation", "name": f"{base}Orientation"},
+            )
+            if o["field"] in filled
+        ]
         if outputs:  # only what the recording fills: an absent orientation would void every row
             sensors.append({"name": sensor_name("imu", topic), "kind": "imu", "topic": topic, "outputs": outputs})
     for topic in sorted(t for t, k in kinds.items() if k == "array"):
         n = len(get(first[topic], "data"))
         if n:
             base = _camel(topic)
-            sensors.append({"name": sensor_name("array", topic), "kind": "fields", "topic": topic,
-                            "paths": [f"data[{i}]" for i in range(n)], "names": [f"{base}{i}" for i in range(n)]})
+            sensors.append(
+                {
+                    "name": sensor_name("array", topic),
+                    "kind": "fields",
+                    "topic": topic,
+                    "paths": [f"data[{i}]" for i in range(n)],
+                    "names": [f"{base}{i}" for i in range(n)],
+                }
+            )
     if not sensors:
         raise ProfileError(
             f"{path} has no JointState, Imu or Float32/64MultiArray topic with data to start a profile from; "
@@ -208,29 +250,47 @@ def _split_wheels(sensors: list[dict[str, Any]], values: dict[str, np.ndarray], 
         probe = values.get(s["name"] + PROBE)
         if probe is not None:
             lo, hi = _ranges(probe[:, wheels])
-            out.append({"name": sensor_name("wheel", s["topic"] + "/wheels"), "kind": "joint_state", "topic": s["topic"],
-                        "field": "velocity", "prefix": "w_", "names": wheel_names,
-                        "lo": lo, "hi": hi})
+            out.append(
+                {
+                    "name": sensor_name("wheel", s["topic"] + "/wheels"),
+                    "kind": "joint_state",
+                    "topic": s["topic"],
+                    "field": "velocity",
+                    "prefix": "w_",
+                    "names": wheel_names,
+                    "lo": lo,
+                    "hi": hi,
+                }
+            )
     return out
 
 
-def _profile_dict(name: str, classes: list[str], sensors: list[dict[str, Any]], annotation: str | None) -> dict[str, Any]:
+def _profile_dict(
+    name: str, classes: list[str], sensors: list[dict[str, Any]], annotation: str | None
+) -> dict[str, Any]:
     d: dict[str, Any] = {
-        "name": re.sub(r"[^A-Za-z0-9_-]+", "_", name), "description": "", "rate_hz": 10,
-        "classes": classes, "standing_class": "standing" if "standing" in classes else "", "time_source": "header",
-        "max_gap_factor": 3.0, "trim_s": 0.5, "sensors": [dict(s) for s in sensors],
+        "name": re.sub(r"[^A-Za-z0-9_-]+", "_", name),
+        "description": "",
+        "rate_hz": 10,
+        "classes": classes,
+        "standing_class": "standing" if "standing" in classes else "",
+        "time_source": "header",
+        "max_gap_factor": 3.0,
+        "trim_s": 0.5,
+        "sensors": [dict(s) for s in sensors],
     }
     if annotation is not None:
         d["annotation"] = {"topic": annotation, "field": "data"}
     return d
 
 
-
 def to_toml(d: dict[str, Any], source: Path) -> str:
-    lines = [f"# Starting profile drafted by `proprio-logs profile init {source}`; every key: docs/profiles.md.",
-             f"# Ranges (lo/hi) are the values observed in that recording widened by {100 * MARGIN:.0f}% each side.",
-             "# Published joint limits can clip real readings (data sets differ in sign conventions):",
-             "# fusion warns with the count of clipped readings per joint if a range is too narrow."]
+    lines = [
+        f"# Starting profile drafted by `proprio-logs profile init {source}`; every key: docs/profiles.md.",
+        f"# Ranges (lo/hi) are the values observed in that recording widened by {100 * MARGIN:.0f}% each side.",
+        "# Published joint limits can clip real readings (data sets differ in sign conventions):",
+        "# fusion warns with the count of clipped readings per joint if a range is too narrow.",
+    ]
     for k, v in d.items():
         if k not in ("sensors", "annotation"):
             lines.append(f"{k} = {toml_value(v)}")
@@ -238,12 +298,18 @@ def to_toml(d: dict[str, Any], source: Path) -> str:
         lines += ["", "[annotation]"] + [f"{k} = {toml_value(v)}" for k, v in d["annotation"].items()]
     own = [c for c in d["classes"] if c not in BASE_TWIST]
     if own:
-        lines += ["", "# For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
-                  "# each class commands; classes named like the standard ones (forward, left, rotate_ccw...) need none.",
-                  "# [twist]"] + [f"# {c} = [0.0, 0.0, 0.0]" for c in own]
+        lines += [
+            "",
+            "# For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
+            "# each class commands; classes named like the standard ones (forward, left, rotate_ccw...) need none.",
+            "# [twist]",
+        ] + [f"# {c} = [0.0, 0.0, 0.0]" for c in own]
     if any(s.get("resample") == "mean" for s in d["sensors"]):
-        lines += ["", f"# resample = \"mean\": a stream at >= {MEAN_FACTOR}x the grid rate is averaged over each grid step",
-                  "# (noise averaged, vibration not aliased) instead of interpolated at the grid times."]
+        lines += [
+            "",
+            f'# resample = "mean": a stream at >= {MEAN_FACTOR}x the grid rate is averaged over each grid step',
+            "# (noise averaged, vibration not aliased) instead of interpolated at the grid times.",
+        ]
     for s in d["sensors"]:
         lines += ["", "[[sensors]]"]
         for k, v in s.items():

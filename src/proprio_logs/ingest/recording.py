@@ -26,9 +26,7 @@ def _time_source(value: TimeSource | str | None, profile: Profile | None) -> Tim
     try:
         return TimeSource(value)
     except ValueError:
-        raise ProfileError(
-            f"time_source {value!r} is not one of 'header', 'log', 'publish'.", param=param
-        ) from None
+        raise ProfileError(f"time_source {value!r} is not one of 'header', 'log', 'publish'.", param=param) from None
 
 
 def _source_warnings(src: Source) -> list[str]:
@@ -50,8 +48,12 @@ def _topic_info(topic: str, ch: Channel | None, log_ns: np.ndarray) -> TopicInfo
     log_ns = np.sort(np.asarray(log_ns, dtype=np.int64))
     n = len(log_ns)
     return TopicInfo(
-        topic=topic, type=ch.type if ch else "", encoding=ch.encoding if ch else "", count=n,
-        start_ns=int(log_ns[0]) if n else None, end_ns=int(log_ns[-1]) if n else None,
+        topic=topic,
+        type=ch.type if ch else "",
+        encoding=ch.encoding if ch else "",
+        count=n,
+        start_ns=int(log_ns[0]) if n else None,
+        end_ns=int(log_ns[-1]) if n else None,
         max_gap_ns=int(np.diff(log_ns).max()) if n > 1 else None,
     )
 
@@ -174,8 +176,12 @@ def open_recording(
 
 
 def _follow(
-    path: Path, profile: Profile | str | None, time_source: TimeSource | str | None, progress: Progress | None,
-    fast_path: bool, idle_s: float | None,
+    path: Path,
+    profile: Profile | str | None,
+    time_source: TimeSource | str | None,
+    progress: Progress | None,
+    fast_path: bool,
+    idle_s: float | None,
 ) -> Recording:
     import signal
     import threading
@@ -183,7 +189,9 @@ def _follow(
     from proprio_logs.ingest.follow import FollowSource
 
     if profile is None:
-        raise ProfileError(f"Following {path} needs a profile (its topics are not all written yet); pass --profile or --model.")
+        raise ProfileError(
+            f"Following {path} needs a profile (its topics are not all written yet); pass --profile or --model."
+        )
     prof = resolve_profile(profile, {}, path)
     src = FollowSource(path, idle_s=idle_s)
     main = threading.current_thread() is threading.main_thread()
@@ -196,8 +204,15 @@ def _follow(
     if main:
         signal.signal(signal.SIGINT, interrupt)
     try:
-        rec = read_source(src, prof, path=path, time_source=_time_source(time_source, prof), progress=progress,
-                          fast_path=fast_path, annotations=prof.annotation is not None)
+        rec = read_source(
+            src,
+            prof,
+            path=path,
+            time_source=_time_source(time_source, prof),
+            progress=progress,
+            fast_path=fast_path,
+            annotations=prof.annotation is not None,
+        )
         stopped = src.stop.is_set()
     finally:
         if main:
@@ -213,8 +228,14 @@ def _follow(
 
 
 def read_source(
-    src: Source, prof: Profile, *, path: Path, time_source: TimeSource, progress: Progress | None = None,
-    fast_path: bool = True, annotations: bool | None = None,
+    src: Source,
+    prof: Profile,
+    *,
+    path: Path,
+    time_source: TimeSource,
+    progress: Progress | None = None,
+    fast_path: bool = True,
+    annotations: bool | None = None,
 ) -> Recording:
     """`open_recording` on an opened source (a file, or a recording that is still growing).
 
@@ -341,7 +362,9 @@ def inspect_clocks(
         meta = RecordingMeta(path=path, format=src.format, warnings=_source_warnings(src))
         for t, c in chans.items():
             if c.encoding not in DECODABLE and t in log_times:
-                meta.warnings.append(f"Topic {t} uses message encoding {c.encoding!r}, which proprio-logs cannot decode.")
+                meta.warnings.append(
+                    f"Topic {t} uses message encoding {c.encoding!r}, which proprio-logs cannot decode."
+                )
         times = {t: _joined(v) for t, v in log_times.items()}
         clocks = dict.fromkeys(times, "log")
         if ts is TimeSource.publish:

@@ -98,13 +98,19 @@ class RosbagsSource:
         self._channels: list[Channel] = []
         self._conn_channel: dict[int, Channel] = {}
         self._msgtype: dict[Any, str] = {}
-        self._conns = self._reader.connections if format == "bag" else [c for s, _ in self._storages for c in s.connections]
+        self._conns = (
+            self._reader.connections if format == "bag" else [c for s, _ in self._storages for c in s.connections]
+        )
         for conn in self._conns:
             ext = conn.ext
             encoding = "ros1" if format == "bag" else getattr(ext, "serialization_format", "cdr")
             ch = Channel(
-                key=id(conn), topic=conn.topic, type=conn.msgtype, encoding=encoding,
-                schema_encoding=str(getattr(conn.msgdef, "format", "")), schema=str(getattr(conn.msgdef, "data", "")).encode(),
+                key=id(conn),
+                topic=conn.topic,
+                type=conn.msgtype,
+                encoding=encoding,
+                schema_encoding=str(getattr(conn.msgdef, "format", "")),
+                schema=str(getattr(conn.msgdef, "data", "")).encode(),
             )
             self._conn_channel[id(conn)] = ch
             self._channels.append(ch)
@@ -182,8 +188,11 @@ class RosbagsSource:
                 conns = [c for c in storage.connections if topics is None or c.topic in topics]
                 if conns:
                     iters.append(self._storage_iter(storage, conns, compressed))
-            merged = (r for it in iters for r in it) if len(iters) == 1 or not ordered else \
-                heapq.merge(*iters, key=lambda r: r[1])
+            merged = (
+                (r for it in iters for r in it)
+                if len(iters) == 1 or not ordered
+                else heapq.merge(*iters, key=lambda r: r[1])
+            )
             for rec in merged:
                 last = rec[1]
                 n += 1
@@ -191,7 +200,9 @@ class RosbagsSource:
         except RecordingError:
             raise
         except Exception as err:
-            after = f"after {n} good message{'' if n == 1 else 's'}" + (f" (the last at log time {last} ns)" if last is not None else "")
+            after = f"after {n} good message{'' if n == 1 else 's'}" + (
+                f" (the last at log time {last} ns)" if last is not None else ""
+            )
             raise RecordingError(
                 f"{self.path} is corrupt: reading its messages failed {after}{self._where()} ({_describe(err)}); "
                 f"the file is damaged there: re-copy it from the recorder if you can."

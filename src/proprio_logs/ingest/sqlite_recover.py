@@ -67,8 +67,10 @@ class Salvaged:
 
     def warning(self) -> str:
         """One sentence in the words of the MCAP truncation warning."""
-        return (f"{self.source} is truncated ({self.reason}): recovered {self.messages} complete messages, "
-                f"every row SQLite can still read; the rest is lost.")
+        return (
+            f"{self.source} is truncated ({self.reason}): recovered {self.messages} complete messages, "
+            f"every row SQLite can still read; the rest is lost."
+        )
 
 
 class _WholePages:
@@ -170,7 +172,9 @@ def _rows(src: _WholePages, table: str) -> Iterator[list[tuple]]:
             rows = None
         if rows is not None:
             good = 0
-            while good < len(rows) and rows[good][0] is not None and rows[good][0] > (rows[good - 1][0] if good else last):
+            while (
+                good < len(rows) and rows[good][0] is not None and rows[good][0] > (rows[good - 1][0] if good else last)
+            ):
                 good += 1
             if good:
                 yield rows[:good]
@@ -207,12 +211,16 @@ def salvage(path: Path, folder: Path, reason: str) -> Salvaged:
         try:
             schema = src.query("SELECT type, name, sql FROM sqlite_master WHERE sql IS NOT NULL")
         except (apsw.Error, UnicodeDecodeError) as err:
-            raise RecordingError(f"{path} is truncated ({reason}) and its table list is unreadable ({err}); "
-                                 f"nothing can be recovered from it.") from err
+            raise RecordingError(
+                f"{path} is truncated ({reason}) and its table list is unreadable ({err}); "
+                f"nothing can be recovered from it."
+            ) from err
         tables = [name for kind, name, _ in schema if kind == "table" and not name.startswith("sqlite_")]
         if "messages" not in tables or "topics" not in tables:
-            raise RecordingError(f"{path} is truncated ({reason}) and has no readable messages and topics tables; "
-                                 f"nothing can be recovered from it.")
+            raise RecordingError(
+                f"{path} is truncated ({reason}) and has no readable messages and topics tables; "
+                f"nothing can be recovered from it."
+            )
         for kind, name, sql in schema:
             if kind == "table" and name in tables:
                 dst.execute(sql)
@@ -231,6 +239,7 @@ def salvage(path: Path, folder: Path, reason: str) -> Salvaged:
         src.close()
         dst.close()
     if not counts["topics"] or not counts["messages"]:
-        raise RecordingError(f"{path} is truncated ({reason}) and not one of its messages can be read; "
-                             f"nothing can be recovered from it.")
+        raise RecordingError(
+            f"{path} is truncated ({reason}) and not one of its messages can be read; nothing can be recovered from it."
+        )
     return Salvaged(path, out, counts["messages"], path.stat().st_size, reason)

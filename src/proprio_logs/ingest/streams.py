@@ -39,8 +39,15 @@ class Collector:
         self.headerless = 0
         self.warnings: list[str] = []
 
-    def extend(self, msgtype: str, stamp: np.ndarray, header: np.ndarray, log_ns: np.ndarray,
-               pub_ns: np.ndarray, rows: np.ndarray) -> None:
+    def extend(
+        self,
+        msgtype: str,
+        stamp: np.ndarray,
+        header: np.ndarray,
+        log_ns: np.ndarray,
+        pub_ns: np.ndarray,
+        rows: np.ndarray,
+    ) -> None:
         """Append a batch: ``stamp`` is the header stamp where ``header``, else the log time."""
         if not self.type:
             self.type = msgtype
@@ -82,7 +89,9 @@ class Collector:
                 f"{self.name} ({self.topic}): {self.headerless} of {self.count} messages have no header; "
                 f"their log time was used."
             )
-        stream = Stream(name=self.name, topic=self.topic, source_type=self.type, t_ns=t, values=values, fields=self.fields)
+        stream = Stream(
+            name=self.name, topic=self.topic, source_type=self.type, t_ns=t, values=values, fields=self.fields
+        )
         return stream, self.warnings + warnings
 
 
@@ -113,7 +122,9 @@ class JointStateCollector(Collector):
     """
 
     def __init__(self, sensor: JointStateSensor, profile_name: str) -> None:
-        super().__init__(sensor.name, sensor.topic, sensor.raw_fields, f"sensor {sensor.name!r} of profile {profile_name!r}")
+        super().__init__(
+            sensor.name, sensor.topic, sensor.raw_fields, f"sensor {sensor.name!r} of profile {profile_name!r}"
+        )
         self.sensor = sensor
         self.profile_name = profile_name
         self._lookup: dict[tuple[str, ...], np.ndarray] = {}
@@ -213,7 +224,9 @@ class PathCollector(Collector):
         try:
             self._getters: list[Callable[[Any], Any]] = [getter(p) for p in paths]
         except ValueError as err:
-            raise TopicError(f"Field path {err.args[0]!r} of {where} is malformed; write e.g. 'motor.current[3]'.") from None
+            raise TopicError(
+                f"Field path {err.args[0]!r} of {where} is malformed; write e.g. 'motor.current[3]'."
+            ) from None
 
     def row(self, msg: Any) -> Any:
         out = []
@@ -333,8 +346,15 @@ class StampCollector(Collector):
         super().__init__(topic, topic, (), f"the header stamps of {topic}")
         self.stamps: list[np.ndarray] = []
 
-    def extend(self, msgtype: str, stamp: np.ndarray, header: np.ndarray, log_ns: np.ndarray,
-               pub_ns: np.ndarray, rows: np.ndarray) -> None:
+    def extend(
+        self,
+        msgtype: str,
+        stamp: np.ndarray,
+        header: np.ndarray,
+        log_ns: np.ndarray,
+        pub_ns: np.ndarray,
+        rows: np.ndarray,
+    ) -> None:
         """Keep the stamps alone (the header stamp, else the log time): 8 bytes a message."""
         self.type = self.type or msgtype
         self.stamps.append(np.asarray(stamp, dtype=np.int64))
@@ -360,7 +380,9 @@ class LabelCollector:
         try:
             self._get = getter(field)
         except ValueError:
-            raise TopicError(f"Annotation field path {field!r} is malformed; write e.g. 'data' or 'activity.name'.") from None
+            raise TopicError(
+                f"Annotation field path {field!r} is malformed; write e.g. 'data' or 'activity.name'."
+            ) from None
         self.t_header: list[int] = []
         self.t_log: list[int] = []
         self.t_pub: list[int] = []

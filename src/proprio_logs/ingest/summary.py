@@ -81,8 +81,12 @@ def summarize(
         "time_source": ts.value,
         "topics": [
             {
-                "topic": i.topic, "type": i.type, "encoding": i.encoding, "count": i.count,
-                "rate_hz": i.rate_hz, "max_gap_s": i.max_gap_ns / 1e9 if i.max_gap_ns is not None else None,
+                "topic": i.topic,
+                "type": i.type,
+                "encoding": i.encoding,
+                "count": i.count,
+                "rate_hz": i.rate_hz,
+                "max_gap_s": i.max_gap_ns / 1e9 if i.max_gap_ns is not None else None,
                 "clock": clocks.get(i.topic, "log"),
                 **details.get(i.topic, {}),
             }

@@ -28,7 +28,9 @@ def windows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: s
     return cut_all(frame, attributes, window, mode)  # type: ignore[arg-type]
 
 
-def window_rows(frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
+def window_rows(
+    frame: FusedFrame, attributes: tuple[str, ...], window: int, mode: str
+) -> tuple[np.ndarray, np.ndarray, int]:
     """The windows of `windows`, uncut: rows float32[n, d], valid window starts, offset of t."""
     check_attributes(frame, attributes)
     from proprio_logs.learn.windows import window_rows as rows_of
@@ -81,8 +83,12 @@ def other_annotations_of(frames: Sequence[FusedFrame], classes: Sequence[str]) -
 
 
 def load_frames(
-    paths: Sequence[Path], profile, *, trim_s: float | None = None,
-    progress: Progress | None = None, workers: int = 1,
+    paths: Sequence[Path],
+    profile,
+    *,
+    trim_s: float | None = None,
+    progress: Progress | None = None,
+    workers: int = 1,
     on_frame: Callable[[Path], None] | None = None,
 ) -> list[FusedFrame]:
     """Fuse each recording (or read a fused ``.parquet``) with ``profile``; one frame per file.
@@ -100,7 +106,10 @@ def load_frames(
         from proprio_logs._procs import one_thread_each
 
         out: dict[int, FusedFrame] = {}
-        with one_thread_each(), ProcessPoolExecutor(min(workers, len(paths)), mp_context=multiprocessing.get_context("spawn")) as pool:
+        with (
+            one_thread_each(),
+            ProcessPoolExecutor(min(workers, len(paths)), mp_context=multiprocessing.get_context("spawn")) as pool,
+        ):
             futures = [pool.submit(load_frames, [p], profile, trim_s=trim_s) for p in paths]
             for i, fut in enumerate(futures):
                 out[i] = fut.result()[0]

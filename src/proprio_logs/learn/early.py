@@ -105,7 +105,9 @@ def early_steps(model, frames: Sequence[FusedFrame], *, max_n: int = DEFAULT_STE
     return EarlyCurve(model.name, m.kind, False, list(range(1, max_n + 1)), acc, cnt, list(m.classes))
 
 
-def evaluate_early(model_path: Path | str, recordings: Sequence[Path], *, profile=None, max_n: int | None = None) -> EarlyCurve:
+def evaluate_early(
+    model_path: Path | str, recordings: Sequence[Path], *, profile=None, max_n: int | None = None
+) -> EarlyCurve:
     """Open the model (segment or per-step) and its recordings (fused with its profile) and compute its curve."""
     from proprio_logs.learn.data import load_frames
     from proprio_logs.learn.inference import _metadata, _session, open_model
@@ -128,7 +130,9 @@ def evaluate_early(model_path: Path | str, recordings: Sequence[Path], *, profil
     return early_steps(om, load_frames(list(recordings), om.profile), max_n=max_n or DEFAULT_STEPS)
 
 
-def plot_early(curves: Sequence[EarlyCurve], path: Path, *, title: str = "", reference: dict[str, str] | None = None) -> Path:
+def plot_early(
+    curves: Sequence[EarlyCurve], path: Path, *, title: str = "", reference: dict[str, str] | None = None
+) -> Path:
     """A PNG of accuracy (%) against readings, one line per curve; needs matplotlib (extra ``plots``)."""
     from proprio_logs._io import atomic_path
     from proprio_logs.errors import ProprioLogsError
@@ -163,8 +167,10 @@ def plot_early(curves: Sequence[EarlyCurve], path: Path, *, title: str = "", ref
 def early_table(curve: EarlyCurve, readings: Sequence[int] = TABLE_READINGS) -> str:
     """A plain-text table of ``curve`` at ``readings`` (the CLI's output without --json)."""
     what = "segments" if curve.segment_model else "steps"
-    lines = [f"{curve.model}: {curve.kind}, accuracy after n readings ({'since the segment began' if curve.segment_model else 'since the command changed'})",
-             f"{'n':>4}  {'accuracy %':>10}  {what:>8}"]
+    lines = [
+        f"{curve.model}: {curve.kind}, accuracy after n readings ({'since the segment began' if curve.segment_model else 'since the command changed'})",
+        f"{'n':>4}  {'accuracy %':>10}  {what:>8}",
+    ]
     for n in readings:
         if n in curve.readings:
             i = curve.readings.index(n)

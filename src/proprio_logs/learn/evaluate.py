@@ -156,7 +156,16 @@ class AblationRow:
     published: float | None
 
 
-ABLATION_GROUPS = ("combined", "joint", "current", "imu", "imu+current", "acceleration", "angular_velocity", "orientation")
+ABLATION_GROUPS = (
+    "combined",
+    "joint",
+    "current",
+    "imu",
+    "imu+current",
+    "acceleration",
+    "angular_velocity",
+    "orientation",
+)
 
 
 def ablation_groups(profile) -> dict[str, tuple[str, ...]]:
@@ -217,9 +226,7 @@ def plot_confusion(scores: Scores, classes: Sequence[str], path: Path, *, title:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError as err:
-        raise ProprioLogsError(
-            "--plots needs matplotlib; install it with: pip install 'proprio-logs[plots]'."
-        ) from err
+        raise ProprioLogsError("--plots needs matplotlib; install it with: pip install 'proprio-logs[plots]'.") from err
     cm = np.asarray(scores.confusion, dtype=float)
     rel = cm / np.maximum(cm.sum(axis=1, keepdims=True), 1)
     fig, ax = plt.subplots(figsize=(6.5, 5.5), dpi=110)
@@ -231,8 +238,15 @@ def plot_confusion(scores: Scores, classes: Sequence[str], path: Path, *, title:
     for i in range(len(classes)):
         for j in range(len(classes)):
             if cm[i, j]:
-                ax.text(j, i, f"{int(cm[i, j])}", ha="center", va="center", fontsize=8,
-                        color="white" if rel[i, j] > 0.5 else "black")
+                ax.text(
+                    j,
+                    i,
+                    f"{int(cm[i, j])}",
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color="white" if rel[i, j] > 0.5 else "black",
+                )
     ax.set_title(title or f"accuracy {scores.accuracy:.2%} over {scores.n} steps", fontsize=10)
     fig.colorbar(im, ax=ax, fraction=0.046)
     fig.tight_layout()

@@ -54,7 +54,9 @@ class HausdorffNN:
 
     def fit(self, sequences: Sequence[np.ndarray], labels: Sequence[str]) -> HausdorffNN:
         if len(sequences) != len(labels) or not len(sequences):
-            raise ModelError(f"HausdorffNN.fit needs as many labels as sequences (>0), got {len(sequences)} and {len(labels)}.")
+            raise ModelError(
+                f"HausdorffNN.fit needs as many labels as sequences (>0), got {len(sequences)} and {len(labels)}."
+            )
         seqs = [self._cut(s) for s in sequences]
         self.classes_ = tuple(sorted(set(labels)))
         cents = []
@@ -84,7 +86,9 @@ class HausdorffNN:
         return np.asarray(self.classes_, dtype=object)[d.argmin(axis=1)]
 
 
-def segments(frame, attributes: tuple[str, ...], *, min_steps: int = 3, trim_steps: int = 0) -> tuple[list[np.ndarray], list[str]]:
+def segments(
+    frame, attributes: tuple[str, ...], *, min_steps: int = 3, trim_steps: int = 0
+) -> tuple[list[np.ndarray], list[str]]:
     """Runs of constant ``commanded`` in a frame as sequences float[n_i, d] (valid rows only).
 
     ``trim_steps`` drops that many rows at both ends of each run (the blurred transitions).

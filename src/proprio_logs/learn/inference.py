@@ -49,7 +49,11 @@ class OnnxModel:
     """
 
     def __init__(
-        self, session, metadata: ModelMetadata, path: Path | None = None, warnings: tuple[str, ...] = (),
+        self,
+        session,
+        metadata: ModelMetadata,
+        path: Path | None = None,
+        warnings: tuple[str, ...] = (),
         profile: Profile | None = None,
     ) -> None:
         self._session = session
@@ -229,8 +233,6 @@ class Stepper:
         if self._run < self._buf.shape[1]:
             return None
         return self._model.predict_windows(self._buf)[0]
-
-
 
 
 def _metadata(session, name: str) -> ModelMetadata:

@@ -34,9 +34,21 @@ class ModelKind:
 MODEL_KINDS: dict[str, ModelKind] = {
     k.name: k
     for k in (
-        ModelKind("lstm-ref", 5, True, 20, "the reference method's network: LSTM(32)-BN-LSTM(32)-BN-Dense, 5 steps up to t"),
-        ModelKind("tcn", 31, False, 30, "dilated temporal convolutions over 31 steps centred at t (offline labelling)", (0.1, 0.3), True),
-        ModelKind("tcn-causal", 31, True, 30, "the same network over the 31 steps up to t (online use)", (0.1, 0.3), True),
+        ModelKind(
+            "lstm-ref", 5, True, 20, "the reference method's network: LSTM(32)-BN-LSTM(32)-BN-Dense, 5 steps up to t"
+        ),
+        ModelKind(
+            "tcn",
+            31,
+            False,
+            30,
+            "dilated temporal convolutions over 31 steps centred at t (offline labelling)",
+            (0.1, 0.3),
+            True,
+        ),
+        ModelKind(
+            "tcn-causal", 31, True, 30, "the same network over the 31 steps up to t (online use)", (0.1, 0.3), True
+        ),
     )
 }
 
@@ -46,7 +58,9 @@ def model_kind(name: str) -> ModelKind:
     try:
         return MODEL_KINDS[name]
     except KeyError:
-        raise ModelError(f"kind {name!r} is no model kind; expected one of {', '.join(MODEL_KINDS)}.", param="kind") from None
+        raise ModelError(
+            f"kind {name!r} is no model kind; expected one of {', '.join(MODEL_KINDS)}.", param="kind"
+        ) from None
 
 
 def check_window(kind: str, window: int) -> None:
@@ -113,7 +127,9 @@ class ModelMetadata:
         required = ("kind", "profile_name", "profile_hash", "attributes", "classes", "rate_hz", "window", "causal")
         missing = [k for k in required if k not in d]
         if missing:
-            raise ModelError(f"{source}: model metadata lacks {', '.join(missing)}; it was not written by proprio-logs train.")
+            raise ModelError(
+                f"{source}: model metadata lacks {', '.join(missing)}; it was not written by proprio-logs train."
+            )
         try:
             return cls(
                 kind=str(d["kind"]),
@@ -132,4 +148,6 @@ class ModelMetadata:
             raise ModelError(f"{source}: malformed model metadata ({err}).") from err
 
     def with_metrics(self, metrics: dict[str, Any]) -> ModelMetadata:
-        return ModelMetadata(**{**asdict(self), "attributes": self.attributes, "classes": self.classes, "metrics": metrics})
+        return ModelMetadata(
+            **{**asdict(self), "attributes": self.attributes, "classes": self.classes, "metrics": metrics}
+        )

@@ -116,7 +116,12 @@ class Tcn(nn.Module):
         layers: list[nn.Module] = []
         c_in = d
         for dil in dilations:
-            layers += [nn.Conv1d(c_in, channels, kernel, dilation=dil), nn.BatchNorm1d(channels), nn.ReLU(), Dropout(dropout)]
+            layers += [
+                nn.Conv1d(c_in, channels, kernel, dilation=dil),
+                nn.BatchNorm1d(channels),
+                nn.ReLU(),
+                Dropout(dropout),
+            ]
             c_in = channels
         self.body = nn.Sequential(*layers)
         self.fc = nn.Linear(channels, n_classes)
@@ -170,4 +175,3 @@ class Exported(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.softmax(self.net((x - self.mean) / self.scale), dim=-1)
-

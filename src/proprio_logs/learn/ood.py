@@ -103,6 +103,7 @@ class OODScore:
     def without(self, steps: np.ndarray) -> OODScore:
         """The verdict over the scored steps outside bool[n] ``steps`` (an event the physics
         explains, such as a drag: unlike training, but no reason to retrain); ``per_step`` kept."""
+
         def share(per_step: np.ndarray, threshold: float) -> tuple[float, int]:
             keep = ~np.isnan(per_step) & ~steps
             return (float((per_step[keep] > threshold).mean()) if keep.any() else 0.0), int(keep.sum())
@@ -126,7 +127,11 @@ class OODScore:
             )
         names = ", ".join(f"{a} ({s})" if s else a for a, s, _ in self.top[:3]) or "no single attribute"
         sensors = sorted({s for _, s, _ in self.top[:3] if s})
-        also = f"; to the network {100 * feat.share:.0f}% of windows" if feat is not None and feat.attributes_flagged else ""
+        also = (
+            f"; to the network {100 * feat.share:.0f}% of windows"
+            if feat is not None and feat.attributes_flagged
+            else ""
+        )
         return (
             f"unlike the model's training data: {100 * self.share:.0f}% of {self.n_windows} windows out of "
             f"distribution, most in {names}{also}; labels may be wrong here"
@@ -203,12 +208,18 @@ class FeatureStats:
         per_step = d.astype(np.float32)
         if not ok.any():
             return OODScore(per_step, 0.0, self.threshold, warn_share)
-        return OODScore(per_step, float((d[ok] > self.threshold).mean()), self.threshold, warn_share, n_windows=int(ok.sum()))
+        return OODScore(
+            per_step, float((d[ok] > self.threshold).mean()), self.threshold, warn_share, n_windows=int(ok.sum())
+        )
 
     def to_dict(self) -> dict[str, Any]:
         means = [[None if np.isnan(v) else float(v) for v in row] for row in self.means]
-        return {"means": means, "precision": self.precision.tolist(),
-                "threshold": self.threshold, "calibration": self.calibration}
+        return {
+            "means": means,
+            "precision": self.precision.tolist(),
+            "threshold": self.threshold,
+            "calibration": self.calibration,
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> FeatureStats:
@@ -216,7 +227,9 @@ class FeatureStats:
         precision = np.asarray(d["precision"], dtype=np.float64)
         if means.ndim != 2 or precision.shape != (means.shape[1], means.shape[1]):
             raise ValueError("penultimate feature statistics have inconsistent shapes")
-        return cls(means, precision, float(d["threshold"]), {str(k): float(v) for k, v in (d.get("calibration") or {}).items()})
+        return cls(
+            means, precision, float(d["threshold"]), {str(k): float(v) for k, v in (d.get("calibration") or {}).items()}
+        )
 
 
 @dataclass(frozen=True)
@@ -383,8 +396,12 @@ class TrainingStats:
         except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as err:
             raise ModelError(f"{source}: malformed training statistics ({type(err).__name__}: {err}).") from err
         d_ = len(attrs)
-        if stats.mean.shape != (d_,) or stats.std.shape != (d_,) or stats.quantiles.shape != (len(stats.levels), d_) \
-                or not {0.001, 0.01, 0.99, 0.999} <= set(stats.levels):
+        if (
+            stats.mean.shape != (d_,)
+            or stats.std.shape != (d_,)
+            or stats.quantiles.shape != (len(stats.levels), d_)
+            or not {0.001, 0.01, 0.99, 0.999} <= set(stats.levels)
+        ):
             raise ModelError(f"{source}: training statistics do not match their {d_} attributes.")
         return stats
 

@@ -46,10 +46,18 @@ class SegmentLabel:
     def record(self, t0_ns: int = 0) -> dict:
         """A flat JSON/table row; ``start_s``, ``end_s`` relative to ``t0_ns``."""
         return {
-            "segment": self.index, "start_s": (self.start_ns - t0_ns) / 1e9, "end_s": (self.end_ns - t0_ns) / 1e9,
-            "start_ns": self.start_ns, "end_ns": self.end_ns, "annotated": self.annotated, "predicted": self.predicted,
-            "correct": self.correct, "confidence": self.confidence, "readings": self.readings,
-            "stable_from": self.stable_from, "stable_s": self.stable_s,
+            "segment": self.index,
+            "start_s": (self.start_ns - t0_ns) / 1e9,
+            "end_s": (self.end_ns - t0_ns) / 1e9,
+            "start_ns": self.start_ns,
+            "end_ns": self.end_ns,
+            "annotated": self.annotated,
+            "predicted": self.predicted,
+            "correct": self.correct,
+            "confidence": self.confidence,
+            "readings": self.readings,
+            "stable_from": self.stable_from,
+            "stable_s": self.stable_s,
         }
 
 
@@ -59,7 +67,9 @@ def stable_from(decisions: np.ndarray) -> int:
     return int(changed[-1]) + 2 if len(changed) else 1
 
 
-def label_segments(model: SegmentModel, frame: FusedFrame, *, exclude: Sequence[str | None] | None = None) -> list[SegmentLabel]:
+def label_segments(
+    model: SegmentModel, frame: FusedFrame, *, exclude: Sequence[str | None] | None = None
+) -> list[SegmentLabel]:
     """Every annotated segment of ``frame`` (runs of ``commanded``, other than ``exclude``, default
     the model profile's standing class and unannotated steps) labelled by ``model``."""
     m = model.metadata
@@ -83,8 +93,17 @@ def label_segments(model: SegmentModel, frame: FusedFrame, *, exclude: Sequence[
     out = []
     for i, (r, n) in enumerate(zip(runs, lens)):
         k = int(decisions[i, n - 1])
-        out.append(SegmentLabel(
-            i, int(t[r.start]), int(t[r.end - 1]) + step, r.label, m.classes[k], float(final[i, k]), int(n),
-            stable_from(decisions[i, :n]), float(frame.rate_hz),
-        ))
+        out.append(
+            SegmentLabel(
+                i,
+                int(t[r.start]),
+                int(t[r.end - 1]) + step,
+                r.label,
+                m.classes[k],
+                float(final[i, k]),
+                int(n),
+                stable_from(decisions[i, :n]),
+                float(frame.rate_hz),
+            )
+        )
     return out

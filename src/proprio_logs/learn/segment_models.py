@@ -27,7 +27,11 @@ class HausdorffCentroids(nn.Module):
     def distances(self, x: torch.Tensor) -> torch.Tensor:
         n = x.shape[1]
         c = self.centroids[:, :n]  # (C, n, d)
-        d2 = (x * x).sum(-1)[:, None, :, None] + (c * c).sum(-1)[None, :, None, :] - 2.0 * torch.einsum("bid,cjd->bcij", x, c)
+        d2 = (
+            (x * x).sum(-1)[:, None, :, None]
+            + (c * c).sum(-1)[None, :, None, :]
+            - 2.0 * torch.einsum("bid,cjd->bcij", x, c)
+        )
         d = torch.sqrt(torch.clamp(d2, min=0.0))  # (B, C, n, n)
         return torch.maximum(d.min(dim=3).values.max(dim=2).values, d.min(dim=2).values.max(dim=2).values)
 
@@ -121,7 +125,9 @@ class PrefixLda(nn.Module):
         return torch.softmax(torch.einsum("bnd,ndc->bc", xc, w) + self.bias.index_select(0, k), dim=-1)
 
 
-def fit_lda(x: np.ndarray, y: np.ndarray, n_classes: int, *, shrinkage: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def fit_lda(
+    x: np.ndarray, y: np.ndarray, n_classes: int, *, shrinkage: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`PrefixLda`'s weights float64[L, L, d, C], biases float64[L, C] and centre float64[L, d]
     from sequences float[m, L, d]: for each n, the class means of the first n readings (flattened)
     and their pooled within-class covariance, shrunk by ``shrinkage`` towards its mean variance
@@ -153,8 +159,15 @@ def _batches(m: int, batch_size: int, gen: torch.Generator):
 
 
 def fit_fixed(
-    xs: np.ndarray, y: np.ndarray, n_classes: int, *, epochs: int, batch_size: int, seed: int,
-    history: list[float], on_epoch: Callable[[str], None] | None = None,
+    xs: np.ndarray,
+    y: np.ndarray,
+    n_classes: int,
+    *,
+    epochs: int,
+    batch_size: int,
+    seed: int,
+    history: list[float],
+    on_epoch: Callable[[str], None] | None = None,
 ) -> LstmRef:
     """The method's LSTM on scaled sequences float32[m, n, d] of one length (Adam 1e-3, its regulariser)."""
     torch.manual_seed(seed)
@@ -170,7 +183,9 @@ def fit_fixed(
     return net.eval()
 
 
-def _lstm_epoch(net: LstmRef, opt, ce, X: torch.Tensor, Y: torch.Tensor, batch_size: int, gen: torch.Generator) -> float:
+def _lstm_epoch(
+    net: LstmRef, opt, ce, X: torch.Tensor, Y: torch.Tensor, batch_size: int, gen: torch.Generator
+) -> float:
     """One pass over ``X`` in shuffled batches (cross-entropy plus the net's bias penalty); the mean loss."""
     net.train()
     total = 0.0
@@ -184,8 +199,16 @@ def _lstm_epoch(net: LstmRef, opt, ce, X: torch.Tensor, Y: torch.Tensor, batch_s
 
 
 def fit_mixed(
-    xs: np.ndarray, y: np.ndarray, n_classes: int, *, epochs: int, batch_size: int, seed: int,
-    history: list[float], on_epoch: Callable[[str], None] | None = None, draws: int = 4,
+    xs: np.ndarray,
+    y: np.ndarray,
+    n_classes: int,
+    *,
+    epochs: int,
+    batch_size: int,
+    seed: int,
+    history: list[float],
+    on_epoch: Callable[[str], None] | None = None,
+    draws: int = 4,
 ) -> LstmRef:
     """The method's LSTM on prefixes of every length, zero-padded in front: each epoch draws
     ``draws`` random lengths per training sequence."""
@@ -209,8 +232,17 @@ def fit_mixed(
 
 
 def fit_gru(
-    xs: np.ndarray, y: np.ndarray, n_classes: int, *, epochs: int, seed: int, history: list[float],
-    on_epoch: Callable[[str], None] | None = None, batch_size: int = 32, lr: float = 3e-3, noise: float = 0.05,
+    xs: np.ndarray,
+    y: np.ndarray,
+    n_classes: int,
+    *,
+    epochs: int,
+    seed: int,
+    history: list[float],
+    on_epoch: Callable[[str], None] | None = None,
+    batch_size: int = 32,
+    lr: float = 3e-3,
+    noise: float = 0.05,
 ) -> GruNet:
     """The GRU with a cross-entropy at every step (every prefix length at once), Adam with cosine
     decay, Gaussian input noise ``noise`` (scaled units) and a random time stretch of +-10% per batch."""

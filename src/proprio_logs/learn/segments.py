@@ -73,8 +73,12 @@ class SegmentRun:
 
 
 def segment_runs(
-    frame: FusedFrame, attributes: tuple[str, ...], *, max_len: int = DEFAULT_LENGTH,
-    exclude: Sequence[str | None] = ("standing", None), min_len: int = 1,
+    frame: FusedFrame,
+    attributes: tuple[str, ...],
+    *,
+    max_len: int = DEFAULT_LENGTH,
+    exclude: Sequence[str | None] = ("standing", None),
+    min_len: int = 1,
 ) -> tuple[list[SegmentRun], np.ndarray]:
     """The frame's segments (runs of ``commanded`` not in ``exclude``, with at least ``min_len``
     readings) and its readings float32[n, d] of ``attributes``."""
@@ -98,8 +102,12 @@ def segment_runs(
 
 
 def segment_sequences(
-    frames: Sequence[FusedFrame], attributes: tuple[str, ...], *, max_len: int = DEFAULT_LENGTH,
-    exclude: Sequence[str | None] = ("standing", None), min_len: int = 1,
+    frames: Sequence[FusedFrame],
+    attributes: tuple[str, ...],
+    *,
+    max_len: int = DEFAULT_LENGTH,
+    exclude: Sequence[str | None] = ("standing", None),
+    min_len: int = 1,
 ) -> tuple[list[np.ndarray], list[str]]:
     """Segments of every frame (`segment_runs`) as float32[len_i, d] sequences and their labels."""
     seqs: list[np.ndarray] = []
@@ -148,9 +156,17 @@ def default_attributes(profile) -> tuple[str, ...]:
 
 
 def train_segments(
-    frames: Sequence[FusedFrame], profile, *, kind: str, attributes: tuple[str, ...] | None = None,
-    max_len: int = DEFAULT_LENGTH, lengths: Sequence[int] | None = None, epochs: int | None = None,
-    seed: int = 0, batch_size: int = 100, on_epoch: Callable[[str], None] | None = None,
+    frames: Sequence[FusedFrame],
+    profile,
+    *,
+    kind: str,
+    attributes: tuple[str, ...] | None = None,
+    max_len: int = DEFAULT_LENGTH,
+    lengths: Sequence[int] | None = None,
+    epochs: int | None = None,
+    seed: int = 0,
+    batch_size: int = 100,
+    on_epoch: Callable[[str], None] | None = None,
 ) -> SegmentTrainResult:
     """Train a segment model of ``kind`` on the segments of ``frames`` (full ``max_len`` ones only).
 
@@ -164,7 +180,9 @@ def train_segments(
     from proprio_logs.profiles import profile_toml
 
     if kind not in SEGMENT_KINDS:
-        raise ModelError(f"kind {kind!r} is no segment model kind; expected one of {', '.join(SEGMENT_KINDS)}.", param="kind")
+        raise ModelError(
+            f"kind {kind!r} is no segment model kind; expected one of {', '.join(SEGMENT_KINDS)}.", param="kind"
+        )
     if max_len < 1:
         raise ModelError(f"max_len must be at least 1 reading, got {max_len}.", param="max_len")
     attributes = tuple(attributes or default_attributes(profile))
@@ -197,10 +215,24 @@ def train_segments(
         mean, scale = _scaler(seqs)
         xs = ((x - mean) / scale).astype(np.float32)
         if kind == "lstm-mixed":
-            net: Any = sm.fit_mixed(xs, y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed, history=history, on_epoch=on_epoch)
+            net: Any = sm.fit_mixed(
+                xs, y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed, history=history, on_epoch=on_epoch
+            )
             model = sm.MixedLstm(net, mean, scale, max_len)
         elif kind == "lstm-per-n":
-            nets = [sm.fit_fixed(xs[:, :n], y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed + n, history=history, on_epoch=on_epoch) for n in lengths]
+            nets = [
+                sm.fit_fixed(
+                    xs[:, :n],
+                    y,
+                    len(classes),
+                    epochs=epochs,
+                    batch_size=batch_size,
+                    seed=seed + n,
+                    history=history,
+                    on_epoch=on_epoch,
+                )
+                for n in lengths
+            ]
             model = sm.PerLengthLstm(nets, lengths, mean, scale)
         else:
             net = sm.fit_gru(xs, y, len(classes), epochs=epochs, seed=seed, history=history, on_epoch=on_epoch)
@@ -208,12 +240,23 @@ def train_segments(
     model.eval()
     seconds = time.perf_counter() - t0
     meta = ModelMetadata(
-        kind=kind, profile_name=profile.name, profile_hash=profile.hash, attributes=attributes, classes=classes,
-        rate_hz=float(frames[0].rate_hz), window=max_len, causal=True,
+        kind=kind,
+        profile_name=profile.name,
+        profile_hash=profile.hash,
+        attributes=attributes,
+        classes=classes,
+        rate_hz=float(frames[0].rate_hz),
+        window=max_len,
+        causal=True,
         training={
-            "segment": True, "recordings": [Path(f.source).name if f.source else "" for f in frames], "seed": seed,
-            "epochs": epochs, "n_segments": int(len(x)), "lengths": list(lengths) if kind == "lstm-per-n" else None,
-            "seconds": round(seconds, 2), "torch": torch.__version__,
+            "segment": True,
+            "recordings": [Path(f.source).name if f.source else "" for f in frames],
+            "seed": seed,
+            "epochs": epochs,
+            "n_segments": int(len(x)),
+            "lengths": list(lengths) if kind == "lstm-per-n" else None,
+            "seconds": round(seconds, 2),
+            "torch": torch.__version__,
         },
         profile_toml=profile_toml(profile),
     )
@@ -264,7 +307,9 @@ class SegmentModel:
         if x.shape[2] != len(m.attributes):
             raise ModelError(f"Model {self.name} takes {len(m.attributes)} attributes per reading, got {x.shape[2]}.")
         batch = max(1, 4096 // n)
-        return np.concatenate([self._session.run(None, {self._input: x[i : i + batch]})[0] for i in range(0, len(x), batch)])
+        return np.concatenate(
+            [self._session.run(None, {self._input: x[i : i + batch]})[0] for i in range(0, len(x), batch)]
+        )
 
 
 def is_segment_metadata(meta) -> bool:
@@ -277,7 +322,9 @@ def open_segment_model(path: Path | str) -> SegmentModel:
 
     path = Path(path)
     if not path.is_file():
-        raise ModelError(f"Model file {path} does not exist; train one with 'proprio-logs train --kind hausdorff-nn' or another segment kind.")
+        raise ModelError(
+            f"Model file {path} does not exist; train one with 'proprio-logs train --kind hausdorff-nn' or another segment kind."
+        )
     session = _session(str(path), str(path))
     meta = _metadata(session, str(path))
     if not is_segment_metadata(meta):

@@ -61,7 +61,11 @@ def synthetic_frame(
         w = fixed.normal(0, 0.05, 3)
         if a.startswith("c_Wheel"):
             ang = {"c_WheelFL": np.pi / 3, "c_WheelFR": -np.pi / 3, "c_WheelB": np.pi}.get(a, 0.0)
-            v = 0.6 * (vx * np.sin(ang) - vy * np.cos(ang)) + 0.4 * wz + 0.2 * np.sign(vx + vy + wz) * (np.abs(accel).sum(1) > 0.3)
+            v = (
+                0.6 * (vx * np.sin(ang) - vy * np.cos(ang))
+                + 0.4 * wz
+                + 0.2 * np.sign(vx + vy + wz) * (np.abs(accel).sum(1) > 0.3)
+            )
         elif "AngularVelocityZ" in a or a == "GyroscopeZ":
             v = 0.5 * wz
         elif "AccelerationHighX" in a:

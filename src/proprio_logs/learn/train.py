@@ -66,7 +66,8 @@ class TrainResult:
             f"{n}{planned} epochs{why}, best epoch {self.best_epoch}, {per:.2f} s per epoch "
             f"({self.n_train / per:,.0f} windows/s); windows {t.get('windows', 0.0):.1f} s, "
             f"epochs {t.get('epochs', 0.0):.1f} s{val}, statistics {t.get('stats', 0.0):.1f} s"
-            if per else f"{n} epochs"
+            if per
+            else f"{n} epochs"
         )
 
 
@@ -205,7 +206,9 @@ def train(
         xvs = torch.from_numpy(((xv - mean) / scale).astype(np.float32))
         yvs = torch.from_numpy(yv)
 
-    aug = augment if isinstance(augment, Augmentation) else Augmentation(*(spec.augment if augment is None else augment))
+    aug = (
+        augment if isinstance(augment, Augmentation) else Augmentation(*(spec.augment if augment is None else augment))
+    )
     groups = torch.from_numpy(group_index(profile, attributes))
     net = build(kind, len(attributes), len(classes), window)
     seed_dropout(net, seed)
@@ -305,8 +308,17 @@ def train(
     stats = TrainingStats.fit(frames, attributes, window=window, mode=_mode(spec.causal), sensors=sensor_map(profile))
     stats = _with_features(stats, net, frames, classes, mean, scale)
     timings["stats"] = time.perf_counter() - t_stats
-    return TrainResult(model=model, metadata=meta, history=history, seconds=seconds, n_train=int(len(x)), stats=stats,
-                       best_epoch=best_epoch, stopped_early=stopped_early, timings=timings)
+    return TrainResult(
+        model=model,
+        metadata=meta,
+        history=history,
+        seconds=seconds,
+        n_train=int(len(x)),
+        stats=stats,
+        best_epoch=best_epoch,
+        stopped_early=stopped_early,
+        timings=timings,
+    )
 
 
 def _with_features(stats, net, frames: Sequence[FusedFrame], classes: tuple[str, ...], mean, scale):

@@ -111,6 +111,7 @@ def split_by_recording(
 def fit_scaler(frames: Sequence[FusedFrame], attributes: Sequence[str]) -> StandardScaler:
     """A StandardScaler fitted on the valid rows of ``frames`` (pass the training frames only)."""
     from sklearn.preprocessing import StandardScaler  # scikit-learn's import costs ~0.9 s: training only
+
     rows = []
     for f in frames:
         check_attributes(f, attributes)

@@ -26,8 +26,19 @@ from proprio_logs.profiles.model import (
 SHIPPED_DIR = Path(__file__).parent
 _IMU_FIELDS = ("angular_velocity", "linear_acceleration", "orientation")
 _TRANSFORMS = ("raw", "low", "high", "euler")
-_TOP_KEYS = ("name", "description", "rate_hz", "classes", "standing_class", "time_source", "max_gap_factor",
-             "trim_s", "annotation", "twist", "sensors")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "rate_hz",
+    "classes",
+    "standing_class",
+    "time_source",
+    "max_gap_factor",
+    "trim_s",
+    "annotation",
+    "twist",
+    "sensors",
+)
 _SENSOR_KEYS = {
     "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index", "resample"),
     "imu": ("name", "kind", "topic", "outputs", "resample"),
@@ -100,9 +111,7 @@ class _Ctx:
 
     def fail(self, key: str, expected: str) -> ProfileError:
         got = self.t.get(key, "nothing")
-        return ProfileError(
-            f"Profile {self.source}: '{self.where}{key}' must be {expected}, got {got!r}."
-        )
+        return ProfileError(f"Profile {self.source}: '{self.where}{key}' must be {expected}, got {got!r}.")
 
     def get(self, key: str, kind: type | tuple[type, ...], expected: str, default: Any = ...) -> Any:
         if key not in self.t:
@@ -110,8 +119,10 @@ class _Ctx:
                 raise self.fail(key, expected)
             return default
         v = self.t[key]
-        if not isinstance(v, kind) or isinstance(v, bool) and bool not in (
-            kind if isinstance(kind, tuple) else (kind,)
+        if (
+            not isinstance(v, kind)
+            or isinstance(v, bool)
+            and bool not in (kind if isinstance(kind, tuple) else (kind,))
         ):
             raise self.fail(key, expected)
         return v
@@ -170,8 +181,15 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
                 raise c.fail("index", f"a list of {len(names)} non-negative integers")
             index = tuple(index)
         return JointStateSensor(
-            name=name, topic=topic, field=field_, names=names,
-            prefix=c.get("prefix", str, "a string", ""), lo=lo, hi=hi, index=index, resample=resample,  # type: ignore[arg-type]
+            name=name,
+            topic=topic,
+            field=field_,
+            names=names,
+            prefix=c.get("prefix", str, "a string", ""),
+            lo=lo,  # type: ignore[arg-type]  # required=True: never None
+            hi=hi,  # type: ignore[arg-type]
+            index=index,
+            resample=resample,  # type: ignore[arg-type]
         )
     if kind == "imu":
         raw_outputs = c.get("outputs", list, "a list of IMU outputs")
@@ -191,8 +209,12 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
             if tr in ("low", "high") and (cutoff is None or cutoff <= 0):
                 raise oc.fail("cutoff_hz", "a positive number (Hz) for a 'low' or 'high' output")
             outputs.append(
-                ImuOutput(field=f, name=oc.get("name", str, "an attribute name prefix"),  # type: ignore[arg-type]
-                          transform=tr, cutoff_hz=None if cutoff is None else float(cutoff))  # type: ignore[arg-type]
+                ImuOutput(
+                    field=f,
+                    name=oc.get("name", str, "an attribute name prefix"),  # type: ignore[arg-type]
+                    transform=tr,
+                    cutoff_hz=None if cutoff is None else float(cutoff),
+                )  # type: ignore[arg-type]
             )
         if not outputs:
             raise c.fail("outputs", "a non-empty list of IMU outputs")
@@ -219,7 +241,11 @@ def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, 
     for name, v in raw.items():
         if name not in classes:
             raise c.fail(name, f"a key among the classes {list(classes)}")
-        ok = isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        ok = (
+            isinstance(v, list)
+            and len(v) == 3
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        )
         if not ok:
             raise c.fail(name, "[vx, vy, wz]: three numbers (m/s, m/s, rad/s; any scale)")
         out.append((str(name), (float(v[0]), float(v[1]), float(v[2]))))
@@ -245,8 +271,9 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str 
     if "annotation" in data:
         ac = _Ctx(data["annotation"], "annotation.", source)
         ac.only(("topic", "field"))
-        ann = AnnotationSpec(topic=ac.get("topic", str, "a topic name"),
-                             field=ac.get("field", str, "a field path", "data"))
+        ann = AnnotationSpec(
+            topic=ac.get("topic", str, "a topic name"), field=ac.get("field", str, "a field path", "data")
+        )
     rate = c.get("rate_hz", (int, float), "a positive number (Hz)")
     if rate <= 0:
         raise c.fail("rate_hz", "a positive number (Hz)")

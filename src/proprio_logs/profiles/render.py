@@ -50,13 +50,26 @@ def _sensor(s: Sensor) -> dict[str, Any]:
 
 def render_profile(p: Profile) -> str:
     """TOML text of ``p`` (no comments)."""
-    lines = [f"{k} = {toml_value(v)}" for k, v in (
-        ("name", p.name), ("description", p.description), ("rate_hz", p.rate_hz), ("classes", p.classes),
-        ("standing_class", p.standing_class or ""), ("time_source", p.time_source),
-        ("max_gap_factor", p.max_gap_factor), ("trim_s", p.trim_s),
-    )]
+    lines = [
+        f"{k} = {toml_value(v)}"
+        for k, v in (
+            ("name", p.name),
+            ("description", p.description),
+            ("rate_hz", p.rate_hz),
+            ("classes", p.classes),
+            ("standing_class", p.standing_class or ""),
+            ("time_source", p.time_source),
+            ("max_gap_factor", p.max_gap_factor),
+            ("trim_s", p.trim_s),
+        )
+    ]
     if p.annotation is not None:
-        lines += ["", "[annotation]", f"topic = {toml_value(p.annotation.topic)}", f"field = {toml_value(p.annotation.field)}"]
+        lines += [
+            "",
+            "[annotation]",
+            f"topic = {toml_value(p.annotation.topic)}",
+            f"field = {toml_value(p.annotation.field)}",
+        ]
     if p.twist:
         lines += ["", "[twist]"] + [f"{toml_value(c)} = {toml_value(list(v))}" for c, v in p.twist]
     for s in p.sensors:

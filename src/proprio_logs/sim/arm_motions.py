@@ -61,22 +61,48 @@ MOTIONS: dict[str, tuple[Keys, Keys]] = {
     "left_wave_short": (WAVE + ((5.5, "rest"),), REST),
     "left_bend_then_twist": (BENT_HOLD + ((5.0, "bent_in"), (6.0, "bent_out"), (7.0, "bent")), REST),
     "left_bend_then_forward": (BENT_HOLD + ((6.0, "forward"),), REST),
-    "clap": (CLAP + ((5.0, "forward_in"), (6.0, "forward"), (7.0, "rest")), CLAP + ((5.0, "forward_in"), (6.0, "forward"), (7.0, "rest"))),
+    "clap": (
+        CLAP + ((5.0, "forward_in"), (6.0, "forward"), (7.0, "rest")),
+        CLAP + ((5.0, "forward_in"), (6.0, "forward"), (7.0, "rest")),
+    ),
     "both_forward_then_down": (CLAP + ((6.0, "rest"),), CLAP + ((6.0, "rest"),)),
     # eight of their own
     "left_side": (((0.0, "rest"), (2.5, "side"), (5.0, "side"), (7.0, "rest")), REST),
     "right_side": (REST, ((0.0, "rest"), (2.5, "side"), (5.0, "side"), (7.0, "rest"))),
-    "right_wave": (REST, ((0.0, "rest"), (1.0, "wave_a"), (2.0, "wave_b"), (3.0, "wave_a"), (4.0, "wave_b"), (5.0, "wave_a"), (6.5, "rest"))),
-    "hands_on_hips": (((0.0, "rest"), (2.5, "hip"), (5.0, "hip"), (7.0, "rest")), ((0.0, "rest"), (2.5, "hip"), (5.0, "hip"), (7.0, "rest"))),
-    "left_forward_right_up": (((0.0, "rest"), (3.0, "forward"), (6.0, "forward")), ((0.0, "rest"), (3.0, "up"), (6.0, "up"))),
+    "right_wave": (
+        REST,
+        (
+            (0.0, "rest"),
+            (1.0, "wave_a"),
+            (2.0, "wave_b"),
+            (3.0, "wave_a"),
+            (4.0, "wave_b"),
+            (5.0, "wave_a"),
+            (6.5, "rest"),
+        ),
+    ),
+    "hands_on_hips": (
+        ((0.0, "rest"), (2.5, "hip"), (5.0, "hip"), (7.0, "rest")),
+        ((0.0, "rest"), (2.5, "hip"), (5.0, "hip"), (7.0, "rest")),
+    ),
+    "left_forward_right_up": (
+        ((0.0, "rest"), (3.0, "forward"), (6.0, "forward")),
+        ((0.0, "rest"), (3.0, "up"), (6.0, "up")),
+    ),
     "alternate_arms": (((0.0, "rest"), (1.5, "up"), (3.5, "rest")), ((0.0, "rest"), (3.5, "up"), (5.5, "rest"))),
     "right_up": (REST, ((0.0, "rest"), (2.5, "up"), (5.0, "up"), (7.0, "rest"))),
-    "both_up_down": (((0.0, "rest"), (2.0, "up"), (3.5, "up"), (5.0, "rest")), ((0.0, "rest"), (2.0, "up"), (3.5, "up"), (5.0, "rest"))),
+    "both_up_down": (
+        ((0.0, "rest"), (2.0, "up"), (3.5, "up"), (5.0, "rest")),
+        ((0.0, "rest"), (2.0, "up"), (3.5, "up"), (5.0, "rest")),
+    ),
 }
 SHARED_PREFIX = (
-    ("left_up_then_down", "left_up_then_side"), ("right_forward_then_up", "right_forward_then_bend"),
-    ("both_side_then_up", "both_side_then_forward"), ("left_wave_long", "left_wave_short"),
-    ("left_bend_then_twist", "left_bend_then_forward"), ("clap", "both_forward_then_down"),
+    ("left_up_then_down", "left_up_then_side"),
+    ("right_forward_then_up", "right_forward_then_bend"),
+    ("both_side_then_up", "both_side_then_forward"),
+    ("left_wave_long", "left_wave_short"),
+    ("left_bend_then_twist", "left_bend_then_forward"),
+    ("clap", "both_forward_then_down"),
 )
 """The pairs whose keyframes agree for the first 4 s."""
 
@@ -142,15 +168,22 @@ def arm_targets(names: tuple[str, ...], t: np.ndarray, moves: tuple[ArmMove, ...
     return out
 
 
-def build_arm_moves(rng: np.random.Generator, *, rounds: int = ROUNDS, start_s: float = REST_S) -> tuple[tuple[ArmMove, ...], float]:
+def build_arm_moves(
+    rng: np.random.Generator, *, rounds: int = ROUNDS, start_s: float = REST_S
+) -> tuple[tuple[ArmMove, ...], float]:
     """``rounds`` rounds of all `MOTIONS` in random order from ``start_s``; the moves and the end (s)."""
     names = list(MOTIONS)
     moves, t = [], start_s
     for _ in range(rounds):
         for i in rng.permutation(len(names)):
-            moves.append(ArmMove(
-                t, names[int(i)], float(rng.uniform(*LATENCY_S)), float(rng.uniform(*SPEED)),
-                tuple(float(x) for x in rng.normal(0.0, POSTURE_SD, 2 * len(ARM))),
-            ))
+            moves.append(
+                ArmMove(
+                    t,
+                    names[int(i)],
+                    float(rng.uniform(*LATENCY_S)),
+                    float(rng.uniform(*SPEED)),
+                    tuple(float(x) for x in rng.normal(0.0, POSTURE_SD, 2 * len(ARM))),
+                )
+            )
             t += MOTION_S + REST_S
     return tuple(moves), t

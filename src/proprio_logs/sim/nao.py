@@ -87,14 +87,17 @@ def gait_targets(
     frac = strikes - k
     wobble = (rock[k] * (1 - frac)[:, None] + rock[k + 1] * frac[:, None]) * gait[:, None]
     jolt = p.jolt * rng.uniform(0.5, 1.5, n_steps_)[k] * np.clip(1.0 - frac / 0.15, 0.0, None) * gait
-    torso = np.stack([
-        x - sw_ * sway,
-        y + cw * sway,
-        -0.006 * env * np.abs(s) - jolt,
-        yaw,
-        0.04 * env * s + wobble[:, 0],
-        p.lean * fx + 0.01 * env + wobble[:, 1],
-    ], axis=1)
+    torso = np.stack(
+        [
+            x - sw_ * sway,
+            y + cw * sway,
+            -0.006 * env * np.abs(s) - jolt,
+            yaw,
+            0.04 * env * s + wobble[:, 0],
+            p.lean * fx + 0.01 * env + wobble[:, 1],
+        ],
+        axis=1,
+    )
     stance = np.stack([0.5 - 0.5 * np.minimum(env, 1) * s, 0.5 + 0.5 * np.minimum(env, 1) * s], axis=1)
     return tq, torso, np.stack([vxw, vyw, cmd[:, 2]], axis=1), np.clip(stance, 0, 1)
 

@@ -17,14 +17,31 @@ TORSO_JOINTS = ("torso_x", "torso_y", "torso_z", "torso_yaw", "torso_roll", "tor
 TORSO_HEIGHT = 0.33  # m, torso origin above the floor when standing
 
 REST = {
-    "HeadYaw": 0.0, "HeadPitch": 0.0,
-    "LShoulderPitch": 1.4, "LShoulderRoll": 0.3, "LElbowYaw": -1.39, "LElbowRoll": -1.0,
-    "LWristYaw": 0.0, "LHand": 0.25,
-    "RShoulderPitch": 1.4, "RShoulderRoll": -0.3, "RElbowYaw": 1.39, "RElbowRoll": 1.0,
-    "RWristYaw": 0.0, "RHand": 0.25,
-    "LHipYawPitch": 0.0, "LHipRoll": 0.0, "LHipPitch": -0.45, "LKneePitch": 0.7,
-    "LAnklePitch": -0.35, "LAnkleRoll": 0.0,
-    "RHipRoll": 0.0, "RHipPitch": -0.45, "RKneePitch": 0.7, "RAnklePitch": -0.35, "RAnkleRoll": 0.0,
+    "HeadYaw": 0.0,
+    "HeadPitch": 0.0,
+    "LShoulderPitch": 1.4,
+    "LShoulderRoll": 0.3,
+    "LElbowYaw": -1.39,
+    "LElbowRoll": -1.0,
+    "LWristYaw": 0.0,
+    "LHand": 0.25,
+    "RShoulderPitch": 1.4,
+    "RShoulderRoll": -0.3,
+    "RElbowYaw": 1.39,
+    "RElbowRoll": 1.0,
+    "RWristYaw": 0.0,
+    "RHand": 0.25,
+    "LHipYawPitch": 0.0,
+    "LHipRoll": 0.0,
+    "LHipPitch": -0.45,
+    "LKneePitch": 0.7,
+    "LAnklePitch": -0.35,
+    "LAnkleRoll": 0.0,
+    "RHipRoll": 0.0,
+    "RHipPitch": -0.45,
+    "RKneePitch": 0.7,
+    "RAnklePitch": -0.35,
+    "RAnkleRoll": 0.0,
 }
 
 # Servo per joint kind: kp, kv, torque limit (N m), armature, friction.
@@ -83,9 +100,7 @@ def _arm(p: str, y: float, ja: Callable[[str], str]) -> str:
 
 
 def _leg(p: str, y: float, ja: Callable[[str], str]) -> str:
-    yaw = (
-        f'<joint name="LHipYawPitch" {ja("LHipYawPitch")} axis="0 0.7071 -0.7071"/>' if p == "L" else ""
-    )
+    yaw = f'<joint name="LHipYawPitch" {ja("LHipYawPitch")} axis="0 0.7071 -0.7071"/>' if p == "L" else ""
     return f"""
       <body name="{p}_pelvis" pos="0 {y} -0.085">
         {yaw}

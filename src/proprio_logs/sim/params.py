@@ -161,7 +161,9 @@ DOMAIN_RANGES: dict[str, tuple[float, float]] = {
 is the mounting rotation's angle (random axis), ``imu_offset`` the offset's size (m/s^2)."""
 
 
-def draw_domain(robot: str, unit: int, rng: np.random.Generator, ranges: dict[str, tuple[float, float]] | None = None) -> Domain:
+def draw_domain(
+    robot: str, unit: int, rng: np.random.Generator, ranges: dict[str, tuple[float, float]] | None = None
+) -> Domain:
     """A `Domain`: the unit's factors from a generator seeded by (robot, unit) alone, so every
     recording of a unit shares them; the recording's from ``rng``. ``ranges`` override
     `DOMAIN_RANGES` (a factor held at one value: ``(v, v)``)."""
@@ -178,16 +180,23 @@ def draw_domain(robot: str, unit: int, rng: np.random.Generator, ranges: dict[st
         return tuple(float(v) for v in axis * size)  # type: ignore[return-value]
 
     unit_part: dict[str, Any] = dict(
-        lean_scale=uni(u, "lean_scale"), head_turn_scale=uni(u, "head_turn_scale"), arm_sway=uni(u, "arm_sway"),
-        servo_gain=uni(u, "servo_gain"), imu_rotation=vec(u, np.deg2rad(uni(u, "imu_tilt_deg"))),
-        imu_offset=vec(u, uni(u, "imu_offset")), current_gain=uni(u, "current_gain"),
+        lean_scale=uni(u, "lean_scale"),
+        head_turn_scale=uni(u, "head_turn_scale"),
+        arm_sway=uni(u, "arm_sway"),
+        servo_gain=uni(u, "servo_gain"),
+        imu_rotation=vec(u, np.deg2rad(uni(u, "imu_tilt_deg"))),
+        imu_offset=vec(u, uni(u, "imu_offset")),
+        current_gain=uni(u, "current_gain"),
         current_offset=uni(u, "current_offset"),
     )
     return Domain(
         **unit_part,
-        traction_scale=uni(rng, "traction_scale"), mu_scale=uni(rng, "mu_scale"),
-        latency_scale=uni(rng, "latency_scale"), noise_scale=uni(rng, "noise_scale"),
-        drop_scale=uni(rng, "drop_scale"), jitter_scale=uni(rng, "jitter_scale"),
+        traction_scale=uni(rng, "traction_scale"),
+        mu_scale=uni(rng, "mu_scale"),
+        latency_scale=uni(rng, "latency_scale"),
+        noise_scale=uni(rng, "noise_scale"),
+        drop_scale=uni(rng, "drop_scale"),
+        jitter_scale=uni(rng, "jitter_scale"),
     )
 
 
@@ -198,7 +207,10 @@ def apply_domain(realism: Realism, domain: Domain) -> Realism:
     return replace(
         realism,
         latency_s=(realism.latency_s[0] * domain.latency_scale, realism.latency_s[1] * domain.latency_scale),
-        gait_latency_s=(realism.gait_latency_s[0] * domain.latency_scale, realism.gait_latency_s[1] * domain.latency_scale),
+        gait_latency_s=(
+            realism.gait_latency_s[0] * domain.latency_scale,
+            realism.gait_latency_s[1] * domain.latency_scale,
+        ),
         noise=realism.noise * domain.noise_scale,
         drop_prob=realism.drop_prob * domain.drop_scale,
         jitter_s=realism.jitter_s * domain.jitter_scale,
@@ -249,7 +261,10 @@ def _spread(rng: np.random.Generator, value: float, rel: float) -> float:
 
 
 def draw_pepper(
-    rng: np.random.Generator, posture_scale: tuple[float, ...], floor: str, realism: Realism,
+    rng: np.random.Generator,
+    posture_scale: tuple[float, ...],
+    floor: str,
+    realism: Realism,
     com_shift: tuple[float, float] = (0.0, 0.0),
 ) -> PepperParams:
     """A Pepper instance: speeds, friction, floor and posture varied per recording.

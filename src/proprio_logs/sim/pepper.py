@@ -115,7 +115,9 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
         lo, hi = np.array(joint_sensor().lo), np.array(joint_sensor().hi)
         targets = np.clip(arm_targets(names, t_steps, plan.arms, targets), lo, hi)
     th = np.array(WHEEL_ANGLES)
-    wheel_cmd = (-np.sin(th)[None, :] * cmd[:, :1] + np.cos(th)[None, :] * cmd[:, 1:2] + WHEEL_DISTANCE * cmd[:, 2:3]) / WHEEL_RADIUS
+    wheel_cmd = (
+        -np.sin(th)[None, :] * cmd[:, :1] + np.cos(th)[None, :] * cmd[:, 1:2] + WHEEL_DISTANCE * cmd[:, 2:3]
+    ) / WHEEL_RADIUS
     ctrl = np.concatenate([targets, wheel_cmd], axis=1)
     ctrl_order = np.argsort(act)  # ctrl columns are in actuator-id order
     ctrl = np.ascontiguousarray(ctrl[:, ctrl_order])
@@ -209,5 +211,5 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
         quat=log_s[:, 6:10],
         twist=log_v[:, 0:3].copy(),
         yaw=log_q[:, 2].copy(),
-        cmd=cmd[:: LOG_EVERY][:n_log],
+        cmd=cmd[::LOG_EVERY][:n_log],
     )

@@ -24,12 +24,23 @@ TIMESTEP = 0.002  # s
 
 # Nominal resting posture (rad; hands 0..1), by joint name.
 REST = {
-    "HeadYaw": 0.0, "HeadPitch": -0.2,
-    "LShoulderPitch": 1.56, "LShoulderRoll": 0.14, "LElbowYaw": -1.22, "LElbowRoll": -0.52,
-    "LWristYaw": 0.0, "LHand": 0.6,
-    "RShoulderPitch": 1.56, "RShoulderRoll": -0.14, "RElbowYaw": 1.22, "RElbowRoll": 0.52,
-    "RWristYaw": 0.0, "RHand": 0.6,
-    "HipRoll": 0.0, "HipPitch": -0.03, "KneePitch": 0.0,
+    "HeadYaw": 0.0,
+    "HeadPitch": -0.2,
+    "LShoulderPitch": 1.56,
+    "LShoulderRoll": 0.14,
+    "LElbowYaw": -1.22,
+    "LElbowRoll": -0.52,
+    "LWristYaw": 0.0,
+    "LHand": 0.6,
+    "RShoulderPitch": 1.56,
+    "RShoulderRoll": -0.14,
+    "RElbowYaw": 1.22,
+    "RElbowRoll": 0.52,
+    "RWristYaw": 0.0,
+    "RHand": 0.6,
+    "HipRoll": 0.0,
+    "HipPitch": -0.03,
+    "KneePitch": 0.0,
 }
 
 # Servo per joint kind: kp (N m/rad), kv (N m s/rad), torque limit (N m), armature (kg m^2),
@@ -123,12 +134,14 @@ def pepper_mjcf(p: PepperParams, *, obstacle_x: float | None = None) -> str:
             'contype="0" conaffinity="1" rgba="0.6 0.3 0.3 1"/>'
         )
     cx, cy = p.com_shift
-    actuators = "\n".join(
-        f'    <position name="{j}" joint="{j}" class="{servo_kind(j)}"/>' for j in sensor.names
-    ) + "\n" + "\n".join(
-        f'    <velocity name="{w}" joint="{w}" kv="{WHEEL_KV}" forcelimited="true" '
-        f'forcerange="{-WHEEL_TORQUE_LIMIT} {WHEEL_TORQUE_LIMIT}"/>'
-        for w in WHEELS
+    actuators = (
+        "\n".join(f'    <position name="{j}" joint="{j}" class="{servo_kind(j)}"/>' for j in sensor.names)
+        + "\n"
+        + "\n".join(
+            f'    <velocity name="{w}" joint="{w}" kv="{WHEEL_KV}" forcelimited="true" '
+            f'forcerange="{-WHEEL_TORQUE_LIMIT} {WHEEL_TORQUE_LIMIT}"/>'
+            for w in WHEELS
+        )
     )
 
     def ja(j: str) -> str:

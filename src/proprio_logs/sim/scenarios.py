@@ -163,8 +163,13 @@ def build_plan(
         add_move("forward", 3.0)
         move = cmds[-1]
         start = t_move + move.latency_s + move.duration_s * float(rng.uniform(0.35, 0.5))
-        drag = Drag(start, float(rng.uniform(3.5, 4.5)), velocity=-0.35, max_force=float(rng.uniform(60.0, 90.0)),
-                    ramp_s=float(rng.uniform(1.0, 2.0)))
+        drag = Drag(
+            start,
+            float(rng.uniform(3.5, 4.5)),
+            velocity=-0.35,
+            max_force=float(rng.uniform(60.0, 90.0)),
+            ramp_s=float(rng.uniform(1.0, 2.0)),
+        )
         events.append((drag.t_s, "a person grabs the base on a slick floor and pulls it backwards, harder and harder"))
         events.append((drag.t_s + drag.duration_s, "the person lets go"))
         add_stand(5.0)
@@ -175,8 +180,15 @@ def build_plan(
         move = cmds[-1]
         start = t_move + move.latency_s + move.duration_s * float(rng.uniform(0.3, 0.45))
         side = float(rng.choice([-1.0, 1.0]))
-        drag = Drag(start, float(rng.uniform(2.5, 3.5)), velocity=0.0, max_force=120.0, ramp_s=0.5,
-                    lateral=0.45 * side, along=False)
+        drag = Drag(
+            start,
+            float(rng.uniform(2.5, 3.5)),
+            velocity=0.0,
+            max_force=120.0,
+            ramp_s=0.5,
+            lateral=0.45 * side,
+            along=False,
+        )
         events.append((drag.t_s, f"a person pushes the base to its {'left' if side > 0 else 'right'}"))
         events.append((drag.t_s + drag.duration_s, "the person lets go"))
         add_stand(5.0)

@@ -140,7 +140,9 @@ def _instance(
             f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
         )
     if robot == "nao" and scenario == "arm-motions":
-        raise ScenarioError("Scenario 'arm-motions' exists for robot 'pepper' only (Nao's arm motions are not modelled).")
+        raise ScenarioError(
+            "Scenario 'arm-motions' exists for robot 'pepper' only (Nao's arm motions are not modelled)."
+        )
     if scenario == "slick-interference":
         floor = "slick"
     rs = _rngs(seed)
@@ -157,8 +159,14 @@ def _instance(
         domain = draw_domain(robot, realism.unit, rs[7]) if realism.randomise else Domain()
     params, realism = _with_domain(params, domain), apply_domain(realism, domain)
     plan = build_plan(
-        robot, scenario, rs[1], speed=params.speed, yaw_rate=params.yaw_rate, accel=params.accel,
-        yaw_accel=params.yaw_accel, latency_s=realism.latency_s if robot == "pepper" else realism.gait_latency_s,
+        robot,
+        scenario,
+        rs[1],
+        speed=params.speed,
+        yaw_rate=params.yaw_rate,
+        accel=params.accel,
+        yaw_accel=params.yaw_accel,
+        latency_s=realism.latency_s if robot == "pepper" else realism.gait_latency_s,
         settle_s=realism.settle_s,
     )
     return params, _truncate(plan, duration_s), biases, domain, realism
@@ -170,9 +178,13 @@ def _with_domain(params: PepperParams | NaoParams, d: Domain) -> PepperParams | 
         return params
     if isinstance(params, PepperParams):
         return replace(
-            params, lean_gain=params.lean_gain * d.lean_scale, head_turn_gain=params.head_turn_gain * d.head_turn_scale,
-            traction_stiffness=params.traction_stiffness * d.traction_scale, floor_mu=params.floor_mu * d.mu_scale,
-            arm_sway=d.arm_sway, servo_gain=d.servo_gain,
+            params,
+            lean_gain=params.lean_gain * d.lean_scale,
+            head_turn_gain=params.head_turn_gain * d.head_turn_scale,
+            traction_stiffness=params.traction_stiffness * d.traction_scale,
+            floor_mu=params.floor_mu * d.mu_scale,
+            arm_sway=d.arm_sway,
+            servo_gain=d.servo_gain,
         )
     return replace(params, lean=params.lean * d.lean_scale, arm_swing=params.arm_swing * (1.0 + 4.0 * d.arm_sway))
 
@@ -279,7 +291,14 @@ def simulate(
     if not domain.is_today:
         amps_per_nm = amps_per_nm * domain.current_gain
         c_offset = c_offset + domain.current_offset * (np.array(current_s.hi) - np.array(current_s.lo))
-    msgs += joint_state_messages("/joint_currents", t0, tc, cnames, rs[4], effort=currents(rs[4], tau, amps_per_nm, step, realism, offset=c_offset))
+    msgs += joint_state_messages(
+        "/joint_currents",
+        t0,
+        tc,
+        cnames,
+        rs[4],
+        effort=currents(rs[4], tau, amps_per_nm, step, realism, offset=c_offset),
+    )
 
     # IMU.
     ti = reading_times(rs[5], end, r_imu, realism)
@@ -288,7 +307,15 @@ def simulate(
     if not domain.is_today:
         raw, acc_bias = _mounted(raw, domain), acc_bias + np.asarray(domain.imu_offset)
     q, g, a = imu_imperfections(
-        rs[5], ti, raw[:, 0:4], raw[:, 4:7], raw[:, 7:10], realism, gyro_bias=biases.gyro, acc_bias=acc_bias, grade=IMU_GRADE[robot]
+        rs[5],
+        ti,
+        raw[:, 0:4],
+        raw[:, 4:7],
+        raw[:, 7:10],
+        realism,
+        gyro_bias=biases.gyro,
+        acc_bias=acc_bias,
+        grade=IMU_GRADE[robot],
     )
     topic, frame = IMU_TOPIC[robot]
     msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
@@ -309,8 +336,16 @@ def simulate(
             w.write(m.topic, m.msgtype, m.t_ns, m.msg, log_time_ns=m.log_ns)
             counts[m.topic] = counts.get(m.topic, 0) + 1
     return SimResult(
-        path=Path(out), robot=robot, scenario=scenario, seed=int(seed),
-        floor="slick" if scenario == "slick-interference" else floor, duration_s=float(end),
-        t0_ns=t0, counts=counts, events=plan.events, physics_s=physics_s, wall_s=time.perf_counter() - wall0,
+        path=Path(out),
+        robot=robot,
+        scenario=scenario,
+        seed=int(seed),
+        floor="slick" if scenario == "slick-interference" else floor,
+        duration_s=float(end),
+        t0_ns=t0,
+        counts=counts,
+        events=plan.events,
+        physics_s=physics_s,
+        wall_s=time.perf_counter() - wall0,
         domain=domain,
     )

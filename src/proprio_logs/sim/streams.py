@@ -64,8 +64,15 @@ def _to_ns(t0_ns: int, t: np.ndarray) -> np.ndarray:
 
 
 def joint_state_messages(
-    topic: str, t0_ns: int, t: np.ndarray, names: tuple[str, ...], rng: np.random.Generator,
-    *, position: np.ndarray | None = None, velocity: np.ndarray | None = None, effort: np.ndarray | None = None,
+    topic: str,
+    t0_ns: int,
+    t: np.ndarray,
+    names: tuple[str, ...],
+    rng: np.random.Generator,
+    *,
+    position: np.ndarray | None = None,
+    velocity: np.ndarray | None = None,
+    effort: np.ndarray | None = None,
     frame_id: str = "",
 ) -> list[Outgoing]:
     """JointState messages at times ``t`` (s); each given array is float64[n, len(names)]."""
@@ -86,8 +93,14 @@ def joint_state_messages(
 
 
 def imu_messages(
-    topic: str, t0_ns: int, t: np.ndarray, quat_wxyz: np.ndarray, gyro: np.ndarray, acc: np.ndarray,
-    rng: np.random.Generator, frame_id: str,
+    topic: str,
+    t0_ns: int,
+    t: np.ndarray,
+    quat_wxyz: np.ndarray,
+    gyro: np.ndarray,
+    acc: np.ndarray,
+    rng: np.random.Generator,
+    frame_id: str,
 ) -> list[Outgoing]:
     """sensor_msgs/Imu messages at times ``t`` (s) from float64[n, 4] / [n, 3] / [n, 3]."""
     t_ns = _to_ns(t0_ns, t)
@@ -109,8 +122,16 @@ def imu_messages(
 
 
 def imu_imperfections(
-    rng: np.random.Generator, t: np.ndarray, quat: np.ndarray, gyro: np.ndarray, acc: np.ndarray, realism: Realism,
-    *, gyro_bias: np.ndarray, acc_bias: np.ndarray, grade: float = 1.0,
+    rng: np.random.Generator,
+    t: np.ndarray,
+    quat: np.ndarray,
+    gyro: np.ndarray,
+    acc: np.ndarray,
+    realism: Realism,
+    *,
+    gyro_bias: np.ndarray,
+    acc_bias: np.ndarray,
+    grade: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Noise, the unit's constant bias and random-walk drift on gyro and accelerometer; the
     orientation gets a slowly drifting heading error and small tilt noise. ``grade`` multiplies
@@ -132,17 +153,25 @@ def imu_imperfections(
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     w1, x1, y1, z1 = a.T
     w2, x2, y2, z2 = b.T
-    return np.stack([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ], axis=1)
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=1,
+    )
 
 
 def currents(
-    rng: np.random.Generator, tau: np.ndarray, amps_per_nm: np.ndarray, step: np.ndarray, realism: Realism,
-    *, offset: np.ndarray,
+    rng: np.random.Generator,
+    tau: np.ndarray,
+    amps_per_nm: np.ndarray,
+    step: np.ndarray,
+    realism: Realism,
+    *,
+    offset: np.ndarray,
 ) -> np.ndarray:
     """Motor currents (A) float64[n, J] from actuator torques: proportional, signed, plus the
     unit's per-motor ``offset``, noise (absolute and proportional) and the sensor's quantisation."""
@@ -161,12 +190,18 @@ def twist_messages(topic: str, t0_ns: int, t: np.ndarray, twist: np.ndarray, fra
     """geometry_msgs/TwistStamped (vx, vy, wz from float64[n, 3])."""
     t_ns = _to_ns(t0_ns, t)
     return [
-        Outgoing(int(t_ns[k]), topic, "geometry_msgs/msg/TwistStamped", int(t_ns[k]), {
-            "header": {"stamp": _stamp(t_ns[k]), "frame_id": frame_id},
-            "twist": {
-                "linear": {"x": float(twist[k, 0]), "y": float(twist[k, 1]), "z": 0.0},
-                "angular": {"x": 0.0, "y": 0.0, "z": float(twist[k, 2])},
+        Outgoing(
+            int(t_ns[k]),
+            topic,
+            "geometry_msgs/msg/TwistStamped",
+            int(t_ns[k]),
+            {
+                "header": {"stamp": _stamp(t_ns[k]), "frame_id": frame_id},
+                "twist": {
+                    "linear": {"x": float(twist[k, 0]), "y": float(twist[k, 1]), "z": 0.0},
+                    "angular": {"x": 0.0, "y": 0.0, "z": float(twist[k, 2])},
+                },
             },
-        })
+        )
         for k in range(len(t))
     ]
