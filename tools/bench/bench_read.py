@@ -9,8 +9,11 @@ Generates (once, cached) a 1-hour ROS 2 MCAP: /joint_states at 50 Hz with 20 joi
   5. roboto-mcap-codec (Rust, one channel into Arrow), if installed, both topics' fields;
   6. mcap's iter_messages without decoding (the ceiling of per-message Python);
   7. zstd decompression of every chunk (the floor under any reader of this file).
-Prints messages per second and the ratios. Usage:
-    .venv/bin/python tools/bench/bench_read.py [--minutes 60] [--file /tmp/bench_1h.mcap] [--repeat 3]
+Prints messages per second and the ratios. ``--formats`` instead writes the same content for
+``--minutes`` (default there: 10) as a ROS 1 ``.bag``, a rosbag2 sqlite3 folder and a ROS 1 MCAP
+and compares our fast path with our library path on each (the bag readers' own iteration is then
+the ceiling). Usage:
+    .venv/bin/python tools/bench/bench_read.py [--minutes 60] [--file /tmp/bench_1h.mcap] [--repeat 3] [--formats]
 """
 
 from __future__ import annotations
@@ -25,13 +28,13 @@ T0 = 1_700_000_000_000_000_000
 NAMES = [f"joint_{i:02d}" for i in range(20)]
 
 
-def generate(path: Path, minutes: float) -> None:
+def generate(path: Path, minutes: float, fmt: str | None = None) -> None:
     from proprio_logs.writers import RecordingWriter
 
     rng = np.random.default_rng(0)
     n = int(minutes * 60 * 50)
     start = clock()
-    with RecordingWriter(path) as w:
+    with RecordingWriter(path, **({"format": fmt} if fmt else {})) as w:
         for i in range(n):
             t = T0 + i * 20_000_000
             w.write("/joint_states", "sensor_msgs/msg/JointState", t,
@@ -43,7 +46,8 @@ def generate(path: Path, minutes: float) -> None:
                     "angular_velocity": dict(zip("xyz", v[:3])), "linear_acceleration": dict(zip("xyz", v[3:6])),
                     "orientation": {"w": 1.0, "x": v[6] * 0.01, "y": v[7] * 0.01, "z": v[8] * 0.01}},
                     log_time_ns=t + 200_000)
-    print(f"generated {path} ({path.stat().st_size / 1e6:.1f} MB, {n + (n + 4) // 5} messages) "
+    size = sum(f.stat().st_size for f in path.rglob("*")) if path.is_dir() else path.stat().st_size
+    print(f"generated {path} ({size / 1e6:.1f} MB, {n + (n + 4) // 5} messages) "
           f"in {clock() - start:.1f} s")
 
 
@@ -155,12 +159,29 @@ def bench_zstd(path: Path) -> tuple[int, float]:
         return n, clock() - start
 
 
+def bench_formats(minutes: float, repeat: int) -> None:
+    """Fast path against library path on the bag formats and ROS 1 MCAP (same content)."""
+    for fmt, suffix in (("bag", ".bag"), ("rosbag2", ""), ("mcap-ros1", ".mcap")):
+        path = Path(f"/tmp/proprio_bench_read_{minutes:g}min_{fmt}{suffix}")
+        if not path.exists():
+            generate(path, minutes, fmt)
+        fast = min((bench_ours(path) for _ in range(repeat)), key=lambda r: r[1])
+        lib = min((bench_library(path) for _ in range(repeat)), key=lambda r: r[1])
+        print(f"{fmt:10s} {fast[0]:8d} msgs  fast {fast[1]:6.2f} s CPU  library {lib[1]:6.2f} s  "
+              f"-> {lib[1] / fast[1]:5.2f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--minutes", type=float, default=60.0)
+    ap.add_argument("--minutes", type=float, default=None, help="length of the generated file (60; --formats: 10)")
     ap.add_argument("--file", type=Path, default=Path("/tmp/proprio_bench_read.mcap"))
     ap.add_argument("--repeat", type=int, default=3, help="best of N runs per reader")
+    ap.add_argument("--formats", action="store_true", help="the bag formats and ROS 1 MCAP, fast vs library path")
     args = ap.parse_args()
+    if args.formats:
+        bench_formats(args.minutes or 10.0, args.repeat)
+        return
+    args.minutes = args.minutes or 60.0
     if not args.file.exists():
         generate(args.file, args.minutes)
     runs = (("proprio-logs fast path (arrays)", bench_ours),
