@@ -71,7 +71,7 @@ def check(before: bytes, after: bytes, name: str) -> str | None:
     p_old = old.predict_windows(np.ascontiguousarray(windows))
     if not np.allclose(new.predict_windows(np.ascontiguousarray(windows)), p_old, rtol=0, atol=1e-6):
         return "proba changed"
-    p_seq = new._predict_sequence(x)
+    p_seq = new._sequence_pass(x, ["proba_seq"])[0]
     if not np.allclose(p_seq, p_old, rtol=0, atol=1e-4):  # float32 convolutions summed in another order
         return "proba_seq differs from proba"
     top2 = np.sort(p_old, axis=1)[:, -2:]

@@ -90,14 +90,10 @@ class OnnxModel:
         out = [self._session.run(None, {self._input: x[i : i + BATCH]})[0] for i in range(0, len(x), BATCH)]
         return np.concatenate(out).astype(np.float32, copy=False)
 
-    def _predict_sequence(self, x: np.ndarray) -> np.ndarray:
-        """float32[n - W + 1, C]: the window starting at every row of ``x`` float32[n, d], from the
-        graph's ``proba_seq`` (`features.WithFeatures`, or `tools/add_sequence_output.py` for older files)."""
-        return self._sequence_pass(x, ["proba_seq"])[0]
-
     def _sequence_pass(self, x: np.ndarray, outputs: list[str]) -> list[np.ndarray]:
-        """The graph's per-window ``outputs`` (``proba_seq``, ``features_seq``) for the window
-        starting at every row of ``x`` float32[n, d], SEQ_ROWS windows per run.
+        """The graph's per-window ``outputs`` (``proba_seq``, ``features_seq``: `features.WithFeatures`,
+        or `tools/add_sequence_output.py` for older files) for the window starting at every row of
+        ``x`` float32[n, d], SEQ_ROWS windows per run.
 
         Non-finite rows become 0 first; the windows that contain them are not valid and are
         never read, and no other window sees them (the convolutions are unpadded).
@@ -148,9 +144,7 @@ class OnnxModel:
             got = self._sequence_pass(x, names)
             proba[starts + off] = got[0][starts]
             if self._features:
-                feats = np.full((len(frame), got[1].shape[1]), np.nan, dtype=np.float32)
-                feats[starts + off] = got[1][starts]
-                self._memo = (weakref.ref(frame), feats)
+                self._memo = (weakref.ref(frame), _per_step(got[1], starts, off, len(frame)))
         else:
             for i in range(0, len(starts), BATCH):  # one batch of windows in memory at a time
                 part = starts[i : i + BATCH]
@@ -179,10 +173,7 @@ class OnnxModel:
         x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
         if len(x) < m.window:
             return np.full((len(frame), 0), np.nan, np.float32)
-        seq = self._sequence_pass(x, ["features_seq"])[0]
-        out = np.full((len(frame), seq.shape[1]), np.nan, dtype=np.float32)
-        out[starts + off] = seq[starts]
-        return out
+        return _per_step(self._sequence_pass(x, ["features_seq"])[0], starts, off, len(frame))
 
     def ood(self, frame: FusedFrame):  # -> OODScore | None
         """How unlike the training data ``frame`` is (`learn.ood.TrainingStats.score`, with the
@@ -233,6 +224,14 @@ class Stepper:
         if self._run < self._buf.shape[1]:
             return None
         return self._model.predict_windows(self._buf)[0]
+
+
+def _per_step(seq: np.ndarray, starts: np.ndarray, off: int, n: int) -> np.ndarray:
+    """float32[n, F]: the valid windows' rows of ``seq`` (one per window start) at their grid
+    step, NaN elsewhere."""
+    out = np.full((n, seq.shape[1]), np.nan, dtype=np.float32)
+    out[starts + off] = seq[starts]
+    return out
 
 
 def _metadata(session, name: str) -> ModelMetadata:
