@@ -9,6 +9,9 @@ recordings, runs `proprio_logs.analyze.diff_control` on each, and compares with 
   body "standing" for up to ~0.5 s after each command: latency plus acceleration; that is a
   transition, not an event. The injected events last 3 s or more.)
 * an event is found when a reported deviation starts within ``--tolerance`` (0.5 s) of its onset;
+  for an event during an injected drag or push, the onset is the force's start (the body changes
+  its activity only once the force overcomes its wheels' grip; the deviation begins with the
+  force), and the deviation must overlap the event;
 * a false alarm is a reported deviation that overlaps no truth event and not the injected drag or
   push (a sideways push the body's dominant direction hides from the truth's labels; on clean
   recordings: any).
@@ -128,6 +131,38 @@ def injected(scenario: str, seed: int, floor: str, realism, r: dict) -> dict | N
             "delay_s": hit[0]["start_s"] - a if hit else None}
 
 
+def score_event(
+    path: Path, scenario: str, floor: str, seed: int, realism, model: Path | None, tolerance_s: float, physical: bool = True
+) -> dict:
+    """`score_one` of an event recording, with its injected force (`injected`), the events during
+    it dated by the force (`redate`) and a deviation over the force counted as no false alarm."""
+    r = score_one(path, model, tolerance_s, physical)
+    r["scenario"] = f"{scenario}/{floor}"
+    r["injected"] = i = injected(scenario, seed, floor, realism, r)
+    if i:  # a deviation over the injected force is no false alarm, whatever the truth's labels say
+        redate(r, i, tolerance_s)
+        r["false_alarms"] = sum(
+            1 for d in r["deviations"]
+            if not any(d["start_s"] < e["end_s"] and e["onset_s"] < d["end_s"] for e in r["events"])
+            and not (d["start_s"] < i["end_s"] and i["start_s"] < d["end_s"])
+        )
+    return r
+
+
+def redate(r: dict, inj: dict, tolerance_s: float) -> None:
+    """Score the events during an injected force against the force's start (see the module text)."""
+    for ev in r["events"]:
+        if not inj["start_s"] - tolerance_s <= ev["onset_s"] < inj["end_s"]:
+            continue
+        match = [d for d in r["deviations"]
+                 if abs(d["start_s"] - inj["start_s"]) <= tolerance_s and d["start_s"] < ev["end_s"] and ev["onset_s"] < d["end_s"]]
+        ev["onset_s"] = inj["start_s"]
+        ev["found"] = bool(match)
+        ev["onset_error_s"] = min((d["start_s"] - inj["start_s"] for d in match), key=abs) if match else None
+        ev["kind"] = match[0]["kind"] if match else None
+        ev["dated_by"] = "injected force"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", type=Path, default=None, help="model .onnx (default: the shipped pepper model)")
@@ -157,16 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         p = args.out / f"{scenario}-{floor}-{seed}{tag}.mcap"
         if not p.exists():
             simulate("pepper", scenario, seed, p, floor=floor, realism=realism(seed))
-        r = score_one(p, args.model, args.tolerance, not args.no_physical)
-        r["scenario"] = f"{scenario}/{floor}"
-        r["injected"] = injected(scenario, seed, floor, realism(seed), r)
-        if r["injected"]:  # a deviation over the injected force is no false alarm, whatever the truth's labels say
-            i = r["injected"]
-            r["false_alarms"] = sum(
-                1 for d in r["deviations"]
-                if not any(d["start_s"] < e["end_s"] and e["onset_s"] < d["end_s"] for e in r["events"])
-                and not (d["start_s"] < i["end_s"] and i["start_s"] < d["end_s"])
-            )
+        r = score_event(p, scenario, floor, seed, realism(seed), args.model, args.tolerance, not args.no_physical)
         results["events"].append(r)
         for ev in r["events"]:
             how = "MISSED" if not ev["found"] else f"found ({ev['onset_error_s']:+.2f} s, {ev['kind']})"

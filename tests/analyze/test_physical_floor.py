@@ -60,7 +60,7 @@ def test_scenarios_plan() -> None:
 def scored(tmp_path_factory):
     pytest.importorskip("mujoco")
     sys.path.insert(0, str(ROOT / "tools"))
-    from score_diff_control import score_one
+    from score_diff_control import score_event, score_one
 
     from proprio_logs.sim.params import Realism
     from proprio_logs.sim.simulate import simulate
@@ -68,22 +68,26 @@ def scored(tmp_path_factory):
     d = tmp_path_factory.mktemp("floor")
     out = {}
     for name, scenario, seed, realism in (
-        ("slick", "slick-interference", 7011, Realism()),
+        ("slick", "slick-interference", 7012, Realism()),
+        ("slick-rnd", "slick-interference", 7013, Realism(randomise=True, unit=7013 % 7 + 1)),
         ("push", "push", 7016, Realism()),
         ("clean-rnd", "script", 7301, Realism(randomise=True, unit=5)),
     ):
-        p = simulate("pepper", scenario, seed, d / f"{name}.mcap", duration_s=60.0 if scenario == "script" else None,
-                     realism=realism).path
-        out[name] = score_one(Path(p), None, 0.5)
+        floor = "slick" if scenario == "slick-interference" else "grip"
+        p = Path(simulate("pepper", scenario, seed, d / f"{name}.mcap", floor=floor,
+                          duration_s=60.0 if scenario == "script" else None, realism=realism).path)
+        out[name] = score_one(p, None, 0.5) if scenario == "script" else score_event(p, scenario, floor, seed, realism, None, 0.5)
     return out
 
 
-@pytest.mark.parametrize("name", ["slick", "push"])
-def test_drags_and_pushes_found_within_half_a_second(scored, name: str) -> None:
+@pytest.mark.parametrize("name", ["slick", "slick-rnd", "push"])
+def test_drags_and_pushes_found_within_half_a_second_of_the_force(scored, name: str) -> None:
+    """Dated from the force's start (the wheels' load), not from when the body turns round:
+    a pull that builds up over 1-2 s on a slick floor reverses the body ~1 s after it starts."""
     r = scored[name]
-    assert r["physical_checked"] and len(r["events"]) == 1
-    ev = r["events"][0]
-    assert ev["found"] and abs(ev["onset_error_s"]) <= 0.5 and ev["kind"] == "interference"
+    assert r["physical_checked"] and r["injected"]["found"]
+    assert -0.25 <= r["injected"]["delay_s"] <= 0.5
+    assert all(ev["found"] and ev["kind"] == "interference" for ev in r["events"])
     assert r["false_alarms"] == 0
 
 

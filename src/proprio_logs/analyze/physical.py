@@ -23,6 +23,12 @@ obstacle). Both are physics, checked here with what the recording holds:
   speed at once and stay slow (`blocked_base`: with little traction they keep spinning against
   the obstacle, and a 10 Hz IMU misses the impact itself).
 
+* **onset** (`load_onset`): where the robot reports wheel currents, each deviation starts where
+  the wheels' load changed. A pull or push loads the wheels at once (their controller fights it),
+  while the body's speed, and so the IMU and the odometry, change only once the force overcomes
+  the floor's grip: on a slick floor a pull that builds up over 1-2 s slows the body by a few cm/s
+  in its first half second, under the accelerometer's noise.
+
 The findings become per-step pseudo-predictions (``standing`` where the wheels are still, the
 direction of the slip where the body moves otherwise than its wheels, the command elsewhere)
 that go through the same `find_deviations` as the classifier's, so lag and flicker rules hold.
@@ -166,6 +172,26 @@ def wheels_from(recording: Recording) -> tuple[np.ndarray, np.ndarray] | None:
         if name == "wheel_position":
             v = np.gradient(v, t.astype(np.float64) / 1e9, axis=0)
         return t, v
+    return None
+
+
+def wheel_currents(recording: Recording, profile: Profile) -> tuple[np.ndarray, np.ndarray] | None:
+    """Wheel currents (t_ns int64[m], float64[m, k], the wheels of `wheel_joints`) from the stream
+    of the profile's ``effort`` sensor that names every wheel; None where there is none."""
+    found = wheel_joints(profile)
+    if found is None:
+        return None
+    names = found[1]
+    for sensor in profile.sensors:
+        if not isinstance(sensor, JointStateSensor) or sensor.field != "effort":
+            continue
+        s = recording.streams.get(sensor.name)
+        if s is None or not all(n in s.fields for n in names):
+            continue
+        v = np.stack([s.column(n) for n in names], 1)
+        ok = np.isfinite(v).all(axis=1)
+        if ok.sum() >= 10:
+            return s.t_ns[ok], v[ok]
     return None
 
 
@@ -489,6 +515,107 @@ def blocked_base(
     return out
 
 
+LOAD_BEFORE_S = 2.5
+"""How far before a deviation's reported start `load_onset` looks for the wheels' load to change
+(a pull building up over 2 s is confirmed by the IMU up to ~1.5 s after it starts) ..."""
+LOAD_AFTER_S = 1.5
+"""... and after it (the velocity-level check dates a slip from the start of its window, which
+can precede the pull)."""
+LOAD_RAMPS_S = (0.0, 0.2, 0.5, 1.0, 1.5, 2.0)
+"""Rise times of the load change fitted (0: a step; a pull that builds up: a ramp)."""
+LOAD_SIGMAS = 3.0
+"""The change of the wheels' load that dates a deviation, in noise floors of the currents ..."""
+LOAD_CHI2 = 60.0
+"""... explaining at least this much of the window's variance (sum of squares, noise floors^2)
+beyond a constant: a chance fluctuation of 10 Hz currents over 4 s stays under ~25."""
+
+
+def load_onset(
+    start: int, stop: int, lo: int, current: np.ndarray, steady: np.ndarray, sigma: np.ndarray, rate: float
+) -> int | None:
+    """Grid index where the wheels' load changed around a deviation reported at index ``start``
+    (ending at ``stop``), searched from ``lo`` (its command's start or the previous deviation's end)
+    on; None when no clear change.
+
+    The currents (float64[n, k], in noise floors ``sigma``) are fitted on the window as a constant
+    plus one change that rises linearly over one of `LOAD_RAMPS_S` (a step, or a pull that builds
+    up) from an onset; the onset of the best fit counts if it explains `LOAD_CHI2` and changes
+    the load by `LOAD_SIGMAS`. The window begins at the first steady step (wheels turning at a
+    steady speed, `STEADY_RADS2`) so a commanded speed-up is not taken for a load."""
+    a = max(lo, start - int(round(LOAD_BEFORE_S * rate)))
+    b = min(stop, start + int(round(LOAD_AFTER_S * rate)), len(current))
+    calm = np.flatnonzero(steady[a:b])
+    if not len(calm):
+        return None
+    a += int(calm[0])
+    z = current[a:b] / sigma
+    m = b - a
+    if m < 8 or not np.isfinite(z).all():
+        return None
+    z = z - z.mean(axis=0)
+    i = np.arange(m, dtype=np.float64)
+    onsets = np.arange(2, m - 2, dtype=np.float64)
+    best, best_gain, best_shift = None, 0.0, 0.0
+    for ramp_s in LOAD_RAMPS_S:
+        r = max(ramp_s * rate, 1e-9)
+        g = np.clip((i[None, :] - onsets[:, None]) / r + (ramp_s == 0.0), 0.0, 1.0)  # [onsets, m]
+        g -= g.mean(axis=1, keepdims=True)
+        gg = (g * g).sum(axis=1)
+        proj = g @ z  # [onsets, k]
+        gain = (proj**2).sum(axis=1) / np.maximum(gg, 1e-12)
+        j = int(np.argmax(gain))
+        if gain[j] > best_gain:
+            best, best_gain = int(onsets[j]), float(gain[j])
+            best_shift = float(np.linalg.norm(proj[j] / max(gg[j], 1e-12)))
+    if best is None or best_gain < LOAD_CHI2 or best_shift < LOAD_SIGMAS:
+        return None
+    return a + best
+
+
+def dated_by_load(
+    devs: list[Deviation],
+    motion: BaseMotion,
+    currents: tuple[np.ndarray, np.ndarray],
+    commanded: tuple[str | None, ...],
+    *,
+    standing: str,
+) -> list[Deviation]:
+    """``devs`` (sorted) with each start moved to where the wheels' load changed (`load_onset`),
+    for deviations from a motion command whose wheels turned steadily before; the others as they are.
+    The noise floor of each wheel's current is its robust spread of step-to-step changes over
+    the recording's steady steps (so a load change does not inflate it)."""
+    t = motion.t_ns
+    n = len(t)
+    if n < 20 or not devs:
+        return devs
+    cur = _interp(t, currents[0], currents[1])
+    rate = 1e9 / float(np.median(np.diff(t)))
+    speed = np.nan_to_num(motion.wheel_speed, nan=0.0)
+    steady = (speed > motion.idle_threshold) & (np.abs(np.gradient(speed) * rate) < STEADY_RADS2)
+    pair = steady[1:] & steady[:-1]
+    sigma = np.array(
+        [noise_floor(np.diff(cur[:, k])[:, None], pair, floor=1e-6) / math.sqrt(2.0) for k in range(cur.shape[1])]
+    )
+    cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
+    changes = np.concatenate([[0], np.flatnonzero(cmd[1:] != cmd[:-1]) + 1])
+    out: list[Deviation] = []
+    prev_end = 0
+    for d in devs:
+        start = int(np.searchsorted(t, d.start_ns))
+        stop = int(np.searchsorted(t, d.end_ns))
+        if start >= n or not cmd[start] or cmd[start] == standing:
+            out.append(d)
+            prev_end = max(prev_end, stop)
+            continue
+        lo = max(int(changes[np.searchsorted(changes, start, side="right") - 1]), prev_end)
+        onset = load_onset(start, stop, lo, cur, steady, sigma, rate)
+        if onset is not None and onset < stop - 1:
+            d = replace(d, start_ns=int(t[onset]))
+        out.append(d)
+        prev_end = max(prev_end, stop)
+    return out
+
+
 def physical_predictions(
     pred: Predictions,
     motion: BaseMotion,
@@ -561,6 +688,9 @@ def physical_check(
     devs = find_deviations(
         phys, min_duration_s=min_duration_s, standing=profile.standing_class, motion=profile.motion_classes
     )
+    currents = wheel_currents(recording, profile)
+    if currents is not None:
+        devs = dated_by_load(devs, motion, currents, pred.commanded, standing=profile.standing_class)
     conf = pred.confidence
     out = []
     for d in devs:

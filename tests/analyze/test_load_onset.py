@@ -1,0 +1,78 @@
+"""Dating a deviation by the wheels' load: a step or a ramp in the currents gives the onset, noise
+alone gives none, and only the start of a deviation moves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from proprio_logs.analyze.physical import BaseMotion, dated_by_load, load_onset
+from proprio_logs.types import Deviation
+
+RATE = 10.0
+
+
+def _currents(n: int, onset: int | None, rise: int, shift: float, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    cur = np.array([1.4, 0.0, -1.4]) + rng.normal(0.0, 0.3, (n, 3))
+    if onset is not None:
+        ramp = np.clip((np.arange(n) - onset) / max(rise, 1e-9) + (rise == 0), 0.0, 1.0)
+        cur += ramp[:, None] * np.array([shift, 0.0, -shift])
+    return cur
+
+
+@pytest.mark.parametrize("rise", [0, 5, 15])
+def test_a_step_or_a_ramp_in_the_load_dates_the_deviation(rise: int) -> None:
+    """A pull that loads the wheels at step 60, reported by the IMU at 75 (a ramp: later still)."""
+    n = 140
+    cur = _currents(n, 60, rise, 1.0)
+    steady = np.ones(n, dtype=bool)
+    got = load_onset(75 + rise // 2, 130, 0, cur, steady, np.full(3, 0.3), RATE)
+    assert got is not None and abs(got - 60) <= 3  # 0.3 s, in noise of a third of the change
+
+
+def test_a_deviation_dated_early_moves_later() -> None:
+    """The velocity-level check dates a slip from the start of its window, before the pull."""
+    n = 140
+    cur = _currents(n, 70, 0, 1.2, seed=1)
+    got = load_onset(62, 130, 0, cur, np.ones(n, dtype=bool), np.full(3, 0.3), RATE)
+    assert got is not None and abs(got - 70) <= 3
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_noise_or_a_small_drift_dates_nothing(seed: int) -> None:
+    n = 140
+    assert load_onset(75, 130, 0, _currents(n, None, 0, 0.0, seed), np.ones(n, dtype=bool), np.full(3, 0.3), RATE) is None
+    small = _currents(n, 60, 0, 0.25, seed)  # under a noise floor: no change to date by
+    assert load_onset(75, 130, 0, small, np.ones(n, dtype=bool), np.full(3, 0.3), RATE) is None
+
+
+def test_the_speed_up_before_steady_driving_is_not_a_load() -> None:
+    """The currents of a commanded speed-up (high until the wheels turn steadily) are skipped."""
+    n = 140
+    cur = _currents(n, None, 0, 0.0, seed=2)
+    cur[:40] += np.array([2.0, 0.0, -2.0])
+    steady = np.arange(n) >= 40
+    assert load_onset(60, 130, 0, cur, steady, np.full(3, 0.3), RATE) is None
+
+
+def _motion(n: int) -> BaseMotion:
+    t = np.arange(n, dtype=np.int64) * 100_000_000
+    speed = np.where(np.arange(n) >= 10, 6.4, 0.0)
+    return BaseMotion(t, speed, 0.3, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((3, 3)))
+
+
+def test_only_deviations_of_a_motion_command_move_and_only_their_start() -> None:
+    n = 200
+    motion = _motion(n)
+    cur = _currents(n, 80, 5, 1.0, seed=3)
+    cmd = tuple("standing" if i < 10 or i >= 150 else "forward" for i in range(n))
+    ns = lambda i: int(motion.t_ns[i])  # noqa: E731
+    drag = Deviation(ns(95), ns(140), "forward", "backward", 0.9, "interference")
+    rest = Deviation(ns(160), ns(190), "standing", "forward", 0.9, "interference")
+    out = dated_by_load([drag, rest], motion, (motion.t_ns, cur), cmd, standing="standing")
+    assert abs(out[0].start_ns - ns(80)) <= 200_000_000
+    assert out[0].end_ns == drag.end_ns and out[0].observed == "backward"
+    assert out[1] == rest
+    quiet = _currents(n, None, 0, 0.0, seed=3)
+    assert dated_by_load([drag], motion, (motion.t_ns, quiet), cmd, standing="standing") == [drag]
