@@ -4,7 +4,8 @@
 Scores (`learn.ood`: per attribute and, when the model has them, its penultimate features) the
 held-out recordings of ``tools/train_default_models.py`` (today's corner and randomised: in
 distribution, must not warn) and ``script`` recordings with one randomised factor beyond the range
-the model was trained on (`DOMAIN_RANGES`; every other factor randomised): should warn. Prints one
+the model was trained on (`DOMAIN_RANGES`; every other factor randomised): should warn; also
+`score_diff_control.py`'s 20 clean recordings (in distribution). Prints one
 row per recording (share of windows out by attributes and by features, warned, the model's
 accuracy there) and the warn rates.
 
@@ -52,6 +53,19 @@ def beyond_recordings(cache: Path) -> dict[str, list[Path]]:
     return out
 
 
+def clean_recordings(cache: Path) -> list[Path]:
+    """`tools/score_diff_control.py`'s clean ``script`` recordings, today's corner and randomised."""
+    from score_diff_control import CLEAN_SEEDS
+
+    from proprio_logs.sim.params import Realism
+
+    return [
+        simulate_cached("pepper", seed, cache, Realism(randomise=True, unit=seed % 7 + 1) if rnd else Realism(),
+                        f"pepper-clean-{seed}{'-rnd' if rnd else ''}")
+        for rnd in (False, True) for seed in CLEAN_SEEDS
+    ]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", type=Path, default=ROOT / "models" / "pepper.onnx")
@@ -66,6 +80,8 @@ def main() -> int:
     profile, corner = frames_for("pepper", simulate_all("pepper", args.cache), args.cache)
     _, rand = frames_for("pepper", simulate_all("pepper", args.cache, randomised=True), args.cache)
     groups = {"in distribution: today's corner": corner[N_TRAIN:], "in distribution: randomised": rand[N_TRAIN:]}
+    clean = clean_recordings(args.cache / "clean")
+    groups["in distribution: clean, score_diff_control's"] = frames_for("pepper", clean, args.cache / "clean")[1]
     for name, paths in beyond_recordings(args.cache / "beyond").items():
         groups[f"beyond: {name}"] = frames_for("pepper", paths, args.cache / "beyond")[1]
     rows = []
@@ -83,8 +99,12 @@ def main() -> int:
     out = [r for r in rows if r["group"].startswith("beyond")]
     print(f"warn rate in distribution: {sum(r['warned'] for r in ind)}/{len(ind)}; "
           f"beyond the training range: {sum(r['warned'] for r in out)}/{len(out)} "
-          f"(features alone: {sum(r['features'] > model.stats.warn_share for r in out)}/{len(out)}, "  # type: ignore[union-attr]
+          f"(features alone: {sum(r['features'] > model.stats.penultimate.warn_share for r in out)}/{len(out)}, "  # type: ignore[union-attr]
           f"attributes alone: {sum(r['attributes'] > model.stats.warn_share for r in out)}/{len(out)})")  # type: ignore[union-attr]
+    pen = model.stats.penultimate  # type: ignore[union-attr]
+    if pen is not None:
+        print(f"largest feature share in distribution: {100 * max(r['features'] for r in ind):.1f}% of {len(ind)} recordings; "
+              f"the features warn above {100 * pen.warn_share:.0f}%")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     return 0

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from proprio_logs.learn.inference import load_model
-from proprio_logs.learn.ood import FEATURE_MARGIN, FeatureStats, TrainingStats
+from proprio_logs.learn.ood import FEATURE_MARGIN, FEATURE_WARN_SHARE, WARN_SHARE, FeatureStats, TrainingStats
 
 ROOT = Path(__file__).resolve().parents[2]
 PEPPER = ROOT / "models" / "pepper.onnx"
@@ -57,6 +57,22 @@ def test_round_trip_in_training_statistics() -> None:
     np.testing.assert_array_equal(np.isnan(again.penultimate.means), np.isnan(m.stats.penultimate.means))
     d = json.loads(m.stats.to_json())
     assert TrainingStats.from_json(json.dumps({k: v for k, v in d.items() if k != "penultimate"})).penultimate is None
+    assert again.penultimate.warn_share == m.stats.penultimate.warn_share
+    older = {k: v for k, v in d["penultimate"].items() if k != "warn_share"}  # models shipped before it was stored
+    assert FeatureStats.from_dict(older).warn_share == FEATURE_WARN_SHARE < m.stats.warn_share
+
+
+def test_features_warn_at_their_own_share() -> None:
+    """A few percent of steps beyond the features' threshold (above the training's 99.9% quantile)
+    flags a recording, where the attributes' share is larger."""
+    rng = np.random.default_rng(3)
+    st = FeatureStats.fit([(rng.normal(0.0, 1.0, (4000, 4)), np.zeros(4000, np.int64))], 1)
+    x = rng.normal(0.0, 1.0, (1000, 4))
+    assert not st.score(x).flagged
+    x[:60] += 8.0  # 6% of the steps, far out
+    s = st.score(x)
+    assert FEATURE_WARN_SHARE < s.share < WARN_SHARE and s.flagged
+    assert not st.score(x, warn_share=WARN_SHARE).flagged
 
 
 def test_shipped_default_exports_features_per_step() -> None:

@@ -186,7 +186,7 @@ class OnnxModel:
             return score
         from dataclasses import replace
 
-        return replace(score, features=self.stats.penultimate.score(feats, self.stats.warn_share))  # type: ignore[union-attr]
+        return replace(score, features=self.stats.penultimate.score(feats))  # type: ignore[union-attr]
 
     def stepper(self) -> Stepper:
         """Step-by-step inference for online use; only causal models (they never need the future)."""

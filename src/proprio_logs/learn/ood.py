@@ -24,7 +24,8 @@ places it); a window is out of distribution above ``threshold``, a recording whe
 ``warn_share`` of its windows are. The feature score of a window is its Mahalanobis distance to
 the nearest class mean of the training windows' features (one covariance shared by the classes),
 averaged over `SMOOTH_STEPS` steps, out of distribution above `FEATURE_MARGIN` times the training
-recordings' 99.9 % quantile of it. A recording is flagged when either score flags it. Torch-free
+recordings' 99.9 % quantile of it; a recording when more than `FEATURE_WARN_SHARE` of its steps
+are. A recording is flagged when either score flags it. Torch-free
 and onnxruntime-free (numpy only).
 """
 
@@ -59,6 +60,13 @@ network has fit its training windows, so held-out ones lie a little further: the
 default's training recordings reach 1.10x that quantile, its held-out ones 1.18x (on at most
 0.1 % of their steps), recordings beyond the training range up to 1.9x on up to 93 % of their
 steps (tools/ood_calibration.py; tests/learn/test_ood_features.py)."""
+FEATURE_WARN_SHARE = 0.03
+"""A recording is out of distribution to the network when more than this share of its steps are:
+5x the largest share of 26 held-out in-distribution Pepper recordings (0.6%; today's simulator
+and randomised, 20 of them `tools/score_diff_control.py`'s clean ones). The features' step
+threshold already sits above the training's 99.9% quantile, so a few percent of steps beyond
+it is no chance: with the attributes' 10% (`WARN_SHARE`) it missed a servo-gain and a noise
+factor beyond the training range on which the default loses 6-10 points (tools/ood_calibration.py)."""
 RIDGE = 1e-3
 """Shrinkage of the feature covariance towards its mean variance (dead ReLU channels are constant)."""
 
@@ -155,6 +163,7 @@ class FeatureStats:
     precision: np.ndarray
     threshold: float
     calibration: dict[str, float] = field(default_factory=dict)
+    warn_share: float = FEATURE_WARN_SHARE
 
     @classmethod
     def fit(
@@ -200,9 +209,10 @@ class FeatureStats:
         num, den = np.convolve(d, k, mode="same"), np.convolve(ok.astype(np.float64), k, mode="same")
         return np.where(ok, num / np.maximum(den, 1.0), np.nan)
 
-    def score(self, features: np.ndarray, warn_share: float = WARN_SHARE) -> OODScore:
+    def score(self, features: np.ndarray, warn_share: float | None = None) -> OODScore:
         """`step_scores` of per-step features float32[n, F] (NaN rows: not scored) and the share
-        of scored steps above ``threshold``."""
+        of scored steps above ``threshold``, flagged above ``warn_share`` (default: the stats')."""
+        warn_share = self.warn_share if warn_share is None else warn_share
         d = self.step_scores(features)
         ok = ~np.isnan(d)
         per_step = d.astype(np.float32)
@@ -219,6 +229,7 @@ class FeatureStats:
             "precision": self.precision.tolist(),
             "threshold": self.threshold,
             "calibration": self.calibration,
+            "warn_share": self.warn_share,
         }
 
     @classmethod
@@ -228,7 +239,11 @@ class FeatureStats:
         if means.ndim != 2 or precision.shape != (means.shape[1], means.shape[1]):
             raise ValueError("penultimate feature statistics have inconsistent shapes")
         return cls(
-            means, precision, float(d["threshold"]), {str(k): float(v) for k, v in (d.get("calibration") or {}).items()}
+            means,
+            precision,
+            float(d["threshold"]),
+            {str(k): float(v) for k, v in (d.get("calibration") or {}).items()},
+            float(d.get("warn_share", FEATURE_WARN_SHARE)),
         )
 
 
