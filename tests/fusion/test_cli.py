@@ -69,3 +69,19 @@ def test_fuse_errors_are_one_line(recordings, tmp_path) -> None:
     assert r.exit_code == 2 and "is an input file; inputs are never overwritten" in r.output
     r = runner.invoke(app, ["fuse", str(recordings[0]), "-o", str(tmp_path / "n.parquet"), "--profile", "nao"])
     assert r.exit_code == 2 and "has no topic /imu/torso" in r.output
+
+
+def test_fuse_without_output_writes_beside_each_recording(recordings, tmp_path) -> None:
+    """As label does: ``run1.mcap`` gives ``run1.parquet`` beside it; ``--one-file`` needs a name."""
+    d = tmp_path / "recs"
+    d.mkdir()
+    recs = [d / p.name for p in recordings]
+    for src, dst in zip(recordings, recs):
+        dst.write_bytes(src.read_bytes())
+    r = runner.invoke(app, ["fuse", *map(str, recs)])
+    assert r.exit_code == 0, r.output
+    assert [read_frame(d / f"run{s}.parquet").source for s in (1, 2)] == list(map(str, recs))
+    r = runner.invoke(app, ["fuse", *map(str, recs)])
+    assert r.exit_code == 2 and "exists; pass --force to replace it." in r.output
+    r = runner.invoke(app, ["fuse", *map(str, recs), "--one-file"])
+    assert r.exit_code == 2 and r.stderr.startswith("error: --output: --one-file writes one file")

@@ -18,18 +18,21 @@ def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imp
     return load_profile(profile) if profile is not None else recording_profile(path)
 
 
-def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) -> list[Path]:
+def _outputs(recordings: list[Path], output: Path | None, one_file: bool, force: bool) -> list[Path]:
     """``--one-file``: ``output`` alone; else one output per recording by the naming rule
-    label, diff-control and view use (`proprio_logs._io.output_targets`, ``<rec>.parquet``)."""
+    label, diff-control and view use (`proprio_logs._io.output_targets`, ``<rec>.parquet``,
+    beside each recording without ``output``)."""
     from proprio_logs._io import check_output, output_targets
     from proprio_logs.errors import OutputError
 
     if one_file:
+        if output is None:
+            raise OutputError("--one-file writes one file: name it with -o OUT.parquet.", param="output")
         return [check_output(output, inputs=recordings, force=force)]
     try:
         return output_targets(recordings, output, ".parquet", force=force)
     except OutputError as e:
-        if len(recordings) > 1 and not output.is_dir():
+        if output is not None and len(recordings) > 1 and not output.is_dir():
             raise OutputError(
                 f"{e} Or pass --one-file to write {output} with a 'recording' column.", param=e.param
             ) from e
@@ -39,13 +42,14 @@ def _outputs(recordings: list[Path], output: Path, one_file: bool, force: bool) 
 def fuse_command(
     recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")],
     output: Annotated[
-        Path,
+        Path | None,
         typer.Option(
             "-o",
             "--output",
-            help="Output .parquet, or a folder: <rec>.parquet in it per recording (as label names its outputs).",
+            help="Output .parquet, or a folder: <rec>.parquet in it per recording (as label names its outputs); "
+            "default: <rec>.parquet beside each recording.",
         ),
-    ],
+    ] = None,
     profile: Annotated[
         str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")
     ] = None,
