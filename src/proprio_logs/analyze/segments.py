@@ -94,7 +94,7 @@ def label_recording_segments(
         ) from e
     prof = profile or sm.profile
     if prof is None:
-        raise ModelError(f"Model {sm.name} carries no profile; pass --profile with the one it was trained with.")
+        raise ModelError(f"Model {sm.name} carries no profile; give the profile it was trained with.", param="profile")
     if not isinstance(prof, Profile):
         prof = load_profile(prof)
     rec = open_recording(path, prof, time_source=time_source, progress=progress)

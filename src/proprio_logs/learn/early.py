@@ -120,7 +120,9 @@ def evaluate_early(
         sm = open_segment_model(path)
         prof = profile or sm.profile
         if prof is None:
-            raise ModelError(f"Model {path.name} carries no profile; pass --profile with the one it was trained with.")
+            raise ModelError(
+                f"Model {path.name} carries no profile; give the profile it was trained with.", param="profile"
+            )
         if isinstance(prof, (str, Path)):
             from proprio_logs.profiles import load_profile
 
