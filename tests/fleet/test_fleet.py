@@ -313,3 +313,13 @@ def test_ray_killed_driver_resumes_with_every_recording_once(ray_cluster, tmp_pa
     r = _run("label", src, "-o", out, "--ray", ray_cluster)
     assert r.exit_code == 0, r.output
     _exactly_once(out, n, before)
+
+
+def test_a_failed_input_names_the_flag_as_single_file_label_does(tmp_path) -> None:
+    """The worker's error keeps the parameter it names: ``--profile:`` in both lines."""
+    nao = ROOT / "models" / "nao.onnx"
+    r = _run("label", SAMPLE, "-m", nao, "-o", tmp_path / "one.parquet")
+    single = next(ln for ln in r.output.splitlines() if ln.startswith("error:"))
+    assert r.exit_code == 2 and f"error: {SAMPLE}: --profile: " in single
+    r = _run("label", SAMPLE, "-m", nao, "-o", f"{tmp_path / 'OUT'}/", "--workers", 1)
+    assert r.exit_code == 2 and [ln for ln in r.output.splitlines() if ln.startswith("error:")] == [single]

@@ -10,7 +10,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, err
+from proprio_logs.cli._common import EXIT_ERROR, as_flag, err
 from proprio_logs.cli._options import emit_json, wrote
 
 FromListOpt = Annotated[
@@ -63,8 +63,13 @@ def run(spec: Any, paths: list[Path], *, workers: int | None, ray: str | None, f
 
     with FleetProgress(err, len(paths), what) as bar:
         report = run_fleet(spec, paths, workers=workers, ray=ray, force=force, on_result=bar.update)
+    from rich.markup import escape
+
+    from proprio_logs.errors import ProprioLogsError
+
     for r in report.failed:
-        err.print(f"[bold red]error:[/] {r.path}: {r.error}", highlight=False, soft_wrap=True)
+        text = as_flag(ProprioLogsError(r.error, param=r.error_param))
+        err.print(f"[bold red]error:[/] {r.path}: {escape(text)}", highlight=False, soft_wrap=True)
     return report
 
 

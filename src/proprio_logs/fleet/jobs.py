@@ -24,17 +24,27 @@ def one_line(e: BaseException) -> str:
 
 def run_job(spec: JobSpec, rec: RecordingInput) -> JobResult:
     """Label, check or evaluate one recording under ``spec``; never raises."""
+    param = None
     try:
         onnx, prof, sha = cache.model_for(rec.path, spec)
         return _JOBS[spec.command](spec, rec, onnx, prof, sha)
     except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
         message = one_line(e)
+        param = getattr(e, "param", None)
     except Exception as e:  # noqa: BLE001 (one recording's bug must not stop the fleet)
         message = (
             f"unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; rerun this "
             "recording alone with PROPRIO_LOGS_DEBUG=1 for the traceback and report it."
         )
-    return JobResult(rec.id, str(rec.path), Status.ERROR, error=message, worker=os.getpid(), model_loads=cache.loads())
+    return JobResult(
+        rec.id,
+        str(rec.path),
+        Status.ERROR,
+        error=message,
+        error_param=param,
+        worker=os.getpid(),
+        model_loads=cache.loads(),
+    )
 
 
 def part_meta(

@@ -77,6 +77,8 @@ class JobResult:
     path: str
     status: Status
     error: str | None = None
+    error_param: str | None = None
+    """The parameter the error names (`ProprioLogsError.param`), for the CLI to say as its flag."""
     steps: int | None = None
     agreement: float | None = None
     deviations: int | None = None
