@@ -76,3 +76,16 @@ def test_only_deviations_of_a_motion_command_move_and_only_their_start() -> None
     assert out[1] == rest
     quiet = _currents(n, None, 0, 0.0, seed=3)
     assert dated_by_load([drag], motion, (motion.t_ns, quiet), cmd, standing="standing") == [drag]
+
+
+def test_a_quiet_quantised_current_does_not_date_by_one_quantum() -> None:
+    """A sensor that reads 1.40 A, now and then 1.41 A: no load change, the noise is its quantum."""
+    n = 200
+    motion = _motion(n)
+    rng = np.random.default_rng(4)
+    cur = np.tile([1.40, 0.0, -1.40], (n, 1))
+    cur[rng.random(n) < 0.05, 0] += 0.01
+    cur[120:, 2] -= 0.01  # one quantum, for good
+    cmd = tuple("standing" if i < 10 else "forward" for i in range(n))
+    drag = Deviation(int(motion.t_ns[130]), int(motion.t_ns[190]), "forward", "backward", 0.9, "interference")
+    assert dated_by_load([drag], motion, (motion.t_ns, cur), cmd, standing="standing") == [drag]

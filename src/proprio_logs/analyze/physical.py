@@ -572,6 +572,16 @@ def load_onset(
     return a + best
 
 
+def _current_noise(steps: np.ndarray, pair: np.ndarray) -> float:
+    """A wheel current's noise floor from its step-to-step changes ``steps`` (on the ``pair`` rows):
+    their robust spread over sqrt(2), at least one quantum of the sensor (its smallest non-zero
+    change), so a quiet, quantised reading does not make every quantum a load change."""
+    ok = steps[np.isfinite(steps)]
+    nonzero = np.abs(ok[ok != 0.0])
+    quantum = float(nonzero.min()) if len(nonzero) else 1e-6
+    return max(noise_floor(steps[:, None], pair, floor=1e-6) / math.sqrt(2.0), quantum)
+
+
 def dated_by_load(
     devs: list[Deviation],
     motion: BaseMotion,
@@ -593,9 +603,7 @@ def dated_by_load(
     speed = np.nan_to_num(motion.wheel_speed, nan=0.0)
     steady = (speed > motion.idle_threshold) & (np.abs(np.gradient(speed) * rate) < STEADY_RADS2)
     pair = steady[1:] & steady[:-1]
-    sigma = np.array(
-        [noise_floor(np.diff(cur[:, k])[:, None], pair, floor=1e-6) / math.sqrt(2.0) for k in range(cur.shape[1])]
-    )
+    sigma = np.array([_current_noise(np.diff(cur[:, k]), pair) for k in range(cur.shape[1])])
     cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
     changes = np.concatenate([[0], np.flatnonzero(cmd[1:] != cmd[:-1]) + 1])
     out: list[Deviation] = []
