@@ -36,3 +36,17 @@ def test_tool_runs_end_to_end_on_a_small_grid(tmp_path) -> None:
         assert d["readings"] == list(range(1, 21)) and len(d["accuracy"]) == 20
         assert all(0.0 <= a <= 1.0 for a in d["accuracy"])
     assert png.read_bytes()[:4] == b"\x89PNG"
+    # noise: each model against chance with intervals, lda-prefix's shrinkage per n, each segment's hits
+    assert "Against chance (one-sided exact binomial test" in proc.stdout and "lda-prefix: not above chance at n=" in proc.stdout
+    assert "lda-prefix shrinkage by n (7 folds by segment of the training set" in proc.stdout
+    lda = res["models"]["lda-prefix"]
+    assert len(lda["lda"]["shrinkage"]) == 20 and [len(h) for h in lda["hits"]] == lda["count"]
+    assert abs(lda["hits"][9].count("1") / lda["count"][9] - lda["accuracy"][9]) < 1e-9
+    again = subprocess.run(
+        [sys.executable, str(TOOL), "--data", str(tmp_path / "data"), "--train-seeds", "5", "--test-seeds", "6",
+         "--duration", "80", "--max-len", "20", "--kinds", "lda-prefix,hausdorff-nn", "--reuse", "lda-prefix"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "lda-prefix: " in again.stdout and "reused experiment1-lda-prefix.onnx" in again.stdout
+    assert "hausdorff-nn: " in again.stdout and "reused experiment1-hausdorff-nn.onnx" not in again.stdout

@@ -85,11 +85,14 @@ def test_segment_model_onnx_matches_torch_at_every_length(segment_files, motion_
     assert m.metadata.kind == kind and m.metadata.classes == tuple(sorted(SHAPES)) and m.metadata.window == L
     assert m.metadata.training["segment"] is True
     seqs, _ = segment_sequences(motion_frames[2:], m.metadata.attributes, max_len=L)
+    # lda-prefix's scores reach 1e5 here (motions of 0.4 against noise of 0.02), which float32 keeps
+    # to about 1e-2: where two classes still share their readings, the two runtimes' sums part by that
+    tol = 1e-3 if kind == "lda-prefix" else 1e-4
     for n in (1, 4, 10, 20):
         onnx_p = m.predict_prefix(seqs[:5], n)
         with torch.no_grad():
             torch_p = res.model(torch.from_numpy(np.stack([s[:n] for s in seqs[:5]]))).numpy()
-        assert np.abs(onnx_p - torch_p).max() < 1e-4
+        assert np.abs(onnx_p - torch_p).max() < tol
     with pytest.raises(ModelError, match="classifies 1 to 20 readings"):
         m.predict_prefix(seqs[:1], L + 1)
 
@@ -168,3 +171,50 @@ def test_cli_evaluate_early_json_and_plot(segment_files, motion_frames, tmp_path
     assert (tmp_path / "p" / "gru-prefix-early.png").read_bytes()[:4] == b"\x89PNG"
     r = runner.invoke(app, ["evaluate", str(path), str(tmp_path / "test.parquet"), "--early"])
     assert r.exit_code == 0 and "accuracy after n readings" in r.stdout and "100%" in r.stdout
+
+
+def _nuisance_problem(seed: int = 0, per: int = 10, groups: int = 4, length: int = 4):
+    """3 classes, 3 channels: reading 1 is noise alone, from reading 2 on class k adds 0.3 k to
+    channel 0; every sequence also moves channels 0 and 1 by one common offset (sd 1), which only
+    a covariance (small shrinkage) tells from the class: channel 0 less channel 1."""
+    rng = np.random.default_rng(seed)
+    m = 3 * per * groups
+    y = np.tile(np.arange(3), per * groups)
+    g = np.repeat(np.arange(groups), 3 * per)
+    x = rng.normal(0.0, 0.05, (m, length, 3))
+    x[:, :, :2] += rng.normal(0.0, 1.0, (m, 1, 1))
+    x[:, 1:, 0] += 0.3 * y[:, None]
+    return x, y, g
+
+
+def test_lda_shrinkage_is_chosen_per_n_by_cross_validation() -> None:
+    from proprio_logs.learn import segment_models as sm
+    from proprio_logs.learn.segments import LDA_SHRINKAGES
+
+    x, y, g = _nuisance_problem()
+    acc = sm.lda_cv_accuracy(x, y, 3, g, LDA_SHRINKAGES, folds=7)
+    assert acc.shape == (4, len(LDA_SHRINKAGES))
+    # the eigendecomposition's scores are fit_lda's: brute-force leave-one-group-out at two shrinkages
+    for j in (0, len(LDA_SHRINKAGES) - 1):
+        hits = np.zeros(4)
+        for k in range(4):
+            tr, te = g != k, g == k
+            w, b, c = sm.fit_lda(x[tr], y[tr], 3, shrinkage=LDA_SHRINKAGES[j])
+            for n in range(1, 5):
+                s = np.einsum("bnd,ndc->bc", (x[te] - c)[:, :n], w[n - 1, :n]) + b[n - 1]
+                hits[n - 1] += (s.argmax(1) == y[te]).sum()
+        assert np.allclose(acc[:, j], hits / len(x))
+    chosen = sm.choose_shrinkage(acc, LDA_SHRINKAGES, len(x), 3)
+    # reading 1 carries nothing: the heaviest shrinkage; from reading 2 the covariance must cancel the offset
+    assert chosen[0] == max(LDA_SHRINKAGES) and acc[0].max() < 0.5
+    assert all(chosen[1:] <= 0.1) and acc[1:, 0].min() > 0.95 and acc[1:, -1].max() < 0.7
+    # per-n shrinkage in fit_lda: each n as if fitted alone with its own
+    w, b, _ = sm.fit_lda(x, y, 3, shrinkage=chosen)
+    w1, b1, _ = sm.fit_lda(x, y, 3, shrinkage=float(chosen[0]))
+    assert np.allclose(w[0], w1[0]) and np.allclose(b[0], b1[0]) and not np.allclose(w[1], w1[1])
+
+
+def test_lda_prefix_records_its_shrinkage_per_n(segment_files) -> None:
+    lda = segment_files["lda-prefix"][0].metadata.training["lda"]
+    assert len(lda["shrinkage"]) == len(lda["cv_accuracy"]) == L and set(lda["shrinkage"]) <= set(lda["grid"])
+    assert lda["folds"] == 2  # leave-one-recording-out of the two training recordings

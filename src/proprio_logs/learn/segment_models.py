@@ -6,7 +6,7 @@ with a dynamic batch and length axis.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 import torch
@@ -125,29 +125,152 @@ class PrefixLda(nn.Module):
         return torch.softmax(torch.einsum("bnd,ndc->bc", xc, w) + self.bias.index_select(0, k), dim=-1)
 
 
+def _spectrum(scatter: np.ndarray, r: np.ndarray, dof: int, gram: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """The pooled covariance ``r.T @ r / dof`` of residuals ``r`` float64[m, p] from its scatter
+    (``r.T @ r``, or the Gram matrix ``r @ r.T`` if ``gram``, the smaller one for p > m): its
+    eigenvalues ``lam`` [k] (the non-zero ones if ``gram``), their eigenvectors ``v`` [p, k] and
+    its mean variance (trace / p)."""
+    lam, u = np.linalg.eigh(scatter / dof)
+    if gram:
+        keep = lam > max(float(lam[-1]), 1e-300) * 1e-12
+        lam, u = lam[keep], u[:, keep]
+        u = (r.T @ u) / np.sqrt(lam * dof)
+    lam = np.clip(lam, 0.0, None)
+    return lam, u, max(float(lam.sum()) / r.shape[1], 1e-12)
+
+
+def _prefix_spectra(r: np.ndarray, d: int, dof: int) -> Iterator[tuple[np.ndarray, np.ndarray, float]]:
+    """`_spectrum` of the first n readings' residuals for n = 1 .. L, from residuals float64[m, L * d]:
+    the scatter of n readings is a block of the first readings' one (p <= m) or, as a Gram matrix,
+    the previous n's plus the n-th reading's."""
+    m, ld = r.shape
+    head = r[:, : min(ld, m) // d * d]
+    scatter = head.T @ head
+    gram: np.ndarray | None = None
+    for p in range(d, ld + 1, d):
+        if p <= head.shape[1]:
+            yield _spectrum(scatter[:p, :p], r[:, :p], dof, False)
+        else:
+            blk = r[:, :p] if gram is None else r[:, p - d : p]
+            gram = blk @ blk.T if gram is None else gram + blk @ blk.T
+            yield _spectrum(gram, r[:, :p], dof, True)
+
+
+def _lda_scores(
+    spec: tuple[np.ndarray, np.ndarray, float], mu: np.ndarray, x: np.ndarray, shrinkages: Sequence[float]
+) -> np.ndarray:
+    """`PrefixLda`'s scores float64[S, mx, C] of rows ``x`` [mx, p] for each of the shrinkages, from
+    one eigendecomposition: ``w = ((1 - s) cov + s nu I)^-1 mu.T`` on the covariance's eigenvectors
+    and ``1 / (s nu)`` off their span, ``nu`` its mean variance (`fit_lda` solves for ``w`` instead)."""
+    lam, v, nu = spec
+    q = v.T @ mu.T  # (k, C)
+    xv, xm = x @ v, x @ mu.T
+    qq, mm = q * q, (mu * mu).sum(axis=1)
+    out = []
+    for s in shrinkages:
+        dinv = 1.0 / ((1.0 - s) * lam + s * nu)
+        xw = (xv * dinv) @ q + (xm - xv @ q) / (s * nu)
+        mw = (qq * dinv[:, None]).sum(axis=0) + (mm - qq.sum(axis=0)) / (s * nu)
+        out.append(xw - 0.5 * mw)
+    return np.stack(out)
+
+
+def _class_means(f: np.ndarray, y: np.ndarray, n_classes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Class means float64[C, p] of rows ``f`` (zero for a class without rows) and which classes have rows."""
+    has = np.bincount(y, minlength=n_classes) > 0
+    mu = np.zeros((n_classes, f.shape[1]))
+    for k in np.flatnonzero(has):
+        mu[k] = f[y == k].mean(axis=0)
+    return mu, has
+
+
 def fit_lda(
-    x: np.ndarray, y: np.ndarray, n_classes: int, *, shrinkage: float
+    x: np.ndarray, y: np.ndarray, n_classes: int, *, shrinkage: float | Sequence[float] | np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`PrefixLda`'s weights float64[L, L, d, C], biases float64[L, C] and centre float64[L, d]
     from sequences float[m, L, d]: for each n, the class means of the first n readings (flattened)
-    and their pooled within-class covariance, shrunk by ``shrinkage`` towards its mean variance
-    (so that its n * d dimensions can be estimated from m sequences)."""
+    and their pooled within-class covariance, shrunk towards its mean variance by ``shrinkage``
+    (one for every n or one per n, as `choose_shrinkage` picks; so that its n * d dimensions can be
+    estimated from m sequences)."""
     m, length, d = x.shape
+    shrink = np.broadcast_to(np.asarray(shrinkage, np.float64), (length,))
     weights = np.zeros((length, length, d, n_classes))
     bias = np.zeros((length, n_classes))
     x = x.astype(np.float64)
     center = x.mean(axis=0)
     xc = x - center
     for n in range(1, length + 1):
+        s = float(shrink[n - 1])
         f = xc[:, :n].reshape(m, n * d)
         mu = np.stack([f[y == k].mean(axis=0) for k in range(n_classes)])
         r = f - mu[y]
         cov = r.T @ r / max(m - n_classes, 1)
-        cov = (1.0 - shrinkage) * cov + shrinkage * max(float(np.trace(cov)) / (n * d), 1e-12) * np.eye(n * d)
+        cov = (1.0 - s) * cov + s * max(float(np.trace(cov)) / (n * d), 1e-12) * np.eye(n * d)
         w = np.linalg.solve(cov, mu.T)  # (n * d, C)
         weights[n - 1, :n] = w.reshape(n, d, n_classes)
         bias[n - 1] = -0.5 * (mu * w.T).sum(axis=1)
     return weights, bias, center
+
+
+def lda_cv_accuracy(
+    x: np.ndarray,
+    y: np.ndarray,
+    n_classes: int,
+    groups: np.ndarray,
+    shrinkages: Sequence[float],
+    *,
+    folds: int = 7,
+) -> np.ndarray:
+    """Cross-validated accuracy float64[L, S] of `fit_lda` at every n and shrinkage: the sequences
+    float[m, L, d] in ``folds`` folds by ``groups`` (their recordings: each held-out fold's
+    recordings unseen in training; leave-one-recording-out for up to ``folds`` recordings), or by
+    sequence if there is one group. A class absent from a fold's training part is never predicted."""
+    m, length, d = x.shape
+    x = x.astype(np.float64)
+    _, g = np.unique(groups, return_inverse=True)
+    fold = g % folds if g.max() > 0 else np.arange(m) % folds
+    correct = np.zeros((length, len(shrinkages)))
+    for k in np.unique(fold):
+        tr, te = fold != k, fold == k
+        center = x[tr].mean(axis=0)
+        ft = (x[tr] - center).reshape(-1, length * d)
+        fe = (x[te] - center).reshape(-1, length * d)
+        mu, has = _class_means(ft, y[tr], n_classes)
+        r = ft - mu[y[tr]]
+        for n, spec in enumerate(_prefix_spectra(r, d, max(len(ft) - int(has.sum()), 1)), 1):
+            sc = _lda_scores(spec, mu[:, : n * d], fe[:, : n * d], shrinkages)
+            sc[:, :, ~has] = -np.inf
+            correct[n - 1] += (sc.argmax(axis=-1) == y[te]).sum(axis=-1)
+    return correct / m
+
+
+def choose_shrinkage(
+    accuracy: np.ndarray,
+    shrinkages: Sequence[float],
+    m: int,
+    n_classes: int,
+    *,
+    window: int = 0,
+    alpha: float = 0.05,
+) -> np.ndarray:
+    """Per n, float64[L]: the shrinkage of the best cross-validated ``accuracy`` float[L, S] (of ``m``
+    held-out predictions each) averaged over n - ``window`` .. n + ``window`` (ties to the larger
+    shrinkage); the largest where even the best at n is not above chance (1 / ``n_classes``,
+    one-sided exact binomial test at ``alpha``): the first n readings carry nothing the
+    discriminant can learn, and it falls back to the nearest class mean."""
+    from scipy.stats import binomtest
+
+    acc = np.asarray(accuracy, np.float64)
+    grid = np.asarray(shrinkages, np.float64)
+    order = np.argsort(grid)[::-1]  # largest first: argmax keeps the first of ties
+    out = np.empty(len(acc))
+    for i in range(len(acc)):
+        near = acc[max(0, i - window) : i + window + 1].mean(axis=0)
+        best = order[int(np.argmax(np.round(near[order], 12)))]
+        hits = int(round(float(acc[i].max()) * m))
+        above = binomtest(hits, m, 1.0 / n_classes, alternative="greater").pvalue < alpha
+        out[i] = grid[best] if above else grid.max()
+    return out
 
 
 def _batches(m: int, batch_size: int, gen: torch.Generator):

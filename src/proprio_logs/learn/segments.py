@@ -18,9 +18,11 @@ float32[B, C]``; its classes are the annotations it was trained on. Kinds (`SEGM
   (no padding), trained with a loss at every step so that every prefix length is trained at once.
 - ``lda-prefix``: this project's time-aligned classifier, one linear discriminant per n over the
   n readings as one vector (the query's i-th reading against the classes' i-th), its pooled
-  covariance shrunk by `LDA_SHRINKAGE`; the covariance carries how a repetition's speed, start
-  and posture move its readings, which a distance to the centroid (Hausdorff or Euclidean) cannot
-  discount. Fitted in closed form (no epochs); torch only exports it.
+  covariance shrunk per n by the one of `LDA_SHRINKAGES` most accurate on the training
+  recordings held out in turn, at n - 5 .. n + 5 (`LDA_WINDOW`; the largest if none is above
+  chance at n); the covariance carries how a repetition's speed, start and posture move its
+  readings, which a distance to the centroid (Hausdorff or Euclidean) cannot discount. Fitted in
+  closed form (no epochs); torch only exports it.
 
 Every kind is stored as one ONNX file like the per-step models (the nearest-centroid's
 centroids are the graph's constants), with `ModelMetadata` (``window`` = the longest prefix,
@@ -51,9 +53,15 @@ SEGMENT_KINDS: dict[str, str] = {
 DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
 DEFAULT_LENGTHS = (1, 2, 3, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70)
 HAUSDORFF_TAU = 0.05
-LDA_SHRINKAGE = 3e-4
-"""Chosen on recording 3006 held out of 3000-3005 (mean accuracy over n = 1..70 among 3e-4 .. 0.1),
-never on experiment 1's test seeds."""
+LDA_SHRINKAGES = (1e-4, 3e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1, 0.3, 0.9)
+"""``lda-prefix``'s choices, one per n by cross-validation on the training recordings
+(`segment_models.choose_shrinkage`). Smaller ones gained no more than noise in that of experiment
+1's training recordings, and the (float32) weights grow as 1 / shrinkage."""
+LDA_WINDOW = 5
+"""Readings either side of n whose cross-validated accuracies are averaged to choose n's shrinkage:
+one n's held-out predictions alone would choose by their noise (neighbouring n share most readings)."""
+LDA_FOLDS = 7
+"""Folds of that cross-validation, by recording (leave-one-recording-out for up to 7 recordings)."""
 EPOCHS = {"hausdorff-nn": 0, "lstm-mixed": 20, "lstm-per-n": 20, "gru-prefix": 30, "lda-prefix": 0}
 
 
@@ -187,7 +195,12 @@ def train_segments(
         raise ModelError(f"max_len must be at least 1 reading, got {max_len}.", param="max_len")
     attributes = tuple(attributes or default_attributes(profile))
     standing = getattr(profile, "standing_class", "standing") or None
-    seqs, labs = segment_sequences(frames, attributes, max_len=max_len, exclude=(standing, None), min_len=max_len)
+    seqs: list[np.ndarray] = []
+    labs: list[str] = []
+    groups: list[int] = []  # recording of each segment: lda-prefix's cross-validation folds
+    for i, f in enumerate(frames):
+        s, lab = segment_sequences([f], attributes, max_len=max_len, exclude=(standing, None), min_len=max_len)
+        seqs, labs, groups = seqs + s, labs + lab, groups + [i] * len(s)
     if not seqs:
         raise ModelError(
             f"No training segments of {max_len} valid readings: the recordings have no annotated segment (other than "
@@ -205,12 +218,27 @@ def train_segments(
     torch.use_deterministic_algorithms(True)
     t0 = time.perf_counter()
     history: list[float] = []
+    extra: dict[str, Any] = {}
     model: torch.nn.Module
     if kind == "hausdorff-nn":
         cents = np.stack([x[y == k].mean(axis=0) for k in range(len(classes))])
         model = sm.HausdorffCentroids(cents, HAUSDORFF_TAU)
     elif kind == "lda-prefix":
-        model = sm.PrefixLda(*sm.fit_lda(x, y, len(classes), shrinkage=LDA_SHRINKAGE))
+        from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+
+        with threadpool_limits(1, "blas"):  # one thread as torch's: faster on a busy 2-core machine, reproducible
+            acc = sm.lda_cv_accuracy(x, y, len(classes), np.array(groups), LDA_SHRINKAGES, folds=LDA_FOLDS)
+            shrink = sm.choose_shrinkage(acc, LDA_SHRINKAGES, len(x), len(classes), window=LDA_WINDOW)
+            model = sm.PrefixLda(*sm.fit_lda(x, y, len(classes), shrinkage=shrink))
+        pick = [LDA_SHRINKAGES.index(float(v)) for v in shrink]
+        extra["lda"] = {
+            "shrinkage": [float(v) for v in shrink],
+            "cv_accuracy": [round(float(a[k]), 4) for a, k in zip(acc, pick)],
+            "grid": list(LDA_SHRINKAGES),
+            "window": LDA_WINDOW,
+            "folds": min(LDA_FOLDS, len(set(groups))) if len(set(groups)) > 1 else LDA_FOLDS,
+            "folds_by": "recording" if len(set(groups)) > 1 else "segment",
+        }
     else:
         mean, scale = _scaler(seqs)
         xs = ((x - mean) / scale).astype(np.float32)
@@ -257,6 +285,7 @@ def train_segments(
             "lengths": list(lengths) if kind == "lstm-per-n" else None,
             "seconds": round(seconds, 2),
             "torch": torch.__version__,
+            **extra,
         },
         profile_toml=profile_toml(profile),
     )
