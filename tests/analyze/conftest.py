@@ -8,6 +8,19 @@ import pytest
 
 from proprio_logs.profiles import load_profile
 
+SIMS = {"grip": ("interference", 12, "grip"), "slick": ("interference", 13, "slick")}
+
+
+def force_onset(name: str, start_ns: int) -> float:
+    """When the injected drag of sim ``name`` starts, seconds from the recording's ``start_ns``
+    (the plan's time; the body's activity changes later, once the pull overcomes its wheels)."""
+    from proprio_logs.sim.simulate import T0_NS, plan_scenario
+
+    scenario, seed, floor = SIMS[name]
+    _, plan = plan_scenario("pepper", scenario, seed, floor=floor)
+    assert plan.drag is not None
+    return (T0_NS + seed % 100_000 * 3_600_000_000_000 - start_ns) / 1e9 + plan.drag.t_s
+
 
 @pytest.fixture(scope="session")
 def pepper():
@@ -23,8 +36,7 @@ def sims(tmp_path_factory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("sims")
     out = {
         "script": simulate("pepper", "script", 11, d / "script.mcap", duration_s=60.0).path,
-        "grip": simulate("pepper", "interference", 12, d / "grip.mcap", floor="grip").path,
-        "slick": simulate("pepper", "interference", 13, d / "slick.mcap", floor="slick").path,
+        **{k: simulate("pepper", sc, seed, d / f"{k}.mcap", floor=fl).path for k, (sc, seed, fl) in SIMS.items()},
         "collision": simulate("pepper", "collision", 14, d / "collision.mcap").path,
     }
     return {k: Path(v) for k, v in out.items()}

@@ -14,6 +14,8 @@ from proprio_logs.cli import app
 from proprio_logs.export.activity_channels import DEVIATION_TOPIC, PREDICTED_TOPIC, PROBABILITIES_TOPIC
 from proprio_logs.ingest import messages, read_labels
 
+from .conftest import force_onset
+
 pytestmark = pytest.mark.slow
 
 runner = CliRunner()
@@ -113,9 +115,8 @@ def test_diff_control_finds_the_interference(sims, shipped, tmp_path, floor) -> 
     r = _run("diff-control", sims[floor], "--json-file", tmp_path / "d.json", "--csv", tmp_path / "d.csv")
     assert r.exit_code == 1, r.output
     devs = json.loads((tmp_path / "d.json").read_text())
-    gt = read_labels(sims[floor], "/ground_truth/activity")
     start = next(m.log_time_ns for m in messages(sims[floor]))
-    onset = (int(gt.t_ns[list(gt.labels).index("backward")]) - start) / 1e9
+    onset = force_onset(floor, start)  # the pull's start: the wheels' load dates the deviation
     hits = [d for d in devs if d["kind"] == "interference" and d["commanded"] == "forward" and abs(d["start_s"] - onset) < 0.5]
     assert hits, (onset, devs)
     assert hits[0]["observed"] != "forward" and hits[0]["duration_s"] > 1.0

@@ -9,7 +9,15 @@ import pytest
 from proprio_logs.analyze.physical import BaseMotion, dated_by_load, load_onset
 from proprio_logs.types import Deviation
 
-RATE = 10.0
+T = np.arange(300, dtype=np.int64) * 100_000_000  # 10 Hz readings
+S = 100_000_000
+
+
+def _onset(start: int, stop: int, lo: int, cur: np.ndarray, steady: np.ndarray) -> int | None:
+    """`load_onset` on 10 Hz readings, in reading indices."""
+    n = len(cur)
+    got = load_onset(T[:n], cur, steady, np.full(3, 0.3), int(T[start]), int(T[stop]), int(T[lo]))
+    return None if got is None else int(got // S)
 
 
 def _currents(n: int, onset: int | None, rise: int, shift: float, seed: int = 0) -> np.ndarray:
@@ -27,7 +35,7 @@ def test_a_step_or_a_ramp_in_the_load_dates_the_deviation(rise: int) -> None:
     n = 140
     cur = _currents(n, 60, rise, 1.0)
     steady = np.ones(n, dtype=bool)
-    got = load_onset(75 + rise // 2, 130, 0, cur, steady, np.full(3, 0.3), RATE)
+    got = _onset(75 + rise // 2, 130, 0, cur, steady)
     assert got is not None and abs(got - 60) <= 3  # 0.3 s, in noise of a third of the change
 
 
@@ -35,16 +43,16 @@ def test_a_deviation_dated_early_moves_later() -> None:
     """The velocity-level check dates a slip from the start of its window, before the pull."""
     n = 140
     cur = _currents(n, 70, 0, 1.2, seed=1)
-    got = load_onset(62, 130, 0, cur, np.ones(n, dtype=bool), np.full(3, 0.3), RATE)
+    got = _onset(62, 130, 0, cur, np.ones(n, dtype=bool))
     assert got is not None and abs(got - 70) <= 3
 
 
 @pytest.mark.parametrize("seed", range(5))
 def test_noise_or_a_small_drift_dates_nothing(seed: int) -> None:
     n = 140
-    assert load_onset(75, 130, 0, _currents(n, None, 0, 0.0, seed), np.ones(n, dtype=bool), np.full(3, 0.3), RATE) is None
+    assert _onset(75, 130, 0, _currents(n, None, 0, 0.0, seed), np.ones(n, dtype=bool)) is None
     small = _currents(n, 60, 0, 0.25, seed)  # under a noise floor: no change to date by
-    assert load_onset(75, 130, 0, small, np.ones(n, dtype=bool), np.full(3, 0.3), RATE) is None
+    assert _onset(75, 130, 0, small, np.ones(n, dtype=bool)) is None
 
 
 def test_the_speed_up_before_steady_driving_is_not_a_load() -> None:
@@ -53,7 +61,7 @@ def test_the_speed_up_before_steady_driving_is_not_a_load() -> None:
     cur = _currents(n, None, 0, 0.0, seed=2)
     cur[:40] += np.array([2.0, 0.0, -2.0])
     steady = np.arange(n) >= 40
-    assert load_onset(60, 130, 0, cur, steady, np.full(3, 0.3), RATE) is None
+    assert _onset(60, 130, 0, cur, steady) is None
 
 
 def _motion(n: int) -> BaseMotion:
@@ -89,3 +97,18 @@ def test_a_quiet_quantised_current_does_not_date_by_one_quantum() -> None:
     cmd = tuple("standing" if i < 10 else "forward" for i in range(n))
     drag = Deviation(int(motion.t_ns[130]), int(motion.t_ns[190]), "forward", "backward", 0.9, "interference")
     assert dated_by_load([drag], motion, (motion.t_ns, cur), cmd, standing="standing") == [drag]
+
+
+def test_one_wild_reading_or_a_gap_dates_nothing() -> None:
+    n = 200
+    motion = _motion(n)
+    cmd = tuple("standing" if i < 10 else "forward" for i in range(n))
+    drag = Deviation(int(motion.t_ns[130]), int(motion.t_ns[190]), "forward", "backward", 0.9, "interference")
+    spike = _currents(n, None, 0, 0.0, seed=5)
+    spike[110] = [1e6, 0.0, -1e6]
+    assert dated_by_load([drag], motion, (motion.t_ns, spike), cmd, standing="standing") == [drag]
+    gap = _currents(n, 120, 0, 1.0, seed=5)
+    keep = (np.arange(n) < 115) | (np.arange(n) >= 125)  # the change falls in a 1 s gap of the readings
+    assert dated_by_load([drag], motion, (motion.t_ns[keep], gap[keep]), cmd, standing="standing") == [drag]
+    held = dated_by_load([drag], motion, (motion.t_ns, gap), cmd, standing="standing")
+    assert abs(held[0].start_ns - int(motion.t_ns[120])) <= 300_000_000  # the same change, read through

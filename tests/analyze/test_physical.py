@@ -13,6 +13,8 @@ from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles import load_profile
 from proprio_logs.types import Predictions
 
+from .conftest import force_onset
+
 pytestmark = pytest.mark.slow
 
 
@@ -44,7 +46,8 @@ def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> N
     (d,) = devs
     start = rec.meta.start_ns
     assert (d.commanded, d.observed, d.kind) == ("forward", "backward", "interference")
-    assert abs((d.start_ns - start) / 1e9 - _truth_onset(path, start)) < 0.5
+    assert -0.3 < (d.start_ns - start) / 1e9 - force_onset(floor, start) < 0.5  # dated by the wheels' load
+    assert (d.start_ns - start) / 1e9 < _truth_onset(path, start) + 0.5  # before the body turns round
     assert d.duration_s > 2.0  # the slip is held while the wheels keep turning
 
 

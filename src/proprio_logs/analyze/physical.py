@@ -531,55 +531,69 @@ beyond a constant: a chance fluctuation of 10 Hz currents over 4 s stays under ~
 
 
 def load_onset(
-    start: int, stop: int, lo: int, current: np.ndarray, steady: np.ndarray, sigma: np.ndarray, rate: float
+    t_ns: np.ndarray,
+    current: np.ndarray,
+    steady: np.ndarray,
+    sigma: np.ndarray,
+    start_ns: int,
+    stop_ns: int,
+    lo_ns: int,
 ) -> int | None:
-    """Grid index where the wheels' load changed around a deviation reported at index ``start``
-    (ending at ``stop``), searched from ``lo`` (its command's start or the previous deviation's end)
+    """Time (ns) where the wheels' load changed around a deviation reported at ``start_ns`` (ending
+    at ``stop_ns``), searched from ``lo_ns`` (its command's start or the previous deviation's end)
     on; None when no clear change.
 
-    The currents (float64[n, k], in noise floors ``sigma``) are fitted on the window as a constant
-    plus one change that rises linearly over one of `LOAD_RAMPS_S` (a step, or a pull that builds
-    up) from an onset; the onset of the best fit counts if it explains `LOAD_CHI2` and changes
-    the load by `LOAD_SIGMAS`. The window begins at the first steady step (wheels turning at a
-    steady speed, `STEADY_RADS2`) so a commanded speed-up is not taken for a load."""
-    a = max(lo, start - int(round(LOAD_BEFORE_S * rate)))
-    b = min(stop, start + int(round(LOAD_AFTER_S * rate)), len(current))
-    calm = np.flatnonzero(steady[a:b])
+    Fitted on the current readings themselves (``t_ns`` int64[m], ``current`` float64[m, k] in
+    noise floors ``sigma``; interpolated onto a faster grid, their noise would look independent
+    twice over): a constant plus one change that rises linearly over one of `LOAD_RAMPS_S` (a step,
+    or a pull that builds up) from an onset; the onset of the best fit counts if it explains
+    `LOAD_CHI2` and changes the load by `LOAD_SIGMAS`. The window begins at the first ``steady``
+    reading (wheels turning at a steady speed, `STEADY_RADS2`) so that a commanded speed-up is not
+    taken for a load, and holds no gap (over 3 reading periods)."""
+    ia = int(np.searchsorted(t_ns, max(lo_ns, start_ns - int(LOAD_BEFORE_S * 1e9))))
+    ib = int(np.searchsorted(t_ns, min(stop_ns, start_ns + int(LOAD_AFTER_S * 1e9))))
+    calm = np.flatnonzero(steady[ia:ib])
     if not len(calm):
         return None
-    a += int(calm[0])
-    z = current[a:b] / sigma
-    m = b - a
-    if m < 8 or not np.isfinite(z).all():
+    ia += int(calm[0])
+    x, tt = current[ia:ib], (t_ns[ia:ib] - t_ns[ia]).astype(np.float64) / 1e9
+    if len(x) < 8 or not np.isfinite(x).all():
         return None
-    z = z - z.mean(axis=0)
-    i = np.arange(m, dtype=np.float64)
-    onsets = np.arange(2, m - 2, dtype=np.float64)
+    dt = np.diff(tt)
+    if dt.max() > 3.0 * float(np.median(dt)):
+        return None
+    with np.errstate(over="ignore", invalid="ignore"):
+        z = (x - x.mean(axis=0)) / sigma
+    if not np.isfinite(z).all():
+        return None
+    onsets = tt[2:-2]
     best, best_gain, best_shift = None, 0.0, 0.0
     for ramp_s in LOAD_RAMPS_S:
-        r = max(ramp_s * rate, 1e-9)
-        g = np.clip((i[None, :] - onsets[:, None]) / r + (ramp_s == 0.0), 0.0, 1.0)  # [onsets, m]
+        g = np.clip((tt[None, :] - onsets[:, None]) / max(ramp_s, 1e-9) + (ramp_s == 0.0), 0.0, 1.0)  # [onsets, m]
         g -= g.mean(axis=1, keepdims=True)
         gg = (g * g).sum(axis=1)
         proj = g @ z  # [onsets, k]
         gain = (proj**2).sum(axis=1) / np.maximum(gg, 1e-12)
         j = int(np.argmax(gain))
         if gain[j] > best_gain:
-            best, best_gain = int(onsets[j]), float(gain[j])
+            best, best_gain = j + 2, float(gain[j])
             best_shift = float(np.linalg.norm(proj[j] / max(gg[j], 1e-12)))
     if best is None or best_gain < LOAD_CHI2 or best_shift < LOAD_SIGMAS:
         return None
-    return a + best
+    return int(t_ns[ia + best])
 
 
-def _current_noise(steps: np.ndarray, pair: np.ndarray) -> float:
-    """A wheel current's noise floor from its step-to-step changes ``steps`` (on the ``pair`` rows):
-    their robust spread over sqrt(2), at least one quantum of the sensor (its smallest non-zero
-    change), so a quiet, quantised reading does not make every quantum a load change."""
+def _current_noise(steps: np.ndarray, pair: np.ndarray, values: np.ndarray) -> float:
+    """A wheel current's noise floor from its reading-to-reading changes ``steps`` (on the ``pair``
+    rows): their robust spread over sqrt(2), at least one quantum of the sensor (its smallest
+    non-zero change), so a quiet, quantised reading does not make every quantum a load change,
+    and at least 1e-9 of its largest ``values`` (rounding)."""
     ok = steps[np.isfinite(steps)]
     nonzero = np.abs(ok[ok != 0.0])
-    quantum = float(nonzero.min()) if len(nonzero) else 1e-6
-    return max(noise_floor(steps[:, None], pair, floor=1e-6) / math.sqrt(2.0), quantum)
+    quantum = float(nonzero.min()) if len(nonzero) else 0.0
+    big = values[np.isfinite(values)]
+    scale = 1e-9 * float(np.abs(big).max()) if len(big) else 0.0
+    return max(noise_floor(steps[:, None], pair, floor=1e-6) / math.sqrt(2.0), quantum, scale, 1e-6)
 
 
 def dated_by_load(
@@ -592,35 +606,44 @@ def dated_by_load(
 ) -> list[Deviation]:
     """``devs`` (sorted) with each start moved to where the wheels' load changed (`load_onset`),
     for deviations from a motion command whose wheels turned steadily before; the others as they are.
-    The noise floor of each wheel's current is its robust spread of step-to-step changes over
-    the recording's steady steps (so a load change does not inflate it)."""
+    The currents go through a running median of 3 (one wild reading is no load); the noise floor
+    of each wheel's current is the robust spread of its reading-to-reading changes over the
+    recording's steady stretches (so a load change does not inflate it)."""
     t = motion.t_ns
     n = len(t)
     if n < 20 or not devs:
         return devs
-    cur = _interp(t, currents[0], currents[1])
+    from proprio_logs.fusion.filters import running_median
+
+    ts = np.asarray(currents[0], dtype=np.int64)
+    raw = np.asarray(currents[1], dtype=np.float64)
+    if len(ts) < 8:
+        return devs
+    cur = np.column_stack([running_median(raw[:, k], 3) for k in range(raw.shape[1])])  # one wild reading is no load
     rate = 1e9 / float(np.median(np.diff(t)))
     speed = np.nan_to_num(motion.wheel_speed, nan=0.0)
-    steady = (speed > motion.idle_threshold) & (np.abs(np.gradient(speed) * rate) < STEADY_RADS2)
+    steady_grid = (speed > motion.idle_threshold) & (np.abs(np.gradient(speed) * rate) < STEADY_RADS2)
+    steady = steady_grid[np.clip(np.searchsorted(t, ts), 0, n - 1)]
     pair = steady[1:] & steady[:-1]
-    sigma = np.array([_current_noise(np.diff(cur[:, k]), pair) for k in range(cur.shape[1])])
+    sigma = np.array([_current_noise(np.diff(raw[:, k]), pair, raw[:, k]) for k in range(raw.shape[1])])
     cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
     changes = np.concatenate([[0], np.flatnonzero(cmd[1:] != cmd[:-1]) + 1])
     out: list[Deviation] = []
-    prev_end = 0
+    prev_end = int(t[0])
     for d in devs:
         start = int(np.searchsorted(t, d.start_ns))
-        stop = int(np.searchsorted(t, d.end_ns))
         if start >= n or not cmd[start] or cmd[start] == standing:
             out.append(d)
-            prev_end = max(prev_end, stop)
+            prev_end = max(prev_end, d.end_ns)
             continue
-        lo = max(int(changes[np.searchsorted(changes, start, side="right") - 1]), prev_end)
-        onset = load_onset(start, stop, lo, cur, steady, sigma, rate)
-        if onset is not None and onset < stop - 1:
-            d = replace(d, start_ns=int(t[onset]))
+        lo = max(int(t[changes[np.searchsorted(changes, start, side="right") - 1]]), prev_end)
+        onset = load_onset(ts, cur, steady, sigma, d.start_ns, d.end_ns, lo)
+        if onset is not None:
+            k = min(int(np.searchsorted(t, onset)), n - 1)  # the first grid step from the onset
+            if int(t[k]) < d.end_ns - 1e8:
+                d = replace(d, start_ns=int(t[k]))
         out.append(d)
-        prev_end = max(prev_end, stop)
+        prev_end = max(prev_end, d.end_ns)
     return out
 
 
