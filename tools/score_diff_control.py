@@ -19,8 +19,9 @@ recordings, runs `proprio_logs.analyze.diff_control` on each, and compares with 
 Also runs on ``sample_logs/*.mcap`` (when present) and lists what each shows.
 
     .venv/bin/python tools/score_diff_control.py [--model M] [--out DIR] [--json FILE] [--no-physical]
-        [--randomise] [--only SCENARIO,...] [--clean N]
+        [--randomise] [--only SCENARIO,...] [--clean N] [--more N] [--more-from SEED] [--clean-from SEED]
 
+``--more N`` adds N seeds of each drag or push scenario (seeds from 7201: never tuned on).
 ``--randomise`` simulates every recording with domain randomisation (``Realism(randomise=True)``,
 unit ``seed % 7 + 1``: another body, sensors, floor and timing each), the same seeds otherwise.
 
@@ -174,6 +175,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--randomise", action="store_true", help="domain-randomised recordings (another unit each)")
     ap.add_argument("--only", default="", help="comma-separated scenarios of the event set to run (default: all)")
     ap.add_argument("--clean", type=int, default=len(CLEAN_SEEDS), help="how many clean script recordings")
+    ap.add_argument("--more", type=int, default=0,
+                    help="also N more seeds (7201, 7202, ...) of each scenario with an injected drag or push")
+    ap.add_argument("--more-from", type=int, default=7201, help="first seed of --more (10 per scenario)")
+    ap.add_argument("--more-only", action="store_true", help="the --more seeds without the 16 standard recordings")
+    ap.add_argument("--clean-from", type=int, default=None,
+                    help="clean recordings from this seed on instead of 7101-7110")
     args = ap.parse_args(argv)
 
     from proprio_logs.sim.params import Realism
@@ -186,7 +193,11 @@ def main(argv: list[str] | None = None) -> int:
     only = {s for s in args.only.split(",") if s}
     args.out.mkdir(parents=True, exist_ok=True)
     results: dict[str, list[dict]] = {"events": [], "clean": [], "samples": []}
-    for scenario, floor, seed in EVENT_SETS:
+    if not 0 <= args.more <= 10:
+        ap.error("--more takes 0 to 10 (seeds from --more-from, 10 apart per scenario)")
+    forces = [("interference", "grip"), ("interference", "slick"), ("slick-interference", "slick"), ("push", "grip")]
+    more = [(sc, fl, args.more_from + 10 * i + k) for i, (sc, fl) in enumerate(forces) for k in range(args.more)]
+    for scenario, floor, seed in ([] if args.more_only else EVENT_SETS) + more:
         if only and scenario not in only:
             continue
         p = args.out / f"{scenario}-{floor}-{seed}{tag}.mcap"
@@ -202,7 +213,8 @@ def main(argv: list[str] | None = None) -> int:
             i = r["injected"]
             print(f"{p.name:34s} injected {i['what']} at {i['start_s']:.2f} s: "
                   + (f"reported {i['delay_s']:+.2f} s after it starts" if i["found"] else "NOT REPORTED"))
-    for seed in CLEAN_SEEDS[: args.clean]:
+    clean = CLEAN_SEEDS if args.clean_from is None else list(range(args.clean_from, args.clean_from + args.clean))
+    for seed in clean[: args.clean]:
         p = args.out / f"script-{seed}{tag}.mcap"
         if not p.exists():
             simulate("pepper", "script", seed, p, realism=realism(seed))

@@ -112,3 +112,53 @@ def test_one_wild_reading_or_a_gap_dates_nothing() -> None:
     assert dated_by_load([drag], motion, (motion.t_ns[keep], gap[keep]), cmd, standing="standing") == [drag]
     held = dated_by_load([drag], motion, (motion.t_ns, gap), cmd, standing="standing")
     assert abs(held[0].start_ns - int(motion.t_ns[120])) <= 300_000_000  # the same change, read through
+
+
+def test_wheel_load_marks_a_new_load_within_one_run_of_steady_driving() -> None:
+    """Against the currents of the run's first second: a step after 6 s is a load; a moment's dip
+    of the speed (a pull, a bump) does not start a new run and a new reference."""
+    from proprio_logs.analyze.physical import wheel_load
+
+    n = 200
+    t = np.arange(n, dtype=np.int64) * S
+    speed = np.where(np.arange(n) >= 10, 6.0, 0.0)
+    steady = np.arange(n) >= 20
+    steady[80:82] = False  # the speed dips for 0.2 s as the load comes
+    cur = _currents(n, 80, 3, 1.2, seed=6)
+    loaded = wheel_load(t, speed, steady, (t, cur))
+    assert not loaded[:78].any() and loaded[90:].mean() > 0.9
+    assert not wheel_load(t, speed, steady, (t, _currents(n, None, 0, 0.0, seed=6))).any()
+
+
+def test_a_loaded_pull_counts_from_fewer_noise_floors_along_the_wheels_only() -> None:
+    """A velocity disagreement of ~12 noise floors is a slip where the wheels carry a load and it
+    lies along their motion; sideways, or without the load, it is not."""
+    from proprio_logs.analyze.physical import VELOCITY_SIGMAS, VELOCITY_SIGMAS_LOADED, _velocity_slip
+
+    rng = np.random.default_rng(7)
+    tt = np.arange(0.0, 60.0, 0.1)
+    lin = rng.normal(0.0, 0.04, (len(tt), 2))
+    floor = 0.04 * np.sqrt(10) * 0.1  # the spread of a 1 s velocity change of that noise
+    pull = (tt >= 30.0) & (tt < 31.0)
+    v_wheel = np.tile([0.4, 0.0], (len(tt), 1))
+    loaded = tt >= 29.5
+    quiet = np.ones(len(tt), dtype=bool)
+    size = 0.5 * (VELOCITY_SIGMAS + VELOCITY_SIGMAS_LOADED) * floor  # between the two thresholds
+    for axis, found in ((0, True), (1, False)):
+        x = lin.copy()
+        x[pull, axis] -= size
+        hit = _velocity_slip(x, v_wheel, tt, quiet, 10, loaded)
+        assert hit[(tt >= 30.5) & (tt < 31.5)].any() == found
+        assert not _velocity_slip(x, v_wheel, tt, quiet, 10)[(tt >= 29.0)].any()
+
+
+def test_typical_speed_is_the_cruise_not_a_push_of_a_short_recording() -> None:
+    """19 s: rest, 8 s of cruise at 0.35 m/s of which 2.7 s pushed to 0.6 m/s, rest: the typical
+    moving speed that normalises the labels is the cruise (the 95th percentile was the push)."""
+    from proprio_logs.analyze.physical import _normalisers
+
+    v = np.zeros((190, 3))
+    v[50:130, 0] = 0.35
+    v[80:107, :2] = [0.35, 0.5]
+    vn, wn = _normalisers(v)
+    assert vn == pytest.approx(0.35) and wn == 0.2

@@ -71,6 +71,10 @@ def scored(tmp_path_factory):
         ("slick", "slick-interference", 7012, Realism()),
         ("slick-rnd", "slick-interference", 7013, Realism(randomise=True, unit=7013 % 7 + 1)),
         ("push", "push", 7016, Realism()),
+        # a pull whose wheels stop under it bent the wheel map's first fit (refitted without the slip)
+        ("slick-bent-fit", "slick-interference", 7225, Realism()),
+        # a noisy IMU: the pull reaches 13 noise floors, found because the wheels' currents rise
+        ("slick-noisy-imu", "slick-interference", 7221, Realism(randomise=True, unit=7221 % 7 + 1)),
         ("clean-rnd", "script", 7301, Realism(randomise=True, unit=5)),
     ):
         floor = "slick" if scenario == "slick-interference" else "grip"
@@ -80,7 +84,7 @@ def scored(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("name", ["slick", "slick-rnd", "push"])
+@pytest.mark.parametrize("name", ["slick", "slick-rnd", "push", "slick-bent-fit", "slick-noisy-imu"])
 def test_drags_and_pushes_found_within_half_a_second_of_the_force(scored, name: str) -> None:
     """Dated from the force's start (the wheels' load), not from when the body turns round:
     a pull that builds up over 1-2 s on a slick floor reverses the body ~1 s after it starts."""

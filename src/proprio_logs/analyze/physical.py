@@ -16,7 +16,10 @@ obstacle). Both are physics, checked here with what the recording holds:
   the IMU (bias removed) against the wheels, drifts apart (a pull that builds up slowly on a
   slick floor, which never jolts). Both thresholds are multiples of the recording's own noise
   floor, measured on its quiet stretches (the base at rest or its wheels turning steadily), not
-  fixed m/s^2: a noisier IMU or a rougher floor raises them.
+  fixed m/s^2: a noisier IMU or a rougher floor raises them. Where the wheels' currents show a
+  new load (`wheel_load`), the velocity-level threshold along their motion is lower: two sensors
+  that agree need less of each. The wheel map is refitted without the windows the first fit
+  finds slipping (a pull whose wheels stop under it bends the first).
 * **side motion**: the base moves across its command (a sideways push the wheels give way to)
   by more than `SIDE_FRACTION` of its own typical speed.
 * **stall**: a move is commanded but the wheels are (nearly) still, or they lose most of their
@@ -87,6 +90,11 @@ VELOCITY_SIGMAS = 17.0
 """Velocity-change disagreement that marks a slip, in noise floors of that disagreement over
 windows of quiet steps (~0.5 m/s on our simulator, whose clean recordings reach 16 noise floors;
 a slick-floor pull reaches 20-50)."""
+VELOCITY_SIGMAS_LOADED = 9.0
+"""... or this many where the wheels carry a new load (`wheel_load`): two sensors that agree (the
+wheels' currents say something pushes or pulls, the IMU that the body moves otherwise than its
+wheels) need less of each. A slick-floor pull on a noisy IMU reaches 13 noise floors, clean
+recordings 17 (on 20 of them; under 9 where their wheels are loaded)."""
 VELOCITY_HOLD_S = 0.3
 """...for at least this long (a floor's wobble crosses it for a moment, a pull stays)."""
 SIDE_FRACTION = 0.2
@@ -229,9 +237,16 @@ def _leaky_sum(decay: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def base_motion(
-    t_ns: np.ndarray, recording: Recording, wheels: tuple[np.ndarray, np.ndarray], *, imu: str = "imu"
+    t_ns: np.ndarray,
+    recording: Recording,
+    wheels: tuple[np.ndarray, np.ndarray],
+    *,
+    imu: str = "imu",
+    currents: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> BaseMotion | None:
-    """Wheel speed and slip residual on the grid ``t_ns`` (None without a usable IMU stream)."""
+    """Wheel speed and slip residual on the grid ``t_ns`` (None without a usable IMU stream).
+    With the wheels' ``currents`` (`wheel_currents`), a velocity-level disagreement counts from
+    `VELOCITY_SIGMAS_LOADED` where they carry a load they did not before (`wheel_load`)."""
     from proprio_logs.fusion.filters import butter, filtfilt, running_median
     from proprio_logs.fusion.preprocess import quaternion_signs
 
@@ -286,15 +301,18 @@ def base_motion(
     jolted |= (since_jolt >= 0) & (since_jolt > since_rest)
     calm = mag[~jolted] if (~jolted).sum() >= 20 else mag
     keep = (mag > 0.2 * max(float(np.percentile(calm, 99)), 1e-9)) & ~jolted
-    a_map = np.zeros((3, w_.shape[1]))
-    scale = np.array([SLIP_MS, SLIP_MS, SLIP_RADS])
-    for _ in range(2):
-        if keep.sum() < 3:
-            break
-        # truncated SVD: wheel patterns the recording barely excites (e.g. only forward moves) stay unfitted
-        a_map = np.linalg.lstsq(dw[keep], dy[keep], rcond=0.05)[0].T
-        err = (np.abs(dy - dw @ a_map.T) / scale).max(axis=1)
-        keep &= err <= np.percentile(err[keep], 67)
+    a_map = _fit_map(dw, dy, keep)
+    steady = ~at_rest & (np.abs(np.gradient(wspeed, tt)) < STEADY_RADS2)
+    quiet = at_rest | steady
+    window = max(2, int(round(VELOCITY_WINDOW_S * rate)))
+    # A pull that never jolts (a slick floor) bends the fit where the wheels stop under it: refit
+    # without the windows the first fit's velocity-level check finds slipping, nor anything after
+    # them until the wheels next rest.
+    loaded = None if currents is None else wheel_load(t[lo:hi], wspeed, steady, currents)
+    slipped = _velocity_slip(lin[:, :2], w_ @ a_map[:2].T, tt, quiet, window, loaded)
+    if slipped.any():
+        if (keep & ~slipped).sum() >= 3:
+            a_map = _fit_map(dw, dy, keep & ~slipped)
     # Slip velocity: the base's acceleration that the wheels do not explain, integrated only
     # around jolts (IMPULSE_SIGMAS noise floors: a grab, a push) and over windows whose velocity
     # change disagrees with the wheels' (VELOCITY_SIGMAS: a slow pull), so sensor error cannot
@@ -302,12 +320,10 @@ def base_motion(
     # gyro needs no integration).
     v_wheel = w_ @ a_map[:2].T
     a_res = lin[:, :2] - np.gradient(v_wheel, tt, axis=0)
-    steady = ~at_rest & (np.abs(np.gradient(wspeed, tt)) < STEADY_RADS2)
-    quiet = at_rest | steady
     jolt = np.linalg.norm(a_res, axis=1) > IMPULSE_SIGMAS * noise_floor(a_res, quiet, floor=0.01)
     reach = max(1, int(round(0.3 * rate)))
     near = np.convolve(jolt.astype(float), np.ones(2 * reach + 1), "same") > 0
-    near |= _velocity_slip(lin[:, :2], v_wheel, tt, quiet, max(2, int(round(VELOCITY_WINDOW_S * rate))))
+    near |= _velocity_slip(lin[:, :2], v_wheel, tt, quiet, window, loaded)
     a_res[~near] = 0.0
     # Hold the slip while the wheels turn at a steady speed (a drag at constant speed leaves no
     # trace in the IMU until it ends); forget it when they change speed (LEAK_S) or rest (4x faster).
@@ -332,6 +348,22 @@ def base_motion(
     return BaseMotion(t, speed, idle, residual, body, a_map)
 
 
+def _fit_map(dw: np.ndarray, dy: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The wheel-to-body map A (3 x wheels) from the wheels' and the base's accelerations on the
+    ``keep`` rows, refitted once without the worst-fitting third; zeros with under 3 rows."""
+    keep = keep.copy()
+    a_map = np.zeros((3, dw.shape[1]))
+    scale = np.array([SLIP_MS, SLIP_MS, SLIP_RADS])
+    for _ in range(2):
+        if keep.sum() < 3:
+            break
+        # truncated SVD: wheel patterns the recording barely excites (e.g. only forward moves) stay unfitted
+        a_map = np.linalg.lstsq(dw[keep], dy[keep], rcond=0.05)[0].T
+        err = (np.abs(dy - dw @ a_map.T) / scale).max(axis=1)
+        keep &= err <= np.percentile(err[keep], 67)
+    return a_map
+
+
 def noise_floor(x: np.ndarray, quiet: np.ndarray, *, floor: float = 1e-3) -> float:
     """Robust standard deviation (1.4826 x MAD, the largest over columns) of ``x`` [n, k] on the
     ``quiet`` rows (all rows when fewer than 20 are quiet), at least ``floor``."""
@@ -344,10 +376,19 @@ def noise_floor(x: np.ndarray, quiet: np.ndarray, *, floor: float = 1e-3) -> flo
     return max(float(1.4826 * mad.max()), floor)
 
 
-def _velocity_slip(lin: np.ndarray, v_wheel: np.ndarray, tt: np.ndarray, quiet: np.ndarray, w: int) -> np.ndarray:
+def _velocity_slip(
+    lin: np.ndarray,
+    v_wheel: np.ndarray,
+    tt: np.ndarray,
+    quiet: np.ndarray,
+    w: int,
+    loaded: np.ndarray | None = None,
+) -> np.ndarray:
     """bool[n]: steps inside a window of ``w`` steps over which the IMU's velocity change
     (``lin`` [n, 2] integrated, bias removed) and the wheels' (``v_wheel`` [n, 2]) differ by more
-    than `VELOCITY_SIGMAS` noise floors of that difference over windows of quiet steps."""
+    than `VELOCITY_SIGMAS` noise floors of that difference over windows of quiet steps, or, along
+    the wheels' motion, `VELOCITY_SIGMAS_LOADED` over windows that end where the wheels are
+    ``loaded`` (bool[n]: a pull or an obstacle, which their speed controller fights)."""
     n = len(tt)
     if n <= w:
         return np.zeros(n, dtype=bool)
@@ -358,7 +399,12 @@ def _velocity_slip(lin: np.ndarray, v_wheel: np.ndarray, tt: np.ndarray, quiet: 
     loud = np.concatenate([[0], np.cumsum(~quiet)])
     calm = np.zeros(n, dtype=bool)
     calm[w:] = (loud[w + 1 : n + 1] - loud[1 : n - w + 1]) == 0  # window (i-w, i] all quiet
-    trig = np.linalg.norm(dv, axis=1) > VELOCITY_SIGMAS * noise_floor(dv[w:], calm[w:], floor=0.005)
+    floor = noise_floor(dv[w:], calm[w:], floor=0.005)
+    trig = np.linalg.norm(dv, axis=1) > VELOCITY_SIGMAS * floor
+    if loaded is not None:  # along the wheels' own motion, where a load they fight acts
+        speed = np.linalg.norm(v_wheel, axis=1)
+        along = np.abs((dv * v_wheel).sum(axis=1)) / np.maximum(speed, 1e-9)
+        trig |= loaded & (speed > 0) & (along > VELOCITY_SIGMAS_LOADED * floor)
     trig[:w] = False
     hold = max(1, int(round(VELOCITY_HOLD_S / float(np.median(np.diff(tt))))))
     runs = np.convolve(trig.astype(float), np.ones(hold), "full")[:n] >= hold  # ends of runs of >= hold steps
@@ -368,12 +414,18 @@ def _velocity_slip(lin: np.ndarray, v_wheel: np.ndarray, tt: np.ndarray, quiet: 
 
 
 def _normalisers(v: np.ndarray) -> tuple[float, float]:
-    """Typical moving speeds (95th percentiles; floors 0.1 m/s, 0.2 rad/s) of motions v [n, 3]."""
-    lin = np.linalg.norm(v[:, :2], axis=1)
-    rot = np.abs(v[:, 2])
-    vn = max(0.1, float(np.nanpercentile(lin, 95))) if np.isfinite(lin).any() else 0.1
-    wn = max(0.2, float(np.nanpercentile(rot, 95))) if np.isfinite(rot).any() else 0.2
-    return vn, wn
+    """Typical moving speeds of motions v [n, 3] (floors 0.1 m/s, 0.2 rad/s): the median over the
+    steps that move at more than a fifth of the 95th percentile. Not the percentile itself: in a
+    short recording a push or a drag can last a tenth of it and set its 95th percentile."""
+
+    def typical(x: np.ndarray, floor: float) -> float:
+        x = x[np.isfinite(x)]
+        if not len(x):
+            return floor
+        moving = x[x > 0.2 * float(np.percentile(x, 95))]
+        return max(floor, float(np.median(moving)) if len(moving) else 0.0)
+
+    return typical(np.linalg.norm(v[:, :2], axis=1), 0.1), typical(np.abs(v[:, 2]), 0.2)
 
 
 def body_labels(
@@ -515,6 +567,61 @@ def blocked_base(
     return out
 
 
+def wheel_load(
+    t_ns: np.ndarray, speed: np.ndarray, steady: np.ndarray, currents: tuple[np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """bool[n]: grid steps (``t_ns``) where the wheels carry a load they did not when they began to
+    turn steadily: within each run of ``steady`` steps (wheels at a steady ``speed``; runs less
+    than `LOAD_GAP_S` apart at about the same speed are one) of at least
+    `LOAD_BASE_S` plus `LOAD_HOLD_S`, the currents' median over `LOAD_HOLD_S` differs from their
+    median over the run's first `LOAD_BASE_S` by more than `LOAD_SIGMAS` noise floors
+    (`_current_noise`) in some wheel. A pull, a push or an obstacle loads them while the speed
+    controller holds the speed; a commanded move at a steady speed does not change their load."""
+    from proprio_logs.fusion.filters import running_median
+
+    n = len(t_ns)
+    out = np.zeros(n, dtype=bool)
+    ts = np.asarray(currents[0], dtype=np.int64)
+    raw = np.asarray(currents[1], dtype=np.float64)
+    if n < 3 or len(ts) < 8:
+        return out
+    at = np.clip(np.searchsorted(t_ns, ts), 0, n - 1)
+    pair = steady[at][1:] & steady[at][:-1]
+    sigma = np.array([_current_noise(np.diff(raw[:, k]), pair, raw[:, k]) for k in range(raw.shape[1])])
+    period = float(np.median(np.diff(ts))) / 1e9
+    hold = max(3, int(round(LOAD_HOLD_S / period)) | 1)
+    med = np.column_stack([running_median(raw[:, k], hold) for k in range(raw.shape[1])])
+    cur = _interp(t_ns, ts, med)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], steady.astype(np.int8), [0]])))
+    runs: list[list[int]] = []
+    for a, b in zip(edges[::2], edges[1::2]):
+        if runs and (t_ns[a] - t_ns[runs[-1][1] - 1]) / 1e9 <= LOAD_GAP_S and _same_speed(speed, runs[-1][1] - 1, a):
+            runs[-1][1] = int(b)  # a moment's dip in speed (a pull, a bump) does not start a new run
+        else:
+            runs.append([int(a), int(b)])
+    for a, b in runs:
+        t0 = int(t_ns[a])
+        base = (ts >= t0) & (ts < t0 + int(LOAD_BASE_S * 1e9))
+        if (t_ns[b - 1] - t0) / 1e9 < LOAD_BASE_S + LOAD_HOLD_S or base.sum() < 3:
+            continue
+        ref = np.median(raw[base], axis=0)
+        z = np.abs(cur[a:b] - ref) / sigma
+        after = t_ns[a:b] >= t0 + int((LOAD_BASE_S + LOAD_HOLD_S / 2) * 1e9)
+        out[a:b] = after & np.isfinite(z).all(axis=1) & (z.max(axis=1) > LOAD_SIGMAS)
+    return out
+
+
+def _same_speed(speed: np.ndarray, i: int, j: int) -> bool:
+    """Whether the wheels turn at grid rows i and j within a fifth of the same speed."""
+    return bool(abs(speed[i] - speed[j]) <= 0.2 * max(speed[i], speed[j]))
+
+
+LOAD_GAP_S = 0.5
+"""Runs of steady steps this close, with similar currents, are one run (`wheel_load`)."""
+LOAD_BASE_S = 1.0
+"""The currents' reference: their median over the first second of steady driving ..."""
+LOAD_HOLD_S = 0.5
+"""... against their running median over half a second."""
 LOAD_BEFORE_S = 2.5
 """How far before a deviation's reported start `load_onset` looks for the wheels' load to change
 (a pull building up over 2 s is confirmed by the IMU up to ~1.5 s after it starts) ..."""
@@ -712,14 +819,14 @@ def physical_check(
     wheels = wheels_from(recording)
     if wheels is None:
         return None
-    motion = base_motion(pred.t_ns, recording, wheels)
+    currents = wheel_currents(recording, profile)
+    motion = base_motion(pred.t_ns, recording, wheels, currents=currents)
     if motion is None:
         return None
     phys = physical_predictions(pred, motion, standing=profile.standing_class, twist=profile.base_twist)
     devs = find_deviations(
         phys, min_duration_s=min_duration_s, standing=profile.standing_class, motion=profile.motion_classes
     )
-    currents = wheel_currents(recording, profile)
     if currents is not None:
         devs = dated_by_load(devs, motion, currents, pred.commanded, standing=profile.standing_class)
     conf = pred.confidence
