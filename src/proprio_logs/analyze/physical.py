@@ -601,10 +601,10 @@ def wheel_load(
             runs.append([int(a), int(b)])
     for a, b in runs:
         t0 = int(t_ns[a])
-        base = (ts >= t0) & (ts < t0 + int(LOAD_BASE_S * 1e9))
-        if (t_ns[b - 1] - t0) / 1e9 < LOAD_BASE_S + LOAD_HOLD_S or base.sum() < 3:
+        i0, i1 = np.searchsorted(ts, [t0, t0 + int(LOAD_BASE_S * 1e9)])
+        if (t_ns[b - 1] - t0) / 1e9 < LOAD_BASE_S + LOAD_HOLD_S or i1 - i0 < 3:
             continue
-        ref = np.median(raw[base], axis=0)
+        ref = np.median(raw[i0:i1], axis=0)
         z = np.abs(cur[a:b] - ref) / sigma
         after = t_ns[a:b] >= t0 + int((LOAD_BASE_S + LOAD_HOLD_S / 2) * 1e9)
         out[a:b] = after & np.isfinite(z).all(axis=1) & (z.max(axis=1) > LOAD_SIGMAS)
