@@ -162,3 +162,22 @@ def test_typical_speed_is_the_cruise_not_a_push_of_a_short_recording() -> None:
     v[80:107, :2] = [0.35, 0.5]
     vn, wn = _normalisers(v)
     assert vn == pytest.approx(0.35) and wn == 0.2
+
+
+def test_a_push_over_most_of_a_short_move_is_still_sideways() -> None:
+    """A push for 60% of the only forward move: the sideways share and the noise floor come from
+    the straighter steps and from step-to-step jitter, so the push does not set its own bar."""
+    from proprio_logs.analyze.physical import side_motion
+
+    rng = np.random.default_rng(8)
+    n = 190
+    t = np.arange(n, dtype=np.int64) * S
+    wheel = np.zeros((n, 3))
+    wheel[50:130, 0] = 0.4 + rng.normal(0.0, 0.005, 80)
+    wheel[50:130, 1] = 0.02 * wheel[50:130, 0]  # the wheel map's own sideways share
+    wheel[82:130, 1] += 0.3  # pushed to the left
+    motion = BaseMotion(t, np.where(wheel[:, 0] > 0, 6.0, 0.0), 0.3, np.zeros((n, 3)), wheel, np.zeros((3, 3)))
+    cmd = tuple("forward" if 50 <= i < 130 else "standing" for i in range(n))
+    labels = np.array(cmd, dtype=object)
+    out = side_motion(labels, motion, cmd)
+    assert (out[85:128] == "left").all() and (out[52:80] == "forward").all()

@@ -498,14 +498,20 @@ def side_motion(
     perp = bw - along_w[:, None] * u
     # Measured against the recording's own sideways motion under the same command: a wheel map
     # fitted on few move directions turns part of the wheels' speed sideways, in proportion to
-    # it; that share (per command, the median over its moving steps) is taken off, the excess counts.
+    # it; that share (per command, the median over the straighter half of its moving steps) is
+    # taken off, the excess counts.
     for c in {c for c in commanded if c is not None}:
         rows = np.asarray([x == c for x in commanded]) & u.any(axis=1)
         fast = rows & (along_w > 0.3)
         if fast.sum() >= 10:
-            perp[rows] -= np.median(perp[fast] / along_w[fast, None], axis=0) * along_w[rows, None]
+            # from the straighter half of those steps: a push can last half a short recording's move
+            ratio = perp[fast] / along_w[fast, None]
+            size = np.linalg.norm(ratio, axis=1)
+            perp[rows] -= np.median(ratio[size <= np.median(size)], axis=0) * along_w[rows, None]
     moving = u.any(axis=1) & np.isfinite(motion.wheel_speed) & (motion.wheel_speed > motion.idle_threshold)
-    limit = max(SIDE_FRACTION, SIDE_SIGMAS * noise_floor(perp, moving, floor=1e-4))
+    # its noise from step-to-step changes: a push can be most of a short recording's moving steps
+    jitter = noise_floor(np.diff(perp, axis=0), moving[1:] & moving[:-1], floor=1e-4) / math.sqrt(2.0)
+    limit = max(SIDE_FRACTION, SIDE_SIGMAS * jitter)
     across = (np.linalg.norm(perp, axis=1) > limit) & u.any(axis=1)
     across &= np.asarray([lab is not None and lab == c for lab, c in zip(labels, commanded)])
     if not across.any():
