@@ -3,6 +3,8 @@ alone gives none, and only the start of a deviation moves."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -181,3 +183,29 @@ def test_a_push_over_most_of_a_short_move_is_still_sideways() -> None:
     labels = np.array(cmd, dtype=object)
     out = side_motion(labels, motion, cmd)
     assert (out[85:128] == "left").all() and (out[52:80] == "forward").all()
+
+
+def test_wheels_off_their_pattern_are_a_push_the_map_cannot_see() -> None:
+    """Only forward driving: the fitted map is blind sideways (here: zero lateral odometry), but the
+    back wheel turning off the forward pattern while the IMU slips left is a push to the left."""
+    from proprio_logs.analyze.physical import off_pattern
+
+    rng = np.random.default_rng(9)
+    n = 190
+    t = np.arange(n, dtype=np.int64) * S
+    wheels = np.zeros((n, 3))
+    wheels[50:130] = [4.5, 0.0, -4.5] + rng.normal(0.0, 0.03, (80, 3))
+    straight = wheels.copy()
+    wheels[85:120, 1] += 2.5  # the back wheel gives way to the push
+    residual = np.zeros((n, 3))
+    residual[85:120, 1] = 0.25  # the IMU: the body slips to its left
+    body = np.zeros((n, 3))
+    body[50:130, 0] = 0.35
+    motion = BaseMotion(t, np.linalg.norm(wheels, axis=1), 0.3, residual, body + residual, np.zeros((3, 3)), wheels)
+    cmd = tuple("forward" if 50 <= i < 130 else "standing" for i in range(n))
+    labels = np.array(cmd, dtype=object)
+    out = off_pattern(labels, motion, cmd)
+    assert (out[86:119] == "left").all() and (out[52:84] == "forward").all() and (out[122:130] == "forward").all()
+    quiet = replace(motion, residual=np.zeros((n, 3)))  # no slip to give the way: nothing changes
+    assert (off_pattern(labels, quiet, cmd) == labels).all()
+    assert (off_pattern(labels, replace(motion, wheels=straight), cmd) == labels).all()  # the IMU alone: no

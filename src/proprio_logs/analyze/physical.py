@@ -127,6 +127,8 @@ class BaseMotion:
     """float64[n, 3]: the base's motion, wheel odometry plus slip (vx, vy m/s, wz rad/s)."""
     fit: np.ndarray
     """float64[3, n_wheels]: the fitted wheel-to-body map A."""
+    wheels: np.ndarray | None = None
+    """float64[n, n_wheels]: the wheel velocities (rad/s) on the grid, for `off_pattern`."""
 
 
 def wheel_joints(profile: Profile) -> tuple[str, tuple[str, ...]] | None:
@@ -306,13 +308,11 @@ def base_motion(
     quiet = at_rest | steady
     window = max(2, int(round(VELOCITY_WINDOW_S * rate)))
     # A pull that never jolts (a slick floor) bends the fit where the wheels stop under it: refit
-    # without the windows the first fit's velocity-level check finds slipping, nor anything after
-    # them until the wheels next rest.
+    # without the windows the first fit's velocity-level check finds slipping.
     loaded = None if currents is None else wheel_load(t[lo:hi], wspeed, steady, currents)
     slipped = _velocity_slip(lin[:, :2], w_ @ a_map[:2].T, tt, quiet, window, loaded)
-    if slipped.any():
-        if (keep & ~slipped).sum() >= 3:
-            a_map = _fit_map(dw, dy, keep & ~slipped)
+    if slipped.any() and (keep & ~slipped).sum() >= 3:
+        a_map = _fit_map(dw, dy, keep & ~slipped)
     # Slip velocity: the base's acceleration that the wheels do not explain, integrated only
     # around jolts (IMPULSE_SIGMAS noise floors: a grab, a push) and over windows whose velocity
     # change disagrees with the wheels' (VELOCITY_SIGMAS: a slow pull), so sensor error cannot
@@ -345,7 +345,9 @@ def base_motion(
     speed = np.full(len(t), np.nan)
     speed[lo:hi] = np.linalg.norm(w_, axis=1)
     idle = max(0.05, IDLE_FRACTION * float(np.nanpercentile(speed, 95)))
-    return BaseMotion(t, speed, idle, residual, body, a_map)
+    wheel_grid = np.full((len(t), w_.shape[1]), np.nan)
+    wheel_grid[lo:hi] = w_
+    return BaseMotion(t, speed, idle, residual, body, a_map, wheel_grid)
 
 
 def _fit_map(dw: np.ndarray, dy: np.ndarray, keep: np.ndarray) -> np.ndarray:
@@ -520,6 +522,71 @@ def side_motion(
     sign = perp[np.arange(len(perp)), k] > 0
     out = labels.copy()
     out[across] = axis_labels(tw)[k, sign.astype(int)][across]
+    return out
+
+
+OFF_FRACTION = 0.25
+"""Wheels turning off their command's own pattern by this share of their speed ..."""
+OFF_SIGMAS = 20.0
+"""... and by this many noise floors of that share's step-to-step jitter ..."""
+OFF_SLIP_MS = 0.1
+"""... while the IMU's slip across the command is at least this (m/s): a push (see `off_pattern`)."""
+
+
+def off_pattern(
+    labels: np.ndarray,
+    motion: BaseMotion,
+    commanded: tuple[str | None, ...],
+    *,
+    twist: dict[str, tuple[float, float, float]] | None = None,
+) -> np.ndarray:
+    """``labels`` where the wheels turn in their command's own pattern; where they turn off it,
+    the class of the direction across the command in which the IMU's slip points.
+
+    A recording that drives in one direction only leaves its fitted wheel map blind to the others
+    (`base_motion`'s truncated fit), so a sideways push the wheels give way to is no motion to
+    `side_motion`. Without any geometry, the wheels still show it: per command, their direction
+    in wheel space (the median over the steps nearest the first median, so a push over most of a
+    short move does not set it) and, per step, the share of their speed off that direction. The
+    IMU gives the way; only steps labelled as commanded change."""
+    w = motion.wheels
+    if w is None:
+        return labels
+    tw = BASE_TWIST if twist is None else twist
+    speed = np.linalg.norm(np.nan_to_num(w), axis=1)
+    moving = np.isfinite(w).all(axis=1) & (speed > motion.idle_threshold)
+    cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
+    res = np.nan_to_num(motion.residual)
+    names = axis_labels(tw)
+    out = labels.copy()
+    for c in {c for c in commanded if c is not None}:
+        v = np.asarray(tw.get(c, (0.0, 0.0, 0.0)), dtype=np.float64)
+        rows = (cmd == c) & moving
+        if np.linalg.norm(v) == 0 or rows.sum() < 10:
+            continue
+        unit = np.zeros_like(w)
+        unit[rows] = w[rows] / speed[rows, None]
+        u = np.median(unit[rows], axis=0)
+        for _ in range(2):  # from the steps nearest the pattern, then again
+            u /= max(float(np.linalg.norm(u)), 1e-12)
+            share = np.linalg.norm(unit - (unit @ u)[:, None] * u, axis=1)
+            u = np.median(unit[rows & (share <= np.median(share[rows]))], axis=0)
+        u /= max(float(np.linalg.norm(u)), 1e-12)
+        share = np.linalg.norm(unit - (unit @ u)[:, None] * u, axis=1)
+        pairs = rows[1:] & rows[:-1]
+        jitter = noise_floor(np.diff(share)[:, None], pairs, floor=1e-4) / math.sqrt(2.0)
+        vhat = v / np.linalg.norm(v)
+        across = res - (res @ vhat)[:, None] * vhat
+        lateral = across.copy()
+        lateral[:, 2] = 0.0  # the IMU's slip gives the way in the plane
+        strong = np.linalg.norm(lateral[:, :2], axis=1) >= OFF_SLIP_MS
+        hit = rows & (share > max(OFF_FRACTION, OFF_SIGMAS * jitter)) & strong
+        hit &= np.asarray([lab is not None and lab == c for lab in out])
+        if not hit.any():
+            continue
+        k = np.argmax(np.abs(lateral[:, :2]), axis=1)
+        sign = lateral[np.arange(len(lateral)), k] > 0
+        out[hit] = names[k, sign.astype(int)][hit]
     return out
 
 
@@ -774,6 +841,7 @@ def physical_predictions(
     labels = body_labels(motion, standing=standing, twist=twist)
     if pred.commanded is not None:
         labels = side_motion(labels, motion, pred.commanded, twist=twist)
+        labels = off_pattern(labels, motion, pred.commanded, twist=twist)
         labels = blocked_base(labels, motion, pred.commanded, standing=standing)
     valid = np.array([lab is not None and lab in classes for lab in labels], dtype=bool)
     proba = np.full((n, len(classes)), np.nan, dtype=np.float32)
