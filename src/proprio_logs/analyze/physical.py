@@ -491,19 +491,21 @@ def side_motion(
     # The wheels' own odometry (a push on a grippy floor back-drives them sideways); the IMU's
     # sideways slip estimate is left out: integrated over a slow pull it wanders sideways too.
     bw = np.nan_to_num(wheel / np.array([vn, vn, wn]))
+    cmd = np.asarray(commanded, dtype=object)
+    classes = {c for c in set(commanded) if c is not None}
     u = np.zeros_like(bw)
-    for c in {c for c in commanded if c is not None}:
+    for c in classes:
         v = np.asarray(tw.get(c, (0.0, 0.0, 0.0)), dtype=np.float64)
         if np.linalg.norm(v) > 0:
-            u[np.asarray([x == c for x in commanded])] = v / np.linalg.norm(v)
+            u[cmd == c] = v / np.linalg.norm(v)
     along_w = (bw * u).sum(axis=1)
     perp = bw - along_w[:, None] * u
     # Measured against the recording's own sideways motion under the same command: a wheel map
     # fitted on few move directions turns part of the wheels' speed sideways, in proportion to
     # it; that share (per command, the median over the straighter half of its moving steps) is
     # taken off, the excess counts.
-    for c in {c for c in commanded if c is not None}:
-        rows = np.asarray([x == c for x in commanded]) & u.any(axis=1)
+    for c in classes:
+        rows = (cmd == c) & u.any(axis=1)
         fast = rows & (along_w > 0.3)
         if fast.sum() >= 10:
             # from the straighter half of those steps: a push can last half a short recording's move
@@ -515,7 +517,7 @@ def side_motion(
     jitter = noise_floor(np.diff(perp, axis=0), moving[1:] & moving[:-1], floor=1e-4) / math.sqrt(2.0)
     limit = max(SIDE_FRACTION, SIDE_SIGMAS * jitter)
     across = (np.linalg.norm(perp, axis=1) > limit) & u.any(axis=1)
-    across &= np.asarray([lab is not None and lab == c for lab, c in zip(labels, commanded)])
+    across &= np.asarray(np.asarray(labels, dtype=object) == cmd, dtype=bool) & (cmd != None)  # noqa: E711 (elementwise)
     if not across.any():
         return labels
     k = np.argmax(np.abs(perp), axis=1)
@@ -555,11 +557,11 @@ def off_pattern(
     tw = BASE_TWIST if twist is None else twist
     speed = np.linalg.norm(np.nan_to_num(w), axis=1)
     moving = np.isfinite(w).all(axis=1) & (speed > motion.idle_threshold)
-    cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
+    cmd = np.asarray(commanded, dtype=object)
     res = np.nan_to_num(motion.residual)
     names = axis_labels(tw)
     out = labels.copy()
-    for c in {c for c in commanded if c is not None}:
+    for c in {c for c in set(commanded) if c is not None}:
         v = np.asarray(tw.get(c, (0.0, 0.0, 0.0)), dtype=np.float64)
         rows = (cmd == c) & moving
         if np.linalg.norm(v) == 0 or rows.sum() < 10:
@@ -581,7 +583,7 @@ def off_pattern(
         lateral[:, 2] = 0.0  # the IMU's slip gives the way in the plane
         strong = np.linalg.norm(lateral[:, :2], axis=1) >= OFF_SLIP_MS
         hit = rows & (share > max(OFF_FRACTION, OFF_SIGMAS * jitter)) & strong
-        hit &= np.asarray([lab is not None and lab == c for lab in out])
+        hit &= np.asarray(out == c, dtype=bool)
         if not hit.any():
             continue
         k = np.argmax(np.abs(lateral[:, :2]), axis=1)
