@@ -129,6 +129,16 @@ class BaseMotion:
     """float64[3, n_wheels]: the fitted wheel-to-body map A."""
     wheels: np.ndarray | None = None
     """float64[n, n_wheels]: the wheel velocities (rad/s) on the grid, for `off_pattern`."""
+    steady: np.ndarray | None = None
+    """bool[n]: the wheels turn at a steady speed (`STEADY_RADS2`); None: derive from ``wheel_speed``."""
+
+    def steady_steps(self) -> np.ndarray:
+        """``steady``, or where the wheels turn (above ``idle_threshold``) at a steady speed."""
+        if self.steady is not None:
+            return self.steady
+        speed = np.nan_to_num(self.wheel_speed, nan=0.0)
+        rate = 1e9 / float(np.median(np.diff(self.t_ns))) if len(self.t_ns) > 1 else 1.0
+        return (speed > self.idle_threshold) & (np.abs(np.gradient(speed) * rate) < STEADY_RADS2)
 
 
 def wheel_joints(profile: Profile) -> tuple[str, tuple[str, ...]] | None:
@@ -347,7 +357,9 @@ def base_motion(
     idle = max(0.05, IDLE_FRACTION * float(np.nanpercentile(speed, 95)))
     wheel_grid = np.full((len(t), w_.shape[1]), np.nan)
     wheel_grid[lo:hi] = w_
-    return BaseMotion(t, speed, idle, residual, body, a_map, wheel_grid)
+    steady_grid = np.zeros(len(t), dtype=bool)
+    steady_grid[lo:hi] = steady
+    return BaseMotion(t, speed, idle, residual, body, a_map, wheel_grid, steady_grid)
 
 
 def _fit_map(dw: np.ndarray, dy: np.ndarray, keep: np.ndarray) -> np.ndarray:
@@ -660,9 +672,7 @@ def wheel_load(
     raw = np.asarray(currents[1], dtype=np.float64)
     if n < 3 or len(ts) < 8:
         return out
-    at = np.clip(np.searchsorted(t_ns, ts), 0, n - 1)
-    pair = steady[at][1:] & steady[at][:-1]
-    sigma = np.array([_current_noise(np.diff(raw[:, k]), pair, raw[:, k]) for k in range(raw.shape[1])])
+    sigma = _current_floors(t_ns, steady, ts, raw)
     period = float(np.median(np.diff(ts))) / 1e9
     hold = max(3, int(round(LOAD_HOLD_S / period)) | 1)
     med = np.column_stack([running_median(raw[:, k], hold) for k in range(raw.shape[1])])
@@ -765,6 +775,14 @@ def load_onset(
     return int(t_ns[ia + best])
 
 
+def _current_floors(t_ns: np.ndarray, steady: np.ndarray, ts: np.ndarray, raw: np.ndarray) -> np.ndarray:
+    """float64[k]: each wheel current's noise floor (`_current_noise`) over the readings ``raw``
+    [m, k] at ``ts`` that fall on ``steady`` grid steps (``t_ns``)."""
+    at = steady[np.clip(np.searchsorted(t_ns, ts), 0, len(t_ns) - 1)]
+    pair = at[1:] & at[:-1]
+    return np.array([_current_noise(np.diff(raw[:, k]), pair, raw[:, k]) for k in range(raw.shape[1])])
+
+
 def _current_noise(steps: np.ndarray, pair: np.ndarray, values: np.ndarray) -> float:
     """A wheel current's noise floor from its reading-to-reading changes ``steps`` (on the ``pair``
     rows): their robust spread over sqrt(2), at least one quantum of the sensor (its smallest
@@ -802,12 +820,9 @@ def dated_by_load(
     if len(ts) < 8:
         return devs
     cur = np.column_stack([running_median(raw[:, k], 3) for k in range(raw.shape[1])])  # one wild reading is no load
-    rate = 1e9 / float(np.median(np.diff(t)))
-    speed = np.nan_to_num(motion.wheel_speed, nan=0.0)
-    steady_grid = (speed > motion.idle_threshold) & (np.abs(np.gradient(speed) * rate) < STEADY_RADS2)
+    steady_grid = motion.steady_steps()
     steady = steady_grid[np.clip(np.searchsorted(t, ts), 0, n - 1)]
-    pair = steady[1:] & steady[:-1]
-    sigma = np.array([_current_noise(np.diff(raw[:, k]), pair, raw[:, k]) for k in range(raw.shape[1])])
+    sigma = _current_floors(t, steady_grid, ts, raw)
     cmd = np.asarray(["" if c is None else c for c in commanded], dtype=object)
     changes = np.concatenate([[0], np.flatnonzero(cmd[1:] != cmd[:-1]) + 1])
     out: list[Deviation] = []
