@@ -504,7 +504,7 @@ def side_motion(
     # sideways slip estimate is left out: integrated over a slow pull it wanders sideways too.
     bw = np.nan_to_num(wheel / np.array([vn, vn, wn]))
     cmd = np.asarray(commanded, dtype=object)
-    classes = {c for c in set(commanded) if c is not None}
+    classes = {c for c in commanded if c is not None}
     u = np.zeros_like(bw)
     for c in classes:
         v = np.asarray(tw.get(c, (0.0, 0.0, 0.0)), dtype=np.float64)
@@ -573,7 +573,7 @@ def off_pattern(
     res = np.nan_to_num(motion.residual)
     names = axis_labels(tw)
     out = labels.copy()
-    for c in {c for c in set(commanded) if c is not None}:
+    for c in {c for c in commanded if c is not None}:
         v = np.asarray(tw.get(c, (0.0, 0.0, 0.0)), dtype=np.float64)
         rows = (cmd == c) & moving
         if np.linalg.norm(v) == 0 or rows.sum() < 10:
@@ -590,15 +590,13 @@ def off_pattern(
         pairs = rows[1:] & rows[:-1]
         jitter = noise_floor(np.diff(share)[:, None], pairs, floor=1e-4) / math.sqrt(2.0)
         vhat = v / np.linalg.norm(v)
-        across = res - (res @ vhat)[:, None] * vhat
-        lateral = across.copy()
-        lateral[:, 2] = 0.0  # the IMU's slip gives the way in the plane
-        strong = np.linalg.norm(lateral[:, :2], axis=1) >= OFF_SLIP_MS
+        lateral = (res - (res @ vhat)[:, None] * vhat)[:, :2]  # the IMU's slip across, in the plane
+        strong = np.linalg.norm(lateral, axis=1) >= OFF_SLIP_MS
         hit = rows & (share > max(OFF_FRACTION, OFF_SIGMAS * jitter)) & strong
         hit &= np.asarray(out == c, dtype=bool)
         if not hit.any():
             continue
-        k = np.argmax(np.abs(lateral[:, :2]), axis=1)
+        k = np.argmax(np.abs(lateral), axis=1)
         sign = lateral[np.arange(len(lateral)), k] > 0
         out[hit] = names[k, sign.astype(int)][hit]
     return out
