@@ -148,7 +148,7 @@ class Recording:
 class Deviation:
     """A maximal run where what the body did disagrees with what the control commanded.
 
-    ``kind`` is ``"interference"``, ``"ignored-command"`` or ``"stalled"``; ``observed`` is the
+    ``kind`` is a registered deviation kind (`proprio_logs.analyze.kinds`); ``observed`` is the
     dominant predicted activity and ``observed_sequence`` the run-length sequence of them.
     """
 

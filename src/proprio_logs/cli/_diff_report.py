@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from proprio_logs.analyze.kinds import kind_of
 from proprio_logs.cli._common import err, not_annotated, out, warn
 
 
@@ -23,7 +24,6 @@ def _print_deviations(path: Path, devs: list, t0: int) -> None:
     for col in ("start", "end", "dur", "commanded", "observed", "conf", "kind", *(("sequence",) if seq else ())):
         right = col in ("start", "end", "dur", "conf")
         table.add_column(col, justify="right" if right else "left", no_wrap=col != "sequence", overflow="fold")
-    colour = {"interference": "red", "ignored-command": "yellow", "stalled": "magenta"}
     for d in devs:
         table.add_row(
             _seconds(d.start_ns, t0),
@@ -32,7 +32,7 @@ def _print_deviations(path: Path, devs: list, t0: int) -> None:
             d.commanded,
             d.observed,
             f"{d.confidence:.2f}",
-            f"[{colour.get(d.kind, 'white')}]{d.kind}[/]",
+            f"[{kind_of(d.kind).style}]{d.kind}[/]",
             *((">".join(d.observed_sequence),) if seq else ()),
         )
     out.print(table)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from proprio_logs.analyze.kinds import kind_of
 from proprio_logs.errors import OutputError
 from proprio_logs.types import UNKNOWN, Deviation, FusedFrame, Predictions, Recording, Stream
 
@@ -75,11 +76,6 @@ CLASS_COLORS: dict[str, int] = {
     UNKNOWN: 0x424242FF,
 }
 _PALETTE = (0x00ACC1FF, 0xD81B60FF, 0x7CB342FF, 0x5E35B1FF, 0xF4511EFF, 0x3949ABFF, 0xC0CA33FF, 0x6D4C41FF)
-DEVIATION_COLORS: dict[str, int] = {
-    "interference": 0xFF1744FF,
-    "ignored-command": 0xFF9100FF,
-    "stalled": 0xD500F9FF,
-}
 CONFIDENCE_COLOR = 0xFFFFFFFF
 
 
@@ -284,9 +280,7 @@ def log_deviations(rec: rr.RecordingStream, deviations: Sequence[Deviation], t0:
     vals = list(dict.fromkeys(states))
     rec.log(
         DEVIATION,
-        rr.StateConfiguration(
-            values=vals, labels=vals, colors=_rgba([DEVIATION_COLORS.get(v.split(":")[0], _PALETTE[0]) for v in vals])
-        ),
+        rr.StateConfiguration(values=vals, labels=vals, colors=_rgba([kind_of(v).rgba for v in vals])),
         static=True,
     )
     times: list[int] = []
