@@ -92,10 +92,41 @@ def test_inputs_folders_globs_lists_and_ids(fleet, tmp_path) -> None:
     with pytest.raises(InputError, match="No recordings given"):
         expand_inputs([])
     assert recording_ids(found) == ["loose__x.mcap", "loose__y.MCAP", "robotA__r1.mcap", "robotA__r2.mcap",
-                                    BAD_ID, "robotB__run1"]
-    ids = recording_ids([fleet / "a b" / "c.mcap", fleet / "a_b" / "c.mcap", fleet / "d=1" / "e.mcap"])
-    assert ids[2] == "d_1__e.mcap" and ids[0] != ids[1] and all(re.fullmatch(r"[A-Za-z0-9._-]+", i) for i in ids)
-    assert ids[0].startswith("a_b__c.mcap-") and ids[1].startswith("a_b__c.mcap-")  # unique after making safe
+                                    BAD_ID, "robotB__run1"]  # relative to the folder given
+
+
+def test_ids_are_relative_to_the_roots_given(fleet) -> None:
+    def ids(*args, from_list=None) -> list[str]:
+        return recording_ids(expand_inputs(args, from_list=from_list))
+
+    assert ids(fleet / "robotA") == ["r1.mcap", "r2.mcap"]
+    assert ids(f"{fleet}/*/r*.mcap") == ["robotA__r1.mcap", "robotA__r2.mcap"]  # the glob's fixed prefix
+    assert ids(f"{fleet}/**/*.mcap") == ["robotA__r1.mcap", "robotA__r2.mcap", BAD_ID]
+    assert ids(fleet / "robotA" / "r2.mcap", fleet / "robotB" / "run1") == ["r2.mcap", "run1"]  # given directly: names
+    lst = fleet / "list.txt"
+    lst.write_text("robotA/r2.mcap\nrobotB\n*/r1.mcap\n")
+    assert ids(from_list=lst) == ["r2.mcap", "bad.mcap", "run1", "robotA__r1.mcap"]
+    (fleet / "a b").mkdir()
+    (fleet / "a_b").mkdir()
+    shutil.copy(SAMPLE, fleet / "a b" / "c.mcap")
+    shutil.copy(SAMPLE, fleet / "a_b" / "c.mcap")
+    (fleet / "d=1").mkdir()
+    shutil.copy(SAMPLE, fleet / "d=1" / "e.mcap")
+    assert ids(fleet / "d=1") == ["e.mcap"] and ids(fleet / "a b", fleet / "d=1") == ["c.mcap", "e.mcap"]
+    assert ids(f"{fleet}/d*/*.mcap", fleet / "robotA") == ["d_1__e.mcap", "r1.mcap", "r2.mcap"]
+    with pytest.raises(InputError) as e:  # alike once made safe
+        ids(fleet / "robotA", f"{fleet}/a*/c.mcap")
+    assert e.value.args[0] == (
+        f"Inputs {fleet / 'a b' / 'c.mcap'} and {fleet / 'a_b' / 'c.mcap'} would both be recording=a_b__c.mcap (ids are "
+        "paths relative to the folder or glob given); give their common folder instead, or write them to separate datasets.")
+    (fleet / "other").mkdir()
+    shutil.copy(SAMPLE, fleet / "other" / "r1.mcap")
+    with pytest.raises(InputError, match=re.escape(f"{fleet}/robotA/r1.mcap and {fleet}/other/r1.mcap would both be recording=r1.mcap")):
+        ids(fleet / "robotA", fleet / "other")  # the same name under two roots
+    # A job kept in memory (no dataset) tells them apart by their common folder instead.
+    report = run_fleet(JobSpec(Command.EVALUATE, model=MODEL), expand_inputs([fleet / "a b", fleet / "a_b"]), workers=1)
+    names = [r.recording for r in report.results]
+    assert all(n.startswith("a_b__c.mcap-") for n in names) and len(set(names)) == 2
 
 
 # ---------------------------------------------------------------- local worker processes
@@ -205,11 +236,11 @@ def test_readme_fleet_question_runs(fleet, tmp_path, monkeypatch, capsys) -> Non
     code = section[section.index("```python") + len("```python"): section.index("```", section.index("```python") + 9)]
     assert len(code.strip().splitlines()) == 3 and code.startswith("\nimport polars as pl"), code
     monkeypatch.chdir(tmp_path)
-    report = run_fleet(JobSpec(Command.LABEL, out=Path("OUT")), [fleet / "robotA" / "r1.mcap", fleet / "robotB" / "run1"], workers=1)
+    report = run_fleet(JobSpec(Command.LABEL, out=Path("OUT")), expand_inputs([fleet / "robotA", fleet / "robotB" / "run1"]), workers=1)
     assert not report.failed
     exec(compile(code, "README.md", "exec"), {})  # noqa: S102 (the README's own snippet)
     shown = capsys.readouterr().out
-    assert "robotA__r1.mcap" in shown and "robotB__run1" in shown and "forward" in shown and "hours" in shown
+    assert "r1.mcap" in shown and "run1" in shown and "forward" in shown and "hours" in shown
 
 
 def _children(pid: int) -> list[int]:

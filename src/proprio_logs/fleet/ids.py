@@ -1,5 +1,14 @@
-"""Stable, unique recording ids: the path relative to the inputs' common root, made safe as a
-Hive partition value and a file name (``robot1/day 2/run.mcap`` -> ``robot1__day_2__run.mcap``)."""
+"""Recording ids: the path relative to the root it was found under, made safe as a Hive
+partition value and a file name (``robot1/day 2/run.mcap`` -> ``robot1__day_2__run.mcap``).
+
+The root is what the user named: the folder given (``fleet/`` gives ``robot1__day1.mcap``), a
+glob's fixed prefix (the folders before its first wildcard), or, for a file given directly
+(or a plain path passed to the library), the file itself: its name. Roots are the anchor
+because they do not move as recordings arrive; the inputs' deepest common folder did (a first
+``robot2/`` beside ``robot1/`` changed every id, so a rerun redid everything and counted each
+recording twice). Naming another root (``fleet/robot1/`` instead of ``fleet/``) does change
+the ids; the dataset then replaces the parts made under the old ids (`proprio_logs.fleet.merge`).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +17,8 @@ import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
+
+from proprio_logs.errors import InputError
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
@@ -25,9 +36,35 @@ def safe_id(relative: str) -> str:
     return out if out.strip(".") else "_" + out
 
 
+def relative_name(path: Path) -> str:
+    """``path`` relative to its root (``Found.base``), or its name without one."""
+    absolute = os.path.abspath(path)
+    base = getattr(path, "base", None)
+    if base is not None:
+        rel = os.path.relpath(absolute, os.path.abspath(base))
+        if rel != "." and not rel.startswith(".."):
+            return rel
+    return os.path.basename(absolute) or absolute
+
+
 def recording_ids(paths: Sequence[Path]) -> list[str]:
-    """One id per path, in order: `safe_id` of the path relative to `common_root`; where two
-    would collide after making them safe, each colliding id gets 8 hex of its path's sha256."""
+    """One id per path, in order: `safe_id` of `relative_name`. Raises `InputError` naming both
+    paths where two get one id (the same name under two roots, or names alike once made safe)."""
+    ids = [safe_id(relative_name(p)) for p in paths]
+    first: dict[str, Path] = {}
+    for p, i in zip(paths, ids):
+        if i in first:
+            raise InputError(
+                f"Inputs {first[i]} and {p} would both be recording={i} (ids are paths relative to the folder "
+                "or glob given); give their common folder instead, or write them to separate datasets."
+            )
+        first[i] = p
+    return ids
+
+
+def common_folder_ids(paths: Sequence[Path]) -> list[str]:
+    """Ids for a job that keeps its results in memory (no dataset, so nothing to keep stable):
+    paths relative to `common_root`, colliding ones told apart by 8 hex of their path's sha256."""
     root = common_root(paths)
     rel = [os.path.relpath(os.path.abspath(p), root) for p in paths]
     ids = [safe_id(r) for r in rel]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,9 +10,9 @@ from typing import Any
 
 import polars as pl
 
-from proprio_logs.errors import OutputError
+from proprio_logs.errors import InputError, OutputError
 from proprio_logs.fleet.dataset import DEVIATIONS, part_path, read_part_meta, summary_frame, write_summary
-from proprio_logs.fleet.ids import recording_ids
+from proprio_logs.fleet.ids import common_folder_ids, recording_ids
 from proprio_logs.fleet.resume import fingerprint, reusable
 from proprio_logs.fleet.runner import OnResult, run_local, run_ray
 from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput, Status
@@ -41,9 +42,17 @@ class FleetReport:
         return [r for r in self.results if r.status == Status.ERROR]
 
 
-def prepare(paths: Sequence[Path]) -> list[RecordingInput]:
-    """Ids and fingerprints for the recordings (see `recording_ids`, `fingerprint`)."""
-    return [RecordingInput(Path(p), i, *fingerprint(Path(p))) for p, i in zip(paths, recording_ids(paths))]
+def prepare(paths: Sequence[Path], *, dataset: bool = True) -> list[RecordingInput]:
+    """Absolute paths, ids and fingerprints for the recordings (see `recording_ids`,
+    `fingerprint`). Two paths with one id are an `InputError` for a dataset; a job kept in
+    memory tells them apart by their common folder instead (`common_folder_ids`)."""
+    try:
+        ids = recording_ids(paths)
+    except InputError:
+        if dataset:
+            raise
+        ids = common_folder_ids(paths)
+    return [RecordingInput(Path(os.path.abspath(p)), i, *fingerprint(Path(p))) for p, i in zip(paths, ids)]
 
 
 def _check_out(spec: JobSpec, recs: Sequence[RecordingInput]) -> None:
@@ -81,7 +90,7 @@ def run_fleet(
     Raises `OutputError` (bad dataset folder) or `FleetError` (Ray) before any work; a recording
     that fails is an ``error`` result, never an exception.
     """
-    recs = prepare(paths)
+    recs = prepare(paths, dataset=spec.out is not None)
     if spec.out is not None:
         _check_out(spec, recs)
     done: dict[str, JobResult] = {}
