@@ -11,7 +11,7 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).parents[1] / "src" / "proprio_logs"
-ORDER = ("errors", "profiles", "types", "_io", "_procs", "writers", "ingest", "fusion", "learn", "analyze", "export", "sim", "fleet",
+ORDER = ("errors", "limits", "profiles", "types", "_io", "_procs", "writers", "ingest", "fusion", "learn", "analyze", "export", "sim", "fleet",
          "api", "cli")
 
 

@@ -9,6 +9,7 @@ import typer
 
 from proprio_logs.cli._common import cli_errors, err, out, warn
 from proprio_logs.cli._options import ForceOpt, JsonOpt, TimeSourceOpt, emit_json, wrote
+from proprio_logs.limits import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
 
 
 def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
@@ -54,18 +55,30 @@ def fuse_command(
         str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")
     ] = None,
     rate: Annotated[
-        float | None, typer.Option("--rate", help="Grid rate in Hz (default: the profile's).", min=0.001)
+        float | None,
+        typer.Option(
+            "--rate",
+            help="Grid rate in Hz, at most 1000 (default: the profile's).",
+            min=MIN_RATE_HZ,
+            max=MAX_RATE_HZ,
+        ),
     ] = None,
     max_gap_factor: Annotated[
         float | None,
         typer.Option(
-            "--max-gap-factor", help="Gap limit in median sensor periods (default: the profile's).", min=0.001
+            "--max-gap-factor",
+            help="Gap limit in median sensor periods (default: the profile's).",
+            min=0.001,
+            max=MAX_GAP_FACTOR,
         ),
     ] = None,
     trim: Annotated[
         float | None,
         typer.Option(
-            "--trim", help="Seconds around a label change marked near_transition (default: the profile's).", min=0.0
+            "--trim",
+            help="Seconds around a label change marked near_transition (default: the profile's).",
+            min=0.0,
+            max=MAX_SECONDS,
         ),
     ] = None,
     one_file: Annotated[

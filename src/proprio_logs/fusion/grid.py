@@ -24,14 +24,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from proprio_logs.errors import FusionError
+from proprio_logs.limits import MAX_GRID_ROWS, MAX_RATE_HZ, MIN_RATE_HZ, in_range, short_repr
+
 
 def grid_step_ns(rate_hz: float) -> float:
     """The grid period in (fractional) nanoseconds."""
     return 1e9 / rate_hz
 
 
+def check_rate(rate_hz: float) -> None:
+    """`FusionError` (``param`` ``rate_hz``) for a grid rate outside `MIN_RATE_HZ` ..
+    `MAX_RATE_HZ` (NaN and infinities included): a grid faster than the fastest stream invents
+    data, and the extremes overflow the nanosecond clock."""
+    if not in_range(rate_hz, MIN_RATE_HZ, MAX_RATE_HZ):
+        raise FusionError(
+            f"rate_hz must be a grid rate from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz (the fastest proprioceptive "
+            f"streams are ~1 kHz; a faster grid invents data), got {short_repr(rate_hz)}.",
+            param="rate_hz",
+        )
+
+
 def anchor_t0(first_ns: Iterable[int], rate_hz: float) -> int:
-    """The grid start: first multiple of ``rint(1e9 / rate_hz)`` ns at or after ``max(first_ns)``."""
+    """The grid start: first multiple of ``rint(1e9 / rate_hz)`` ns at or after ``max(first_ns)``
+    (`check_rate` first)."""
+    check_rate(rate_hz)
     latest = max(int(t) for t in first_ns)
     period = max(1, int(round(grid_step_ns(rate_hz))))
     return -(-latest // period) * period
@@ -43,11 +60,19 @@ def grid_time(t0_ns: int, i: int, rate_hz: float) -> int:
 
 
 def grid_times(t0_ns: int, end_ns: int, rate_hz: float) -> np.ndarray:
-    """int64[n]: every ``t_i >= t0_ns`` with ``t_i < end_ns``."""
+    """int64[n]: every ``t_i >= t0_ns`` with ``t_i < end_ns``; `FusionError` for a rate out of
+    bounds (`check_rate`) or more than `MAX_GRID_ROWS` rows, before anything is allocated."""
+    check_rate(rate_hz)
     if end_ns <= t0_ns:
         return np.zeros(0, dtype=np.int64)
     step = grid_step_ns(rate_hz)
     n = int((end_ns - t0_ns) / step) + 2
+    if n > MAX_GRID_ROWS + 2:
+        raise FusionError(
+            f"rate_hz {rate_hz:g} Hz over {(end_ns - t0_ns) / 1e9:,.1f} s makes a grid of {n - 2:,} rows "
+            f"(at most {MAX_GRID_ROWS:,}); fuse at a lower rate or a shorter part of the recording.",
+            param="rate_hz",
+        )
     t = t0_ns + np.rint(np.arange(n, dtype=np.int64) * step).astype(np.int64)
     return t[t < end_ns]
 

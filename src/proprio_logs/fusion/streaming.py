@@ -27,7 +27,15 @@ import numpy as np
 
 from proprio_logs.errors import FusionError
 from proprio_logs.fusion.frame import build_frame, nominal_periods
-from proprio_logs.fusion.grid import Gap, anchor_t0, bin_width_ns, gap_warnings, grid_step_ns, grid_time
+from proprio_logs.fusion.grid import (
+    Gap,
+    anchor_t0,
+    bin_width_ns,
+    check_rate,
+    gap_warnings,
+    grid_step_ns,
+    grid_time,
+)
 from proprio_logs.fusion.preprocess import Preprocessor
 from proprio_logs.profiles.model import Profile
 from proprio_logs.types import FusedFrame, Recording
@@ -92,6 +100,7 @@ class StreamingFuser:
     ) -> None:
         self.profile = profile
         self.rate_hz = float(rate_hz or profile.rate_hz)
+        check_rate(self.rate_hz)
         self.max_gap_factor = float(max_gap_factor or profile.max_gap_factor)
         self.attributes = profile.attributes
         self._t0 = None if t0_ns is None else int(t0_ns)

@@ -7,12 +7,30 @@ so a user editing their own profile can fix it without reading this code.
 from __future__ import annotations
 
 import difflib
+import math
+import os
 import tomllib
+from collections import Counter
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from proprio_logs.errors import ProfileError
+from proprio_logs.limits import (
+    MAX_GAP_FACTOR,
+    MAX_ITEMS,
+    MAX_NAME_CHARS,
+    MAX_RATE_HZ,
+    MAX_SECONDS,
+    MIN_RATE_HZ,
+    SHIPPED_NAME,
+    as_number,
+    file_problem,
+    in_range,
+    read_text,
+    short_repr,
+    text_problem,
+)
 from proprio_logs.profiles.model import (
     AnnotationSpec,
     FieldsSensor,
@@ -52,16 +70,28 @@ def available_profiles() -> list[str]:
 
 
 def profile_path(name_or_path: str | Path) -> Path:
-    """A shipped profile's file by name, or the given path to a user's TOML file."""
+    """A shipped profile's file by name, or the given path to a user's TOML file.
+
+    Only a path may hold a slash: a name is a file name in the shipped folder (`SHIPPED_NAME`,
+    never ``..``), so no name reaches a file outside it. A path that is no regular file (a
+    folder, a FIFO, a device) is refused without opening it."""
+    text = str(name_or_path)
     p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
-        if not p.is_file():
-            raise ProfileError(f"Profile file {p} does not exist.")
-        return p
-    shipped = SHIPPED_DIR / f"{name_or_path}.toml"
-    if not shipped.is_file():
+    if p.suffix == ".toml" or os.path.lexists(p) or "/" in text or "\\" in text:
+        problem = file_problem(p)
+        if problem is None:
+            return p
+        if problem.startswith("is a ") and "link" not in problem:  # a folder, a FIFO, a device
+            raise ProfileError(
+                f"Profile {p} {problem}, not a profile file; give a shipped profile's name "
+                f"({', '.join(available_profiles())}) or the path of a .toml file."
+            )
+        raise ProfileError(f"Profile file {p} {problem}.")
+    shipped = SHIPPED_DIR / f"{text}.toml"
+    plain = SHIPPED_NAME.fullmatch(text) is not None and ".." not in text
+    if not plain or not shipped.is_file() or shipped.resolve().parent != SHIPPED_DIR.resolve():
         raise ProfileError(
-            f"No profile named {str(name_or_path)!r}. Shipped profiles: "
+            f"No profile named {short_repr(text)}. Shipped profiles: "
             f"{', '.join(available_profiles())}; or give the path of a .toml profile."
         )
     return shipped
@@ -73,9 +103,12 @@ def load_profile(name_or_path: str | Path) -> Profile:
     try:
         path = profile_path(name_or_path)
         try:
-            text = path.read_text(encoding="utf-8")
+            text = read_text(path)
         except UnicodeDecodeError as err:
             raise ProfileError(f"Profile {path} is not valid TOML: {err}.") from err
+        except (OSError, ValueError) as err:
+            reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+            raise ProfileError(f"Profile {path} cannot be read: {reason}.") from err
         return loads_profile(text, source=str(path))
     except ProfileError as e:
         e.param = e.param or "profile"
@@ -83,37 +116,56 @@ def load_profile(name_or_path: str | Path) -> Profile:
 
 
 def loads_profile(text: str, *, source: str = "<text>") -> Profile:
-    """A profile from its TOML text (a file's, or the one a model embeds), validated."""
+    """A profile from its TOML text (a file's, or the one a model embeds), validated; text that
+    is too long or nests too deep for the parser (`limits.text_problem`) is refused unparsed."""
+    problem = text_problem(text, "toml")
+    if problem is not None:
+        raise ProfileError(f"Profile {source} {problem}; a profile is a short, flat TOML file.")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ProfileError(f"Profile {source} is not valid TOML: {err}.") from err
+    except ValueError as err:  # Python refuses integers of more than 4300 digits
+        raise ProfileError(f"Profile {source} is not valid TOML: an integer has too many digits.") from err
     return parse_profile(data, source=source, text=text)
 
 
+def _key(key: object) -> str:
+    """A key as a message quotes it: cut short when a damaged file made it long."""
+    text = str(key)
+    return text if len(text) <= MAX_NAME_CHARS else f"{text[:40]}... ({len(text):,} characters)"
+
+
 class _Ctx:
-    """Reads typed keys out of a TOML table, failing with the key's full path."""
+    """Reads typed keys out of a TOML table, failing with the key's full path; values are bounded
+    (`proprio_logs.limits`: lists of at most MAX_ITEMS, names of at most MAX_NAME_CHARS)."""
 
     def __init__(self, table: Mapping[str, Any], where: str, source: str) -> None:
         if not isinstance(table, Mapping):
-            raise ProfileError(f"Profile {source}: {where} must be a table, got {table!r}.")
+            raise ProfileError(f"Profile {source}: {where} must be a table, got {short_repr(table)}.")
         self.t, self.where, self.source = table, where, source
 
     def only(self, allowed: tuple[str, ...]) -> None:
         """`ProfileError` for a key not in ``allowed`` (a typo would otherwise load as the default)."""
         for key in self.t:
             if key not in allowed:
-                close = difflib.get_close_matches(str(key), allowed, n=1)
+                close = difflib.get_close_matches(str(key), allowed, n=1) if len(str(key)) <= MAX_NAME_CHARS else []
                 hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(allowed)}."
                 raise ProfileError(
-                    f"Profile {self.source}: unknown key '{self.where}{key}'; {hint} (docs/profiles.md lists every key)"
+                    f"Profile {self.source}: unknown key '{self.where}{_key(key)}'; {hint} (docs/profiles.md lists every key)"
                 )
 
     def fail(self, key: str, expected: str) -> ProfileError:
         got = self.t.get(key, "nothing")
-        return ProfileError(f"Profile {self.source}: '{self.where}{key}' must be {expected}, got {got!r}.")
+        return ProfileError(
+            f"Profile {self.source}: '{self.where}{_key(key)}' must be {expected}, got {short_repr(got)}."
+        )
 
-    def get(self, key: str, kind: type | tuple[type, ...], expected: str, default: Any = ...) -> Any:
+    def get(
+        self, key: str, kind: type | tuple[type, ...], expected: str, default: Any = ..., *, long_ok: bool = False
+    ) -> Any:
+        """``self.t[key]`` of type ``kind`` (a list of at most MAX_ITEMS, a string of at most
+        MAX_NAME_CHARS unless ``long_ok``), ``default`` when absent (`fail` without one)."""
         if key not in self.t:
             if default is ...:
                 raise self.fail(key, expected)
@@ -125,7 +177,18 @@ class _Ctx:
             and bool not in (kind if isinstance(kind, tuple) else (kind,))
         ):
             raise self.fail(key, expected)
+        if isinstance(v, list) and len(v) > MAX_ITEMS:
+            raise self.fail(key, f"{expected}, at most {MAX_ITEMS:,} of them")
+        if isinstance(v, str) and not long_ok and len(v) > MAX_NAME_CHARS:
+            raise self.fail(key, f"{expected} of at most {MAX_NAME_CHARS} characters")
         return v
+
+    def number(self, key: str, lo: float, hi: float, expected: str, default: float) -> float:
+        """A finite number in ``[lo, hi]`` (``default`` when absent)."""
+        v = self.get(key, (int, float), expected, default)
+        if not in_range(v, lo, hi):
+            raise self.fail(key, expected)
+        return float(v)
 
     def str_list(self, key: str, default: Any = ...) -> tuple[str, ...] | None:
         v = self.get(key, list, "a list of strings", default)
@@ -133,6 +196,8 @@ class _Ctx:
             return None
         if not all(isinstance(x, str) and x for x in v):
             raise self.fail(key, "a list of non-empty strings")
+        if any(len(x) > MAX_NAME_CHARS for x in v):
+            raise self.fail(key, f"a list of names of at most {MAX_NAME_CHARS} characters each")
         return tuple(v)
 
     def num_list(self, key: str, n: int, default: Any = ...) -> tuple[float, ...] | None:
@@ -141,6 +206,9 @@ class _Ctx:
             return None
         if len(v) != n or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v):
             raise self.fail(key, f"a list of {n} numbers (one per name)")
+        bad = next((i for i, x in enumerate(v) if not math.isfinite(as_number(x) or 0.0)), None)
+        if bad is not None:
+            raise self.fail(key, f"a list of {n} finite numbers (not {short_repr(v[bad])} at index {bad})")
         return tuple(float(x) for x in v)
 
 
@@ -177,8 +245,9 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
         lo, hi = _ranges(c, len(names), required=True)
         index = c.get("index", list, "a list of array indices, one per name", None)
         if index is not None:
-            if len(index) != len(names) or not all(isinstance(x, int) and x >= 0 for x in index):
-                raise c.fail("index", f"a list of {len(names)} non-negative integers")
+            ok = all(isinstance(x, int) and not isinstance(x, bool) and 0 <= x < MAX_ITEMS for x in index)
+            if len(index) != len(names) or not ok:
+                raise c.fail("index", f"a list of {len(names)} non-negative integers (each below {MAX_ITEMS:,})")
             index = tuple(index)
         return JointStateSensor(
             name=name,
@@ -205,9 +274,12 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
                 raise oc.fail("transform", f"one of {_TRANSFORMS}")
             if tr == "euler" and f != "orientation":
                 raise oc.fail("transform", "'euler' only for field 'orientation'")
-            cutoff = oc.get("cutoff_hz", (int, float), "a positive number", None)
-            if tr in ("low", "high") and (cutoff is None or cutoff <= 0):
-                raise oc.fail("cutoff_hz", "a positive number (Hz) for a 'low' or 'high' output")
+            need = f"a positive number (Hz) of at most {MAX_RATE_HZ:g} for a 'low' or 'high' output"
+            cutoff = oc.get("cutoff_hz", (int, float), need, None)
+            if (tr in ("low", "high") and cutoff is None) or (
+                cutoff is not None and not in_range(cutoff, 0.0, MAX_RATE_HZ, lo_open=True)
+            ):
+                raise oc.fail("cutoff_hz", need)
             outputs.append(
                 ImuOutput(
                     field=f,
@@ -241,13 +313,9 @@ def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, 
     for name, v in raw.items():
         if name not in classes:
             raise c.fail(name, f"a key among the classes {list(classes)}")
-        ok = (
-            isinstance(v, list)
-            and len(v) == 3
-            and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-        )
+        ok = isinstance(v, list) and len(v) == 3 and all(in_range(x, -math.inf, math.inf) for x in v)
         if not ok:
-            raise c.fail(name, "[vx, vy, wz]: three numbers (m/s, m/s, rad/s; any scale)")
+            raise c.fail(name, "[vx, vy, wz]: three numbers (m/s, m/s, rad/s; any finite scale)")
         out.append((str(name), (float(v[0]), float(v[1]), float(v[2]))))
     return tuple(out)
 
@@ -275,8 +343,14 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str 
             topic=ac.get("topic", str, "a topic name"), field=ac.get("field", str, "a field path", "data")
         )
     rate = c.get("rate_hz", (int, float), "a positive number (Hz)")
-    if rate <= 0:
+    if not (as_number(rate) or 0.0) > 0:
         raise c.fail("rate_hz", "a positive number (Hz)")
+    if not in_range(rate, MIN_RATE_HZ, MAX_RATE_HZ):
+        raise c.fail(
+            "rate_hz",
+            f"a grid rate from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz (the fastest proprioceptive streams are "
+            "~1 kHz; a faster grid invents data)",
+        )
     ts = c.get("time_source", str, "'header', 'log' or 'publish'", "header")
     if ts not in ("header", "log", "publish"):
         raise c.fail("time_source", "'header', 'log' or 'publish'")
@@ -292,19 +366,23 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str 
         classes=classes,
         sensors=sensors,
         annotation=ann,
-        description=c.get("description", str, "a string", ""),
+        description=c.get("description", str, "a string", "", long_ok=True),
         time_source=ts,
-        max_gap_factor=float(c.get("max_gap_factor", (int, float), "a number >= 1", 3.0)),
-        trim_s=float(c.get("trim_s", (int, float), "a number of seconds >= 0", 0.5)),
+        max_gap_factor=c.number(
+            "max_gap_factor", 1.0, MAX_GAP_FACTOR, f"a number >= 1 (at most {MAX_GAP_FACTOR:g})", 3.0
+        ),
+        trim_s=c.number("trim_s", 0.0, MAX_SECONDS, f"a number of seconds >= 0 (at most {MAX_SECONDS:g})", 0.5),
         standing_class=standing,
         twist=twist,
         source=source,
         text=text,
     )
     attrs = profile.attributes
+    if len(attrs) > MAX_ITEMS:
+        raise ProfileError(f"Profile {source}: its sensors make {len(attrs):,} attributes (at most {MAX_ITEMS:,}).")
     if len(set(attrs)) != len(attrs):
-        dup = sorted({a for a in attrs if attrs.count(a) > 1})
-        raise ProfileError(f"Profile {source}: attribute names must be unique, repeated: {dup}.")
+        dup = sorted(a for a, k in Counter(attrs).items() if k > 1)
+        raise ProfileError(f"Profile {source}: attribute names must be unique, repeated: {short_repr(dup)}.")
     return profile
 
 
