@@ -190,7 +190,7 @@ def _same_deviation_columns(one: list, single_csv: Path, fleet_json: Path, fleet
     assert many == json.loads(printed) and one and many
     assert {tuple(d) for d in many} == {(*one[0], "path")}
     assert pl.read_csv(fleet_csv).columns == [*pl.read_csv(single_csv).columns, "path"]
-    mine = [d for d in many if d["recording"] == "robotA__r1.mcap"]
+    mine = [d for d in many if d["recording"] == "r1.mcap"]
     assert {d["path"] for d in mine} == {str(r1)} and len(mine) == len(one)
     for a, b in zip(sorted(mine, key=lambda d: d["start_ns"]), one):
         for k, v in b.items():
@@ -209,14 +209,14 @@ def test_diff_control_and_evaluate_over_many(fleet, tmp_path) -> None:
     assert r.exit_code == 1, r.output  # deviations found, none failed
     _same_deviation_columns(one, tmp_path / "single.csv", tmp_path / "fleet.json", tmp_path / "fleet.csv", r.stdout, r1)
     table = pl.read_parquet(out / "deviations.parquet")
-    assert table["recording"].to_list().count("robotA__r1.mcap") == len(one)
-    mine = table.filter(pl.col("recording") == "robotA__r1.mcap")
+    assert table["recording"].to_list().count("r1.mcap") == len(one)
+    mine = table.filter(pl.col("recording") == "r1.mcap")
     assert mine.select("start_ns", "end_ns", "kind", "commanded", "observed").to_dicts() == [
         {k: d[k] for k in ("start_ns", "end_ns", "kind", "commanded", "observed")} for d in one]
     assert mine["start_s"].to_list() == pytest.approx([d["start_s"] for d in one])
     printed = json.loads(r.stdout)
-    assert len(printed) == table.height and {d["recording"] for d in printed} <= {"robotA__r1.mcap", "robotA__r2.mcap", "robotB__run1"}
-    assert set(summary(out)) == {"robotA__r1.mcap", "robotA__r2.mcap", "robotB__run1"}
+    assert len(printed) == table.height and {d["recording"] for d in printed} <= {"r1.mcap", "r2.mcap", "run1"}
+    assert set(summary(out)) == {"r1.mcap", "r2.mcap", "run1"}
 
     r = _run("evaluate", MODEL, fleet / "robotA", "--json")
     assert r.exit_code == 0, r.output

@@ -5,12 +5,20 @@ errors as one input's error. Through the real console script, read back with pol
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import polars as pl
+import pytest
+
+from proprio_logs.errors import OutputError
+from proprio_logs.fleet.dataset import write_part
 
 from .conftest import ROOT, SAMPLE
 
@@ -70,3 +78,99 @@ def test_ids_stay_when_a_subfolder_appears_or_a_glob_spans_folders(tmp_path) -> 
     r = cli("label", f"{fleet}/**/*.mcap", "-o", f"{out}/", "--workers", 1)
     assert r.returncode == 0 and "0 ok, 2 skipped (unchanged)" in r.stderr, r.stderr
     assert agrees(out) == {"robot1__day1.mcap": "skipped", "robot2__day2.mcap": "skipped"}
+
+
+@pytest.fixture()
+def three(tmp_path) -> Path:
+    """``fleet/robot1/{a,b}.mcap`` and ``fleet/robot2/c.mcap``: copies of the interference sample."""
+    fleet = tmp_path / "fleet"
+    for rel in ("robot1/a.mcap", "robot1/b.mcap", "robot2/c.mcap"):
+        (fleet / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(SAMPLE, fleet / rel)
+    return fleet
+
+
+IDS = ["robot1__a.mcap", "robot1__b.mcap", "robot2__c.mcap"]
+
+
+def _error_lines(stderr: str) -> list[str]:
+    return [ln for ln in stderr.splitlines() if ln.startswith("error:")]
+
+
+def test_a_second_job_on_one_out_fails_cleanly_while_the_first_completes(three, tmp_path) -> None:
+    out = tmp_path / "OUT"
+    first = subprocess.Popen([CLI, "label", f"{three}/", "-o", f"{out}/", "--workers", "1"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and first.poll() is None:  # the lock holds the driver's pid
+            if (out / ".lock").is_file() and (out / ".lock").read_text().strip() == str(first.pid):
+                break
+            time.sleep(0.005)
+        os.kill(first.pid, signal.SIGSTOP)  # held mid-job, so the second surely overlaps it
+        assert first.poll() is None, "the first job ended before the second could start"
+        for cmd in ("diff-control", "label"):
+            second = cli(cmd, f"{three}/", "-o", f"{out}/", "--workers", 1)
+            assert second.returncode == 2, second.stderr
+            assert _error_lines(second.stderr) == [
+                f"error: --output: {out}/ is in use by another proprio-logs job (pid {first.pid}); wait for it to end, or "
+                "write into another folder."]
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+    _, stderr = first.communicate(timeout=300)
+    assert first.returncode == 0, stderr
+    assert agrees(out) == dict.fromkeys(IDS, "ok") and not (out / "deviations.parquet").exists()
+    after = cli("diff-control", f"{three}/", "-o", f"{out}/")  # later, the other command still is not mixed in
+    assert after.returncode == 2 and _error_lines(after.stderr) == [
+        f"error: --output: Folder {out} holds a 'label' dataset; write the 'diff-control' one into another folder."]
+    assert agrees(out) == dict.fromkeys(IDS, "ok")
+
+
+def test_a_folder_of_someone_elses_files_is_never_written(three, tmp_path) -> None:
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    pl.DataFrame({"a": [1, 2]}).write_parquet(mine / "summary.parquet")
+    (mine / "notes.txt").write_text("my notes\n")
+    before = {p.name: p.read_bytes() for p in mine.iterdir()}
+    for cmd, force in (("label", ()), ("label", ("--force",)), ("diff-control", ("--force",))):
+        r = cli(cmd, three, "-o", mine, *force)
+        assert r.returncode == 2 and _error_lines(r.stderr) == [
+            f"error: --output: {mine}/ holds files proprio-logs did not write; choose an empty or new folder."], r.stderr
+        assert {p.name: p.read_bytes() for p in mine.iterdir()} == before  # not even a lock file
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert cli("label", three / "robot2", "-o", empty).returncode == 0
+    assert agrees(empty) == {"c.mcap": "ok"} and (empty / ".proprio-logs-dataset").is_file()
+    # A dataset written before the marker existed is still ours: resumed, not refused.
+    (empty / ".proprio-logs-dataset").unlink()
+    (empty / ".lock").unlink()
+    r = cli("label", three / "robot2", "-o", empty)
+    assert r.returncode == 0 and "0 ok, 1 skipped" in r.stderr, r.stderr
+    assert json.loads((empty / ".proprio-logs-dataset").read_text())["command"] == "label"
+
+
+def test_a_linked_partition_is_not_followed(three, tmp_path) -> None:
+    out, elsewhere = tmp_path / "OUT", tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert cli("label", f"{three}/", "-o", f"{out}/", "--workers", 1).returncode == 0
+    shutil.rmtree(out / "recording=robot1__a.mcap")
+    (out / "recording=robot1__a.mcap").symlink_to(elsewhere, target_is_directory=True)
+    r = cli("label", f"{three}/", "-o", f"{out}/", "--workers", 1)
+    assert r.returncode == 2 and "0 ok, 2 skipped (unchanged), 1 failed" in r.stderr, r.stderr
+    assert _error_lines(r.stderr) == [
+        f"error: {three / 'robot1' / 'a.mcap'}: {out / 'recording=robot1__a.mcap'} is a symbolic link; parts are "
+        f"written only inside {out}/, so remove the link and run again."]
+    assert list(elsewhere.iterdir()) == []  # nothing landed outside OUT/
+    assert agrees(out) == {"robot1__a.mcap": "error", "robot1__b.mcap": "skipped", "robot2__c.mcap": "skipped"}
+    r = cli("label", f"{three}/", "-o", f"{out}/", "--force", "--workers", 1)  # --force follows no link either
+    assert r.returncode == 2 and list(elsewhere.iterdir()) == [] and (out / "recording=robot1__a.mcap").is_symlink()
+    (out / "recording=robot1__a.mcap").unlink()
+    r = cli("label", f"{three}/", "-o", f"{out}/", "--workers", 1)
+    assert r.returncode == 0 and agrees(out) == {"robot1__a.mcap": "ok", **dict.fromkeys(IDS[1:], "skipped")}
+    # Made after the driver looked (a race): the worker's own write refuses it too.
+    (out / "recording=robot1__b.mcap" / "part-0.parquet").unlink()
+    (out / "recording=robot1__b.mcap").rmdir()
+    (out / "recording=robot1__b.mcap").symlink_to(elsewhere, target_is_directory=True)
+    with pytest.raises(OutputError, match="is a symbolic link; parts are written only inside"):
+        write_part(out, "robot1__b.mcap", pl.DataFrame({"t_ns": [1]}), {})
+    assert list(elsewhere.iterdir()) == []

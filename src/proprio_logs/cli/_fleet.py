@@ -44,9 +44,10 @@ def wants_dataset(out_arg: str | None, n_inputs: int) -> bool:
     bag), or there are several inputs."""
     if out_arg is None:
         return False
-    path = Path(out_arg)
     ends = out_arg.endswith(("/", os.sep))
-    return ends or (path.is_dir() and not (path / "metadata.yaml").is_file()) or n_inputs > 1
+    return (
+        ends or (os.path.isdir(out_arg) and not os.path.isfile(os.path.join(out_arg, "metadata.yaml"))) or n_inputs > 1
+    )
 
 
 def no_dataset_options(workers: int | None, ray: str | None) -> None:
@@ -82,8 +83,11 @@ def report_line(report: Any, done: str) -> str:
         report.count(Status.SKIPPED),
         len(report.failed),
     )
+    kept = f", with {report.kept} kept from earlier jobs" if report.kept else ""
     where = (
-        f"; wrote {report.spec.out} (summary: {Path(report.spec.out) / 'summary.parquet'})" if report.spec.out else ""
+        f"; wrote {report.spec.out} (summary: {Path(report.spec.out) / 'summary.parquet'}{kept})"
+        if report.spec.out
+        else ""
     )
     return f"{done} {n} recording(s): {ok} ok, {skipped} skipped (unchanged), {failed} failed{where}"
 
@@ -144,7 +148,10 @@ def diff_dataset(
     for target in (json_file, csv_out):
         if target is not None:
             wrote(target)
+    total = report.dataset_deviations
     line = report_line(report, "checked") + f"; {devs.height} deviation(s) in {Path(out_dir) / 'deviations.parquet'}"
+    if total is not None and total != devs.height:
+        line += f" ({total} with the kept recordings')"
     err.print(line, highlight=False, soft_wrap=True)
     if report.failed:
         raise typer.Exit(EXIT_ERROR)

@@ -1,9 +1,11 @@
 """The fleet's output: a Hive-partitioned Parquet dataset, one part per recording, and a summary.
 
 ``OUT/recording=<id>/part-0.parquet`` holds one recording's rows plus a ``recording`` column;
-its Parquet metadata (key ``proprio_logs.fleet``) records what made it (input size and mtime,
-model file and sha256, options, summary figures), which is what resuming compares. Every file
-is written to a temporary name and renamed, so an interrupted job leaves only complete parts.
+its Parquet metadata (key ``proprio_logs.fleet``) records what made it (input path, size and
+mtime, model file and sha256, options, summary figures), which is what resuming compares. Every
+file is written to a temporary name and renamed, so an interrupted job leaves only complete
+parts; a part is written only into a real ``recording=<id>`` folder of ``OUT/``
+(`proprio_logs.fleet.outdir`).
 """
 
 from __future__ import annotations
@@ -16,11 +18,30 @@ from typing import Any
 import polars as pl
 
 from proprio_logs.export.tables import write_table
+from proprio_logs.fleet.outdir import (
+    DEVIATIONS,
+    META_KEY,
+    PART,
+    SUMMARY,
+    make_partition,
+    part_path,
+    read_part_meta,
+)
 
-PART = "part-0.parquet"
-META_KEY = "proprio_logs.fleet"
-SUMMARY = "summary.parquet"
-DEVIATIONS = "deviations.parquet"
+__all__ = [
+    "DEVIATIONS",
+    "META_KEY",
+    "PART",
+    "SUMMARY",
+    "SUMMARY_SCHEMA",
+    "part_path",
+    "read_part_meta",
+    "read_parts",
+    "read_summary",
+    "summary_frame",
+    "write_part",
+    "write_summary",
+]
 
 SUMMARY_SCHEMA: dict[str, Any] = {
     "recording": pl.Utf8,
@@ -36,30 +57,13 @@ SUMMARY_SCHEMA: dict[str, Any] = {
 }
 
 
-def part_path(out: Path, recording: str) -> Path:
-    return Path(out) / f"recording={recording}" / PART
-
-
 def write_part(
     out: Path, recording: str, df: pl.DataFrame, meta: dict[str, Any], extra_metadata: dict[str, str] | None = None
 ) -> Path:
     """Write one recording's rows (a ``recording`` column added first) atomically."""
-    path = part_path(out, recording)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path = make_partition(out, recording) / PART
     df = df.select(pl.lit(recording, pl.Utf8).alias("recording"), pl.all().exclude("recording"))
     return write_table(df, path, metadata={**(extra_metadata or {}), META_KEY: json.dumps(meta)})
-
-
-def read_part_meta(path: Path) -> dict[str, Any] | None:
-    """What made an existing part (its footer only); None for a missing or unreadable part."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    try:
-        raw = (pq.read_schema(path).metadata or {}).get(META_KEY.encode())
-        return json.loads(raw) if raw else None
-    except (OSError, ValueError, pa.ArrowException):
-        return None
 
 
 def summary_frame(rows: Iterable[dict[str, Any]]) -> pl.DataFrame:
@@ -70,6 +74,20 @@ def write_summary(out: Path, rows: Iterable[dict[str, Any]]) -> pl.DataFrame:
     df = summary_frame(rows)
     write_table(df, Path(out) / SUMMARY)
     return df
+
+
+def read_summary(out: Path) -> list[dict[str, Any]]:
+    """The rows of ``OUT/summary.parquet``; none when it is missing or unreadable."""
+    path = Path(out) / SUMMARY
+    if not path.is_file():
+        return []
+    try:
+        df = pl.read_parquet(path)
+    except (OSError, pl.exceptions.PolarsError):
+        return []
+    if not set(SUMMARY_SCHEMA) <= set(df.columns):
+        return []
+    return df.select(list(SUMMARY_SCHEMA)).to_dicts()
 
 
 def read_parts(out: Path, recordings: Iterable[str]) -> pl.DataFrame | None:

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import polars as pl
 
 from proprio_logs.errors import InputError, OutputError
-from proprio_logs.fleet.dataset import DEVIATIONS, part_path, read_part_meta, summary_frame, write_summary
+from proprio_logs.fleet.dataset import DEVIATIONS, part_path, summary_frame, write_summary
 from proprio_logs.fleet.ids import common_folder_ids, recording_ids
+from proprio_logs.fleet.outdir import dataset_folder, partition_problem
 from proprio_logs.fleet.resume import fingerprint, reusable
 from proprio_logs.fleet.runner import OnResult, run_local, run_ray
 from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput, Status
@@ -22,9 +23,11 @@ from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput,
 class FleetReport:
     """A finished job: every recording's result (input order) and the summary table.
 
-    ``tables``: per recording id, the rows its part holds (evaluate and diff-control keep them;
-    skipped recordings' are read back from their parts). ``deviations`` (diff-control): all of
-    them with a ``recording`` column. ``evaluation`` (evaluate): per recording and pooled.
+    ``summary``: this job's rows. ``tables``: per recording id, the rows its part holds
+    (evaluate and diff-control keep them; skipped recordings' are read back from their parts).
+    ``deviations`` (diff-control): this job's, with a ``recording`` column;
+    ``dataset_deviations``: how many ``OUT/deviations.parquet`` holds (kept recordings' too).
+    ``evaluation`` (evaluate): per recording and pooled.
     """
 
     spec: JobSpec
@@ -33,6 +36,8 @@ class FleetReport:
     tables: dict[str, pl.DataFrame] = field(default_factory=dict)
     deviations: pl.DataFrame | None = None
     evaluation: Any = None
+    kept: int = 0
+    dataset_deviations: int | None = None
 
     def count(self, status: Status) -> int:
         return sum(r.status == status for r in self.results)
@@ -44,32 +49,19 @@ class FleetReport:
 
 def prepare(paths: Sequence[Path], *, dataset: bool = True) -> list[RecordingInput]:
     """Absolute paths, ids and fingerprints for the recordings (see `recording_ids`,
-    `fingerprint`). Two paths with one id are an `InputError` for a dataset; a job kept in
-    memory tells them apart by their common folder instead (`common_folder_ids`)."""
+    `fingerprint`), and why an input could not be searched (`Found.problem`). Two paths with
+    one id are an `InputError` for a dataset; a job kept in memory tells them apart by their
+    common folder instead (`common_folder_ids`)."""
     try:
         ids = recording_ids(paths)
     except InputError:
         if dataset:
             raise
         ids = common_folder_ids(paths)
-    return [RecordingInput(Path(os.path.abspath(p)), i, *fingerprint(Path(p))) for p, i in zip(paths, ids)]
-
-
-def _check_out(spec: JobSpec, recs: Sequence[RecordingInput]) -> None:
-    """``spec.out`` is a folder (made here) and holds no other command's parts for these ids."""
-    out = Path(spec.out)  # type: ignore[arg-type]
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"Output {out} is a file; the dataset of many recordings needs a folder (end -o with '/').")
-    if (out / "metadata.yaml").is_file():
-        raise OutputError(f"Output {out} is a rosbag2 folder; write the dataset into another folder.")
-    out.mkdir(parents=True, exist_ok=True)
-    for rec in recs:
-        meta = read_part_meta(part_path(out, rec.id))
-        other = (meta or {}).get("options", {}).get("command")
-        if other is not None and other != spec.command.value:
-            raise OutputError(
-                f"Folder {out} holds a '{other}' dataset; write the '{spec.command.value}' one into another folder."
-            )
+    return [
+        RecordingInput(Path(os.path.abspath(p)), i, *fingerprint(Path(p)), problem=getattr(p, "problem", None))
+        for p, i in zip(paths, ids)
+    ]
 
 
 def run_fleet(
@@ -83,42 +75,72 @@ def run_fleet(
 ) -> FleetReport:
     """Run ``spec`` over ``paths`` (see `proprio_logs.fleet.inputs.expand_inputs`), each once.
 
-    With ``spec.out``: recordings whose part was made from the same input, model and options are
-    ``skipped`` (``force`` redoes them); the others are written as parts, then the summary
-    (and for diff-control ``deviations.parquet``). ``workers``: local processes (default
-    ``os.cpu_count()``); ``ray``: a Ray address, ``auto`` or ``local`` instead.
-    Raises `OutputError` (bad dataset folder) or `FleetError` (Ray) before any work; a recording
-    that fails is an ``error`` result, never an exception.
+    With ``spec.out``: the folder is held for this job alone (`outdir.dataset_folder`: new,
+    empty or ours, locked); recordings whose part was made from the same input, model and
+    options are ``skipped`` (``force`` redoes them); the others are written as parts, then the
+    summary, merged with earlier jobs' (`merge`), and for diff-control ``deviations.parquet``.
+    ``workers``: local processes (default ``os.cpu_count()``); ``ray``: a Ray address, ``auto``
+    or ``local`` instead. Raises `OutputError` (folder not ours, in use), `InputError` (two
+    inputs, or an input and a kept recording, with one id) or `FleetError` (Ray) before any
+    work; a recording that fails is an ``error`` result, never an exception.
     """
     recs = prepare(paths, dataset=spec.out is not None)
-    if spec.out is not None:
-        _check_out(spec, recs)
+    if spec.out is None:
+        results = _execute(spec, recs, workers=workers, ray=ray, force=force, on_result=on_result)
+        return _report(spec, results, summary_frame(r.row() for r in results))
+    out = Path(spec.out)
+    with dataset_folder(out, spec.command.value):
+        results = _execute(spec, recs, workers=workers, ray=ray, force=force, on_result=on_result)
+        try:
+            rows = [r.row() for r in results]
+            write_summary(out, rows)
+            report = _report(spec, results, summary_frame(r.row() for r in results), rows=rows)
+        except OSError as e:
+            raise OutputError(f"Cannot write the dataset's summary in {out} ({e.strerror or e}).") from e
+        return report
+
+
+def _execute(
+    spec: JobSpec,
+    recs: Sequence[RecordingInput],
+    *,
+    workers: int | None,
+    ray: str | None,
+    force: bool,
+    on_result: OnResult | None,
+) -> list[JobResult]:
+    """Every recording's result in input order: an input that could not be searched, or whose
+    partition is no folder of ``OUT/``, fails here; a reusable part is ``skipped``; the rest run."""
     done: dict[str, JobResult] = {}
     todo: list[RecordingInput] = []
     for rec in recs:
-        r = None if force else reusable(spec, rec)
+        problem = rec.problem or (partition_problem(spec.out, rec.id) if spec.out is not None else None)
+        r = JobResult(rec.id, str(rec.path), Status.ERROR, error=problem) if problem else None
+        if r is None and not force:
+            r = reusable(spec, rec)
         if r is None:
             todo.append(rec)
-        else:
-            done[rec.id] = r
-            if on_result:
-                on_result(r)
+            continue
+        done[rec.id] = r
+        if on_result:
+            on_result(r)
     if todo:
         if ray is not None:
             ran = run_ray(spec, todo, address=ray, workers=workers, on_result=on_result)
         else:
             ran = run_local(spec, todo, workers=workers, on_result=on_result)
         done.update((r.recording, r) for r in ran)
-    results = [done[r.id] for r in recs]
-    tables = _tables(spec, results)
-    summary = (
-        write_summary(spec.out, (r.row() for r in results)) if spec.out else summary_frame(r.row() for r in results)
-    )
-    report = FleetReport(spec, results, summary, tables)
+    return [done[r.id] for r in recs]
+
+
+def _report(
+    spec: JobSpec, results: list[JobResult], summary: pl.DataFrame, rows: list[dict[str, Any]] | None = None
+) -> FleetReport:
+    report = FleetReport(spec, results, summary, _tables(spec, results))
     if spec.command == Command.DIFF:
-        report = _with_deviations(report)
-    elif spec.command == Command.EVALUATE:
-        report = _with_evaluation(report)
+        return _with_deviations(report, rows)
+    if spec.command == Command.EVALUATE:
+        return _with_evaluation(report)
     return report
 
 
@@ -136,22 +158,28 @@ def _tables(spec: JobSpec, results: list[JobResult]) -> dict[str, pl.DataFrame]:
     return out
 
 
-def _with_deviations(report: FleetReport) -> FleetReport:
-    from dataclasses import replace
-
+def _with_deviations(report: FleetReport, rows: list[dict[str, Any]] | None) -> FleetReport:
+    """This job's deviations; with a dataset, ``OUT/deviations.parquet`` of every recording the
+    summary ``rows`` give a part (this job's and kept ones, read back from their parts)."""
     from proprio_logs.export.tables import deviations_frame, write_table
 
     empty = deviations_frame([]).with_columns(pl.lit(None, pl.Utf8).alias("path"))
     devs = pl.concat([empty, *report.tables.values()], how="diagonal_relaxed")
-    if report.spec.out is not None:
-        write_table(devs, Path(report.spec.out) / DEVIATIONS)
-    return replace(report, deviations=devs)
+    if report.spec.out is None or rows is None:
+        return replace(report, deviations=devs)
+    out = Path(report.spec.out)
+    kept = [
+        pl.read_parquet(part_path(out, r["recording"]))
+        for r in rows
+        if r["recording"] not in report.tables and r["status"] in (Status.OK.value, Status.SKIPPED.value)
+    ]
+    everything = pl.concat([devs, *kept], how="diagonal_relaxed").sort("recording", "start_ns", maintain_order=True)
+    write_table(everything, out / DEVIATIONS)
+    return replace(report, deviations=devs, dataset_deviations=everything.height)
 
 
 def _with_evaluation(report: FleetReport) -> FleetReport:
     """Per recording and pooled scores (`evaluate_predictions`) over the recordings that have predictions."""
-    from dataclasses import replace
-
     from proprio_logs.export.tables import predictions_from_frame
     from proprio_logs.learn.evaluate import evaluate_predictions
 

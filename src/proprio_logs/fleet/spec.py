@@ -55,12 +55,14 @@ class JobSpec:
 
 @dataclass(frozen=True)
 class RecordingInput:
-    """One recording of the job: where it is, its dataset id, and its size/mtime fingerprint."""
+    """One recording of the job: where it is (absolute), its dataset id, its size/mtime
+    fingerprint, and why it could not be searched (`proprio_logs.fleet.inputs.Found.problem`)."""
 
     path: Path
     id: str
     size: int
     mtime_ns: int
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
