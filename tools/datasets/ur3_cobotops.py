@@ -79,9 +79,10 @@ def read_rows(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     if missing:
         raise InputError(f"{path} has no column(s) {missing}; its columns are {header}.", param="source_dir")
     col = {c: header.index(c) for c in need}
+    width = max(col.values()) + 1
     times, values, cycles, labels = [], [], [], []
     for r in rows[1:]:
-        if len(r) < len(header) or any(not r[col[c]].strip() for c in NUMERIC):
+        if len(r) < width or any(not r[col[c]].strip() for c in NUMERIC):
             continue
         try:
             values.append([float(r[col[c]].replace(",", ".")) for c in NUMERIC])
@@ -92,6 +93,8 @@ def read_rows(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
         cycles.append(int(r[col["cycle"]]))
         stop, lost = r[col["Robot_ProtectiveStop"]].strip() == "True", r[col["grip_lost"]].strip() == "True"
         labels.append("protective_stop" if stop else "grip_lost" if lost else "normal")
+    if not times:
+        raise InputError(f"{path} has no row with every reading.", param="source_dir")
     return np.asarray(times, np.int64), np.asarray(values), np.asarray(cycles), np.asarray(labels, object)
 
 
