@@ -18,7 +18,8 @@ EvalRecordingsArg = Annotated[
 EvalJsonOpt = Annotated[
     bool,
     typer.Option(
-        "--json", help="Print the numbers as one JSON object on stdout (model, metadata, evaluation, ablation)."
+        "--json",
+        help="Print the numbers as one JSON object on stdout (model, metadata, evaluation, ablation, compare).",
     ),
 ]
 PlotsOpt = Annotated[Path | None, typer.Option(help="Write confusion-matrix PNGs into this folder.")]
@@ -60,5 +61,14 @@ EarlyOpt = Annotated[
         "--early",
         help="Accuracy against readings since each segment began (segment models) or since the command changed "
         "(per-step models); --plots writes its PNG.",
+    ),
+]
+CompareOpt = Annotated[
+    list[Path] | None,
+    typer.Option(
+        "--compare",
+        help="Another model of the same profile (another kind, window or inputs) to score beside it, every model "
+        "on the steps all of them cover; repeatable (in this process: not with -o/--workers/--ray).",
+        dir_okay=False,
     ),
 ]

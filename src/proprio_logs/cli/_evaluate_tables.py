@@ -9,8 +9,11 @@ from proprio_logs.cli._common import not_annotated, out
 from proprio_logs.cli._frames import pct
 
 
-def print_report(model: Path, md: Any, ev: Any, rows: list, n_train: int, n_test: int) -> None:
-    """The tables under the model line; the ablation's (``rows``) last, where it ran."""
+def print_report(
+    model: Path, md: Any, ev: Any, rows: list, n_train: int, n_test: int, compared: list | None = None
+) -> None:
+    """The tables under the model line; the ablation's (``rows``) and the comparison on common
+    steps (``compared``: `Evaluation` per model, this one first) last, where they ran."""
     out.print(
         f"[bold]{model.name}[/]: {md.kind}, profile {md.profile_name}, {'causal' if md.causal else 'centred'} window {md.window}, "
         f"{len(ev.recordings)} recordings, coverage {pct(ev.coverage)}% of labelled steps"
@@ -18,10 +21,26 @@ def print_report(model: Path, md: Any, ev: Any, rows: list, n_train: int, n_test
     if len(ev.recordings) > 1:
         out.print(_recordings_table(ev))
     out.print(_scores_table(ev, "Accuracy (core: steps near a transition removed)"))
+    line = absent_line(ev)
+    if line:
+        out.print(line, highlight=False)
     not_annotated(ev.other_annotations_s, "not scored")
     out.print(_confusion_table(ev.all, ev.classes, "Confusion, all steps"))
     if rows:
         out.print(_ablation_table(rows, md.kind, n_train, n_test))
+    if compared:
+        out.print(_compare_table(compared))
+
+
+def absent_line(ev: Any) -> str | None:
+    """Which classes macro-F1 leaves out: those the test steps never have (None: all present)."""
+    absent = ev.all.absent
+    if not absent:
+        return None
+    return (
+        f"macro-F1 over the {len(ev.classes) - len(absent)} classes present in the test steps; "
+        f"absent: {', '.join(absent)}"
+    )
 
 
 def _scores_table(ev: Any, title: str) -> Any:
@@ -33,6 +52,8 @@ def _scores_table(ev: Any, title: str) -> Any:
     t.add_column("acc % (all)", justify="right")
     t.add_column("steps core", justify="right")
     t.add_column("acc % (core)", justify="right")
+    t.add_column("precision % (all)", justify="right")
+    t.add_column("F1 % (all)", justify="right")
     for c in ev.classes:
         t.add_row(
             c,
@@ -40,6 +61,8 @@ def _scores_table(ev: Any, title: str) -> Any:
             pct(ev.all.per_class_accuracy[c]),
             str(ev.core.per_class_n[c]),
             pct(ev.core.per_class_accuracy[c]),
+            pct(ev.all.per_class_precision.get(c)),
+            pct(ev.all.per_class_f1.get(c)),
         )
     t.add_section()
     t.add_row(
@@ -84,7 +107,9 @@ def _recordings_table(ev: Any) -> Any:
 def _ablation_table(rows: list, kind: str, n_train: int, n_test: int) -> Any:
     from rich.table import Table
 
-    t = Table(title=f"Ablation ({kind}, trained on {n_train} recordings, tested on {n_test})", title_justify="left")
+    common = rows[0].evaluation.common_steps if rows else None
+    on = f", every input on the {common} labelled steps all cover" if common is not None else ""
+    t = Table(title=f"Ablation ({kind}, trained on {n_train} recordings, tested on {n_test}{on})", title_justify="left")
     just: Any
     for col, just in (
         ("input", "left"),
@@ -107,4 +132,17 @@ def _ablation_table(rows: list, kind: str, n_train: int, n_test: int) -> Any:
             pct(e.all.macro_f1),
             f"{r.published:.2f}" if r.published else "-",
         )
+    return t
+
+
+def _compare_table(evs: list) -> Any:
+    """The models side by side on the steps every one of them covers."""
+    from rich.table import Table
+
+    n = evs[0].common_steps
+    t = Table(title=f"Compared on the {n} labelled steps every model covers", title_justify="left")
+    for col in ("model", "own coverage %", "acc % (all)", "acc % (core)", "macro-F1 % (all)"):
+        t.add_column(col, justify="left" if col == "model" else "right")
+    for e in evs:
+        t.add_row(e.model, pct(e.coverage), pct(e.all.accuracy), pct(e.core.accuracy), pct(e.all.macro_f1))
     return t

@@ -11,6 +11,7 @@ import typer
 from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, out, warn
 from proprio_logs.cli._evaluate_options import (
     AblationOpt,
+    CompareOpt,
     EarlyOpt,
     EpochsOpt,
     EvalForceOpt,
@@ -48,9 +49,11 @@ def evaluate_cmd(
     ray: RayOpt = None,
     force: EvalForceOpt = False,
     early: EarlyOpt = False,
+    compare: CompareOpt = None,
 ) -> None:
     """Accuracy, per-class accuracy, macro-F1 and confusion of a model, with and without near-transition
-    steps; per recording and pooled. Recordings run on --workers processes or --ray (not with --ablation)."""
+    steps; per recording and pooled. Recordings run on --workers processes or --ray (not with --ablation or
+    --compare). --compare scores other models beside it on the steps every one of them covers."""
     from proprio_logs.errors import ModelError
     from proprio_logs.learn.data import near_transition
     from proprio_logs.learn.evaluate import evaluate, plot_confusion, predictions_table
@@ -75,6 +78,9 @@ def evaluate_cmd(
         warn(w)
     if ablation and not train_recs:
         raise ModelError("--ablation needs training recordings: pass them with --train REC (repeatable).")
+    if compare and (out_arg or workers or ray):
+        raise ModelError("--compare runs in this process: drop -o, --workers and --ray.", param="compare")
+    others = [open_model(c, prof) for c in compare or []]
     for d in (plots, predictions):
         if d is not None:
             d.mkdir(parents=True, exist_ok=True)
@@ -82,7 +88,7 @@ def evaluate_cmd(
 
     paths = expand_inputs(recordings or [], from_list=from_list)
     failed, frames = 0, []
-    if ablation:  # the study retrains on the test frames' attributes: they stay in this process
+    if ablation or others:  # the study retrains, the comparison predicts again: frames stay in this process
         frames = load_frames(paths, prof, "fusing")
         ev, preds = evaluate(m, frames)
         tables = {
@@ -115,6 +121,12 @@ def evaluate_cmd(
             plots / f"{stem}-confusion-core.png",
             title=f"{stem}: without near-transition steps, accuracy {pct(ev.core.accuracy)}%",
         )
+    compared = []
+    if others:
+        from proprio_logs.learn.evaluate import evaluate_together
+
+        compared = evaluate_together([m, *others], frames)
+        result["compare"] = [{**e.to_dict(), "path": str(p)} for p, e in zip([model, *(compare or [])], compared)]
     rows = []
     if ablation:
         from proprio_logs.learn.evaluate import ablation as run_ablation
@@ -150,7 +162,7 @@ def evaluate_cmd(
         if failed:
             raise typer.Exit(EXIT_ERROR)
         return
-    print_report(model, m.metadata, ev, rows, len(train_recs or []), len(frames))
+    print_report(model, m.metadata, ev, rows, len(train_recs or []), len(frames), compared)
     if failed:
         raise typer.Exit(EXIT_ERROR)
 

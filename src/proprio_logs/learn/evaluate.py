@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from proprio_logs.errors import ModelError
 from proprio_logs.fusion.labels import other_annotations
 from proprio_logs.types import FusedFrame, Predictions
 
@@ -27,7 +28,12 @@ PUBLISHED: dict[str, dict[str, float]] = {
 
 @dataclass(frozen=True)
 class Scores:
-    """Scores over ``n`` steps. ``confusion[i][j]``: steps of true class i predicted as j."""
+    """Scores over ``n`` steps. ``confusion[i][j]``: steps of true class i predicted as j.
+
+    ``macro_f1`` is the mean F1 over the classes present in the truth; ``absent`` names the
+    classes with no true step, which it leaves out (a class the test set lacks is no failure of
+    the model's). Per class, precision, recall and F1 are None where undefined (never predicted,
+    or absent)."""
 
     n: int
     accuracy: float
@@ -35,6 +41,10 @@ class Scores:
     per_class_accuracy: dict[str, float | None]
     per_class_n: dict[str, int]
     confusion: list[list[int]]
+    absent: tuple[str, ...] = ()
+    per_class_precision: dict[str, float | None] = field(default_factory=dict)
+    per_class_recall: dict[str, float | None] = field(default_factory=dict)
+    per_class_f1: dict[str, float | None] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -50,6 +60,9 @@ class Evaluation:
     near: Scores | None = None
     other_annotations_s: dict[str, float] = field(default_factory=dict)
     """Seconds per annotation that is no class: not annotated, so not scored (as in `label`)."""
+    common_steps: int | None = None
+    """Scored only on the labelled steps every compared model covers (`evaluate_together`): their
+    number; None when the model was scored on all the steps it covers."""
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -58,26 +71,47 @@ class Evaluation:
 
 
 def score(y_true: np.ndarray, y_pred: np.ndarray, classes: Sequence[str]) -> Scores:
-    """Scores of class-index arrays int64[n] (sklearn.metrics for F1 and the confusion matrix)."""
-    from sklearn.metrics import confusion_matrix, f1_score
+    """Scores of class-index arrays int64[n] (scikit-learn's metrics: F1 over the classes present
+    in ``y_true``, per-class precision, recall and F1, the confusion matrix)."""
+    from sklearn.metrics import confusion_matrix, f1_score, precision_recall_fscore_support
 
     labels = list(range(len(classes)))
     n = int(len(y_true))
     if n == 0:
         empty = [[0] * len(classes) for _ in classes]
-        return Scores(0, float("nan"), float("nan"), {c: None for c in classes}, {c: 0 for c in classes}, empty)
+        none: dict[str, float | None] = {c: None for c in classes}
+        return Scores(
+            0,
+            float("nan"),
+            float("nan"),
+            dict(none),
+            {c: 0 for c in classes},
+            empty,
+            tuple(classes),
+            dict(none),
+            dict(none),
+            dict(none),
+        )
     cm = confusion_matrix(y_true, y_pred, labels=labels)
     support = cm.sum(axis=1)
-    per_class = {c: (float(cm[i, i] / support[i]) if support[i] else None) for i, c in enumerate(classes)}
-    present = [i for i in labels if support[i] > 0 or cm[:, i].sum() > 0]
+    present = [i for i in labels if support[i] > 0]
     f1 = f1_score(y_true, y_pred, labels=present, average="macro", zero_division=0)
+    prec, rec, f1s, _ = precision_recall_fscore_support(y_true, y_pred, labels=labels, zero_division=np.nan)
+
+    def per(values: np.ndarray) -> dict[str, float | None]:
+        return {c: (None if np.isnan(v) else float(v)) for c, v in zip(classes, values)}
+
     return Scores(
         n=n,
         accuracy=float(np.mean(y_true == y_pred)),
         macro_f1=float(f1),
-        per_class_accuracy=per_class,
+        per_class_accuracy={c: (float(cm[i, i] / support[i]) if support[i] else None) for i, c in enumerate(classes)},
         per_class_n={c: int(support[i]) for i, c in enumerate(classes)},
         confusion=cm.astype(int).tolist(),
+        absent=tuple(c for i, c in enumerate(classes) if not support[i]),
+        per_class_precision=per(prec),
+        per_class_recall=per(np.where(support > 0, rec, np.nan)),
+        per_class_f1=per(np.where(support > 0, f1s, np.nan)),
     )
 
 
@@ -89,24 +123,33 @@ def targets(pred: Predictions) -> np.ndarray:
 
 
 def evaluate_predictions(
-    preds: Sequence[Predictions], near: Sequence[np.ndarray], *, names: Sequence[str] | None = None, model: str = ""
+    preds: Sequence[Predictions],
+    near: Sequence[np.ndarray],
+    *,
+    names: Sequence[str] | None = None,
+    model: str = "",
+    among: Sequence[np.ndarray] | None = None,
 ) -> Evaluation:
-    """Pool the labelled, predicted steps of every recording and score them (all / core)."""
+    """Pool the labelled, predicted steps of every recording and score them (all / core).
+
+    ``among`` (bool[n] per recording): score only those steps, the ones every compared model
+    covers (`common_steps`); coverage stays the share of labelled steps this model covers."""
     classes = tuple(preds[0].classes)
     names = list(names) if names is not None else [f"recording {i}" for i in range(len(preds))]
     yt, yp, nt, per_rec = [], [], [], []
-    labelled = covered = 0
+    labelled = covered = common = 0
     other: dict[str, float] = {}
-    for p, nr, name in zip(preds, near, names):
+    for i, (p, nr, name) in enumerate(zip(preds, near, names)):
         y = targets(p)
         if p.commanded is not None and len(p) > 1:
             step_s = float(np.median(np.diff(p.t_ns))) / 1e9
             for lab, sec in other_annotations(p.commanded, classes, step_s).items():
                 other[lab] = other.get(lab, 0.0) + sec
         has = y >= 0
-        ok = has & p.valid
         labelled += int(has.sum())
-        covered += int(ok.sum())
+        covered += int((has & p.valid).sum())
+        ok = has & p.valid & (np.asarray(among[i], bool) if among is not None else True)
+        common += int(ok.sum())
         guess = np.where(ok, np.argmax(np.nan_to_num(p.proba, nan=-1.0), axis=1), -1)
         yt.append(y[ok])
         yp.append(guess[ok])
@@ -125,6 +168,7 @@ def evaluate_predictions(
         recordings=per_rec,
         near=score(y_true[near_all], y_pred[near_all], classes),
         other_annotations_s=dict(sorted(other.items(), key=lambda kv: -kv[1])),
+        common_steps=common if among is not None else None,
     )
 
 
@@ -137,6 +181,32 @@ def evaluate(model, frames: Sequence[FusedFrame]) -> tuple[Evaluation, list[Pred
         preds, [near_transition(f) for f in frames], names=[Path(f.source).name for f in frames], model=model.name
     )
     return ev, preds
+
+
+def common_steps(preds_per_model: Sequence[Sequence[Predictions]]) -> list[np.ndarray]:
+    """bool[n] per recording: the steps every model labels (``preds_per_model[k][r]``: model k's
+    predictions of recording r), so that models of different kinds, windows or inputs are
+    compared on the same steps, not each on its own."""
+    per_rec = list(zip(*preds_per_model))
+    for r, preds in enumerate(per_rec):
+        if len({len(p) for p in preds}) > 1 or len({p.classes for p in preds}) > 1:
+            raise ModelError(
+                f"Recording {r + 1}: the compared models label grids of other lengths or other classes "
+                f"({', '.join(p.model or '?' for p in preds)}); compare models of one profile and rate."
+            )
+    return [np.logical_and.reduce([p.valid for p in preds]) for preds in per_rec]
+
+
+def evaluate_together(models: Sequence, frames: Sequence[FusedFrame]) -> list[Evaluation]:
+    """`evaluate` for each of ``models`` (`OnnxModel`), all scored on the steps every one of them
+    covers (`common_steps`; their number is each evaluation's ``common_steps``)."""
+    from proprio_logs.learn.data import near_transition
+
+    preds = [[m.predict(f) for f in frames] for m in models]
+    among = common_steps(preds)
+    near = [near_transition(f) for f in frames]
+    names = [Path(f.source).name for f in frames]
+    return [evaluate_predictions(p, near, names=names, model=m.name, among=among) for m, p in zip(models, preds)]
 
 
 def predictions_table(pred: Predictions, near: np.ndarray):
@@ -195,24 +265,29 @@ def ablation(
 ) -> list[AblationRow]:
     """Train a ``kind`` model per input group on ``train_frames``; evaluate on ``test_frames``.
 
-    Reproduces the method's study (joint / current / IMU / combined, and the IMU's parts).
+    Reproduces the method's study (joint / current / IMU / combined, and the IMU's parts). Every
+    group is scored on the steps all of them cover (`evaluate_together`): a group whose sensors
+    have no gap where another's do is not scored on more steps.
     """
     from proprio_logs.learn.artifact import to_onnx_bytes
     from proprio_logs.learn.inference import model_from_bytes
     from proprio_logs.learn.train import train
 
-    rows = []
+    trained = []
     for name, attrs in ablation_groups(profile).items():
         if groups is not None and name not in groups:
             continue
         if on_group:
             on_group(name)
         res = train(train_frames, profile, kind=kind, attributes=attrs, seed=seed, epochs=epochs, on_epoch=on_epoch)
-        m = model_from_bytes(to_onnx_bytes(res.model, res.metadata), f"{kind}[{name}]")
-        ev, _ = evaluate(m, test_frames)
-        ev = dataclasses.replace(ev, model=f"{kind}[{name}]")
-        rows.append(AblationRow(name, len(attrs), ev, PUBLISHED.get(profile.name, {}).get(name)))
-    return rows
+        trained.append((name, len(attrs), model_from_bytes(to_onnx_bytes(res.model, res.metadata), f"{kind}[{name}]")))
+    evs = evaluate_together([m for _, _, m in trained], test_frames) if trained else []
+    return [
+        AblationRow(
+            name, n, dataclasses.replace(ev, model=f"{kind}[{name}]"), PUBLISHED.get(profile.name, {}).get(name)
+        )
+        for (name, n, _), ev in zip(trained, evs)
+    ]
 
 
 def plot_confusion(scores: Scores, classes: Sequence[str], path: Path, *, title: str = "") -> Path:
