@@ -174,3 +174,61 @@ def test_a_linked_partition_is_not_followed(three, tmp_path) -> None:
     with pytest.raises(OutputError, match="is a symbolic link; parts are written only inside"):
         write_part(out, "robot1__b.mcap", pl.DataFrame({"t_ns": [1]}), {})
     assert list(elsewhere.iterdir()) == []
+
+
+def _notes(stderr: str) -> list[str]:
+    return [ln for ln in stderr.splitlines() if ln.startswith("note:")]
+
+
+def test_summary_and_parts_agree_after_adds_deletes_failures_and_other_jobs(three, tmp_path) -> None:
+    out = tmp_path / "OUT"
+    assert cli("label", f"{three}/", "-o", f"{out}/", "--workers", 1).returncode == 0
+    (three / "robot3").mkdir()
+    shutil.copy(SAMPLE, three / "robot3" / "d.mcap")
+    assert cli("label", three, "-o", out, "--workers", 1).returncode == 0
+    assert agrees(out) == {**dict.fromkeys(IDS, "skipped"), "robot3__d.mcap": "ok"}
+
+    (three / "robot1" / "b.mcap").unlink()  # deleted: its part goes, said so
+    r = cli("label", three, "-o", out, "--workers", 1)
+    assert r.returncode == 0 and _notes(r.stderr) == [
+        f"note: removed {out}/recording=robot1__b.mcap (its input is gone: {three / 'robot1' / 'b.mcap'})"]
+    assert agrees(out) == dict.fromkeys(["robot1__a.mcap", "robot2__c.mcap", "robot3__d.mcap"], "skipped")
+
+    (three / "robot2" / "c.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)  # now failing: part removed
+    r = cli("label", three, "-o", out, "--workers", 1)
+    assert r.returncode == 2 and len(_error_lines(r.stderr)) == 1 and _notes(r.stderr) == [
+        f"note: removed {out}/recording=robot2__c.mcap (its input now fails: {three / 'robot2' / 'c.mcap'})"]
+    assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__c.mcap": "error", "robot3__d.mcap": "skipped"}
+
+    # Another job over other inputs adds to the dataset; the same file under another root (a
+    # narrower folder named) replaces its part, so it never counts twice.
+    r = cli("label", three / "robot3", "-o", out, "--workers", 1)
+    assert r.returncode == 0 and "with 2 kept from earlier jobs" in r.stderr and _notes(r.stderr) == [
+        f"note: removed {out}/recording=robot3__d.mcap (its input is now recording=d.mcap: {three / 'robot3' / 'd.mcap'})"]
+    assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__c.mcap": "error", "d.mcap": "ok"}
+    other = tmp_path / "other"
+    other.mkdir()
+    shutil.copy(SAMPLE, other / "d.mcap")
+    r = cli("label", other, "-o", out)  # would replace robot3/d.mcap's recording: refused before any work
+    assert r.returncode == 2 and _error_lines(r.stderr) == [
+        f"error: Input {other / 'd.mcap'} would be recording=d.mcap, which {out}/ holds for {three / 'robot3' / 'd.mcap'}; "
+        "give their common folder instead, or write into another folder."]
+    (other / "d.mcap").rename(other / "e.mcap")
+    (out / "summary.parquet").unlink()  # as a job killed before its summary leaves it: rows from the parts
+    r = cli("label", other, "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert agrees(out) == {"robot1__a.mcap": "ok", "d.mcap": "ok", "e.mcap": "ok"}
+
+
+def test_diff_control_jobs_add_up_in_deviations_parquet(three, tmp_path) -> None:
+    out = tmp_path / "DEV"
+    r = cli("diff-control", three / "robot1", "-o", f"{out}/", "--workers", 1)
+    assert r.returncode == 1, r.stderr  # the interference sample: one deviation each
+    r = cli("diff-control", three / "robot2", "-o", out, "--workers", 1, "--json")
+    assert r.returncode == 1 and f"1 deviation(s) in {out / 'deviations.parquet'} (3 with the kept recordings')" in r.stderr
+    assert [d["recording"] for d in json.loads(r.stdout)] == ["c.mcap"]  # --json: this job's
+    devs = pl.read_parquet(out / "deviations.parquet")
+    parts = pl.scan_parquet(f"{out}/recording=*/*.parquet", hive_partitioning=True).collect()
+    assert devs.sort("recording").equals(parts.select(devs.columns).sort("recording"))
+    assert devs["recording"].to_list() == ["a.mcap", "b.mcap", "c.mcap"]
+    assert {k: v["deviations"] for k, v in summary(out).items()} == {"a.mcap": 1, "b.mcap": 1, "c.mcap": 1}

@@ -59,7 +59,8 @@ def no_dataset_options(workers: int | None, ray: str | None) -> None:
 
 
 def run(spec: Any, paths: list[Path], *, workers: int | None, ray: str | None, force: bool, what: str) -> Any:
-    """`run_fleet` under one progress bar on stderr; each failure then as one line."""
+    """`run_fleet` under one progress bar on stderr; then each failure and each recording the
+    job removed from the dataset as one line."""
     from proprio_logs.fleet import FleetProgress, run_fleet
 
     with FleetProgress(err, len(paths), what) as bar:
@@ -71,6 +72,17 @@ def run(spec: Any, paths: list[Path], *, workers: int | None, ray: str | None, f
     for r in report.failed:
         text = as_flag(ProprioLogsError(r.error, param=r.error_param))
         err.print(f"[bold red]error:[/] {r.path}: {escape(text)}", highlight=False, soft_wrap=True)
+    for gone in report.removed:
+        what = (
+            f"removed {report.spec.out}/recording={gone.recording}"
+            if gone.part
+            else f"dropped {gone.recording} from the summary"
+        )
+        err.print(
+            f"[yellow]note:[/] {escape(what)} ({escape(gone.why)}: {escape(str(gone.path))})",
+            highlight=False,
+            soft_wrap=True,
+        )
     return report
 
 

@@ -13,6 +13,7 @@ import polars as pl
 from proprio_logs.errors import InputError, OutputError
 from proprio_logs.fleet.dataset import DEVIATIONS, part_path, summary_frame, write_summary
 from proprio_logs.fleet.ids import common_folder_ids, recording_ids
+from proprio_logs.fleet.merge import Removed, check_ids, earlier, merge
 from proprio_logs.fleet.outdir import dataset_folder, partition_problem
 from proprio_logs.fleet.resume import fingerprint, reusable
 from proprio_logs.fleet.runner import OnResult, run_local, run_ray
@@ -23,7 +24,9 @@ from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput,
 class FleetReport:
     """A finished job: every recording's result (input order) and the summary table.
 
-    ``summary``: this job's rows. ``tables``: per recording id, the rows its part holds
+    ``summary``: this job's rows; ``OUT/summary.parquet`` also keeps ``kept`` rows of earlier
+    jobs' recordings (`proprio_logs.fleet.merge`); ``removed``: recordings dropped from the
+    dataset by this job, with why. ``tables``: per recording id, the rows its part holds
     (evaluate and diff-control keep them; skipped recordings' are read back from their parts).
     ``deviations`` (diff-control): this job's, with a ``recording`` column;
     ``dataset_deviations``: how many ``OUT/deviations.parquet`` holds (kept recordings' too).
@@ -37,6 +40,7 @@ class FleetReport:
     deviations: pl.DataFrame | None = None
     evaluation: Any = None
     kept: int = 0
+    removed: list[Removed] = field(default_factory=list)
     dataset_deviations: int | None = None
 
     def count(self, status: Status) -> int:
@@ -90,14 +94,16 @@ def run_fleet(
         return _report(spec, results, summary_frame(r.row() for r in results))
     out = Path(spec.out)
     with dataset_folder(out, spec.command.value):
+        before = earlier(out)
+        check_ids(out, recs, before)
         results = _execute(spec, recs, workers=workers, ray=ray, force=force, on_result=on_result)
         try:
-            rows = [r.row() for r in results]
+            rows, removed = merge(out, results, before)
             write_summary(out, rows)
             report = _report(spec, results, summary_frame(r.row() for r in results), rows=rows)
         except OSError as e:
             raise OutputError(f"Cannot write the dataset's summary in {out} ({e.strerror or e}).") from e
-        return report
+        return replace(report, kept=len(rows) - len(results), removed=removed)
 
 
 def _execute(
