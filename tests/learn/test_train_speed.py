@@ -112,10 +112,14 @@ def test_cli_holds_out_stops_early_and_reports(tmp_path, pepper):
                                  "--patience", "1", "--json", "-o", str(out)])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
-    assert len(doc["val_recordings"]) == 1 and doc["recordings"] == 4
+    # round(0.15 * 4) is 1, but stratification holds out one more: a class two recordings have needs one of them
+    val = doc["val_recordings"]
+    assert len(val) == 2 and doc["recordings"] == 4
+    assert all(b["recording"] not in val for b in doc["val_blocks"])  # a class only one recording has
     assert len(doc["history"]) <= 3 and 1 <= doc["best_epoch"] <= len(doc["history"])
     assert set(doc["timings"]) == {"windows", "epochs", "validation", "stats"}
-    assert f"held out for validation: {doc['val_recordings'][0]} (--holdout 0.15; --val to choose)" in r.stderr
+    assert f"held out for validation: 2 recordings ({', '.join(val)})" in r.stderr
+    assert "(--holdout 0.15; --val to choose)" in r.stderr
     assert f"trained: {len(doc['history'])}" in r.stderr and f"best epoch {doc['best_epoch']}, " in r.stderr
     r = CliRunner().invoke(app, ["train", *paths, "--profile", "pepper", "--kind", "lstm-ref", "--epochs", "2",
                                  "--holdout", "0", "--json", "-o", str(out), "--force"])

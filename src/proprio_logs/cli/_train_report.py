@@ -29,6 +29,7 @@ def epoch_progress(total: int, label: str) -> tuple[Any, Any]:
 
     def on_epoch(log: Any) -> None:
         val = f"  val acc {100 * log.val_accuracy:.2f}%" if log.val_accuracy is not None else ""
+        val += f"  val macro-F1 {100 * log.val_macro_f1:.2f}%" if log.val_macro_f1 is not None else ""
         progress.update(task, advance=1, info=f"loss {log.loss:.4f}  train acc {100 * log.train_accuracy:.2f}%{val}")
 
     return progress, on_epoch
@@ -45,16 +46,18 @@ def report_trained(
     holdout: float | None,
     as_json: bool,
 ) -> None:
-    """On stderr the held-out recordings (``holdout``: the share drawn, None with --val), timings
-    and ``wrote``; the time not annotated on stdout, or the ``--json`` document."""
+    """On stderr what training chose (the validation split of ``holdout``, None with --val; class
+    weights), timings, the per-class validation table and ``wrote``; the time not annotated on
+    stdout, or the ``--json`` document."""
     from proprio_logs.learn.data import other_annotations_of
 
     tr = res.metadata.training
-    if tr["val_recordings"] and holdout is not None:
-        err.print(
-            f"held out for validation: {', '.join(tr['val_recordings'])} (--holdout {holdout:g}; --val to choose)"
-        )
+    for note in res.notes:
+        held = note.startswith("held out") and holdout is not None
+        err.print(note + (f" (--holdout {holdout:g}; --val to choose)" if held else ""), highlight=False)
     err.print(f"trained: {res.report(planned_epochs)}, ONNX {onnx_s:.1f} s")
+    if res.val_per_class:
+        err.print(_per_class_table(res.val_per_class, res.best_epoch))
     if not as_json:
         not_annotated(other_annotations_of(frames, classes), "not trained on")
     m = res.metadata
@@ -63,7 +66,11 @@ def report_trained(
         f": {m.kind} ({'causal' if m.causal else 'centred'}, window {m.window}), "
         f"{len(m.attributes)} attributes, {res.n_train} training windows from {len(frames)} recordings, "
         f"{len(res.history)} epochs in {res.seconds:.1f} s"
-        + (f", best val acc {pct(m.metrics.get('val_accuracy'))}%" if "val_accuracy" in m.metrics else ""),
+        + (
+            f", best val macro-F1 {pct(m.metrics.get('val_macro_f1'))}% (acc {pct(m.metrics.get('val_accuracy'))}%)"
+            if "val_macro_f1" in m.metrics
+            else ""
+        ),
     )
     if as_json:
         emit_json(
@@ -82,6 +89,21 @@ def report_trained(
                 "best_epoch": res.best_epoch,
                 "stopped_early": res.stopped_early,
                 "val_recordings": tr["val_recordings"],
+                "val_blocks": tr.get("val_blocks", []),
+                "val_per_class": res.val_per_class,
+                "class_weights": tr.get("class_weights"),
                 "timings": res.timings,
             }
         )
+
+
+def _per_class_table(per_class: dict[str, dict[str, Any]], epoch: int) -> Any:
+    """Validation precision, recall and F1 per class of the kept epoch (windows: ``support``)."""
+    from rich.table import Table
+
+    t = Table(title=f"Validation per class (epoch {epoch})", title_justify="left")
+    for col in ("class", "windows", "precision %", "recall %", "F1 %"):
+        t.add_column(col, justify="left" if col == "class" else "right")
+    for c, r in per_class.items():
+        t.add_row(c, str(r["support"]), pct(r["precision"]), pct(r["recall"]), pct(r["f1"]))
+    return t

@@ -10,10 +10,13 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, warn
+from proprio_logs.cli._common import cli_errors, err, warn
+from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._frames import load_frames
 from proprio_logs.cli._options import ForceOpt, JsonOpt, wrote
 from proprio_logs.cli._train_options import (
+    ClassWeights,
+    ClassWeightsOpt,
     EpochsOpt,
     HoldoutOpt,
     ModelOutputOpt,
@@ -26,6 +29,7 @@ from proprio_logs.cli._train_options import (
     TrimOpt,
     ValOpt,
     WindowOpt,
+    WindowSOpt,
 )
 from proprio_logs.cli._train_report import epoch_progress, report_trained
 
@@ -44,9 +48,9 @@ class Kind(str, Enum):
 
 
 def train_cmd(
-    recordings: Recs,
     profile: TrainProfileOpt,
     output: ModelOutputOpt,
+    recordings: Recs = None,
     kind: Annotated[
         Kind,
         typer.Option(
@@ -61,21 +65,29 @@ def train_cmd(
     seed: SeedOpt = 0,
     epochs: EpochsOpt = None,
     window: WindowOpt = None,
+    window_s: WindowSOpt = None,
     holdout: HoldoutOpt = 0.15,
     patience: PatienceOpt = 6,
+    class_weights: ClassWeightsOpt = ClassWeights.auto,
     threads: ThreadsOpt = 1,
+    from_list: FromListOpt = None,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
 ) -> None:
     """Train an activity model on recordings (split by file) and write it as one .onnx file.
 
-    --json prints the model written (kind, window, attributes, epochs, metrics, per-epoch history)."""
+    Recordings are files, folders, quoted globs or --from-list, as for label and evaluate. --json prints
+    the model written (kind, window, attributes, epochs, metrics, per-class validation, per-epoch history)."""
     from proprio_logs._io import check_output
+    from proprio_logs.errors import ModelError
+    from proprio_logs.fleet import expand_inputs
     from proprio_logs.learn.data import attributes_of
     from proprio_logs.learn.metadata import check_window, model_kind
+    from proprio_logs.learn.windows import window_steps
     from proprio_logs.profiles import load_profile
 
     prof = load_profile(profile)
+    recordings = expand_inputs(recordings or [], from_list=from_list)
     from proprio_logs.learn.segments import is_segment_kind, save_segment_model, train_segments
 
     if is_segment_kind(kind.value):  # whole-segment models (learn.segments): first n readings -> motion
@@ -95,9 +107,16 @@ def train_cmd(
         )
         return
     spec = model_kind(kind.value)
-    if window is not None:
-        check_window(kind.value, window)
-    val = list(val or [])
+    if window is not None and window_s is not None:
+        raise ModelError("--window and --window-s both give the window: pass one.", param="window_s")
+    if window is None:
+        from proprio_logs.learn.train import default_window_s
+
+        window, note = window_steps(default_window_s(kind.value) if window_s is None else window_s, prof.rate_hz)
+        if note:
+            err.print(f"window: {note}", highlight=False)
+    check_window(kind.value, window)
+    val = expand_inputs(val) if val else []
     check_output(output, inputs=[*recordings, *val], force=force)
     attrs = attributes_of(prof, sensors)
     frames = load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None)
@@ -125,6 +144,7 @@ def train_cmd(
             holdout=0.0 if val else holdout,
             patience=patience,
             threads=threads,
+            class_weights_mode=class_weights.value,
         )
     t_save = time.perf_counter()
     save_model(res.model, res.metadata, output, res.stats)

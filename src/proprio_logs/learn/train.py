@@ -1,9 +1,11 @@
 """Training on fused frames (torch, one thread, seeded): recordings are split by file.
 
 ``train`` turns frames into windows, fits the StandardScaler on the training rows, trains the
-network with Adam and cross-entropy, stops early on a plateau of validation frames when given
-(or held out with ``holdout``), and returns the scaler-folded network plus its metadata, ready
-for `artifact.save_model`. `TrainResult.report` says where the time went.
+network with Adam and cross-entropy (class-weighted where the classes are imbalanced), keeps
+the epoch of the best validation macro-F1 and stops early on its plateau, on validation frames
+when given (or held out with ``holdout``, stratified by class: `split`), and returns the
+scaler-folded network plus its metadata, ready for `artifact.save_model`. `TrainResult.report`
+says where the time went, `TrainResult.val_per_class` how each class fared in validation.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import copy
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,12 +22,14 @@ from proprio_logs.errors import ModelError
 from proprio_logs.learn import data
 from proprio_logs.learn.augment import Augmentation, group_index
 from proprio_logs.learn.metadata import ModelMetadata, model_kind
+from proprio_logs.learn.windows import window_steps
 from proprio_logs.types import FusedFrame
 
 
 @dataclass(frozen=True)
 class EpochLog:
-    """One epoch: mean training loss (incl. regulariser), training and validation accuracy."""
+    """One epoch: mean training loss (incl. regulariser), training and validation accuracy, and
+    the validation macro-F1 (over the classes validation has) that picks the best epoch."""
 
     epoch: int
     loss: float
@@ -33,6 +37,7 @@ class EpochLog:
     val_accuracy: float | None
     val_loss: float | None
     seconds: float
+    val_macro_f1: float | None = None
 
 
 @dataclass
@@ -49,7 +54,13 @@ class TrainResult:
     best_epoch: int = 0
     """The epoch whose weights the model has (the last one without validation)."""
     stopped_early: bool = False
-    """True when validation accuracy stopped improving for ``patience`` epochs before the last."""
+    """True when validation macro-F1 stopped improving for ``patience`` epochs before the last."""
+    val_per_class: dict[str, dict[str, float | int | None]] = field(default_factory=dict)
+    """Per class: validation ``precision``, ``recall``, ``f1`` (None where undefined) and
+    ``support`` (windows) of the kept epoch; empty without validation."""
+    notes: list[str] = field(default_factory=list)
+    """What training chose that its caller should say: the validation split, a bounded window,
+    the class weights."""
     timings: dict[str, float] = field(default_factory=dict)
     """Seconds per stage: ``windows`` (cutting and scaling), ``epochs`` (training passes, with
     ``validation`` the share spent scoring the validation windows) and ``stats`` (`ood` statistics)."""
@@ -74,6 +85,72 @@ class TrainResult:
 BATCH_SIZE: dict[str, int] = {"lstm-ref": 100, "tcn": 100, "tcn-causal": 100}
 """Default windows per batch for each kind (see models/README.md: measured with
 tools/bench/bench_train.py)."""
+
+METHOD_RATE_HZ = 10.0
+"""The reference method's grid: a kind's window in steps (`metadata.MODEL_KINDS`) is its default
+length in seconds at this rate (3.1 s for the TCNs, 0.5 s for lstm-ref), whatever the profile's."""
+
+CLASS_WEIGHT_RATIO = 4.0
+"""``class_weights="auto"`` weights the loss when the largest class has more than this many
+times the training windows of the smallest (simulated Pepper scripts: 2.2)."""
+CLASS_WEIGHT_CAP = 10.0
+
+
+def default_window_s(kind: str) -> float:
+    """A kind's default window in seconds (`METHOD_RATE_HZ`)."""
+    return model_kind(kind).window / METHOD_RATE_HZ
+
+
+def class_weights(counts: np.ndarray, mode: str = "auto") -> tuple[np.ndarray | None, float]:
+    """Cross-entropy weights per class from the training windows per class ``counts``, and the
+    imbalance (largest count / smallest nonzero one).
+
+    ``mode`` ``auto``: weights when the imbalance exceeds `CLASS_WEIGHT_RATIO`; ``on``: always;
+    ``off``: never (None). Inverse frequency damped by a square root, ``sqrt(max / n_c)``, at most
+    `CLASS_WEIGHT_CAP`, scaled so the mean weight per training window is 1 (the loss keeps its
+    scale, and so the learning rate its meaning)."""
+    if mode not in ("auto", "on", "off"):
+        raise ModelError(f"class_weights must be auto, on or off, got {mode!r}.", param="class_weights")
+    counts = np.asarray(counts, np.float64)
+    present = counts > 0
+    ratio = float(counts[present].max() / counts[present].min()) if present.any() else 1.0
+    if mode == "off" or (mode == "auto" and ratio <= CLASS_WEIGHT_RATIO):
+        return None, ratio
+    w = np.ones(len(counts))
+    w[present] = np.minimum(np.sqrt(counts[present].max() / counts[present]), CLASS_WEIGHT_CAP)
+    w *= counts.sum() / (w * counts).sum()
+    return w, ratio
+
+
+def macro_f1(y_true: np.ndarray, y_pred: np.ndarray) -> float:
+    """Macro-F1 over the classes ``y_true`` has (scikit-learn; a class absent from validation
+    neither helps nor hurts)."""
+    from sklearn.metrics import f1_score
+
+    present = np.unique(y_true)
+    return float(f1_score(y_true, y_pred, labels=present, average="macro", zero_division=0))
+
+
+def per_class_report(
+    y_true: np.ndarray, y_pred: np.ndarray, classes: Sequence[str]
+) -> dict[str, dict[str, float | int | None]]:
+    """Per class: ``precision``, ``recall``, ``f1`` (None where undefined) and ``support``."""
+    from sklearn.metrics import precision_recall_fscore_support
+
+    p, r, f, n = precision_recall_fscore_support(y_true, y_pred, labels=list(range(len(classes))), zero_division=np.nan)
+
+    def val(x: float) -> float | None:
+        return None if np.isnan(x) else float(x)
+
+    return {
+        c: {
+            "precision": val(p[i]),
+            "recall": val(r[i]) if n[i] else None,
+            "f1": val(f[i]) if n[i] else None,
+            "support": int(n[i]),
+        }
+        for i, c in enumerate(classes)
+    }
 
 
 def dataset(
@@ -127,20 +204,25 @@ def train(
     on_epoch: Callable[[EpochLog], None] | None = None,
     holdout: float = 0.0,
     threads: int = 1,
+    window_s: float | None = None,
+    class_weights_mode: str = "auto",
 ) -> TrainResult:
     """Train a ``kind`` network on ``frames`` (one per recording) for ``profile``.
 
     ``attributes`` default to all of the profile's; ``exclude_near_transition`` drops target
     steps flagged ``near_transition`` (the method's trimming). With ``val_frames`` the best
-    epoch by validation accuracy is kept and training stops after ``patience`` epochs without
-    improvement (``patience=0``: never early). ``holdout`` (0 to 1), without ``val_frames``: that
-    share of the recordings (at least one, when there are 3 or more) is held out by ``seed`` as
-    validation frames. ``batch_size`` defaults to the kind's (`BATCH_SIZE`); ``threads`` are
+    epoch by validation macro-F1 (ties: the lower validation loss) is kept and training stops
+    after ``patience`` epochs without improvement (``patience=0``: never early). ``holdout`` (0
+    to 1), without ``val_frames``: that share of the recordings (at least one, when there are 3
+    or more) is held out by ``seed`` as validation frames, stratified by class, and time blocks
+    where a class is in too few recordings (`split.stratified_split`). ``class_weights_mode``:
+    `class_weights`. ``batch_size`` defaults to the kind's (`BATCH_SIZE`); ``threads`` are
     torch's compute threads (1 is the fastest on a 2-core machine, and the reproducible one). ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
     Gaussian constant per window and attribute, against sensor noise and the per-recording
     bias and drift a model would otherwise memorise (default: the kind's); or an
     `augment.Augmentation`, which adds per-window gains and attribute and sensor-group drop-out. ``window``: steps per
-    input (default: the kind's; odd for the TCNs, see `metadata.check_window`). Reproducible for a seed on one machine (one thread, deterministic kernels).
+    input (odd for the TCNs, see `metadata.check_window`), or ``window_s`` seconds (`windows.window_steps`; default
+    the kind's `default_window_s`). Reproducible for a seed on one machine (one thread, deterministic kernels).
     """
     import torch
     from torch import nn
@@ -150,7 +232,14 @@ def train(
     from proprio_logs.profiles import profile_toml
 
     spec = model_kind(kind)
-    window = spec.window if window is None else int(window)
+    notes: list[str] = []
+    if window is not None and window_s is not None:
+        raise ModelError("give the window in steps or in seconds, not both.", param="window_s")
+    if window is None:
+        rate = float(frames[0].rate_hz) if len(frames) else float(profile.rate_hz)
+        window, note = window_steps(default_window_s(kind) if window_s is None else window_s, rate)
+        notes += [note] if note else []
+    window = int(window)
     check_window(kind, window)
     attributes = tuple(attributes or profile.attributes)
     unknown = [a for a in attributes if a not in profile.attributes]
@@ -171,10 +260,15 @@ def train(
     if not 0.0 <= holdout < 1.0:
         raise ModelError(f"holdout must be a share of the recordings in [0, 1), got {holdout}.", param="holdout")
     frames, val_frames = list(frames), list(val_frames)
-    if holdout > 0 and not val_frames and len(frames) >= 3:
-        from proprio_logs.learn.windows import split_by_recording
+    val_blocks: list[dict] = []
+    val_names = [_name(f) for f in val_frames]
+    if holdout > 0 and not val_frames and frames:
+        from proprio_logs.learn.split import stratified_split
 
-        frames, val_frames = split_by_recording(frames, test_fraction=holdout, seed=seed)
+        split = stratified_split(frames, classes, holdout=holdout, seed=seed)
+        frames, val_frames, val_names = split.train, split.val, split.val_recordings
+        val_blocks = [asdict(b) for b in split.blocks]
+        notes.append(split.describe())
 
     torch.manual_seed(seed)
     torch.set_num_threads(max(1, int(threads)))
@@ -205,6 +299,13 @@ def train(
         xv, yv = dataset(val_frames, attributes, classes, window, _mode(spec.causal))
         xvs = torch.from_numpy(((xv - mean) / scale).astype(np.float32))
         yvs = torch.from_numpy(yv)
+    counts = np.bincount(y, minlength=len(classes))
+    weights, imbalance = class_weights(counts, class_weights_mode)
+    if weights is not None:
+        notes.append(
+            f"class-weighted loss (largest class {imbalance:.1f}x the smallest's training windows): "
+            + ", ".join(f"{c} {w:.2f}" for c, w, k in zip(classes, weights, counts) if k)
+        )
 
     aug = (
         augment if isinstance(augment, Augmentation) else Augmentation(*(spec.augment if augment is None else augment))
@@ -215,9 +316,11 @@ def train(
     timings = {"windows": time.perf_counter() - t_windows, "validation": 0.0}
     opt = torch.optim.Adam(net.parameters(), lr=lr, eps=1e-7 if kind == "lstm-ref" else 1e-8)  # Keras Adam eps 1e-7
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if spec.cosine else None
-    ce = nn.CrossEntropyLoss()
+    ce = nn.CrossEntropyLoss(weight=None if weights is None else torch.from_numpy(weights.astype(np.float32)))
     history: list[EpochLog] = []
     best: tuple[float, float] | None = None
+    best_acc: float | None = None
+    best_pred: np.ndarray | None = None
     best_state = None
     best_epoch = 0
     stopped_early = False
@@ -244,23 +347,28 @@ def train(
             seen += len(b)
         if sched is not None:
             sched.step()
-        val_acc = val_loss = None
+        val_acc = val_loss = val_f1 = None
         if val_frames and len(xvs):
             t_val = time.perf_counter()
             net.eval()
             with torch.no_grad():
                 lv = torch.cat([net(xvs[i : i + 4096]) for i in range(0, len(xvs), 4096)])
-            val_acc = float((lv.argmax(1) == yvs).float().mean())
+            pred = lv.argmax(1).numpy()
+            val_acc = float(np.mean(pred == yv))
             val_loss = float(ce(lv, yvs))
+            val_f1 = macro_f1(yv, pred)
             timings["validation"] += time.perf_counter() - t_val
-        log = EpochLog(epoch, total / max(seen, 1), correct / max(seen, 1), val_acc, val_loss, time.perf_counter() - t0)
+        log = EpochLog(
+            epoch, total / max(seen, 1), correct / max(seen, 1), val_acc, val_loss, time.perf_counter() - t0, val_f1
+        )
         history.append(log)
         if on_epoch:
             on_epoch(log)
-        if val_acc is not None and val_loss is not None:
-            score = (val_acc, -val_loss)
+        if val_f1 is not None and val_loss is not None:
+            score = (val_f1, -val_loss)
             if best is None or score > best:
                 best, best_state, best_epoch = score, copy.deepcopy(net.state_dict()), epoch
+                best_acc, best_pred = val_acc, pred
             if plateau(history, patience) and epoch < epochs:
                 stopped_early = True
                 break
@@ -272,9 +380,13 @@ def train(
     model = Exported(net, mean, scale).eval()
     seconds = time.perf_counter() - t_start
     timings["epochs"] = seconds
-    metrics = {"train_accuracy": history[-1].train_accuracy if history else None}
-    if best is not None:
-        metrics["val_accuracy"] = best[0]
+    metrics: dict = {"train_accuracy": history[-1].train_accuracy if history else None}
+    val_per_class: dict[str, dict[str, float | int | None]] = {}
+    if best is not None and best_pred is not None:
+        metrics["val_accuracy"] = best_acc
+        metrics["val_macro_f1"] = best[0]
+        val_per_class = per_class_report(yv, best_pred, classes)
+        metrics["val_per_class"] = val_per_class
     meta = ModelMetadata(
         kind=kind,
         profile_name=profile.name,
@@ -286,7 +398,14 @@ def train(
         causal=spec.causal,
         training={
             "recordings": [_name(f) for f in frames],
-            "val_recordings": [_name(f) for f in val_frames],
+            "val_recordings": val_names,
+            "val_blocks": val_blocks,
+            "window_s": round(window / float(frames[0].rate_hz), 6),
+            "class_weights": {
+                "mode": class_weights_mode,
+                "imbalance": round(imbalance, 3),
+                "weights": None if weights is None else {c: round(float(w), 4) for c, w in zip(classes, weights)},
+            },
             "seed": seed,
             "epochs": len(history),
             "best_epoch": best_epoch,
@@ -318,6 +437,8 @@ def train(
         best_epoch=best_epoch,
         stopped_early=stopped_early,
         timings=timings,
+        val_per_class=val_per_class,
+        notes=notes,
     )
 
 
@@ -347,8 +468,13 @@ def _with_features(stats, net, frames: Sequence[FusedFrame], classes: tuple[str,
 
 def plateau(history: Sequence[EpochLog], patience: int) -> bool:
     """True when the last ``patience`` epochs scored no better on validation than the best before
-    them (accuracy, ties broken by the lower loss); never with ``patience`` 0 or no validation."""
-    scored = [(h.val_accuracy, -h.val_loss) for h in history if h.val_accuracy is not None and h.val_loss is not None]
+    them (macro-F1, or accuracy in a log without it; ties broken by the lower loss); never with
+    ``patience`` 0 or no validation."""
+    scored = [
+        (h.val_macro_f1 if h.val_macro_f1 is not None else h.val_accuracy, -h.val_loss)
+        for h in history
+        if h.val_accuracy is not None and h.val_loss is not None
+    ]
     if patience < 1 or len(scored) <= patience:
         return False
     return max(scored[-patience:]) <= max(scored[:-patience])

@@ -6,6 +6,7 @@ leak the test set into training); the scaler is fitted on training rows only.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Literal
 
@@ -28,6 +29,28 @@ def window_offset(window: int, mode: WindowMode) -> int:
     if mode == "centred":
         return window // 2
     raise FusionError(f"windows: mode must be 'causal' or 'centred', got {mode!r}.")
+
+
+WINDOW_STEPS = (5, 255)
+"""Bounds of a window given in seconds: 5 steps at least (a TCN of 2 layers), 255 at most (kernel 3,
+dilations 1 .. 64: 7 layers; 3.1 s at 200 Hz would be 621 steps, a network 10 times slower)."""
+
+
+def window_steps(seconds: float, rate_hz: float) -> tuple[int, str | None]:
+    """The odd number of grid steps nearest ``seconds`` at ``rate_hz`` (a centred window has t in
+    its middle; the TCNs span odd windows), within `WINDOW_STEPS`, and a note when it was bounded."""
+    if not (seconds > 0 and math.isfinite(seconds)):
+        raise ModelError(f"window must be a positive number of seconds, got {seconds}.", param="window_s")
+    exact = seconds * rate_hz
+    steps = 2 * int(math.floor((exact - 1) / 2 + 0.5)) + 1
+    lo, hi = WINDOW_STEPS
+    bounded = min(max(steps, lo), hi)
+    if bounded == steps:
+        return steps, None
+    return bounded, (
+        f"a {seconds:g} s window is {exact:.0f} steps at {rate_hz:g} Hz; using {bounded} "
+        f"({bounded / rate_hz:.2f} s, the {'fewest' if bounded == lo else 'most'} a window in seconds takes)"
+    )
 
 
 def first_few(names: Sequence[str], k: int = 5) -> str:
