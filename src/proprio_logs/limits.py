@@ -32,9 +32,10 @@ MAX_WINDOW = 10_001
 """Longest model input, in grid steps (1000 s at 10 Hz; the shipped TCNs span 31, the method's
 segments 70): odd, so that a centred TCN's window may equal it."""
 
-MAX_WINDOW_VALUES = 200_000
-"""Most values in one model input (window x attributes; shipped: 1,550 to 4,550): 800 kB of float32
-a window, 800 MB for the batch of 1024 windows inference runs at once."""
+MAX_WINDOW_VALUES = 1_000_000
+"""Most values in one model input, window x attributes (shipped: 250 to 3,500): 4 MB of float32,
+which opening a model runs once to check its graph. Training holds its windows in memory at
+once, so no model trained on a real data set comes near."""
 
 MAX_SECONDS = 1e6
 """Longest duration a profile gives (``trim_s``): 11.6 days, more than any recording; 1e300 s

@@ -7,6 +7,8 @@ import os
 import sysconfig
 from pathlib import Path
 
+from proprio_logs.limits import SHIPPED_NAME
+
 VARIANTS = {"default": "{p}.onnx", "causal": "{p}-causal.onnx", "lstm-ref": "{p}-lstm-ref.onnx"}
 
 MODELS_DIR_ENV = "PROPRIO_LOGS_MODELS"
@@ -34,9 +36,17 @@ def models_dir() -> Path:
 def default_model_path(profile_name: str, variant: str = "default") -> Path | None:
     """The shipped model for ``profile_name``: variants ``default`` (centred TCN), ``causal``, ``lstm-ref``.
 
-    None when no such file exists (e.g. a user profile without a trained model).
+    None when no such file exists (e.g. a user profile without a trained model), and for a name
+    that is no plain file name (`limits.SHIPPED_NAME`, no ``..``): a profile's name comes from
+    its TOML, and ``name = "../../x"`` must not open a model outside the models folder (the
+    resolved file is checked to lie in it, against links too).
     """
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
-    path = models_dir() / VARIANTS[variant].format(p=profile_name)
-    return path if path.is_file() else None
+    if SHIPPED_NAME.fullmatch(profile_name) is None or ".." in profile_name:
+        return None
+    folder = models_dir()
+    path = folder / VARIANTS[variant].format(p=profile_name)
+    if not path.is_file() or path.resolve().parent != folder.resolve():
+        return None
+    return path

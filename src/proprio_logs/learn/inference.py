@@ -15,6 +15,7 @@ from proprio_logs.errors import ModelError
 from proprio_logs.learn import data
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 from proprio_logs.learn.windows import check_attributes, first_few
+from proprio_logs.limits import file_problem, short_repr, text_problem
 from proprio_logs.types import FusedFrame, Predictions
 
 if TYPE_CHECKING:
@@ -234,7 +235,26 @@ def _per_step(seq: np.ndarray, starts: np.ndarray, off: int, n: int) -> np.ndarr
     return out
 
 
+def check_model_file(
+    path: Path, missing: str = "train one with 'proprio-logs train' or pick a shipped one in models/"
+) -> None:
+    """`ModelError` (``param`` ``model``) for a ``path`` that is no regular file, saying what it
+    is (missing, a folder, a FIFO, a device), found by ``stat``: a FIFO is never opened (that
+    blocks). ``missing`` is what the message suggests for a file that does not exist."""
+    problem = file_problem(path)
+    if problem == "does not exist":
+        raise ModelError(f"Model file {path} does not exist; {missing}.", param="model")
+    if problem is not None:
+        what = "not a model file (.onnx)" if problem.startswith("is a ") and "link" not in problem else ""
+        raise ModelError(
+            f"Model {path} {problem}{', ' + what if what else ''}; pass a .onnx model file.", param="model"
+        )
+
+
 def _metadata(session, name: str) -> ModelMetadata:
+    """The model's `ModelMetadata`, every metadata property bounded before it is parsed
+    (`limits.text_problem`) and the graph checked against it (`check_graph`); `ModelError`
+    (``param`` ``model``) otherwise."""
     props = session.get_modelmeta().custom_metadata_map
     if METADATA_KEY not in props:
         raise ModelError(
@@ -242,11 +262,71 @@ def _metadata(session, name: str) -> ModelMetadata:
             "only models written by 'proprio-logs train' can be used.",
             param="model",
         )
+    for key, text in props.items():
+        problem = text_problem(text, "json")
+        if problem is not None:
+            raise ModelError(f"{name}: metadata property {short_repr(key)} {problem}.", param="model")
     try:
-        return ModelMetadata.from_json(props[METADATA_KEY], source=name)
+        meta = ModelMetadata.from_json(props[METADATA_KEY], source=name)
     except ModelError as err:
         err.param = err.param or "model"
         raise
+    check_graph(session, meta, name)
+    return meta
+
+
+def check_graph(session, meta: ModelMetadata, name: str) -> None:
+    """`ModelError` (``param`` ``model``) where the graph does not take and give what ``meta``
+    says: one input ``[N, window, attributes]``, ``proba`` ``[N, classes]`` first, and for a TCN
+    one window's ``proba_seq`` and ``features_seq`` of one step. The declared shapes are compared
+    where they are fixed, then one window of zeros is run: a TCN's window is its rows axis (any
+    length), which only a run shows. A model whose metadata was altered (attributes cut to 10, an
+    even window) would otherwise fail later, as onnxruntime's InvalidArgument or an IndexError."""
+    w, d, c = meta.window, len(meta.attributes), len(meta.classes)
+
+    def fail(what: str) -> ModelError:
+        return ModelError(
+            f"{name}: its graph {what}, but its metadata says windows of {w} steps x {d} attributes and {c} classes; "
+            "the file was altered, or its metadata belongs to another model.",
+            param="model",
+        )
+
+    inputs, outputs = session.get_inputs(), session.get_outputs()
+    shape = list(inputs[0].shape) if len(inputs) == 1 else []
+    if len(shape) != 3:
+        raise fail(
+            f"takes {len(inputs)} input(s), the first of shape {short_repr(shape)} (expected [N, steps, attributes])"
+        )
+    if isinstance(shape[2], int) and shape[2] != d:
+        raise fail(f"takes {shape[2]} attributes per step")
+    if isinstance(shape[1], int) and shape[1] != w:
+        raise fail(f"takes windows of {shape[1]} steps")
+    out_shape = list(outputs[0].shape)
+    if outputs[0].name != "proba" or len(out_shape) != 2:
+        raise fail(
+            f"gives {short_repr(outputs[0].name)} of shape {short_repr(out_shape)} first (expected proba [N, classes])"
+        )
+    if isinstance(out_shape[1], int) and out_shape[1] != c:
+        raise fail(f"gives {out_shape[1]} class probabilities")
+    import onnxruntime as ort
+
+    quiet = ort.RunOptions()
+    quiet.log_severity_level = 4  # the failure is our one line, not also onnxruntime's log on stderr
+    try:
+        ran = session.run(None, {inputs[0].name: np.zeros((1, w, d), np.float32)}, quiet)
+    except Exception as err:  # noqa: BLE001 (onnxruntime raises its own untyped errors)
+        said = str(err).splitlines()[0].split("Status Message: ")[-1][:160]
+        raise fail(f"does not run on one window ({type(err).__name__}: {said})") from err
+    got = dict(zip([o.name for o in outputs], ran))
+    if got["proba"].shape != (1, c):
+        raise fail(f"gives probabilities of shape {got['proba'].shape} for one window")
+    seq = got.get("proba_seq")
+    if seq is not None and seq.shape != (1, 1, c):
+        span = w - seq.shape[1] + 1 if seq.ndim == 3 else "?"
+        raise fail(f"spans windows of {span} steps (proba_seq {seq.shape} for one window of {w})")
+    feats = got.get("features_seq")
+    if feats is not None and feats.shape[:2] != (1, 1):
+        raise fail(f"gives features_seq {feats.shape} for one window")
 
 
 def model_profile(meta: ModelMetadata, name: str) -> Profile | None:
@@ -293,11 +373,7 @@ def load_model(path: Path | str, profile: Profile | None = None) -> OnnxModel:
     the same name with another hash (both named in the message).
     """
     path = Path(path)
-    if not path.is_file():
-        raise ModelError(
-            f"Model file {path} does not exist; train one with 'proprio-logs train' or pick a shipped one in models/.",
-            param="model",
-        )
+    check_model_file(path)
     session = _session(str(path), str(path))
     meta = _metadata(session, str(path))
     if profile is None:

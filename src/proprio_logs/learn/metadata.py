@@ -1,16 +1,29 @@
 """What a model file says about itself: kind, profile, attributes, classes, window, training.
 
 Stored as one JSON string under the ONNX metadata property ``proprio_logs``; no code is ever
-executed to read it (no pickle). Torch-free and onnxruntime-free.
+executed to read it (no pickle), and every value is checked on reading against the bounds of
+`proprio_logs.limits` (a file is input like any other). Torch-free and onnxruntime-free.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from proprio_logs.errors import ModelError
+from proprio_logs.limits import (
+    MAX_ITEMS,
+    MAX_NAME_CHARS,
+    MAX_RATE_HZ,
+    MAX_WINDOW,
+    MAX_WINDOW_VALUES,
+    MIN_RATE_HZ,
+    in_range,
+    short_repr,
+    text_problem,
+)
 
 METADATA_KEY = "proprio_logs"
 FORMAT_VERSION = 1
@@ -52,6 +65,16 @@ MODEL_KINDS: dict[str, ModelKind] = {
     )
 }
 
+SEGMENT_KINDS: dict[str, str] = {
+    "hausdorff-nn": "the method's nearest neighbour to per-class centroids under the Hausdorff distance",
+    "lstm-mixed": "the method's mixed-length LSTM: one network, prefixes zero-padded in front",
+    "lstm-per-n": "the method's length-dependent LSTMs: one network per prefix length",
+    "gru-prefix": "a causal GRU over the prefix, trained at every step (this project's)",
+    "lda-prefix": "a shrinkage linear discriminant per prefix length on the time-aligned readings (this project's)",
+}
+"""The segment classifiers (`proprio_logs.learn.segments`, which trains them), kept here with
+`MODEL_KINDS` so that reading a model's metadata knows every kind there is."""
+
 
 def model_kind(name: str) -> ModelKind:
     """The `ModelKind` called ``name``; `ModelError` listing the known kinds otherwise."""
@@ -64,7 +87,10 @@ def model_kind(name: str) -> ModelKind:
 
 
 def check_window(kind: str, window: int) -> None:
-    """`ModelError` for a window the ``kind`` cannot span (TCNs: odd, >= 3; the LSTM: >= 2)."""
+    """`ModelError` for a window the ``kind`` cannot span (TCNs: odd, >= 3; the LSTM: >= 2; any:
+    at most `MAX_WINDOW`)."""
+    if window > MAX_WINDOW:
+        raise ModelError(f"window must be at most {MAX_WINDOW:,} steps, got {window:,}.", param="window")
     if kind == "lstm-ref":
         if window < 2:
             raise ModelError(f"window must be at least 2 steps for lstm-ref, got {window}.", param="window")
@@ -111,17 +137,23 @@ class ModelMetadata:
 
     @classmethod
     def from_json(cls, text: str, *, source: str = "model") -> ModelMetadata:
-        """Parse and check the JSON; `ModelError` naming the missing or malformed key."""
+        """Parse and check the JSON (its size and nesting before parsing, `limits.text_problem`);
+        `ModelError` naming the missing or malformed key, its value (cut short) and the bound."""
+        problem = text_problem(text, "json")
+        if problem is not None:
+            raise ModelError(f"{source}: metadata property {METADATA_KEY!r} {problem}.")
         try:
             d = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise ModelError(f"{source}: metadata property {METADATA_KEY!r} is not JSON ({err}).") from err
+        except ValueError as err:  # JSONDecodeError, or an integer of more than 4300 digits
+            raise ModelError(
+                f"{source}: metadata property {METADATA_KEY!r} is not JSON ({str(err).split(';')[0]})."
+            ) from err
         if not isinstance(d, dict):
             raise ModelError(f"{source}: metadata property {METADATA_KEY!r} is not a JSON object.")
         version = d.get("format_version")
         if version != FORMAT_VERSION:
             raise ModelError(
-                f"{source}: model format version {version!r} is not supported (expected {FORMAT_VERSION}); "
+                f"{source}: model format version {short_repr(version)} is not supported (expected {FORMAT_VERSION}); "
                 "retrain it with this proprio-logs version."
             )
         required = ("kind", "profile_name", "profile_hash", "attributes", "classes", "rate_hz", "window", "causal")
@@ -130,24 +162,71 @@ class ModelMetadata:
             raise ModelError(
                 f"{source}: model metadata lacks {', '.join(missing)}; it was not written by proprio-logs train."
             )
-        try:
-            return cls(
-                kind=str(d["kind"]),
-                profile_name=str(d["profile_name"]),
-                profile_hash=str(d["profile_hash"]),
-                attributes=tuple(str(a) for a in d["attributes"]),
-                classes=tuple(str(c) for c in d["classes"]),
-                rate_hz=float(d["rate_hz"]),
-                window=int(d["window"]),
-                causal=bool(d["causal"]),
-                training=dict(d.get("training") or {}),
-                metrics=dict(d.get("metrics") or {}),
-                profile_toml=str(d.get("profile_toml") or ""),
-            )
-        except (TypeError, ValueError) as err:
-            raise ModelError(f"{source}: malformed model metadata ({err}).") from err
+        _check(d, source)
+        return cls(
+            kind=d["kind"],
+            profile_name=d["profile_name"],
+            profile_hash=d["profile_hash"],
+            attributes=tuple(d["attributes"]),
+            classes=tuple(d["classes"]),
+            rate_hz=float(d["rate_hz"]),
+            window=d["window"],
+            causal=d["causal"],
+            training=d.get("training") or {},
+            metrics=d.get("metrics") or {},
+            profile_toml=d.get("profile_toml") or "",
+        )
 
     def with_metrics(self, metrics: dict[str, Any]) -> ModelMetadata:
         return ModelMetadata(
             **{**asdict(self), "attributes": self.attributes, "classes": self.classes, "metrics": metrics}
         )
+
+
+def _check(d: Mapping[str, Any], source: str) -> None:
+    """`ModelError` for the first value of the parsed metadata ``d`` a model cannot have: a kind
+    no proprio-logs trains, a window that kind cannot span, a causality it does not have, a
+    non-boolean ``causal``, a grid rate out of bounds, or names that are no bounded lists of
+    distinct strings."""
+
+    def bad(key: str, expected: str) -> ModelError:
+        return ModelError(f"{source}: model metadata {key!r} must be {expected}, got {short_repr(d.get(key))}.")
+
+    kind = d["kind"]
+    if not isinstance(kind, str) or kind not in MODEL_KINDS and kind not in SEGMENT_KINDS:
+        raise bad("kind", f"one of {', '.join([*MODEL_KINDS, *SEGMENT_KINDS])}")
+    for key in ("profile_name", "profile_hash"):
+        if not isinstance(d[key], str) or not 0 < len(d[key]) <= MAX_NAME_CHARS:
+            raise bad(key, f"a string of 1 to {MAX_NAME_CHARS} characters")
+    for key, least in (("attributes", 1), ("classes", 1)):
+        v = d[key]
+        ok = isinstance(v, list) and least <= len(v) <= MAX_ITEMS
+        if not ok or not all(isinstance(x, str) and 0 < len(x) <= MAX_NAME_CHARS for x in v) or len(set(v)) < len(v):
+            raise bad(key, f"a list of {least} to {MAX_ITEMS:,} distinct names of at most {MAX_NAME_CHARS} characters")
+    if not isinstance(d["causal"], bool):
+        raise bad("causal", "true or false")
+    causal = MODEL_KINDS[kind].causal if kind in MODEL_KINDS else True  # a segment model reads a prefix
+    if d["causal"] != causal:
+        raise bad("causal", f"{str(causal).lower()} for a {kind} model")
+    window = d["window"]
+    if not isinstance(window, int) or isinstance(window, bool):
+        raise bad("window", "a whole number of grid steps")
+    if kind in MODEL_KINDS:
+        try:
+            check_window(kind, window)
+        except ModelError as err:
+            raise bad("window", str(err).removeprefix("window must be ").split(", got")[0]) from None
+    elif not 1 <= window <= MAX_WINDOW:
+        raise bad("window", f"from 1 to {MAX_WINDOW:,} readings (the longest prefix)")
+    if window * len(d["attributes"]) > MAX_WINDOW_VALUES:
+        raise ModelError(
+            f"{source}: model metadata 'window' x 'attributes' is {window:,} x {len(d['attributes']):,} values "
+            f"per input (at most {MAX_WINDOW_VALUES:,})."
+        )
+    if not in_range(d["rate_hz"], MIN_RATE_HZ, MAX_RATE_HZ):
+        raise bad("rate_hz", f"a grid rate from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz")
+    for key in ("training", "metrics"):
+        if d.get(key) is not None and not isinstance(d[key], dict):
+            raise bad(key, "a JSON object")
+    if d.get("profile_toml") is not None and not isinstance(d["profile_toml"], str):
+        raise bad("profile_toml", "the profile's TOML text")

@@ -40,16 +40,10 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import ModelError
+from proprio_logs.learn.metadata import SEGMENT_KINDS  # beside MODEL_KINDS: metadata checks a file's kind
 from proprio_logs.learn.windows import check_attributes
 from proprio_logs.types import FusedFrame
 
-SEGMENT_KINDS: dict[str, str] = {
-    "hausdorff-nn": "the method's nearest neighbour to per-class centroids under the Hausdorff distance",
-    "lstm-mixed": "the method's mixed-length LSTM: one network, prefixes zero-padded in front",
-    "lstm-per-n": "the method's length-dependent LSTMs: one network per prefix length",
-    "gru-prefix": "a causal GRU over the prefix, trained at every step (this project's)",
-    "lda-prefix": "a shrinkage linear discriminant per prefix length on the time-aligned readings (this project's)",
-}
 DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
 DEFAULT_LENGTHS = (1, 2, 3, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70)
 HAUSDORFF_TAU = 0.05
@@ -347,13 +341,10 @@ def is_segment_metadata(meta) -> bool:
 
 def open_segment_model(path: Path | str) -> SegmentModel:
     """Open a segment model file (`ModelError` if it is a per-step model or no proprio-logs model)."""
-    from proprio_logs.learn.inference import _metadata, _session, model_profile
+    from proprio_logs.learn.inference import _metadata, _session, check_model_file, model_profile
 
     path = Path(path)
-    if not path.is_file():
-        raise ModelError(
-            f"Model file {path} does not exist; train one with 'proprio-logs train --kind hausdorff-nn' or another segment kind."
-        )
+    check_model_file(path, "train one with 'proprio-logs train --kind hausdorff-nn' or another segment kind")
     session = _session(str(path), str(path))
     meta = _metadata(session, str(path))
     if not is_segment_metadata(meta):
