@@ -63,9 +63,9 @@ def test_profile_init_proposes_mean_for_streams_much_faster_than_the_grid(tmp_pa
                 "linear_acceleration": dict(zip("xyz", rng.normal(size=3))),
                 "orientation_covariance": [-1.0] + [0.0] * 8})
             if i % 10 == 0:
-                w.write("/joint_states", "sensor_msgs/msg/JointState", t, {"name": ["a"], "position": [float(i)]})
+                w.write("/joint_states", "sensor_msgs/msg/JointState", t, {"name": ["a"], "position": [np.sin(i / 100)]})
             if i % 400 == 0:
-                w.write("/activity/commanded", "std_msgs/msg/String", t, {"data": "standing"})
+                w.write("/activity/commanded", "std_msgs/msg/String", t, {"data": ("standing", "forward")[i // 400 % 2]})
     text = draft_profile(path)
     prof = parse_profile(tomllib.loads(text))
     modes = {s.name: s.resample for s in prof.sensors}

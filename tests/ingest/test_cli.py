@@ -58,9 +58,9 @@ def test_profile_init_drafts_a_profile_that_reads_the_recording(tmp_path: Path, 
     r = runner.invoke(app, ["profile", "init", str(pepper_mcap), "-o", str(out), "--name", "robot"])
     assert r.exit_code == 0, r.output
     prof = load_profile(out)
-    assert prof.name == "robot" and [s.name for s in prof.sensors] == ["joint", "wheel", "imu", "current"]
-    wheel = prof.sensor("wheel")  # unbounded wheel angles are no attribute: their velocities are
-    assert (wheel.topic, wheel.field, sorted(wheel.names)) == ("/joint_states", "velocity", ["WheelB", "WheelFL", "WheelFR"])
+    # wheel angles are no attribute, and these wheels' velocities are all zero: no wheel sensor (a turning
+    # wheel's is drafted, tests/profiles/test_profile_init.py)
+    assert prof.name == "robot" and [s.name for s in prof.sensors] == ["joint", "imu", "current"]
     assert not any("Wheel" in n for n in prof.sensor("joint").names)
     assert prof.annotation is not None and prof.annotation.topic == "/activity/commanded"
     assert tomllib.loads(out.read_text())["sensors"][0]["topic"] == "/joint_states"
@@ -78,9 +78,11 @@ def test_profile_init_without_sensor_topics(tmp_path: Path) -> None:
     path = tmp_path / "chat.mcap"
     with RecordingWriter(path) as w:
         w.write("/chatter", "std_msgs/msg/String", T0, {"data": "hi"})
+        w.write("/activity/commanded", "std_msgs/msg/String", T0, {"data": "standing"})
+        w.write("/activity/commanded", "std_msgs/msg/String", T0 + 10**9, {"data": "forward"})
     r = runner.invoke(app, ["profile", "init", str(path), "-o", str(tmp_path / "p.toml")])
     assert r.exit_code == 2
-    assert "has no JointState, Imu or Float32/64MultiArray topic with data to start a profile from" in r.output
+    assert f"No topic of {path} holds a reading to draft a sensor from (/chatter (a String topic" in r.output
     assert not (tmp_path / "p.toml").exists()
 
 
@@ -100,20 +102,3 @@ def test_profile_draft_with_its_own_classes_offers_a_twist_table() -> None:
     assert prof.base_twist == {"idle": (0.0, 0.0, 0.0), "drive": (1.0, 0.0, 0.0), "forward": (1.0, 0.0, 0.0)}
     std = to_toml(_profile_dict("r", ["standing", "forward"], sensors, None), Path("x.mcap"))
     assert "[twist]" not in std
-
-
-def test_profile_draft_moves_unbounded_joints_to_wheel_velocities() -> None:
-    """A joint not named like a wheel whose angle spans more than a turn is a wheel too; without
-    a velocity read it is left out rather than scaled over one recording's angles."""
-    from proprio_logs.ingest.profile_draft import PROBE, _split_wheels
-
-    pos = {"name": "joint", "kind": "joint_state", "topic": "/js", "field": "position", "prefix": "j_",
-           "names": ["Arm", "Roller"], "lo": [-1.0, -1.0], "hi": [1.0, 40.0]}
-    angles = np.column_stack([np.linspace(-0.5, 0.5, 50), np.linspace(0.0, 30.0, 50)])
-    speeds = np.column_stack([np.zeros(50), np.full(50, 3.0)])
-    out = _split_wheels([dict(pos), {**pos, "name": "joint" + PROBE, "field": "velocity"}],
-                        {"joint": angles, "joint" + PROBE: speeds}, lambda n, t: n)
-    assert [(s["name"], s["field"], s["names"]) for s in out] == [("joint", "position", ["Arm"]), ("wheel", "velocity", ["Roller"])]
-    assert out[1]["lo"][0] < 3.0 < out[1]["hi"][0] and out[0]["hi"] == [1.0]
-    alone = _split_wheels([dict(pos)], {"joint": angles}, lambda n, t: n)
-    assert [s["names"] for s in alone] == [["Arm"]]

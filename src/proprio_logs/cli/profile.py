@@ -1,4 +1,4 @@
-"""CLI: ``proprio-logs profile init REC`` (a starting profile from a recording's topics)."""
+"""CLI: ``proprio-logs profile init REC...`` (a starting profile from recordings' topics)."""
 
 from __future__ import annotations
 
@@ -7,49 +7,96 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err
+from proprio_logs.cli._common import cli_errors, err, out
+from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json
+from proprio_logs.limits import MAX_RATE_HZ, MIN_RATE_HZ
 
 profile_app = typer.Typer(help="Robot profiles: what a recording's topics and fields mean.", no_args_is_help=True)
+
+OWN_OUTPUT = "written by `proprio-logs label` (a model's own output: a model must not learn from its predictions)"
+GROUND_TRUTH = "the simulator's ground truth (`proprio-logs simulate`), which a real robot does not record"
+
+
+def own_channels() -> dict[str, str]:
+    """The toolkit's own output channels, never sensors: topic -> why."""
+    from proprio_logs.export.activity_channels import TOPICS
+    from proprio_logs.sim.simulate import TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC
+
+    return dict.fromkeys(TOPICS, OWN_OUTPUT) | dict.fromkeys((TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC), GROUND_TRUTH)
 
 
 @profile_app.command("init")
 @cli_errors
 def init_command(
-    recording: Annotated[Path, typer.Argument(help="Recording to draft the profile from.")],
-    output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="Output .toml (default: <recording name>.toml here).")
+    recordings: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Recordings, folders or globs to draft from: classes, ranges and rates over all of them.",
+            show_default=False,
+        ),
     ] = None,
-    name: Annotated[str | None, typer.Option("--name", help="Profile name (default: the recording's name).")] = None,
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="Output .toml (default: <first recording's name>.toml here).")
+    ] = None,
+    name: Annotated[
+        str | None, typer.Option("--name", help="Profile name (default: the first recording's name).")
+    ] = None,
+    annotation: Annotated[
+        str | None,
+        typer.Option("--annotation", help="The std_msgs/String topic of activity labels (default: found by name)."),
+    ] = None,
+    rate: Annotated[
+        float | None,
+        typer.Option(
+            "--rate", min=MIN_RATE_HZ, max=MAX_RATE_HZ, help="Grid rate in Hz (default: from the slowest sensor)."
+        ),
+    ] = None,
+    from_list: FromListOpt = None,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
 ) -> None:
-    """Write a starting profile: sensors from JointState/Imu/MultiArray topics, ranges as observed.
+    """Write a starting profile that trains unedited: a sensor of every topic with readings, the
+    annotation's labels as classes, a grid rate from the data; per topic what it became and why.
 
-    --json prints {"output", "name", "sensors", "classes"} of the profile written."""
+    --json prints {"output", "name", "rate_hz", "rate_rule", "classes", "sensors", "annotation",
+    "topics": [{"topic", "type", "rate_hz", "what", "sensors"}], "notes"}."""
     from proprio_logs._io import atomic_path, check_output
-    from proprio_logs.ingest.profile_draft import draft_profile
+    from proprio_logs.fleet.inputs import expand_inputs
+    from proprio_logs.ingest.profile_draft import draft
 
-    out = output if output is not None else Path(f"{recording.name.split('.')[0] or 'profile'}.toml")
-    check_output(out, inputs=[recording], force=force)
-    text = draft_profile(recording, name=name)
-    with atomic_path(out) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    err.print(
-        f"wrote {out}: check its ranges (observed values) against the robot's limits.", highlight=False, soft_wrap=True
-    )
+    paths = expand_inputs(recordings or [], from_list=from_list)
+    stem = (recordings[0] if recordings else paths[0]).name.split(".")[0] or "profile"
+    dest = output if output is not None else Path(f"{stem}.toml")
+    check_output(dest, inputs=paths, force=force)
+    d = draft(paths, name=name or stem, annotation=annotation, rate_hz=rate, exclude=own_channels())
+    with atomic_path(dest) as tmp:
+        tmp.write_text(d.text, encoding="utf-8")
     if as_json:
-        import tomllib
-
-        doc = tomllib.loads(text)
         emit_json(
             {
-                "output": str(out),
-                "name": doc.get("name"),
-                "sensors": [x.get("name") for x in doc.get("sensors", [])],
-                "classes": doc.get("classes", []),
+                "output": str(dest),
+                "name": d.data["name"],
+                "rate_hz": d.data["rate_hz"],
+                "rate_rule": d.rate_rule,
+                "classes": d.data["classes"],
+                "sensors": [s["name"] for s in d.data["sensors"]],
+                "annotation": d.data.get("annotation", {}).get("topic"),
+                "topics": [
+                    {"topic": c.topic, "type": c.type, "rate_hz": c.rate_hz, "what": c.what, "sensors": list(c.sensors)}
+                    for c in d.topics
+                ],
+                "notes": list(d.notes),
             }
         )
+    else:
+        for c in d.topics:
+            out.print(c.line(), highlight=False, soft_wrap=True, markup=False)
+        for line in (d.rate_rule, *d.notes):
+            out.print(line, highlight=False, soft_wrap=True, markup=False)
+    err.print(
+        f"wrote {dest}: check its ranges (observed values) against the robot's limits.", highlight=False, soft_wrap=True
+    )
 
 
 def register(app: typer.Typer) -> None:

@@ -1,13 +1,12 @@
-"""A starting profile (TOML text) from a recording's topics, for `proprio-logs profile init`.
+"""A profile drafted from recordings, for ``proprio-logs profile init REC...``: one that trains unedited.
 
-JointState topics become ``joint_state`` sensors (effort-only or ``*current*`` topics read
-``effort``, others ``position``) with the names of their first message; Imu topics an ``imu``
-sensor with the reference method's four outputs; Float32/Float64MultiArray topics a
-``fields`` sensor over ``data[i]``; a String topic (preferably ``*command*``/``*activity*``)
-the annotation. Scaling ranges are the observed minimum and maximum widened by `MARGIN`; IMU
-outputs only for the fields the recording fills (`imu_filled`). Wheels (joints named ``*wheel*``,
-or whose angle spans more than a turn in the recording) turn without bound, so their angle is no
-attribute: they become a ``wheel`` sensor of their velocities (when the topic has them).
+`draft` looks at every topic of every recording given and says, per topic, what it became and
+why (`Draft.topics`): sensors (`draft_sensors`: every filled, varying numeric field, wheels as a
+``wheel`` sensor), the annotation and its classes (`draft_annotation`: every label found), or
+nothing: a topic the caller names (the toolkit's own output channels), one missing from some
+recording, a command (a model would learn the annotation from it), infrastructure. Ranges are the
+extremes over all the recordings widened by `MARGIN`; the grid rate follows `grid_rate`; a
+sensor at `MEAN_FACTOR` times the grid or faster is averaged over each step (``resample = "mean"``).
 """
 
 from __future__ import annotations
@@ -15,263 +14,368 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from proprio_logs.errors import ProfileError
-from proprio_logs.ingest.fields import get
-from proprio_logs.ingest.formats import open_source
-from proprio_logs.ingest.recording import open_recording, read_labels
+from proprio_logs.errors import InputError, ProfileError, TopicError
+from proprio_logs.ingest.draft_annotation import choose_annotation, is_string
+from proprio_logs.ingest.draft_sensors import (
+    MARGIN,
+    Candidate,
+    Decision,
+    SensorDraft,
+    Stats,
+    decide,
+    listed,
+    name_sensors,
+    propose,
+)
+from proprio_logs.ingest.message_fields import first_messages, imu_filled
+from proprio_logs.ingest.recording import DECODABLE, inspect, open_recording
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.model import BASE_TWIST
 from proprio_logs.profiles.render import toml_value
+from proprio_logs.types import RecordingMeta
+
+__all__ = [
+    "MARGIN",
+    "MEAN_FACTOR",
+    "Draft",
+    "TopicChoice",
+    "draft",
+    "draft_profile",
+    "first_messages",
+    "grid_rate",
+    "imu_filled",
+    "survey",
+]
 
 MEAN_FACTOR = 10
 """A stream at this many times the grid rate or more is drafted with ``resample = "mean"``."""
 
-DEFAULT_CLASSES = ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")
+GRID_MAX_HZ = 10.0
+"""The fastest grid drafted: the method's rate, the one models' windows are sized for (the TCNs'
+31 steps are 3.1 s there); faster sensors are averaged over each step instead."""
+
+JITTER = 1.1
+"""A sensor's median rate may be this much below the grid (clock jitter: ~1 Hz data, 1 Hz grid)."""
+
+COMMAND = re.compile(r"cmd|command", re.IGNORECASE)
 
 
-def _kind(msgtype: str) -> str:
-    base = re.split(r"[/.]", msgtype)[-1]
-    return {
-        "JointState": "joint_state",
-        "Imu": "imu",
-        "Float32MultiArray": "array",
-        "Float64MultiArray": "array",
-        "String": "string",
-    }.get(base, "")
+def _nice_floor(x: float) -> float:
+    """The largest of 1, 2, 5 x 10^k not above ``x``."""
+    k = math.floor(math.log10(x))
+    best = 10.0**k
+    for m in (2, 5, 10):
+        if m * 10.0**k <= x * (1 + 1e-12):
+            best = m * 10.0**k
+    return float(f"{best:.6g}")
 
 
-def first_messages(path: Path, topics: set[str]) -> dict[str, Any]:
-    """The first decoded message of each of ``topics`` (topic -> message)."""
-    src = open_source(path)
-    try:
-        first: dict[str, Any] = {}
-        for batch in src.batches(topics):
-            if batch.channel.topic not in first:
-                first[batch.channel.topic] = src.decoder(batch.channel)(batch.data(0))
-                if len(first) == len(topics):
-                    break
-        return first
-    finally:
-        src.close()
+def hz(x: float | None) -> str:
+    """A rate as the tables print it (``6.5 Hz``, ``100 Hz``)."""
+    if x is None:
+        return "no rate"
+    return f"{x:.3g} Hz" if x < 1000 else f"{x:.0f} Hz"
 
 
-IMU_FIELDS = ("angular_velocity", "linear_acceleration", "orientation")
+def grid_rate(rates: Mapping[str, float]) -> tuple[float, str]:
+    """The grid rate for sensors read at ``rates`` (sensor -> median Hz), and the rule as said.
+
+    The rule: the slowest sensor's median rate, allowed 10% for clock jitter (`JITTER`), rounded
+    down to 1, 2 or 5 x 10^k Hz, and at most `GRID_MAX_HZ`. A grid faster than a sensor reads
+    would interpolate between its readings, steps the sensor never saw; one faster than 10 Hz
+    would shorten every model window in seconds, where averaging fast sensors per step
+    (``resample = "mean"``) keeps what they say.
+    """
+    slowest = min(rates, key=lambda k: rates[k])
+    rate = min(GRID_MAX_HZ, _nice_floor(rates[slowest] * JITTER))
+    rule = (
+        f"rate_hz = {rate:g}: the slowest sensor, {slowest!r}, reads at {hz(rates[slowest])}; the grid is that rate "
+        f"(+10% for clock jitter) rounded down to 1, 2 or 5 x 10^k Hz, at most {GRID_MAX_HZ:g} Hz (the method's rate; "
+        f'a sensor at {MEAN_FACTOR}x the grid or more is averaged over each step, resample = "mean")'
+    )
+    return rate, rule
 
 
-def imu_filled(msg: Any) -> tuple[str, ...]:
-    """The fields an Imu message fills: not marked absent (covariance[0] = -1, the ROS
-    convention for "no estimate") and not all zero (a zero quaternion is no orientation)."""
-    filled = []
-    for f in IMU_FIELDS:
+@dataclass(frozen=True)
+class TopicChoice:
+    """What one topic became in the draft, and why."""
+
+    topic: str
+    type: str
+    rate_hz: float | None
+    what: str
+    sensors: tuple[str, ...] = ()
+
+    def line(self) -> str:
+        return f"{self.topic} ({self.type or 'unknown type'}, {hz(self.rate_hz)}): {self.what}"
+
+
+@dataclass(frozen=True)
+class Draft:
+    """A drafted profile: its TOML ``text`` and parsed ``data``, what each topic became, the
+    grid rule and notes (one sentence each)."""
+
+    text: str
+    data: dict[str, Any]
+    recordings: tuple[Path, ...]
+    topics: tuple[TopicChoice, ...]
+    rate_rule: str
+    notes: tuple[str, ...]
+
+
+def _skipped(topic: str, msgtype: str, rate: float | None, why: str) -> TopicChoice:
+    return TopicChoice(topic, msgtype, rate, f"skipped: {why}")
+
+
+def _survey(
+    paths: Sequence[Path], metas: Mapping[Path, RecordingMeta], exclude: Mapping[str, str], strings: Mapping[str, str]
+) -> tuple[dict[str, TopicChoice], list[tuple[str, str]]]:
+    """Per topic a choice made from the index alone (left out, or the annotation's reasons), and
+    the (topic, type) pairs left to propose sensors for."""
+    choices: dict[str, TopicChoice] = {}
+    pending: list[tuple[str, str]] = []
+    every = sorted({t for m in metas.values() for t in m.topics})
+    for t in every:
+        infos = [metas[p].topics[t] for p in paths if t in metas[p].topics]
+        types = sorted({i.type for i in infos})
+        rate = next((i.rate_hz for i in infos if i.rate_hz), None)
+        missing = [p.name for p in paths if t not in metas[p].topics]
+        empty = [p.name for p in paths if t in metas[p].topics and metas[p].topics[t].count == 0]
+        why = None
+        if t in exclude:
+            why = exclude[t]
+        elif t in strings:
+            choices[t] = TopicChoice(t, types[0], rate, strings[t])
+            continue
+        elif len(types) > 1:
+            why = f"its type differs between the recordings ({', '.join(types)})"
+        elif missing:
+            why = f"not in every recording (missing from {listed(missing)}): a sensor must be read from each"
+        elif empty:
+            why = f"no messages in {listed(empty)}"
+        elif infos[0].encoding not in DECODABLE:
+            why = f"message encoding {infos[0].encoding!r}, which proprio-logs cannot decode"
+        elif is_string(types[0]):
+            why = "a String topic, not the annotation"
+        elif COMMAND.search(t):
+            why = "a command (what was asked, not what the body did): a model would learn the annotation from it"
+        if why is not None:
+            choices[t] = _skipped(t, types[0], rate, why)
+        else:
+            pending.append((t, types[0]))
+    return choices, pending
+
+
+def _firsts(paths: Sequence[Path], topics: set[str]) -> dict[Path, dict[str, Any]]:
+    return {p: first_messages(p, topics) if topics else {} for p in paths}
+
+
+def _provisional(tables: Sequence[dict[str, Any]]) -> Any:
+    return parse_profile(
+        {"name": "draft", "rate_hz": 10, "classes": ["a", "b"], "sensors": list(tables)}, source="provisional draft"
+    )
+
+
+def _read(paths: Sequence[Path], tables: Sequence[dict[str, Any]]) -> tuple[dict[str, Stats], dict[str, str]]:
+    """Every provisional sensor read from every recording, kept as `Stats`; a sensor whose
+    topic the recordings' messages do not fit (`TopicError`) is dropped, with why."""
+    stats: dict[str, Stats] = {}
+    failed: dict[str, str] = {}
+    for p in paths:
+        live = [t for t in tables if t["name"] not in failed]
+        if not live:
+            break
         try:
-            vec = [float(get(get(msg, f), c)) for c in ("wxyz" if f == "orientation" else "xyz")]
-        except AttributeError:
+            streams = dict(open_recording(p, _provisional(live)).streams)
+        except TopicError:
+            streams = {}
+            for t in live:  # which sensor does not fit, read alone
+                try:
+                    streams |= open_recording(p, _provisional([t])).streams
+                except TopicError as err:
+                    failed[t["name"]] = f"cannot be read from {p.name}: {err}"
+        for name, s in streams.items():
+            if name not in failed:
+                stats.setdefault(name, Stats.empty(s.values.shape[1])).add(s.values, s.t_ns)
+    return stats, failed
+
+
+def _with_resample(d: SensorDraft, grid: float) -> str:
+    if d.rate_hz is not None and d.rate_hz >= MEAN_FACTOR * grid:
+        d.table["resample"] = "mean"
+        return f'; resample = "mean" ({hz(d.rate_hz)} >= {MEAN_FACTOR}x the {grid:g} Hz grid: averaged over each step)'
+    return ""
+
+
+@dataclass
+class _Sensors:
+    """The sensor step of a draft: topics left out (choices), the named sensors, and per sensor
+    topic its decision and type."""
+
+    choices: dict[str, TopicChoice]
+    drafts: list[SensorDraft]
+    decisions: dict[str, Decision]
+    types: dict[str, str]
+
+
+def _sensors(
+    paths: Sequence[Path], metas: Mapping[Path, RecordingMeta], exclude: Mapping[str, str], strings: Mapping[str, str]
+) -> _Sensors:
+    choices, pending = _survey(paths, metas, exclude, strings)
+    firsts = _firsts(paths, {t for t, _ in pending})
+    candidates: list[Candidate] = []
+    for k, (t, msgtype) in enumerate(pending):
+        rate = metas[paths[0]].topics[t].rate_hz
+        got = [firsts[p].get(t) for p in paths]
+        if any(m is None for m in got):
+            choices[t] = _skipped(t, msgtype, rate, "no message could be decoded")
             continue
-        try:
-            cov = float(list(get(msg, f"{f}_covariance"))[0])
-        except (AttributeError, IndexError):
-            cov = 0.0
-        if cov != -1.0 and any(v != 0.0 for v in vec):
-            filled.append(f)
-    return tuple(filled)
-
-
-def _camel(topic: str) -> str:
-    return "".join(p[:1].upper() + p[1:] for p in re.split(r"[^A-Za-z0-9]+", topic) if p)
-
-
-MARGIN = 0.1
-"""Share of the observed span added below and above it: other recordings reach a little further."""
-
-
-def _ranges(values: np.ndarray) -> tuple[list[float], list[float]]:
-    lo = np.nanmin(values, axis=0) if len(values) else np.zeros(values.shape[1])
-    hi = np.nanmax(values, axis=0) if len(values) else np.ones(values.shape[1])
-    lo = np.where(np.isfinite(lo), lo, 0.0)
-    hi = np.where(np.isfinite(hi), hi, 1.0)
-    same = hi - lo < 1e-9
-    lo, hi = np.where(same, lo - 1.0, lo), np.where(same, hi + 1.0, hi)
-    span = hi - lo
-    lo, hi = lo - MARGIN * span, hi + MARGIN * span
-    return [math.floor(v * 1e4) / 1e4 for v in lo], [math.ceil(v * 1e4) / 1e4 for v in hi]
-
-
-def draft_profile(path: Path | str, *, name: str | None = None) -> str:
-    """TOML text of a valid profile for ``path`` (raises `ProfileError` if nothing is usable)."""
-    from proprio_logs.ingest.recording import inspect
-
-    path = Path(path)
-    meta = inspect(path)
-    kinds = {t: _kind(i.type) for t, i in meta.topics.items() if i.count > 0}
-    wanted = {t for t, k in kinds.items() if k}
-    first = first_messages(path, wanted) if wanted else {}
-    sensors: list[dict[str, Any]] = []
-    used: set[str] = set()
-
-    def sensor_name(preferred: str, topic: str) -> str:
-        n = preferred if preferred not in used else re.sub(r"\W+", "_", topic.strip("/")) or preferred
-        used.add(n)
-        return n
-
-    for topic in sorted(t for t, k in kinds.items() if k == "joint_state"):
-        msg = first[topic]
-        names = [str(n) for n in get(msg, "name")]
-        if not names or len(set(names)) != len(names):
-            continue
-        has = {f: len(get(msg, f)) == len(names) for f in ("position", "velocity", "effort")}
-        is_current = "current" in topic or (has["effort"] and not has["position"])
-        field = "effort" if is_current else "position"
-        if not has[field]:
-            continue
-        sname = sensor_name("current" if is_current else "joint", topic)
-        sensors.append(
-            {
-                "name": sname,
-                "kind": "joint_state",
-                "topic": topic,
-                "field": field,
-                "prefix": "c_" if is_current else "j_",
-                "names": names,
-            }
+        c = propose(k, t, msgtype, got)
+        if isinstance(c, str):
+            choices[t] = _skipped(t, msgtype, rate, c)
+        else:
+            candidates.append(c)
+    stats, failed = _read(paths, [tab for c in candidates for tab in c.tables.values()])
+    decisions = {
+        c.topic: decide(
+            c, {n: stats[n] for n in c.tables if n in stats}, {n: failed[n] for n in c.tables if n in failed}
         )
-        if not is_current and has["velocity"]:  # read once, to propose wheel velocities (`_split_wheels`)
-            sensors.append(
-                {
-                    "name": f"{sname}{PROBE}",
-                    "kind": "joint_state",
-                    "topic": topic,
-                    "field": "velocity",
-                    "prefix": "v_",
-                    "names": names,
-                }
-            )
-    for topic in sorted(t for t, k in kinds.items() if k == "imu"):
-        base = _camel(topic) or "Imu"
-        filled = imu_filled(first[topic])
-        outputs = [
-            o
-            for o in (
-                {"field": "angular_velocity", "name": f"{base}AngularVelocity"},
-                {
-                    "field": "linear_acceleration",
-                    "name": f"{base}LinearAccelerationHigh",
-                    "transform": "high",
-                    "cutoff_hz": 0.3,
-                },
-                {
-                    "field": "linear_acceleration",
-                    "name": f"{base}LinearAccelerationLow",
-                    "transform": "low",
-                    "cutoff_hz": 0.3,
-                },
-                {"field": "orientation", "name": f"{base}Orientation"},
-            )
-            if o["field"] in filled
-        ]
-        if outputs:  # only what the recording fills: an absent orientation would void every row
-            sensors.append({"name": sensor_name("imu", topic), "kind": "imu", "topic": topic, "outputs": outputs})
-    for topic in sorted(t for t, k in kinds.items() if k == "array"):
-        n = len(get(first[topic], "data"))
-        if n:
-            base = _camel(topic)
-            sensors.append(
-                {
-                    "name": sensor_name("array", topic),
-                    "kind": "fields",
-                    "topic": topic,
-                    "paths": [f"data[{i}]" for i in range(n)],
-                    "names": [f"{base}{i}" for i in range(n)],
-                }
-            )
-    if not sensors:
+        for c in candidates
+    }
+    drafts = name_sensors([d for dec in decisions.values() for d in dec.sensors])
+    return _Sensors(choices, drafts, decisions, {c.topic: c.type for c in candidates})
+
+
+def _described(s: _Sensors, metas: Mapping[Path, RecordingMeta], first: Path, grid: float | None) -> list[TopicChoice]:
+    """Every topic's choice, sensor topics said with their sensors (and, on a ``grid``, their resampling)."""
+    choices = dict(s.choices)
+    for t, dec in s.decisions.items():
+        mine = [d for d in s.drafts if d.topic == t]
+        what = "; ".join(
+            f"sensor {d.name!r} ({d.table['kind']}: {d.detail}{_with_resample(d, grid) if grid else ''})" for d in mine
+        )
+        left = f"left out: {'; '.join(dec.left_out)}" if dec.left_out else ""
+        rate = next((d.rate_hz for d in mine if d.rate_hz), None) or metas[first].topics[t].rate_hz
+        if not mine:
+            what = "skipped: nothing filled and varying" + (f" ({left})" if left else "")
+        elif left:
+            what += f"; {left}"
+        choices[t] = TopicChoice(t, s.types[t], rate, what, tuple(d.name for d in mine))
+    return [choices[t] for t in sorted(choices)]
+
+
+def survey(recordings: Sequence[Path | str], *, exclude: Mapping[str, str] | None = None) -> list[TopicChoice]:
+    """What `draft` makes of each topic of ``recordings`` as sensors, without the annotation a
+    draft needs (String topics are said as such; no grid yet, so no resampling)."""
+    paths = [Path(p) for p in recordings]
+    metas = {p: inspect(p) for p in paths}
+    return _described(_sensors(paths, metas, dict(exclude or {}), {}), metas, paths[0], None)
+
+
+def draft(
+    recordings: Sequence[Path | str],
+    *,
+    name: str | None = None,
+    annotation: str | None = None,
+    rate_hz: float | None = None,
+    exclude: Mapping[str, str] | None = None,
+) -> Draft:
+    """A profile for ``recordings`` (already expanded: files or rosbag2 folders), which trains on
+    them unedited, with what each topic became and why.
+
+    ``annotation``: the label topic (default: chosen by `draft_annotation.choose_annotation`);
+    ``rate_hz``: the grid (default: `grid_rate`; a faster one is said in the notes); ``exclude``:
+    topic -> why it is no sensor (the CLI passes the toolkit's own output channels). Raises
+    `ProfileError` when no annotation topic or no sensor can be drafted, saying what to do.
+    """
+    paths = [Path(p) for p in recordings]
+    if not paths:
+        raise InputError("No recordings given; pass files, folders or globs.")
+    exclude = dict(exclude or {})
+    metas = {p: inspect(p) for p in paths}
+    ann = choose_annotation(paths, metas, exclude, annotation)  # before the sensors are read: fail early
+    s = _sensors(paths, metas, exclude, ann.reasons)
+    if not s.drafts:
+        found = "; ".join(
+            f"{c.topic} ({c.what.removeprefix('skipped: ')})"
+            for c in _described(s, metas, paths[0], None)
+            if c.topic != ann.topic
+        )
         raise ProfileError(
-            f"{path} has no JointState, Imu or Float32/64MultiArray topic with data to start a profile from; "
-            f"its topics are {sorted(meta.topics)}. Write the profile by hand (see the shipped pepper.toml)."
+            f"No topic of {listed([str(p) for p in paths])} holds a reading to draft a sensor from "
+            f"({found or 'it has no other topic'}); every sensor kind is in docs/profiles.md, for writing one by hand."
         )
-    # the reference order: joint positions, IMU, motor currents, then anything else
-    rank = {"joint_state": 0, "imu": 1, "fields": 3}
-    sensors.sort(key=lambda s: rank[s["kind"]] + (1.5 if s.get("field") == "effort" else 0))
-    strings = sorted(t for t, k in kinds.items() if k == "string")
-    annotation = next((t for t in strings if "command" in t or "activity" in t), strings[0] if strings else None)
-    classes = list(DEFAULT_CLASSES)
-    if annotation is not None:
-        seen = list(dict.fromkeys(read_labels(path, annotation).labels))
-        if len(seen) >= 2 and not set(seen) <= set(DEFAULT_CLASSES):
-            classes = seen
-    # observed ranges, read with a provisional profile
-    provisional = _profile_dict(name or path.name.split(".")[0] or "robot", classes, sensors, annotation)
-    for s in provisional["sensors"]:
-        if s["kind"] != "imu":
-            n = len(s["names"]) if s["kind"] == "joint_state" else len(s["paths"])
-            s["lo"], s["hi"] = [-1.0] * n, [1.0] * n
-    rec = open_recording(path, parse_profile(provisional, source=str(path)))
-    for s in sensors:
-        if s["kind"] != "imu":
-            s["lo"], s["hi"] = _ranges(rec.streams[s["name"]].values)
-        t = rec.streams[s["name"]].t_ns
-        if len(t) > 1 and 1e9 / float(np.median(np.diff(t))) >= MEAN_FACTOR * provisional["rate_hz"]:
-            s["resample"] = "mean"  # much faster than the grid: average each step, not point-sample it
-    sensors = _split_wheels(sensors, {s["name"]: rec.streams[s["name"]].values for s in sensors}, sensor_name)
-    data = _profile_dict(provisional["name"], classes, sensors, annotation)
-    text = to_toml(data, path)
-    parse_profile(tomllib.loads(text), source=f"draft for {path}")  # the draft must load
-    return text
+    rates = {d.name: d.rate_hz for d in s.drafts if d.rate_hz}
+    notes: list[str] = []
+    if rate_hz is None:
+        grid, rule = grid_rate(rates) if rates else (GRID_MAX_HZ, f"rate_hz = {GRID_MAX_HZ:g}: no sensor rate known")
+        notes += _slowest_note(rates, grid)
+    else:
+        grid, rule = float(rate_hz), f"rate_hz = {rate_hz:g}: as given"
+        notes += [
+            f"rate_hz = {rate_hz:g} is faster than sensor {n!r} reads ({hz(r)}): the grid interpolates between its "
+            "readings, steps it never saw"
+            for n, r in rates.items()
+            if r * JITTER < grid
+        ]
+    if grid < GRID_MAX_HZ:
+        notes.append(
+            f"at {grid:g} Hz a model window of N steps spans N x {1 / grid:g} s (`train --window N` sets N; the TCNs' "
+            f"31 steps are 3.1 s at 10 Hz)"
+        )
+    notes += [f"{p} has no {ann.topic}: its steps are not annotated, not trained on" for p in ann.missing]
+    topics = tuple(_described(s, metas, paths[0], grid))
+    pname = name or (paths[0].name.split(".")[0] or "robot")
+    data = _profile_dict(pname, list(ann.classes), [d.table for d in s.drafts], ann.topic, rate_hz=grid)
+    text = to_toml(data, paths, comments=[rule, *notes, "topics:", *(c.line() for c in topics)])
+    parse_profile(tomllib.loads(text), source=f"draft for {paths[0]}")  # the draft must load
+    return Draft(text, tomllib.loads(text), tuple(paths), topics, rule, tuple(notes))
 
 
-PROBE = "__velocity"
-"""Suffix of the provisional velocity sensor beside each joint-position sensor (never drafted)."""
+def _slowest_note(rates: Mapping[str, float], grid: float) -> list[str]:
+    """A note when one slow sensor holds the grid down: what the grid would be without it."""
+    if len(rates) < 2:
+        return []
+    slowest = min(rates, key=lambda k: rates[k])
+    others, _ = grid_rate({k: v for k, v in rates.items() if k != slowest})
+    if others < 5 * grid:
+        return []
+    return [
+        f"sensor {slowest!r} ({hz(rates[slowest])}) sets the grid; without it the grid would be {others:g} Hz: "
+        f"remove that sensor and set rate_hz = {others:g} if it tells little"
+    ]
 
 
-def _split_wheels(sensors: list[dict[str, Any]], values: dict[str, np.ndarray], sensor_name) -> list[dict[str, Any]]:
-    """``sensors`` with each position sensor's wheels (named ``*wheel*``, or spanning more than a
-    turn: unbounded) moved into a ``wheel`` velocity sensor on the same topic, ranged from the
-    provisional velocity read; without velocities they are left out. Probes removed."""
-    out = []
-    for s in sensors:
-        if s["name"].endswith(PROBE):
-            continue
-        out.append(s)
-        if s["kind"] != "joint_state" or s["field"] != "position":
-            continue
-        v = values[s["name"]]
-        span = np.nanmax(v, axis=0) - np.nanmin(v, axis=0) if len(v) else np.zeros(len(s["names"]))
-        wheels = [i for i, n in enumerate(s["names"]) if "wheel" in n.lower() or span[i] > 2 * math.pi]
-        if not wheels or len(wheels) == len(s["names"]):
-            continue
-        keep = [i for i in range(len(s["names"])) if i not in wheels]
-        wheel_names = [s["names"][i] for i in wheels]
-        for k in ("names", "lo", "hi"):
-            s[k] = [s[k][i] for i in keep]
-        probe = values.get(s["name"] + PROBE)
-        if probe is not None:
-            lo, hi = _ranges(probe[:, wheels])
-            out.append(
-                {
-                    "name": sensor_name("wheel", s["topic"] + "/wheels"),
-                    "kind": "joint_state",
-                    "topic": s["topic"],
-                    "field": "velocity",
-                    "prefix": "w_",
-                    "names": wheel_names,
-                    "lo": lo,
-                    "hi": hi,
-                }
-            )
-    return out
+def draft_profile(
+    recordings: Path | str | Sequence[Path | str],
+    *,
+    name: str | None = None,
+    annotation: str | None = None,
+    rate_hz: float | None = None,
+    exclude: Mapping[str, str] | None = None,
+) -> str:
+    """TOML text of `draft` for one recording or several."""
+    paths = [recordings] if isinstance(recordings, (str, Path)) else list(recordings)
+    return draft(paths, name=name, annotation=annotation, rate_hz=rate_hz, exclude=exclude).text
 
 
 def _profile_dict(
-    name: str, classes: list[str], sensors: list[dict[str, Any]], annotation: str | None
+    name: str,
+    classes: list[str],
+    sensors: list[dict[str, Any]],
+    annotation: str | None,
+    *,
+    rate_hz: float = GRID_MAX_HZ,
 ) -> dict[str, Any]:
     d: dict[str, Any] = {
         "name": re.sub(r"[^A-Za-z0-9_-]+", "_", name),
         "description": "",
-        "rate_hz": 10,
+        "rate_hz": int(rate_hz) if float(rate_hz).is_integer() else rate_hz,
         "classes": classes,
         "standing_class": "standing" if "standing" in classes else "",
         "time_source": "header",
@@ -284,13 +388,18 @@ def _profile_dict(
     return d
 
 
-def to_toml(d: dict[str, Any], source: Path) -> str:
+def to_toml(d: dict[str, Any], source: Path | Sequence[Path], *, comments: Sequence[str] = ()) -> str:
+    """The profile ``d`` as commented TOML; ``comments`` (sentences) go before its keys."""
+    paths = [source] if isinstance(source, Path) else list(source)
+    given = " ".join(str(p) for p in paths[:3]) + (f" (and {len(paths) - 3} more)" if len(paths) > 3 else "")
     lines = [
-        f"# Starting profile drafted by `proprio-logs profile init {source}`; every key: docs/profiles.md.",
-        f"# Ranges (lo/hi) are the values observed in that recording widened by {100 * MARGIN:.0f}% each side.",
+        f"# Starting profile drafted by `proprio-logs profile init {given}`; every key: docs/profiles.md.",
+        f"# Ranges (lo/hi) are the values observed in {'those recordings' if len(paths) > 1 else 'that recording'} "
+        f"widened by {100 * MARGIN:.0f}% each side.",
         "# Published joint limits can clip real readings (data sets differ in sign conventions):",
         "# fusion warns with the count of clipped readings per joint if a range is too narrow.",
     ]
+    lines += ["# " + " ".join(c.split()) for c in comments]  # one line each, whatever a topic or joint is named
     for k, v in d.items():
         if k not in ("sensors", "annotation"):
             lines.append(f"{k} = {toml_value(v)}")

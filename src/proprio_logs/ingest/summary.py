@@ -109,8 +109,8 @@ def _topic_types_of(path: Path) -> dict[str, str]:
 
 def _details(path: Path, meta: Any) -> dict[str, dict[str, Any]]:
     """Per JointState topic its ``joints`` (names of the first message), per Imu topic the
-    ``imu_fields`` it fills (see `profile_draft.imu_filled`); one message decoded per topic."""
-    from proprio_logs.ingest.profile_draft import first_messages, imu_filled
+    ``imu_fields`` it fills (see `message_fields.imu_filled`); one message decoded per topic."""
+    from proprio_logs.ingest.message_fields import first_messages, imu_filled
 
     kinds = {t: i.type.split("/")[-1] for t, i in meta.topics.items() if i.count > 0}
     wanted = {t for t, k in kinds.items() if k in ("JointState", "Imu")}
