@@ -9,10 +9,8 @@ Used by the simulator, the tests' round trips and the annotated-MCAP export.
 
 from __future__ import annotations
 
+import contextlib
 import json
-import os
-import shutil
-import uuid
 from collections.abc import Iterable, Mapping
 from io import BytesIO
 from pathlib import Path
@@ -21,6 +19,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from proprio_logs._io import StagedOutput, check_output, output_errors
 from proprio_logs.errors import OutputError
 
 __all__ = ["FORMATS", "MessageEncoder", "RecordingWriter", "to_builtin"]
@@ -350,7 +349,8 @@ class _ProtoTypes:
 
 
 class RecordingWriter:
-    """Write messages to a recording, atomically (temp path beside ``path``, renamed on close).
+    """Write messages to a recording, atomically (`proprio_logs._io.StagedOutput`: built beside
+    ``path``, moved onto it on close; a rosbag2 folder carries our marker).
 
     Args:
         path: output file (``.mcap``, ``.bag``) or folder (rosbag2 formats).
@@ -358,7 +358,8 @@ class RecordingWriter:
         types: extra message definitions, msgtype -> ``.msg`` text, for custom types.
         inputs: files this output must never replace (`OutputError` if ``path`` is one).
         force: replace an existing ``path`` (default True: writers are called by code that has
-            already checked its outputs with `proprio_logs._io.check_output`).
+            already checked its outputs with `proprio_logs._io.check_output`); only ever a file,
+            or a folder this writer made (`proprio_logs._io.check_ours`), never another folder.
         chunk_size: MCAP chunk size in bytes (MCAP formats only).
         compression: MCAP chunk compression, ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
 
@@ -367,7 +368,8 @@ class RecordingWriter:
     numpy arrays for sequences; missing fields take their defaults). ``t_ns`` (int64 ns) is the
     reading time: it fills ``header.stamp`` when the message has a header without one, and is
     the publish time; ``log_time_ns`` defaults to ``t_ns``. On an exception inside the ``with``
-    block nothing is left at ``path``.
+    block nothing is left at ``path``. The machine's refusal to write (permission, full disk)
+    is an `OutputError` naming ``path``.
     """
 
     _ros1_classes: ClassVar[dict[str, type]] = {}
@@ -390,14 +392,7 @@ class RecordingWriter:
             raise OutputError(f"Unknown recording format {format!r}; expected one of {', '.join(FORMATS)}.")
         self.path = Path(path)
         self.format = format
-        resolved = self.path.resolve()
-        for p in inputs:
-            if Path(p).resolve() == resolved:
-                raise OutputError(f"Output {self.path} is an input; inputs are never overwritten. Choose another path.")
-        if self.path.exists() and not force:
-            raise OutputError(f"Output {self.path} exists; pass force=True (CLI: --force) to replace it.")
-        if not resolved.parent.is_dir():
-            raise OutputError(f"Folder {self.path.parent} of output {self.path} does not exist.")
+        check_output(self.path, inputs=[Path(p) for p in inputs], force=force, folder=format.startswith("rosbag2"))
         ros1 = format in ("mcap-ros1", "bag")
         ts = _typestore(ros1)
         if types:
@@ -407,8 +402,8 @@ class RecordingWriter:
                 ts.register(get_types_from_msg(text, name))
         self._types = _Types(ts)
         self._proto = _ProtoTypes(self._types) if format == "mcap-protobuf" else None
-        self._tmpdir = self.path.parent / f".{self.path.name}.{uuid.uuid4().hex[:8]}.part"
-        self._target = self._tmpdir / self.path.name
+        self._staged = StagedOutput(self.path, kind="rosbag2")
+        self._target = self._staged.path
         self._channels: dict[str, tuple[str, Any]] = {}
         self._schemas: dict[str, int] = {}
         self._sequence: dict[str, int] = {}
@@ -419,7 +414,6 @@ class RecordingWriter:
 
     # ---------------------------------------------------------------- lifecycle
     def _open(self) -> None:
-        self._tmpdir.mkdir()
         try:
             if self.format.startswith("mcap-"):
                 from mcap.writer import CompressionType, Writer
@@ -453,7 +447,7 @@ class RecordingWriter:
                 self._writer = Bag2Writer(self._target, version=9, storage_plugin=plugin)
                 self._writer.open()
         except BaseException:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
+            self._staged.discard()
             raise
 
     def __enter__(self) -> RecordingWriter:
@@ -480,13 +474,12 @@ class RecordingWriter:
             return
         self._closed = True
         try:
-            self._finish_writer()
-            if self.path.exists():
-                old = self._tmpdir / (".old-" + self.path.name)
-                os.replace(self.path, old)
-            os.replace(self._target, self.path)
-        finally:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
+            with output_errors(self.path, self._staged.stage):
+                self._finish_writer()
+        except BaseException:
+            self._drop()
+            raise
+        self._staged.commit()
 
     def abort(self) -> None:
         """Drop everything written; ``path`` is left as it was."""
@@ -498,9 +491,13 @@ class RecordingWriter:
         except Exception:  # noqa: BLE001 (the partial output is discarded anyway)
             pass
         finally:
-            if self._file is not None and not self._file.closed:
+            self._drop()
+
+    def _drop(self) -> None:
+        if self._file is not None and not self._file.closed:
+            with contextlib.suppress(OSError):  # a full disk fails the last flush too
                 self._file.close()
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
+        self._staged.discard()
 
     # ---------------------------------------------------------------- writing
     def write(
@@ -531,7 +528,8 @@ class RecordingWriter:
         norm = self._types.normalise(msgtype, msg, f"{topic} ({msgtype})")
         seq = self._sequence.get(topic, 0)
         self._sequence[topic] = seq + 1
-        getattr(self, "_write_" + self.format.replace("-", "_"))(topic, msgtype, norm, t_ns, log_ns, seq)
+        with output_errors(self.path, self._staged.stage):
+            getattr(self, "_write_" + self.format.replace("-", "_"))(topic, msgtype, norm, t_ns, log_ns, seq)
 
     def _write_mcap_ros2(self, topic: str, msgtype: str, norm: dict, t_ns: int, log_ns: int, seq: int) -> None:
         if topic not in self._channels:

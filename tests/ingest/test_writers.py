@@ -81,7 +81,7 @@ def test_error_inside_block_leaves_nothing(tmp_path: Path) -> None:
 def test_refuses_an_input_and_unknown_fields(tmp_path: Path) -> None:
     path = tmp_path / "x.mcap"
     path.write_bytes(b"input")
-    with pytest.raises(OutputError, match="is an input; inputs are never overwritten"):
+    with pytest.raises(OutputError, match="is an input file; inputs are never overwritten"):
         RecordingWriter(path, inputs=[path])
     assert path.read_bytes() == b"input"
     with pytest.raises(OutputError, match=r"std_msgs/msg/String has no field\(s\) \['value'\]"), \

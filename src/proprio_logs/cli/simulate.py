@@ -74,7 +74,7 @@ def simulate_cmd(
     from proprio_logs.sim import simulate
     from proprio_logs.sim.params import Realism
 
-    check_output(output, force=force)
+    check_output(output, force=force, folder=format.value.startswith("rosbag2"))
     res = simulate(
         robot.value,
         scenario.value,

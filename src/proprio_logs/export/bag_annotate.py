@@ -7,20 +7,19 @@ hash and ROS 1 caller id / latching or ROS 2 serialisation and QoS, and message 
 as read. The MCAP output has the input's encoding: profile ``ros1`` with ``ros1msg`` schemas for
 a ``.bag``, profile ``ros2`` with ``ros2msg``/``ros2idl`` schemas and the QoS in the channel
 metadata (as rosbag2's own MCAP storage does) for a rosbag2 bag. The output is built in a
-folder beside the target and renamed onto it; the input is never modified.
+folder beside the target and renamed onto it (`proprio_logs._io.staged_output`; a rosbag2
+folder carries our marker, and ``force`` replaces only such a folder); the input is never
+modified.
 """
 
 from __future__ import annotations
 
 import contextlib
-import os
-import shutil
-import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from proprio_logs._io import check_output
+from proprio_logs._io import check_output, staged_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import TOPICS, EncodedChannel, activity_channels
 from proprio_logs.export.mcap_annotate import merged
@@ -42,21 +41,6 @@ def is_rosbag2(path: Path) -> bool:
     """A rosbag2 folder (``metadata.yaml``) or a lone ``.db3`` storage file."""
     path = Path(path)
     return (path.is_dir() and (path / "metadata.yaml").is_file()) or (path.is_file() and path.suffix == ".db3")
-
-
-@contextlib.contextmanager
-def _staged(dst: Path) -> Iterator[Path]:
-    """A path inside a fresh folder beside ``dst``; moved onto ``dst`` (file or folder) on success."""
-    stage = dst.parent / f".{dst.name}.{uuid.uuid4().hex[:8]}.part"
-    stage.mkdir()
-    try:
-        target = stage / dst.name
-        yield target
-        if dst.exists():
-            os.replace(dst, stage / (".old-" + dst.name))
-        os.replace(target, dst)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
 
 
 def _open_reader(src: Path, ros1: bool) -> Any:
@@ -216,22 +200,23 @@ def copy_bag_with_predictions(
     format (``.bag`` for a ``.bag``, a rosbag2 folder of the input's storage for rosbag2).
 
     Raises:
-        OutputError: ``dst`` is ``src``, exists without ``force``, or its folder is missing; a
-            type has no definition to copy.
+        OutputError: ``dst`` is ``src``, exists without ``force`` or is no output of ours to
+            replace (`proprio_logs._io.check_output`), or its folder is missing or cannot be
+            written; a type has no definition to copy.
         RecordingError: ``src`` is no readable bag, or its messages cannot all be read.
     """
     from rosbags.typesys import Stores, get_typestore
 
     src, dst = Path(src), Path(dst)
-    check_output(dst, inputs=[src], force=force)
     ros1 = is_rosbag1(src)
     if not ros1 and not is_rosbag2(src):
         raise RecordingError(f"{src} is no ROS bag (a .bag file, a rosbag2 folder or a .db3 file).")
+    check_output(dst, inputs=[src], force=force, folder=not (as_mcap or ros1))
     default = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     added = activity_channels(predictions, deviations, encoding="ros1" if ros1 else "cdr")
     reader = _open_reader(src, ros1)
     try:
-        with _staged(dst) as target:
+        with staged_output(dst, kind="rosbag2") as target:
             sink: Any = _McapSink(target, ros1, default) if as_mcap else _BagSink(target, ros1, src, default)
             try:
                 _copy(reader, sink, added, default)
@@ -254,15 +239,12 @@ def _copy(reader: Any, sink: Any, added: list[EncodedChannel], typestore: Any) -
     nxt = next(pending, None)
     expected = sum(int(c.msgcount) for c in reader.connections if c.id in keys)
     copied = 0
-    try:
-        for conn, t, data in reader.messages(connections=[c for c in reader.connections if c.id in keys]):
-            while nxt is not None and nxt[0] <= t:
-                sink.write(added_keys[nxt[1]], nxt[0], nxt[2])
-                nxt = next(pending, None)
-            sink.write(keys[conn.id], int(t), bytes(data))
-            copied += 1
-    except (OSError, ValueError, KeyError) as err:
-        raise RecordingError(f"Reading the bag's messages failed ({err}); is the file complete?") from err
+    for conn, t, data in _read(reader.messages(connections=[c for c in reader.connections if c.id in keys])):
+        while nxt is not None and nxt[0] <= t:
+            sink.write(added_keys[nxt[1]], nxt[0], nxt[2])
+            nxt = next(pending, None)
+        sink.write(keys[conn.id], int(t), bytes(data))
+        copied += 1
     while nxt is not None:
         sink.write(added_keys[nxt[1]], nxt[0], nxt[2])
         nxt = next(pending, None)
@@ -271,3 +253,17 @@ def _copy(reader: Any, sink: Any, added: list[EncodedChannel], typestore: Any) -
             f"Only {copied} of the bag's {expected} indexed messages could be read, so no complete copy can "
             "be made; write .parquet or .csv instead."
         )
+
+
+def _read(messages: Iterable[Any]) -> Iterator[Any]:
+    """The input's messages; its reader's failure is a `RecordingError` (a failure to write the
+    copy is not: it is the output's, see `proprio_logs._io.output_errors`)."""
+    it = iter(messages)
+    while True:
+        try:
+            item = next(it)
+        except StopIteration:
+            return
+        except (OSError, ValueError, KeyError) as err:
+            raise RecordingError(f"Reading the bag's messages failed ({err}); is the file complete?") from err
+        yield item
