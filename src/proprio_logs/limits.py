@@ -59,7 +59,12 @@ MAX_NESTING = 32
 20,000)."""
 
 MAX_TEXT_CHARS = 10_000_000
-"""Largest profile file or model metadata property (shipped: under 50 kB), checked before parsing."""
+"""Largest model metadata property (shipped: under 50 kB; the training statistics grow with the
+attributes), checked before parsing."""
+
+MAX_PROFILE_CHARS = 1_000_000
+"""Largest profile, file or text (shipped: under 5 kB; 10,000 attributes with their ranges are
+~400 kB), checked before parsing: tomllib is pure Python and took 13 s on a 9.5 MB one."""
 
 SHORT_REPR_CHARS = 40
 """About how much of a bad value an error quotes."""
@@ -119,13 +124,13 @@ _TOML_TOKENS = re.compile(
 _JSON_TOKENS = re.compile(r'(?P<string>"(?:[^"\\]++|\\[\s\S]?)*+(?:"|\Z))|(?P<open>[\[{])|(?P<close>[\]}])')
 
 
-def text_problem(text: str, syntax: str) -> str | None:
+def text_problem(text: str, syntax: str, limit: int = MAX_TEXT_CHARS) -> str | None:
     """Why ``text`` (``syntax`` "toml" or "json") must not be parsed, or None: longer than
-    `MAX_TEXT_CHARS`, or nesting brackets, or (TOML) the parts of a dotted key, beyond
+    ``limit`` characters, or nesting brackets, or (TOML) the parts of a dotted key, beyond
     `MAX_NESTING`. One linear scan that skips strings and comments (no backtracking), so it
     costs far less than the parse it guards."""
-    if len(text) > MAX_TEXT_CHARS:
-        return f"is {len(text):,} characters long (at most {MAX_TEXT_CHARS:,})"
+    if len(text) > limit:
+        return f"is {len(text):,} characters long (at most {limit:,})"
     depth = deepest = dots = most_dots = 0
     for m in (_TOML_TOKENS if syntax == "toml" else _JSON_TOKENS).finditer(text):
         kind = m.lastgroup
@@ -162,6 +167,8 @@ def file_problem(path: Path) -> str | None:
     FIFO blocks until someone writes to it)."""
     try:
         mode = path.stat().st_mode
+    except ValueError:
+        return "is no valid path (it holds a NUL character)"
     except OSError as err:
         if path.is_symlink():
             return "is a symbolic link to a file that does not exist"
@@ -171,8 +178,8 @@ def file_problem(path: Path) -> str | None:
     return "is " + next((name for test, name in _SPECIAL if test(mode)), "no regular file")
 
 
-def read_text(path: Path) -> str:
-    """A regular file's UTF-8 text, at most `MAX_TEXT_CHARS` bytes: opened without blocking (a FIFO
+def read_text(path: Path, limit: int) -> str:
+    """A regular file's UTF-8 text, at most ``limit`` bytes: opened without blocking (a FIFO
     swapped in after `file_problem` fails rather than hangs) and sized before it is read.
     ``OSError`` or ``ValueError`` (too large, not UTF-8) otherwise, with the reason."""
     fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
@@ -180,9 +187,9 @@ def read_text(path: Path) -> str:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
             raise ValueError("it is no regular file")
-        if info.st_size > MAX_TEXT_CHARS:
-            raise ValueError(f"it is {info.st_size:,} bytes (at most {MAX_TEXT_CHARS:,})")
-        blob = f.read(MAX_TEXT_CHARS + 1)
-    if len(blob) > MAX_TEXT_CHARS:
-        raise ValueError(f"it is over {MAX_TEXT_CHARS:,} bytes")
+        if info.st_size > limit:
+            raise ValueError(f"it is {info.st_size:,} bytes (at most {limit:,})")
+        blob = f.read(limit + 1)
+    if len(blob) > limit:
+        raise ValueError(f"it is over {limit:,} bytes")
     return blob.decode("utf-8")

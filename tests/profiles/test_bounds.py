@@ -17,7 +17,7 @@ from proprio_logs.errors import FusionError, ProfileError
 from proprio_logs.fusion import fuse
 from proprio_logs.fusion.grid import anchor_t0, grid_times
 from proprio_logs.ingest import open_recording
-from proprio_logs.limits import MAX_ITEMS, MAX_TEXT_CHARS, short_repr, text_problem
+from proprio_logs.limits import MAX_ITEMS, MAX_PROFILE_CHARS, short_repr, text_problem
 from proprio_logs.profiles import load_profile, loads_profile, parse_profile, profile_path
 from proprio_logs.profiles.loader import SHIPPED_DIR
 
@@ -150,11 +150,11 @@ def test_scan_skips_strings_and_comments():
 
 
 def test_long_text_is_refused_before_parsing(tmp_path):
-    assert "is 10,000,001 characters long (at most 10,000,000)" in _error("#" * (MAX_TEXT_CHARS + 1))
+    assert "is 1,000,001 characters long (at most 1,000,000)" in _error("#" * (MAX_PROFILE_CHARS + 1))
     big = tmp_path / "big.toml"
     with big.open("wb") as f:
         f.truncate(20_000_000_000)  # sparse: 20 GB that are never read
-    with pytest.raises(ProfileError, match=r"big.toml cannot be read: it is 20,000,000,000 bytes \(at most 10,000,000\)"):
+    with pytest.raises(ProfileError, match=r"big.toml cannot be read: it is 20,000,000,000 bytes \(at most 1,000,000\)"):
         load_profile(big)
 
 
@@ -194,6 +194,10 @@ def test_a_name_never_reaches_outside_the_shipped_folder(tmp_path, monkeypatch):
         with pytest.raises(ProfileError, match=r"No profile named|is a folder"):
             load_profile(name)
     assert load_profile("pepper").name == "pepper"
+    (elsewhere / "pepper").mkdir()  # a folder of a shipped profile's name does not hide it
+    assert load_profile("pepper").name == "pepper"
+    with pytest.raises(ProfileError, match=r"^Profile file \S+ is no valid path \(it holds a NUL character\)\.$"):
+        load_profile("a\x00.toml")
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,7 @@ from proprio_logs.limits import (
     MAX_GAP_FACTOR,
     MAX_ITEMS,
     MAX_NAME_CHARS,
+    MAX_PROFILE_CHARS,
     MAX_RATE_HZ,
     MAX_SECONDS,
     MIN_RATE_HZ,
@@ -77,6 +78,11 @@ def profile_path(name_or_path: str | Path) -> Path:
     folder, a FIFO, a device) is refused without opening it."""
     text = str(name_or_path)
     p = Path(name_or_path)
+    shipped = SHIPPED_DIR / f"{text}.toml"
+    plain = SHIPPED_NAME.fullmatch(text) is not None and ".." not in text
+    is_shipped = plain and shipped.is_file() and shipped.resolve().parent == SHIPPED_DIR.resolve()
+    if is_shipped and p.suffix != ".toml" and not p.is_file():  # not a folder "pepper" in the working directory
+        return shipped
     if p.suffix == ".toml" or os.path.lexists(p) or "/" in text or "\\" in text:
         problem = file_problem(p)
         if problem is None:
@@ -87,14 +93,10 @@ def profile_path(name_or_path: str | Path) -> Path:
                 f"({', '.join(available_profiles())}) or the path of a .toml file."
             )
         raise ProfileError(f"Profile file {p} {problem}.")
-    shipped = SHIPPED_DIR / f"{text}.toml"
-    plain = SHIPPED_NAME.fullmatch(text) is not None and ".." not in text
-    if not plain or not shipped.is_file() or shipped.resolve().parent != SHIPPED_DIR.resolve():
-        raise ProfileError(
-            f"No profile named {short_repr(text)}. Shipped profiles: "
-            f"{', '.join(available_profiles())}; or give the path of a .toml profile."
-        )
-    return shipped
+    raise ProfileError(
+        f"No profile named {short_repr(text)}. Shipped profiles: "
+        f"{', '.join(available_profiles())}; or give the path of a .toml profile."
+    )
 
 
 def load_profile(name_or_path: str | Path) -> Profile:
@@ -103,7 +105,7 @@ def load_profile(name_or_path: str | Path) -> Profile:
     try:
         path = profile_path(name_or_path)
         try:
-            text = read_text(path)
+            text = read_text(path, MAX_PROFILE_CHARS)
         except UnicodeDecodeError as err:
             raise ProfileError(f"Profile {path} is not valid TOML: {err}.") from err
         except (OSError, ValueError) as err:
@@ -118,7 +120,7 @@ def load_profile(name_or_path: str | Path) -> Profile:
 def loads_profile(text: str, *, source: str = "<text>") -> Profile:
     """A profile from its TOML text (a file's, or the one a model embeds), validated; text that
     is too long or nests too deep for the parser (`limits.text_problem`) is refused unparsed."""
-    problem = text_problem(text, "toml")
+    problem = text_problem(text, "toml", MAX_PROFILE_CHARS)
     if problem is not None:
         raise ProfileError(f"Profile {source} {problem}; a profile is a short, flat TOML file.")
     try:
