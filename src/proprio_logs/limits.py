@@ -26,7 +26,8 @@ it invents data (and at 1e5 Hz a 20 s recording took 30 s and 4.2 GB)."""
 
 MAX_GRID_ROWS = 10_000_000
 """Most rows of one fused grid (2.8 h at 1 kHz, 11.6 days at 10 Hz): batch fusion holds about
-2 kB per row at 50 attributes, so this is already ~20 GB. Checked before the grid is allocated."""
+2.5 kB per row at 50 attributes (52 MB for the 20,000 rows of a 20 s recording at 1 kHz), so
+this is already ~25 GB. Checked before the grid is allocated."""
 
 MAX_WINDOW = 10_001
 """Longest model input, in grid steps (1000 s at 10 Hz; the shipped TCNs span 31, the method's
@@ -54,7 +55,7 @@ MAX_NAME_CHARS = 256
 
 MAX_NESTING = 32
 """Deepest nesting of a TOML or JSON text, in brackets, and most parts of one dotted TOML key
-(shipped profiles nest 3, model metadata 4): the parsers recurse per bracket (RecursionError at
+(shipped profiles nest 2, model metadata 4): the parsers recurse per bracket (RecursionError at
 ~1000) and tomllib's bookkeeping of a dotted key grows with the square of its parts (2.4 GB for
 20,000)."""
 
@@ -63,7 +64,7 @@ MAX_TEXT_CHARS = 10_000_000
 attributes), checked before parsing."""
 
 MAX_PROFILE_CHARS = 1_000_000
-"""Largest profile, file or text (shipped: under 5 kB; 10,000 attributes with their ranges are
+"""Largest profile, file or text (shipped: under 3 kB; 10,000 attributes with their ranges are
 ~400 kB), checked before parsing: tomllib is pure Python and took 13 s on a 9.5 MB one."""
 
 SHORT_REPR_CHARS = 40
