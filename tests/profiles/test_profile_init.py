@@ -297,6 +297,14 @@ def test_label_copy_never_drafts_the_models_own_output(tmp_path: Path) -> None:
     assert [s.name for s in prof.sensors] == ["joint", "wheel", "velocity", "imu", "current"]
 
 
+@pytest.mark.slow
+def test_label_copy_draft_trains_unedited(tmp_path: Path) -> None:
+    copy = tmp_path / "labelled.mcap"
+    _ok(runner.invoke(app, ["label", str(SAMPLE), "-o", str(copy)]))
+    _init(str(copy), "-o", str(tmp_path / "copy.toml"))
+    _train(tmp_path, tmp_path / "copy.toml", [copy])
+
+
 def test_no_annotation_topic_says_how_to_add_one(tmp_path: Path) -> None:
     rec = tmp_path / "plain.mcap"
     msgs: list[tuple[int, str, str, dict]] = [

@@ -197,8 +197,9 @@ def _read(paths: Sequence[Path], tables: Sequence[dict[str, Any]]) -> tuple[dict
             for t in live:  # which sensor does not fit, read alone
                 try:
                     streams |= open_recording(p, _provisional([t])).streams
-                except TopicError as err:
-                    failed[t["name"]] = f"cannot be read from {p.name}: {err}"
+                except TopicError as err:  # said without the provisional names, and without its advice
+                    said = str(err).replace(f"sensor {t['name']!r} of profile 'draft'", "the draft").split(". ")[0]
+                    failed[t["name"]] = f"cannot be read from {p.name}: {said}"
         for name, s in streams.items():
             if name not in failed:
                 stats.setdefault(name, Stats.empty(s.values.shape[1])).add(s.values, s.t_ns)
@@ -262,7 +263,7 @@ def _described(s: _Sensors, metas: Mapping[Path, RecordingMeta], first: Path, gr
         left = f"left out: {'; '.join(dec.left_out)}" if dec.left_out else ""
         rate = next((d.rate_hz for d in mine if d.rate_hz), None) or metas[first].topics[t].rate_hz
         if not mine:
-            what = "skipped: nothing filled and varying" + (f" ({left})" if left else "")
+            what = "skipped: no usable field" + (f" ({left})" if left else "")
         elif left:
             what += f"; {left}"
         choices[t] = TopicChoice(t, s.types[t], rate, what, tuple(d.name for d in mine))
