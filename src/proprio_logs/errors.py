@@ -54,3 +54,8 @@ class OutputError(ProprioLogsError):
 
 class InputError(ProprioLogsError):
     """A command's inputs name no recording (empty folder, glob matching nothing, unreadable list)."""
+
+
+class ResourceError(ProprioLogsError):
+    """The machine refuses what a command needs: a busy or privileged port, a permission, a full or
+    read-only disk. The user's to fix (a write is an `OutputError` naming its output)."""

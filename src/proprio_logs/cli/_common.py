@@ -11,6 +11,7 @@ import typer
 from rich.console import Console, ConsoleDimensions
 from typer.exceptions import TyperException
 
+from proprio_logs._io import environment_errno, os_error_reason, os_error_text
 from proprio_logs.errors import ProprioLogsError
 
 PIPE_WIDTH = 1000
@@ -52,8 +53,10 @@ def one_line(e: BaseException | str) -> str:
 def cli_errors(fn: F) -> F:
     """Turn a `ProprioLogsError` into one line on stderr and exit status 2 (never a traceback).
 
-    Any other exception is a bug, but still reaches the user as one line (exit 2);
-    ``PROPRIO_LOGS_DEBUG=1`` re-raises it for the traceback.
+    So is the machine's refusal (permission, read-only or full disk, busy port:
+    `proprio_logs._io.environment_errno`), the user's to fix. Any other exception is a bug, but
+    still reaches the user as one line (exit 2); ``PROPRIO_LOGS_DEBUG=1`` re-raises both for the
+    traceback.
     """
 
     @functools.wraps(fn)
@@ -68,6 +71,11 @@ def cli_errors(fn: F) -> F:
         except Exception as e:  # noqa: BLE001 (a bug must still not greet the user with a traceback)
             if os.environ.get("PROPRIO_LOGS_DEBUG"):
                 raise
+            code = environment_errno(e)
+            if code is not None:
+                text = os_error_text(e) if isinstance(e, OSError) else f"{os_error_reason(code).capitalize()}: {e}"
+                err.print(f"[bold red]error:[/] {one_line(text)}", highlight=False, soft_wrap=True)
+                raise typer.Exit(EXIT_ERROR) from None
             err.print(
                 f"[bold red]error:[/] unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; "
                 "rerun with PROPRIO_LOGS_DEBUG=1 for the traceback and report it.",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -89,7 +90,13 @@ def view(
             "Options -o/--output and --web exclude each other; write the .rrd, then open it with 'rerun FILE.rrd'."
         )
     check_input(recording)
+    # Rerun's own log lines (coloured, several per failure) repeat what our one-line errors say;
+    # RUST_LOG is read when rerun is imported, so it is set before.
+    os.environ.setdefault("RUST_LOG", "off")
     from proprio_logs.export import viewer as rrx
+
+    if web:
+        rrx.check_ports(web_port=web_port, grpc_port=grpc_port)
 
     target = output
     if target is None and not web and not rrx.has_display():

@@ -6,12 +6,16 @@ back).
 
 from __future__ import annotations
 
+import errno
+import shutil
+import socket
 from collections.abc import Sequence
 from pathlib import Path
 
 import rerun as rr
 
-from proprio_logs._io import atomic_path, check_output
+from proprio_logs._io import atomic_path, check_output, write_error
+from proprio_logs.errors import OutputError, ResourceError
 from proprio_logs.export.blueprint import blueprint
 from proprio_logs.export.rerun import ViewerError, log_all, new_stream
 from proprio_logs.types import Deviation, FusedFrame, Predictions, Recording
@@ -27,17 +31,35 @@ def save_rrd(
     force: bool = False,
 ) -> Path:
     """Write one ``.rrd`` (data + default blueprint) atomically; never over the input or, without
-    ``force``, over an existing file. Returns ``path``."""
+    ``force``, over an existing file. Returns ``path``. `OutputError` if the file cannot be
+    written (Rerun's file writer stops on a full disk: the error says so, no half file is left)."""
     path = Path(path)
     inputs = [Path(recording.meta.path)] if recording is not None else []
-    check_output(path, inputs=inputs, force=force)
+    check_output(path, inputs=inputs, force=force, folder=False)
     with atomic_path(path) as tmp:
         rec = new_stream()
         rec.save(tmp, default_blueprint=blueprint(recording, frame, predictions, deviations))
         log_all(rec, recording, frame, predictions, deviations)
-        rec.flush()
-        rec.disconnect()
+        try:
+            rec.flush(timeout_sec=_FLUSH_TIMEOUT_S)
+        except RuntimeError as err:
+            raise _rrd_error(path, tmp, err) from err
+        finally:
+            rec.disconnect()
     return path
+
+
+_FLUSH_TIMEOUT_S = 600.0
+"""Longest wait for Rerun's file writer (an hour's .rrd takes about a second): without a bound, a
+writer that died on a full disk was once waited for forever."""
+
+
+def _rrd_error(path: Path, tmp: Path, err: RuntimeError) -> OutputError:
+    """Rerun's writer thread says only that it stopped (its reason goes to its log): a disk with
+    almost nothing left is the usual one."""
+    if shutil.disk_usage(tmp.parent).free < 1 << 20:
+        return write_error(path, errno.ENOSPC)
+    return OutputError(f"Cannot write {path}: Rerun's file writer stopped ({err}).", param="output")
 
 
 def has_display() -> bool:
@@ -111,12 +133,47 @@ def serve_web(
     grpc_port: int = 9876,
 ) -> tuple[rr.RecordingStream, str]:
     """Serve the recording to the web viewer on localhost; returns the stream (keep it alive:
-    the servers stop with it and with this process) and the address to open in a browser."""
+    the servers stop with it and with this process) and the address to open in a browser.
+    `ResourceError` naming the port (``web_port``, ``grpc_port``) that cannot be listened on."""
     from urllib.parse import quote
 
+    check_ports(web_port=web_port, grpc_port=grpc_port)
     rec = new_stream()
-    uri = rec.serve_grpc(grpc_port=grpc_port, default_blueprint=blueprint(recording, frame, predictions, deviations))
-    rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
-    log_all(rec, recording, frame, predictions, deviations)
-    rec.flush()
+    try:
+        uri = rec.serve_grpc(
+            grpc_port=grpc_port, default_blueprint=blueprint(recording, frame, predictions, deviations)
+        )
+        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
+        log_all(rec, recording, frame, predictions, deviations)
+        rec.flush()
+    except RuntimeError as err:  # taken since check_ports: rerun says only "Address already in use"
+        text = str(err)
+        grpc = "grpc" in text.lower() or f":{grpc_port})" in text
+        param, port = ("grpc_port", grpc_port) if grpc else ("web_port", web_port)
+        raise ResourceError(f"{param} {port} could not be served ({err}); choose another port.", param=param) from err
     return rec, f"http://localhost:{web_port}/?url={quote(uri, safe='')}"
+
+
+def check_ports(**ports: int) -> None:
+    """`ResourceError` unless every TCP port can be listened on here, on every address as Rerun's
+    servers do; each named by its parameter (``web_port=9090``), which the CLI says as its flag.
+    Checked before any work, so a busy port costs nothing."""
+    seen: dict[int, str] = {}
+    for param, port in ports.items():
+        if not 1 <= port <= 65535:
+            raise ResourceError(f"{param} must be a port number from 1 to 65535, got {port}.", param=param)
+        if port in seen:
+            raise ResourceError(f"{param} {port} is another server's port too; each needs its own.", param=param)
+        seen[port] = param
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server does: TIME_WAIT is no use
+            try:
+                s.bind(("0.0.0.0", port))
+            except OSError as e:
+                if e.errno == errno.EADDRINUSE:
+                    why = "is in use by another program (another viewer?)"
+                elif e.errno == errno.EACCES:
+                    why = "needs privileges this user does not have (ports below 1024)"
+                else:
+                    why = f"cannot be listened on ({e.strerror})"
+                raise ResourceError(f"{param} {port} {why}; choose another port.", param=param) from e
