@@ -11,6 +11,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -232,3 +233,67 @@ def test_diff_control_jobs_add_up_in_deviations_parquet(three, tmp_path) -> None
     assert devs.sort("recording").equals(parts.select(devs.columns).sort("recording"))
     assert devs["recording"].to_list() == ["a.mcap", "b.mcap", "c.mcap"]
     assert {k: v["deviations"] for k, v in summary(out).items()} == {"a.mcap": 1, "b.mcap": 1, "c.mcap": 1}
+
+
+def _as_unprivileged(base: Path) -> list[str]:
+    """The command prefix that runs the CLI as a user who cannot read a mode-000 folder: as
+    ourselves when not root, else as ``nobody`` through setpriv (``base`` given to them)."""
+    if os.geteuid() != 0:
+        return []
+    import pwd
+
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        pytest.skip("running as root without setpriv: no user here to whom a folder can be unreadable")
+    nobody = pwd.getpwnam("nobody")
+    prefix = [setpriv, f"--reuid={nobody.pw_uid}", f"--regid={nobody.pw_gid}", "--clear-groups"]
+    probe = subprocess.run([*prefix, CLI, "--version"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.skip(f"the CLI does not start as nobody here: {probe.stderr.strip()[:200]}")
+    for path in [base, *base.rglob("*")]:
+        os.chown(path, nobody.pw_uid, nobody.pw_gid)
+    return prefix
+
+
+@pytest.fixture()
+def shared_tmp():
+    """A folder outside pytest's own (which is private to its user), removed afterwards."""
+    base = Path(tempfile.mkdtemp(prefix="proprio-fleet-"))
+    base.chmod(0o755)
+    yield base
+    for p in [base, *base.rglob("*")]:
+        if not p.is_symlink():
+            p.chmod(0o755 if p.is_dir() else 0o644)
+    shutil.rmtree(base)
+
+
+def test_an_unreadable_folder_or_file_is_one_inputs_error_and_the_job_goes_on(shared_tmp) -> None:
+    fleet, out = shared_tmp / "fleet", shared_tmp / "OUT"
+    for rel in ("robot1/a.mcap", "robot2/b.mcap", "robot3/c.mcap"):
+        (fleet / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(SAMPLE, fleet / rel)
+    prefix = _as_unprivileged(shared_tmp)
+    (fleet / "robot2").chmod(0o000)
+    (fleet / "robot3" / "c.mcap").chmod(0o000)
+
+    def job() -> subprocess.CompletedProcess:
+        return subprocess.run([*prefix, CLI, "label", f"{fleet}/", "-o", f"{out}/", "--workers", "1"],
+                              capture_output=True, text=True, timeout=300, env={**os.environ, "HOME": str(shared_tmp)})
+
+    r = job()
+    assert r.returncode == 2 and "unexpected" not in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert "3 recording(s): 1 ok, 0 skipped (unchanged), 2 failed" in r.stderr
+    assert _error_lines(r.stderr) == [
+        f"error: {fleet / 'robot2'}: Cannot read folder {fleet / 'robot2'} (Permission denied); its recordings were "
+        "not searched. Fix its permissions and run again.",
+        f"error: {fleet / 'robot3' / 'c.mcap'}: Recording {fleet / 'robot3' / 'c.mcap'} cannot be read (Permission "
+        "denied); check its permissions.",
+    ]
+    assert agrees(out) == {"robot1__a.mcap": "ok", "robot2": "error", "robot3__c.mcap": "error"}
+    assert summary(out)["robot2"]["path"] == str(fleet / "robot2")
+    (fleet / "robot2").chmod(0o755)  # fixed: its recordings join, its folder's error row goes
+    (fleet / "robot3" / "c.mcap").chmod(0o644)
+    r = job()
+    assert r.returncode == 0 and _notes(r.stderr) == [
+        f"note: dropped robot2 from the summary (its folder was searched this time: {fleet / 'robot2'})"], r.stderr
+    assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__b.mcap": "ok", "robot3__c.mcap": "ok"}

@@ -45,7 +45,7 @@ def found(path: str | Path, base: Path | None = None, problem: str | None = None
 
 def _unreadable(folder: Path | str, err: OSError) -> str:
     why = err.strerror or type(err).__name__
-    return f"Cannot read folder {folder} ({why}); its recordings were not searched. Fix its permissions and run again."
+    return f"Cannot read folder {os.path.abspath(folder)} ({why}); its recordings were not searched. Fix its permissions and run again."
 
 
 def is_rosbag2_folder(path: Path) -> bool:

@@ -7,7 +7,8 @@ jobs, and every part has its row (``ok`` or ``skipped``); nothing else:
   longer describes the file, and the job could not redo it).
 - earlier jobs' recordings not given this time: kept as they were while their input exists, so
   jobs over different inputs add up. When the input is gone, or this job names the same file
-  under another id (another root: it would count twice), the part is removed and the row dropped.
+  under another id (another root: it would count twice), the part is removed and the row dropped;
+  so is the error row of a folder that could not be searched and holds this job's inputs now.
 - a part without a row (a killed job's): a row from the part's own metadata.
 
 A removed part is said (`Removed`, the CLI prints it on stderr) rather than kept as ``stale``,
@@ -101,6 +102,7 @@ def merge(out: Path, results: Sequence[JobResult], before: dict[str, Row]) -> tu
     """The summary's rows after this job (sorted by id) and what was removed (see module doc)."""
     ids = {r.recording for r in results}
     now = {os.path.realpath(r.path): r.recording for r in results}
+    searched = {str(folder) for real in now for folder in Path(real).parents}
     removed = [
         Removed(r.recording, r.path, "its input now fails", True)
         for r in results
@@ -117,6 +119,8 @@ def merge(out: Path, results: Sequence[JobResult], before: dict[str, Row]) -> tu
             why = f"its input is now recording={now[os.path.realpath(path)]}"
         elif _gone(path):
             why = "its input is gone"
+        elif os.path.realpath(path) in searched:
+            why = "its folder was searched this time"
         elif row.get("status") != Status.ERROR.value and not os.path.isfile(part_path(out, rid)):
             why = "its part is gone"
         else:

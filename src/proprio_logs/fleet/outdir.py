@@ -119,6 +119,8 @@ def partitions(out: Path) -> list[str]:
         names = os.listdir(out)
     except FileNotFoundError:
         return []
+    except OSError as e:
+        raise OutputError(f"Cannot read the dataset folder {out} ({e.strerror}).", param="output") from e
     return sorted(n[len(PREFIX) :] for n in names if n.startswith(PREFIX))
 
 

@@ -42,7 +42,15 @@ def _expected_model(spec: JobSpec, profile: str) -> Path | None:
 
 
 def reusable(spec: JobSpec, rec: RecordingInput) -> JobResult | None:
-    """A ``skipped`` result carrying the existing part's figures, or None to redo the recording."""
+    """A ``skipped`` result carrying the existing part's figures, or None to redo the recording
+    (also where the part or the model cannot be looked at: the worker then says why)."""
+    try:
+        return _reusable(spec, rec)
+    except OSError:
+        return None
+
+
+def _reusable(spec: JobSpec, rec: RecordingInput) -> JobResult | None:
     if spec.out is None or rec.size < 0:
         return None
     meta = read_part_meta(part_path(spec.out, rec.id))
