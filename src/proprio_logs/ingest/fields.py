@@ -1,8 +1,8 @@
 """Field access that works on every decoder's objects, and header stamps.
 
-Decoded messages come as rosbags dataclasses, mcap_ros2/mcap_ros1 dynamic classes, protobuf
-messages or JSON dicts; all expose fields by attribute or by key. ROS 1 times name their parts
-``secs``/``nsecs``, ROS 2 ``sec``/``nanosec``.
+Decoded messages come as rosbags dataclasses (bags, ROS 1 MCAP), mcap_ros2 dynamic classes,
+protobuf messages or JSON dicts; all expose fields by attribute or by key. Times name their parts
+``sec``/``nanosec`` (ROS 2, rosbags' ROS 1), or ``secs``/``nsecs`` (ROS 1 JSON, genpy's).
 """
 
 from __future__ import annotations

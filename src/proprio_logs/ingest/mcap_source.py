@@ -9,8 +9,10 @@ Three ways in, tried in order:
    prefix is decompressed as far as it goes), and a warning says how much was recovered, as
    ``mcap recover`` does. A record that is complete but unreadable is corruption: an error.
 
-Decoders come from the mcap support packages' factories (ROS 1, ROS 2, protobuf), one set per
-file (their caches are keyed by schema id); JSON channels are decoded with the standard library.
+Decoders come from factories with mcap's ``decoder_for``, one set per file (their caches are
+keyed by schema id): mcap_ros2's and mcap_protobuf's (they build classes from the parsed
+schema, no source), and for ROS 1 rosbags' type system (`ros1_decoder`; mcap_ros1's genpy
+imported each schema as generated code). JSON channels are decoded with the standard library.
 """
 
 from __future__ import annotations
@@ -374,10 +376,11 @@ class McapFile:
 
 
 def decoder_factories() -> list[Any]:
-    """The mcap support packages' decoder factories (ROS 2, ROS 1, protobuf), one set per file."""
+    """Decoder factories for ROS 2 (mcap_ros2), ROS 1 (rosbags) and protobuf, one set per file."""
     from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoders
-    from mcap_ros1.decoder import DecoderFactory as Ros1Decoders
     from mcap_ros2.decoder import DecoderFactory as Ros2Decoders
+
+    from proprio_logs.ingest.ros1_decoder import Ros1Decoders
 
     return [Ros2Decoders(), Ros1Decoders(), ProtobufDecoders()]
 
@@ -404,7 +407,7 @@ def decoder_for(
     except Exception as err:  # noqa: BLE001 (a schema the support packages cannot parse is bad input)
         raise RecordingError(
             f"{path} is corrupt or mislabelled: the schema of topic {channel.topic} "
-            f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {err})."
+            f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {reason(err)[:300]})."
         ) from err
     if dec is None:
         raise UnsupportedFormatError(
