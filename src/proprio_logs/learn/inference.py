@@ -5,6 +5,7 @@ No torch here: labelling and viewing need only onnxruntime.
 
 from __future__ import annotations
 
+import os
 import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -27,6 +28,9 @@ SEQ_ROWS = 8192
 
 
 def _session(source: str | bytes, name: str):
+    # onnxruntime >= 1.29 starts Microsoft's telemetry on Linux: it uploads, and writes $TMPDIR/.ses
+    # through any symlink there (issue 26). Its opt-out only counts when set before the import.
+    os.environ.setdefault("ORT_DISABLE_TELEMETRY", "1")
     import onnxruntime as ort
 
     opts = ort.SessionOptions()
