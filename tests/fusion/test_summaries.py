@@ -2,10 +2,20 @@
 
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 import pytest
 
+from proprio_logs.errors import ProfileError
+from proprio_logs.fusion.frame import fuse
+from proprio_logs.fusion.streaming import fuse_streaming
 from proprio_logs.fusion.summaries import POWER_FLOOR, summaries_on_grid, summarise, summary_names
+from proprio_logs.profiles import load_profile
+from proprio_logs.profiles.loader import parse_profile
+from proprio_logs.profiles.render import render_profile
+
+from .synth import assert_equal_to_rounding, pepper_like, script_annotations
 
 EDGES = (1.0, 5.0, 12.0, 30.0, 50.0)
 
@@ -79,3 +89,77 @@ def test_a_gap_in_the_window_is_nan() -> None:
 def test_unknown_statistic_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown summary statistic"):
         summarise(np.zeros((1, 5), np.int64), np.zeros((1, 5, 1)), ("kurtosis",), ())
+
+
+# --- wired into profiles and both fusion paths ---------------------------------------------
+
+SUMMARY = {"window_s": 0.5, "stats": ["rms", "std", "range"], "bands_hz": [5.0, 10.0, 25.0, 50.0]}
+
+
+def _pepper_with_summaries(on: tuple[int, ...] = (0, 1)) -> object:
+    d = tomllib.loads(load_profile("pepper").text)
+    for i in on:
+        d["sensors"][i]["summary"] = dict(SUMMARY)
+    return parse_profile(d)
+
+
+def test_profile_summary_keys_attributes_rendering_and_hash() -> None:
+    pepper = load_profile("pepper")
+    assert all("summary" not in s for s in pepper.to_dict()["sensors"])  # shipped hashes unchanged
+    prof = _pepper_with_summaries((1,))
+    imu = prof.sensors[1]
+    base = imu.value_attributes
+    assert imu.attributes[: len(base)] == base
+    assert imu.attributes[len(base) : len(base) + 6] == tuple(
+        f"{base[0]}_{s}" for s in ("rms", "std", "range", "band0", "band1", "band2")
+    )
+    assert len(prof.attributes) == len(pepper.attributes) + 6 * len(base)
+    again = parse_profile(tomllib.loads(render_profile(prof)))
+    assert again.hash == prof.hash != pepper.hash
+
+
+@pytest.mark.parametrize(
+    ("summary", "says"),
+    [
+        ({"window_s": 0}, "window_s' must be a window in seconds"),
+        ({"window_s": float("nan")}, "window_s' must be a window in seconds"),
+        ({"window_s": 0.5, "stats": ["kurtosis"]}, "stats' must be a list of distinct names"),
+        ({"window_s": 0.5, "bands_hz": [10, 5]}, "bands_hz' must be no edges, or 2 to 32 increasing"),
+        ({"window_s": 0.5, "bands_hz": [5]}, "bands_hz' must be no edges"),
+        ({"window_s": 0.5, "stats": []}, "stats' must be a statistic or band edges"),
+        ({"window_s": 0.5, "bandz": [1, 2]}, "unknown key 'sensors[0].summary.bandz'"),
+    ],
+)
+def test_profile_summary_errors(summary: dict, says: str) -> None:
+    d = tomllib.loads(load_profile("pepper").text)
+    d["sensors"][0]["summary"] = summary
+    with pytest.raises(ProfileError, match=None) as e:
+        parse_profile(d)
+    assert says in str(e.value)
+
+
+def test_fused_summaries_streaming_equal_batch() -> None:
+    prof = _pepper_with_summaries()
+    rec = pepper_like(
+        prof,
+        20.0,
+        seed=4,
+        jitter=0.2,
+        rates={"joint": 100.0, "imu": 100.0},
+        gaps={"joint": [(9.0, 9.6)]},
+        annotations=script_annotations(20.0),
+    )
+    batch = fuse(rec, prof)
+    stream = fuse_streaming(rec, prof)
+    assert batch.attributes == prof.attributes
+    n = min(len(batch.df), len(stream.df))
+    joint = [a for a in prof.sensors[0].attributes]
+    np.testing.assert_array_equal(batch.df[joint][:n].to_numpy(), stream.df[joint][:n].to_numpy())  # bit for bit
+    imu = list(prof.sensors[1].attributes)
+    assert_equal_to_rounding(
+        stream.df[imu][:n].to_numpy(), batch.df[imu][:n].to_numpy(), rel=1e-9
+    )  # at 100 Hz the 0.3 Hz low-pass itself rounds to 1e-11 of 12
+    rms = batch.df[f"{joint[0]}_rms"].to_numpy()
+    assert np.isfinite(rms[batch.df["valid"].to_numpy()]).all()
+    t = (batch.df["t_ns"].to_numpy() - rec.meta.start_ns) / 1e9
+    assert np.isnan(rms[(t > 9.1) & (t < 9.5)]).all()  # the gap

@@ -12,6 +12,7 @@ from proprio_logs.fusion.grid import Gap, anchor_t0, bin_width_ns, gap_warnings,
 from proprio_logs.fusion.labels import labels_on_grid, near_transition
 from proprio_logs.fusion.lag import estimate_lag
 from proprio_logs.fusion.preprocess import Preprocessor
+from proprio_logs.fusion.summaries import sensor_summaries
 from proprio_logs.profiles.model import Profile
 from proprio_logs.types import FusedFrame, Recording, Stream
 
@@ -99,6 +100,8 @@ def fuse(
         clip_warnings += pre.warnings(len(st))
         on_grid, g = resample(s.name, st.t_ns, values, grid, max_gap, mode=s.resample, width_ns=bin_width_ns(rate))
         columns.append(on_grid)
+        if s.summary is not None:
+            columns.append(sensor_summaries(s.summary, st.t_ns, values, grid, periods[s.name], on_grid))
         gaps += g
     x = np.concatenate(columns, axis=1)
     return build_frame(

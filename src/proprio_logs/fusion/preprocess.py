@@ -92,7 +92,8 @@ def _segment_starts(t_ns: np.ndarray, finite: np.ndarray, max_gap_ns: float) -> 
 
 
 class Preprocessor:
-    """Turns one sensor's raw readings into its profile attributes (``attributes`` order).
+    """Turns one sensor's raw readings into its profile values (``attributes``: the sensor's
+    `value_attributes`, in order; its summaries, if any, are computed on the grid from these).
 
     ``fields`` are the stream's column names; ``period_ns`` the sensor's nominal reading period
     (sets the filter's sampling rate) and ``max_gap_ns`` the gap limit (restarts the filter).
@@ -101,7 +102,7 @@ class Preprocessor:
 
     def __init__(self, sensor: Sensor, fields: Sequence[str], *, period_ns: float, max_gap_ns: float) -> None:
         self.sensor = sensor
-        self.attributes: tuple[str, ...] = sensor.attributes
+        self.attributes: tuple[str, ...] = sensor.value_attributes
         self.max_gap_ns = float(max_gap_ns)
         self.clipped = np.zeros(len(self.attributes), dtype=np.int64)
         self._cols = _column_index(fields, sensor.raw_fields, sensor.name)

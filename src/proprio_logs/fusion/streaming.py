@@ -37,7 +37,8 @@ from proprio_logs.fusion.grid import (
     grid_time,
 )
 from proprio_logs.fusion.preprocess import Preprocessor
-from proprio_logs.profiles.model import Profile
+from proprio_logs.fusion.summaries import needed_readings, summarise, window_ns
+from proprio_logs.profiles.model import Profile, Summary
 from proprio_logs.types import FusedFrame, Recording
 
 
@@ -68,7 +69,12 @@ class _Sensor:
     dropped: int = 0
     mean: bool = False
     window: deque[tuple[int, np.ndarray]] = field(default_factory=deque)
-    """With ``mean``: the readings a coming grid step's bin may still hold, in time order."""
+    """With ``mean`` or a summary: the readings a coming grid step's bin or summary window
+    may still hold, in time order."""
+    summary: Summary | None = None
+    period_ns: float = 0.0
+    width: int = 0
+    """Columns of the sensor's rows: its values, then its summaries."""
 
 
 class StreamingFuser:
@@ -119,7 +125,13 @@ class StreamingFuser:
             gap = self.max_gap_factor * period
             cols = tuple(fields[s.name]) if fields and s.name in fields else s.raw_fields
             self._sensors[s.name] = _Sensor(
-                s.name, Preprocessor(s, cols, period_ns=period, max_gap_ns=gap), gap, mean=s.resample == "mean"
+                s.name,
+                Preprocessor(s, cols, period_ns=period, max_gap_ns=gap),
+                gap,
+                mean=s.resample == "mean",
+                summary=s.summary,
+                period_ns=period,
+                width=len(s.attributes),
             )
         self._width = bin_width_ns(self.rate_hz)
 
@@ -192,21 +204,37 @@ class StreamingFuser:
                 if self._emit_i is None or s.next_i >= self._emit_i:
                     if gap:
                         s.gaps.setdefault(tp, [t, 0])
-                        s.rows.append((s.next_i, np.full(len(r), np.nan), tp))
+                        s.rows.append((s.next_i, np.full(s.width, np.nan), tp))
                     else:
                         v = self._bin_mean(s, ti) if s.mean else None
                         if v is None:
                             # The method's equation; the same float64 operations as grid.interpolate_values.
                             a, b, d = float(t - ti), float(ti - tp), float(t - tp)
                             v = (rp * a + r * b) / d
+                        if s.summary is not None:
+                            v = np.concatenate((v, self._summary(s, s.summary, ti, v)))
                         s.rows.append((s.next_i, v, None))
                 s.next_i += 1
         s.prev = (t, r)
-        if s.mean:
+        if s.mean or s.summary is not None:
             s.window.append((t, r))
-            lo = grid_time(self._t0, s.next_i, self.rate_hz) - self._width
+            keep = max(self._width if s.mean else 0, window_ns(s.summary) if s.summary is not None else 0)
+            lo = grid_time(self._t0, s.next_i, self.rate_hz) - keep
             while s.window and s.window[0][0] <= lo:
                 s.window.popleft()
+
+    def _summary(self, s: _Sensor, summary: Summary, ti: int, v: np.ndarray) -> np.ndarray:
+        """``s``'s summary of its readings in ``(ti - window, ti]``, as `fusion.summaries`
+        computes it for the batch path (the same call on the same window); NaN where ``v``
+        has a NaN or the window holds too few readings."""
+        w = window_ns(summary)
+        sel = [(tr, rr) for tr, rr in s.window if ti - w < tr <= ti]
+        n_cols = s.width - len(v)
+        if not np.isfinite(v).all() or len(sel) < needed_readings(w, s.period_ns):
+            return np.full(n_cols, np.nan)
+        ts = np.array([tr for tr, _ in sel], dtype=np.int64)[None, :]
+        xs = np.stack([rr for _, rr in sel])[None, :, :]
+        return summarise(ts, xs, summary.stats, summary.bands_hz)[0]
 
     def _bin_mean(self, s: _Sensor, ti: int) -> np.ndarray | None:
         """The mean of ``s``'s readings in ``(ti - W, ti]``, summed as `grid.bin_means` does; None if none."""
@@ -236,7 +264,7 @@ class StreamingFuser:
                         x.gaps[g][1] += 1
                     parts.append(v)
                 else:
-                    parts.append(np.full(len(x.pre.attributes), np.nan))
+                    parts.append(np.full(x.width, np.nan))
             if not complete:
                 self._forced += 1
             values = np.concatenate(parts)

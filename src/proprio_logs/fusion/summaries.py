@@ -23,10 +23,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from proprio_logs.profiles.model import Summary
+
 STATS = ("rms", "std", "range")
 """The statistics a summary may name, in their column order."""
 MIN_READINGS = 4
 """Fewest readings a window needs for a spectrum (two positive-frequency bins) and the stats."""
+CHUNK_VALUES = 2_000_000
+"""Readings x columns gathered at once (16 MB of float64; the spectrum needs a few times that)."""
 POWER_FLOOR = 1e-12
 """Added to a band's power before the log: a flat (constant) window gives log10 of this."""
 
@@ -101,8 +105,9 @@ def summaries_on_grid(
 ) -> np.ndarray:
     """float64[len(grid), d * (len(stats) + bands)]: each grid step's window summarised.
 
-    Windows are grouped by their reading count and summarised a group at a time (a jittery
-    stream has a few distinct counts), rows too short (`needed_readings`) are NaN.
+    Windows are grouped by their reading count and summarised a group (of at most
+    `CHUNK_VALUES` values) at a time: a jittery stream has a few distinct counts. Rows too
+    short (`needed_readings`) are NaN.
     """
     d = values.shape[1]
     width = d * (len(stats) + max(len(edges_hz) - 1, 0))
@@ -112,6 +117,24 @@ def summaries_on_grid(
     need = needed_readings(window_ns, period_ns)
     for c in np.unique(count[count >= need]).tolist():
         rows = np.flatnonzero(count == c)
-        idx = lo[rows, None] + np.arange(c)[None, :]
-        out[rows] = summarise(t_ns[idx], values[idx], stats, edges_hz)
+        step = max(1, CHUNK_VALUES // (c * max(d, 1)))
+        for k in range(0, len(rows), step):
+            part = rows[k : k + step]
+            idx = lo[part, None] + np.arange(c)[None, :]
+            out[part] = summarise(t_ns[idx], values[idx], stats, edges_hz)
+    return out
+
+
+def window_ns(summary: Summary) -> int:
+    """The summary's window in whole nanoseconds."""
+    return max(1, int(round(summary.window_s * 1e9)))
+
+
+def sensor_summaries(
+    summary: Summary, t_ns: np.ndarray, values: np.ndarray, grid: np.ndarray, period_ns: float, on_grid: np.ndarray
+) -> np.ndarray:
+    """One sensor's summary columns on the grid; NaN wherever its values on the grid
+    (``on_grid``) are (a gap), as the streaming path emits them."""
+    out = summaries_on_grid(t_ns, values, grid, window_ns(summary), period_ns, summary.stats, summary.bands_hz)
+    out[~np.isfinite(on_grid).all(axis=1)] = np.nan
     return out

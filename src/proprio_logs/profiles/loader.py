@@ -33,6 +33,7 @@ from proprio_logs.limits import (
     text_problem,
 )
 from proprio_logs.profiles.model import (
+    SUMMARY_STATS,
     AnnotationSpec,
     FieldsSensor,
     ImuOutput,
@@ -40,6 +41,7 @@ from proprio_logs.profiles.model import (
     JointStateSensor,
     Profile,
     Sensor,
+    Summary,
 )
 
 SHIPPED_DIR = Path(__file__).parent
@@ -59,10 +61,14 @@ _TOP_KEYS = (
     "sensors",
 )
 _SENSOR_KEYS = {
-    "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index", "resample"),
-    "imu": ("name", "kind", "topic", "outputs", "resample"),
-    "fields": ("name", "kind", "topic", "paths", "names", "lo", "hi", "resample"),
+    "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index", "resample", "summary"),
+    "imu": ("name", "kind", "topic", "outputs", "resample", "summary"),
+    "fields": ("name", "kind", "topic", "paths", "names", "lo", "hi", "resample", "summary"),
 }
+MAX_SUMMARY_S = 60.0
+"""Longest summary window: a minute of readings is far beyond any activity's time scale."""
+MAX_BANDS = 32
+"""Most band edges a summary may name (31 bands per attribute)."""
 
 
 def available_profiles() -> list[str]:
@@ -226,6 +232,32 @@ def _ranges(c: _Ctx, n: int, required: bool) -> tuple[tuple[float, ...] | None, 
     return lo, hi
 
 
+def _summary(table: Mapping[str, Any], i: int, source: str) -> Summary | None:
+    """A sensor's ``summary`` table (None when absent)."""
+    raw = table.get("summary")
+    if raw is None:
+        return None
+    c = _Ctx(raw, f"sensors[{i}].summary.", source)
+    c.only(("window_s", "stats", "bands_hz"))
+    need = f"a window in seconds, above 0 and at most {MAX_SUMMARY_S:g}"
+    window = c.get("window_s", (int, float), need)
+    if not in_range(window, 0.0, MAX_SUMMARY_S, lo_open=True):
+        raise c.fail("window_s", need)
+    stats = c.str_list("stats", list(SUMMARY_STATS))
+    assert stats is not None
+    if any(s not in SUMMARY_STATS for s in stats) or len(set(stats)) != len(stats):
+        raise c.fail("stats", f"a list of distinct names from {list(SUMMARY_STATS)}")
+    edges = c.get("bands_hz", list, "a list of band edges in Hz", [])
+    ok = all(as_number(e) is not None and in_range(e, 0.0, MAX_RATE_HZ) for e in edges)
+    if not ok or len(edges) > MAX_BANDS or any(b <= a for a, b in zip(edges, edges[1:])) or len(edges) == 1:
+        raise c.fail(
+            "bands_hz", f"no edges, or 2 to {MAX_BANDS} increasing numbers from 0 to {MAX_RATE_HZ:g} Hz (band edges)"
+        )
+    if not stats and not edges:
+        raise c.fail("stats", "a statistic or band edges (a summary of nothing)")
+    return Summary(window_s=float(window), stats=tuple(stats), bands_hz=tuple(float(e) for e in edges))
+
+
 def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
     c = _Ctx(table, f"sensors[{i}].", source)
     name = c.get("name", str, "a sensor name such as 'joint'")
@@ -236,6 +268,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
     resample = c.get("resample", str, "'interp' or 'mean'", "interp")
     if resample not in ("interp", "mean"):
         raise c.fail("resample", "'interp' or 'mean'")
+    summary = _summary(table, i, source)
     if kind == "joint_state":
         field_ = c.get("field", str, "'position', 'velocity' or 'effort'", "position")
         if field_ not in ("position", "velocity", "effort"):
@@ -261,6 +294,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
             hi=hi,  # type: ignore[arg-type]
             index=index,
             resample=resample,  # type: ignore[arg-type]
+            summary=summary,
         )
     if kind == "imu":
         raw_outputs = c.get("outputs", list, "a list of IMU outputs")
@@ -292,7 +326,7 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
             )
         if not outputs:
             raise c.fail("outputs", "a non-empty list of IMU outputs")
-        return ImuSensor(name=name, topic=topic, outputs=tuple(outputs), resample=resample)  # type: ignore[arg-type]
+        return ImuSensor(name=name, topic=topic, outputs=tuple(outputs), resample=resample, summary=summary)  # type: ignore[arg-type]
     if kind == "fields":
         paths = c.str_list("paths")
         assert paths is not None
@@ -300,7 +334,16 @@ def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
         if len(names) != len(paths):
             raise c.fail("names", f"a list of {len(paths)} names, one per path")
         lo, hi = _ranges(c, len(paths), required=False)
-        return FieldsSensor(name=name, topic=topic, paths=paths, names=names, lo=lo, hi=hi, resample=resample)  # type: ignore[arg-type]
+        return FieldsSensor(
+            name=name,
+            topic=topic,
+            paths=paths,
+            names=names,
+            lo=lo,
+            hi=hi,
+            resample=resample,
+            summary=summary,  # type: ignore[arg-type]
+        )
     raise c.fail("kind", "one of 'joint_state', 'imu', 'fields'")
 
 

@@ -33,6 +33,41 @@ ImuTransform = Literal["raw", "low", "high", "euler"]
 #   mean    the mean of the readings in each grid step (t_i - period, t_i]; interp where it has none
 Resample = Literal["interp", "mean"]
 
+SUMMARY_STATS = ("rms", "std", "range")
+"""Statistics a `Summary` may name (`proprio_logs.fusion.summaries`), in their column order."""
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Per-step summaries of a fast stream: for each of the sensor's attributes ``a``, the
+    ``stats`` (``a_rms``, ``a_std``, ``a_range``) and log band energies (``a_band0`` ... for
+    the bands between consecutive ``bands_hz`` edges) of its readings in ``(t_i - window_s, t_i]``."""
+
+    window_s: float
+    stats: tuple[str, ...] = SUMMARY_STATS
+    bands_hz: tuple[float, ...] = ()
+
+    def names(self, attributes: tuple[str, ...]) -> tuple[str, ...]:
+        """The summary columns of ``attributes``, attribute by attribute: stats, then bands."""
+        bands = tuple(f"band{k}" for k in range(max(len(self.bands_hz) - 1, 0)))
+        return tuple(f"{a}_{s}" for a in attributes for s in (*self.stats, *bands))
+
+
+class _Summarised:
+    """``attributes``: the values the preprocessor makes (``value_attributes``), then the
+    summary columns of them where the sensor declares a ``summary``."""
+
+    summary: Summary | None
+
+    @property
+    def value_attributes(self) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    @property
+    def attributes(self) -> tuple[str, ...]:
+        base = self.value_attributes
+        return base + (self.summary.names(base) if self.summary is not None else ())
+
 
 @dataclass(frozen=True)
 class ImuOutput:
@@ -55,7 +90,7 @@ class ImuOutput:
 
 
 @dataclass(frozen=True)
-class JointStateSensor:
+class JointStateSensor(_Summarised):
     """Joint values from ``sensor_msgs/JointState`` matched by joint name.
 
     ``index`` (optional) gives, per name, the array index to read instead, for recordings whose
@@ -73,9 +108,10 @@ class JointStateSensor:
     index: tuple[int, ...] | None = None
     kind: Literal["joint_state"] = "joint_state"
     resample: Resample = "interp"
+    summary: Summary | None = None
 
     @property
-    def attributes(self) -> tuple[str, ...]:
+    def value_attributes(self) -> tuple[str, ...]:
         return tuple(self.prefix + n for n in self.names)
 
     @property
@@ -85,7 +121,7 @@ class JointStateSensor:
 
 
 @dataclass(frozen=True)
-class ImuSensor:
+class ImuSensor(_Summarised):
     """``sensor_msgs/Imu`` readings turned into the profile's IMU attributes."""
 
     name: str
@@ -93,9 +129,10 @@ class ImuSensor:
     outputs: tuple[ImuOutput, ...]
     kind: Literal["imu"] = "imu"
     resample: Resample = "interp"
+    summary: Summary | None = None
 
     @property
-    def attributes(self) -> tuple[str, ...]:
+    def value_attributes(self) -> tuple[str, ...]:
         return tuple(a for o in self.outputs for a in o.attributes)
 
     @property
@@ -111,7 +148,7 @@ class ImuSensor:
 
 
 @dataclass(frozen=True)
-class FieldsSensor:
+class FieldsSensor(_Summarised):
     """Any numeric fields of any message type, by path (``motor.current[3]``, ``data[0]``).
 
     ``lo``/``hi`` (optional) scale each attribute to ``[0, 1]``; without them values pass as-is.
@@ -125,9 +162,10 @@ class FieldsSensor:
     hi: tuple[float, ...] | None = None
     kind: Literal["fields"] = "fields"
     resample: Resample = "interp"
+    summary: Summary | None = None
 
     @property
-    def attributes(self) -> tuple[str, ...]:
+    def value_attributes(self) -> tuple[str, ...]:
         return self.names
 
     @property
@@ -215,6 +253,8 @@ class Profile:
                 for o in s.outputs:
                     key = "acceleration" if o.field == "linear_acceleration" else o.field
                     parts.setdefault(key, []).extend(o.attributes)
+                    if s.summary is not None:
+                        parts[key].extend(s.summary.names(o.attributes))
         groups.update({k: tuple(v) for k, v in parts.items()})
         return groups
 
@@ -227,6 +267,8 @@ class Profile:
         for s in d["sensors"]:  # and sensors resampled by interpolation (the default) theirs
             if s["resample"] == "interp":
                 s.pop("resample")
+            if s["summary"] is None:  # and sensors without summaries theirs
+                s.pop("summary")
         return d
 
     @property

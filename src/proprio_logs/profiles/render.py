@@ -45,6 +45,10 @@ def _sensor(s: Sensor) -> dict[str, Any]:
             d |= {"lo": s.lo, "hi": s.hi}
     if s.resample != "interp":
         d["resample"] = s.resample
+    if s.summary is not None:
+        d["summary"] = {"window_s": s.summary.window_s, "stats": s.summary.stats} | (
+            {"bands_hz": s.summary.bands_hz} if s.summary.bands_hz else {}
+        )
     return d
 
 
