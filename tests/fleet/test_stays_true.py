@@ -19,6 +19,7 @@ import polars as pl
 import pytest
 
 from proprio_logs.errors import OutputError
+from proprio_logs.fleet import Command, JobSpec, Status, expand_inputs, run_fleet
 from proprio_logs.fleet.dataset import write_part
 
 from .conftest import ROOT, SAMPLE
@@ -123,7 +124,7 @@ def test_a_second_job_on_one_out_fails_cleanly_while_the_first_completes(three, 
     assert agrees(out) == dict.fromkeys(IDS, "ok") and not (out / "deviations.parquet").exists()
     after = cli("diff-control", f"{three}/", "-o", f"{out}/")  # later, the other command still is not mixed in
     assert after.returncode == 2 and _error_lines(after.stderr) == [
-        f"error: --output: Folder {out} holds a 'label' dataset; write the 'diff-control' one into another folder."]
+        f"error: --output: Folder {out} holds a dataset of 'label'; write the 'diff-control' one into another folder."]
     assert agrees(out) == dict.fromkeys(IDS, "ok")
 
 
@@ -297,3 +298,17 @@ def test_an_unreadable_folder_or_file_is_one_inputs_error_and_the_job_goes_on(sh
     assert r.returncode == 0 and _notes(r.stderr) == [
         f"note: dropped robot2 from the summary (its folder was searched this time: {fleet / 'robot2'})"], r.stderr
     assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__b.mcap": "ok", "robot3__c.mcap": "ok"}
+
+
+def test_a_row_with_a_relative_path_is_kept_not_judged_gone(three, tmp_path, monkeypatch) -> None:
+    """Summaries written before paths were absolute name inputs relative to a folder we cannot
+    know: from elsewhere such an input looks gone, so its part is kept rather than removed."""
+    out = tmp_path / "OUT"
+    monkeypatch.chdir(tmp_path)
+    report = run_fleet(JobSpec(Command.LABEL, out=out), expand_inputs(["fleet/robot1/a.mcap"]), workers=1)
+    assert [r.status for r in report.results] == [Status.OK]
+    rows = pl.read_parquet(out / "summary.parquet").with_columns(pl.lit("fleet/robot1/a.mcap").alias("path"))
+    rows.write_parquet(out / "summary.parquet")
+    monkeypatch.chdir(three)  # where "fleet/robot1/a.mcap" does not exist
+    report = run_fleet(JobSpec(Command.LABEL, out=out), expand_inputs([three / "robot2"]), workers=1)
+    assert report.kept == 1 and report.removed == [] and agrees(out) == {"a.mcap": "ok", "c.mcap": "ok"}

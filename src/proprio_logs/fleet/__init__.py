@@ -1,15 +1,18 @@
 """fleet: many recordings as one job, on local worker processes or a Ray cluster.
 
 Inputs (`expand_inputs`: files, folders searched recursively, globs, list files) become
-recordings with stable ids (`recording_ids`); each runs the single-file library function
-(`label_checked`, `diff_control`, `load_frames` + predict) in a worker that loads its model once
-(`cache`); results become a Hive-partitioned dataset, ``OUT/recording=<id>/part-0.parquet``, and
-``OUT/summary.parquet`` (`dataset`), resumable (`resume`). Front door: `run_fleet`. Ray is
-imported only when a job runs on it (extra ``fleet``).
+recordings with ids relative to the roots given, stable as recordings arrive (`recording_ids`);
+each runs the single-file library function (`label_checked`, `diff_control`, `load_frames` +
+predict) in a worker that loads its model once (`cache`); results become a Hive-partitioned
+dataset, ``OUT/recording=<id>/part-0.parquet``, and ``OUT/summary.parquet`` (`dataset`),
+resumable (`resume`), in a folder that is ours and held by one job at a time (`outdir`), whose
+summary keeps earlier jobs' recordings and agrees with its parts (`merge`). Front door:
+`run_fleet`. Ray is imported only when a job runs on it (extra ``fleet``).
 """
 
 from proprio_logs.fleet.ids import recording_ids
-from proprio_logs.fleet.inputs import expand_inputs, find_recordings, is_many
+from proprio_logs.fleet.inputs import Found, expand_inputs, find_recordings, is_many
+from proprio_logs.fleet.merge import Removed
 from proprio_logs.fleet.progress import FleetProgress
 from proprio_logs.fleet.run import FleetReport, run_fleet
 from proprio_logs.fleet.runner import FleetError
@@ -20,8 +23,10 @@ __all__ = [
     "FleetError",
     "FleetProgress",
     "FleetReport",
+    "Found",
     "JobResult",
     "JobSpec",
+    "Removed",
     "Status",
     "expand_inputs",
     "find_recordings",

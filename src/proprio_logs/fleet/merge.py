@@ -44,7 +44,11 @@ class Removed:
 
 
 def _gone(path: str) -> bool:
-    """The input no longer exists; one that cannot be looked at (permissions) is still there."""
+    """The input no longer exists; one that cannot be looked at (permissions) is still there, and
+    so is one named relative to a folder we cannot know (a summary written before paths were
+    absolute)."""
+    if not os.path.isabs(path):
+        return False
     try:
         os.stat(path)
     except (FileNotFoundError, NotADirectoryError):
@@ -90,7 +94,7 @@ def check_ids(out: Path, recs: Sequence[RecordingInput], before: dict[str, Row])
     given = {os.path.realpath(r.path) for r in recs}
     for rec in recs:
         other = (before.get(rec.id) or {}).get("path")
-        if other is None or os.path.realpath(other) in given or _gone(other):
+        if other is None or not os.path.isabs(other) or os.path.realpath(other) in given or _gone(other):
             continue
         raise InputError(
             f"Input {rec.path} would be recording={rec.id}, which {out}/ holds for {other}; give their common "
@@ -113,13 +117,14 @@ def merge(out: Path, results: Sequence[JobResult], before: dict[str, Row]) -> tu
         if rid in ids:
             continue
         path = row.get("path")
+        real = os.path.realpath(path) if path is not None and os.path.isabs(path) else None
         if path is None:
             why = "its part cannot be read"
-        elif os.path.realpath(path) in now:
-            why = f"its input is now recording={now[os.path.realpath(path)]}"
+        elif real in now:
+            why = f"its input is now recording={now[real]}"
         elif _gone(path):
             why = "its input is gone"
-        elif os.path.realpath(path) in searched:
+        elif real in searched and row.get("status") == Status.ERROR.value:
             why = "its folder was searched this time"
         elif row.get("status") != Status.ERROR.value and not os.path.isfile(part_path(out, rid)):
             why = "its part is gone"

@@ -211,7 +211,7 @@ def _claim(out: Path, command: str) -> None:
     other = marker.get("command")
     if other is not None and other != command:
         raise OutputError(
-            f"Folder {out} holds a '{other}' dataset; write the '{command}' one into another folder.", param="output"
+            f"Folder {out} holds a dataset of '{other}'; write the '{command}' one into another folder.", param="output"
         )
 
 
