@@ -6,7 +6,9 @@ why (`Draft.topics`): sensors (`draft_sensors`: every filled, varying numeric fi
 nothing: a topic the caller names (the toolkit's own output channels), one missing from some
 recording, a command (a model would learn the annotation from it), infrastructure. Ranges are the
 extremes over all the recordings widened by `MARGIN`; the grid rate follows `grid_rate`; a
-sensor at `MEAN_FACTOR` times the grid or faster is averaged over each step (``resample = "mean"``).
+sensor at `MEAN_FACTOR` times the grid or faster is averaged over each step (``resample = "mean"``),
+and one at `SUMMARY_FACTOR` times or faster also gets a ``summary`` of its readings per step
+(`summary_for`: RMS, spread, range and band energies up to its own Nyquist).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from proprio_logs.types import RecordingMeta
 __all__ = [
     "MARGIN",
     "MEAN_FACTOR",
+    "SUMMARY_FACTOR",
     "Draft",
     "TopicChoice",
     "draft",
@@ -54,6 +57,14 @@ __all__ = [
 
 MEAN_FACTOR = 10
 """A stream at this many times the grid rate or more is drafted with ``resample = "mean"``."""
+
+SUMMARY_FACTOR = 5
+"""A stream at this many times the grid rate or more is drafted with a ``summary`` (the issue's
+rule: at 5x a step holds 5 readings, enough for a spread and a first band)."""
+SUMMARY_READINGS = 16
+"""Fewest readings a drafted summary window spans (8 frequency bins)."""
+SUMMARY_BANDS = 4
+"""Most bands drafted per attribute (a 20-joint stream gets 20 x 7 summary columns at most)."""
 
 GRID_MAX_HZ = 10.0
 """The fastest grid drafted: the method's rate, the one models' windows are sized for (the TCNs'
@@ -206,11 +217,40 @@ def _read(paths: Sequence[Path], tables: Sequence[dict[str, Any]]) -> tuple[dict
     return stats, failed
 
 
-def _with_resample(d: SensorDraft, grid: float) -> str:
-    if d.rate_hz is not None and d.rate_hz >= MEAN_FACTOR * grid:
+def summary_for(rate_hz: float, grid: float) -> dict[str, Any]:
+    """The drafted ``summary`` of a stream at ``rate_hz`` on a ``grid`` Hz grid: a window of one
+    grid step or `SUMMARY_READINGS` readings, whichever is longer; the three stats; up to
+    `SUMMARY_BANDS` log-spaced bands from the grid's Nyquist to the stream's, as many as the
+    window resolves (each at least one frequency bin wide), none where it resolves none."""
+    window = max(1.0 / grid, SUMMARY_READINGS / rate_hz)
+    lo, hi = grid / 2, rate_hz / 2
+    bins = int(hi * window) - int(math.ceil(lo * window))  # bins k / window in [lo, hi)
+    out: dict[str, Any] = {"window_s": float(f"{window:.3g}"), "stats": ["rms", "std", "range"]}
+    nb = min(SUMMARY_BANDS, bins)
+    if nb >= 1:
+        edges = [lo * (hi / lo) ** (k / nb) for k in range(nb + 1)]
+        out["bands_hz"] = [float(f"{e:.3g}") for e in edges]
+    return out
+
+
+def _fast_stream(d: SensorDraft, grid: float) -> str:
+    """What a stream much faster than the grid gets: a mean over each step (`MEAN_FACTOR`) and
+    summaries of its readings (`SUMMARY_FACTOR`), so the slow grid keeps what lies above its Nyquist."""
+    if d.rate_hz is None or d.rate_hz < SUMMARY_FACTOR * grid:
+        return ""
+    said = []
+    if d.rate_hz >= MEAN_FACTOR * grid:
         d.table["resample"] = "mean"
-        return f'; resample = "mean" ({hz(d.rate_hz)} >= {MEAN_FACTOR}x the {grid:g} Hz grid: averaged over each step)'
-    return ""
+        said.append(
+            f'resample = "mean" ({hz(d.rate_hz)} >= {MEAN_FACTOR}x the {grid:g} Hz grid: averaged over each step)'
+        )
+    d.table["summary"] = summary_for(d.rate_hz, grid)
+    bands = len(d.table["summary"].get("bands_hz", [])) - 1
+    said.append(
+        f"summary over {d.table['summary']['window_s']:g} s ({hz(d.rate_hz)} >= {SUMMARY_FACTOR}x the grid: "
+        f"rms, std, range{f' and {bands} band energies' if bands > 0 else ''} per step)"
+    )
+    return "; " + "; ".join(said)
 
 
 @dataclass
@@ -258,7 +298,7 @@ def _described(s: _Sensors, metas: Mapping[Path, RecordingMeta], first: Path, gr
     for t, dec in s.decisions.items():
         mine = [d for d in s.drafts if d.topic == t]
         what = "; ".join(
-            f"sensor {d.name!r} ({d.table['kind']}: {d.detail}{_with_resample(d, grid) if grid else ''})" for d in mine
+            f"sensor {d.name!r} ({d.table['kind']}: {d.detail}{_fast_stream(d, grid) if grid else ''})" for d in mine
         )
         left = f"left out: {'; '.join(dec.left_out)}" if dec.left_out else ""
         rate = next((d.rate_hz for d in mine if d.rate_hz), None) or metas[first].topics[t].rate_hz
@@ -419,6 +459,12 @@ def to_toml(d: dict[str, Any], source: Path | Sequence[Path], *, comments: Seque
             "",
             f'# resample = "mean": a stream at >= {MEAN_FACTOR}x the grid rate is averaged over each grid step',
             "# (noise averaged, vibration not aliased) instead of interpolated at the grid times.",
+        ]
+    if any("summary" in s for s in d["sensors"]):
+        lines += [
+            "",
+            f"# summary: a stream at >= {SUMMARY_FACTOR}x the grid rate also gets, per step and value, the rms, std,",
+            "# range and log band energies (grid Nyquist to the stream's) of its readings in the window.",
         ]
     for s in d["sensors"]:
         lines += ["", "[[sensors]]"]

@@ -280,7 +280,8 @@ def train(
         frames, attributes, classes, window, _mode(spec.causal), exclude_near_transition=exclude_near_transition
     )
     if len(x) == 0:
-        never = [a for a in attributes if all(f.df[a].is_nan().all() for f in frames if len(f))]
+        values = {a for s in profile.sensors for a in s.value_attributes}  # a summary is empty where its value is
+        never = [a for a in attributes if a in values and all(f.df[a].is_nan().all() for f in frames if len(f))]
         if never:
             shown = ", ".join(never[:4]) + (f" and {len(never) - 4} more" if len(never) > 4 else "")
             raise ModelError(
