@@ -410,7 +410,8 @@ class RecordingWriter:
         self._writer: Any = None
         self._file: Any = None
         self._closed = False
-        self._open()
+        with output_errors(self.path, self._staged.stage):
+            self._open()
 
     # ---------------------------------------------------------------- lifecycle
     def _open(self) -> None:
