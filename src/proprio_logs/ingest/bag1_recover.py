@@ -8,6 +8,9 @@ connection records outside chunks. Messages go, one at a time and in file order,
 own writer in a temporary folder, whose bag then reads like any other; the input is never
 written. Unlike ``rosbag reindex``, the complete messages of the chunk the file ends inside
 are kept too (its compressed prefix is decompressed as far as it goes), as for a cut MCAP.
+A chunk whose data length runs past the end of the file, while its data (the header's ``size``
+uncompressed, or the compressed stream's own end) ends inside it, has a damaged length field:
+it is read to where its data ends and the walk goes on after it, with the repair in the warning.
 
 Memory: one decompressed piece (1 MiB) plus the record being read, and the writer's chunk.
 """
@@ -61,6 +64,8 @@ class Reindexed:
     reason: str
     inside: str = "record"
     """What the file ends inside: a ``record``, or a ``chunk`` whose complete messages were kept."""
+    repairs: tuple[str, ...] = ()
+    """Damaged length fields read around (see the module's docstring), one clause each."""
 
     def warning(self) -> str:
         """One sentence in the words of the MCAP truncation warning."""
@@ -68,15 +73,18 @@ class Reindexed:
             f"recovered {self.messages} complete messages from the first {self.reach} bytes "
             f"({100.0 * self.reach / max(self.size, 1):.1f}%); anything after is lost."
         )
+        reason = "; ".join((self.reason, *self.repairs))
+        if self.stop >= self.size and self.repairs:
+            return f"{self.source} is damaged ({reason}): read to its end, {self.messages} complete messages recovered."
         if self.stop >= self.size:
-            return f"{self.source} is truncated ({self.reason}; it ends after a complete record): {share}"
+            return f"{self.source} is truncated ({reason}; it ends after a complete record): {share}"
         if self.cut:
             return (
-                f"{self.source} is truncated ({self.reason}; it ends inside the {self.inside} at byte "
+                f"{self.source} is truncated ({reason}; it ends inside the {self.inside} at byte "
                 f"{self.stop} of {self.size}): {share}"
             )
         return (
-            f"{self.source} is damaged ({self.reason}; the record at byte {self.stop} of {self.size} "
+            f"{self.source} is damaged ({reason}; the record at byte {self.stop} of {self.size} "
             f"is unreadable: {self.detail}): {share}"
         )
 
@@ -191,6 +199,19 @@ def _connection(header: Any, data: bytes) -> tuple[int, dict[str, Any]]:
     return header.get_uint32("conn"), info
 
 
+def _decompressor(compression: str) -> Any:
+    """A streaming decompressor for a chunk's ``compression`` (None: stored as is)."""
+    if compression == "none":
+        return None
+    if compression == "bz2":
+        return bz2.BZ2Decompressor()
+    if compression == "lz4":
+        import lz4.frame
+
+        return lz4.frame.LZ4FrameDecompressor()
+    raise ValueError(f"compression {compression!r} is none of none, bz2, lz4")
+
+
 def _inflate(
     fh: BinaryIO, start: int, length: int, compression: str, limit: int, strict: bool
 ) -> Iterator[tuple[bytes, int]]:
@@ -200,16 +221,7 @@ def _inflate(
 
     ``strict`` (a complete chunk): the stream must end exactly at ``length`` bytes in, ``limit`` out.
     """
-    if compression == "none":
-        dec: Any = None
-    elif compression == "bz2":
-        dec = bz2.BZ2Decompressor()
-    elif compression == "lz4":
-        import lz4.frame
-
-        dec = lz4.frame.LZ4FrameDecompressor()
-    else:
-        raise ValueError(f"compression {compression!r} is none of none, bz2, lz4")
+    dec = _decompressor(compression)
     fh.seek(start)
     done = out = 0
     while done < length:
@@ -266,6 +278,37 @@ def _records(pieces: Iterator[tuple[bytes, int]], limit: int, strict: bool) -> I
         raise ValueError(f"its last {len(buf)} bytes are no complete record")
 
 
+def _data_length(fh: BinaryIO, header: Any, start: int, size: int) -> int | None:
+    """How many bytes from ``start`` a chunk's data takes by its own account (the header's
+    ``size`` uncompressed, else where its compressed stream ends, decompressed to check), or
+    None where that end is not inside the file of ``size`` bytes."""
+    from rosbags.rosbag1 import ReaderError
+
+    try:
+        compression, usize = header.get_string("compression"), header.get_uint32("size")
+        dec = _decompressor(compression)
+    except (ReaderError, ValueError):
+        return None
+    if dec is None:
+        return usize if start + usize <= size else None
+    fh.seek(start)
+    done = out = 0
+    try:
+        while not dec.eof:
+            raw = b""
+            if dec.needs_input:
+                raw = fh.read(PIECE)
+                if not raw:
+                    return None  # the stream goes on past the end of the file: a cut chunk
+                done += len(raw)
+            out += len(dec.decompress(raw, max_length=PIECE))
+            if out > usize:
+                return None
+    except (OSError, EOFError, ValueError, RuntimeError):
+        return None
+    return done - len(dec.unused_data)
+
+
 def _chunk(fh: BinaryIO, pos: int, header: Any, start: int, length: int, complete: bool, out: _Out) -> int:
     """Every connection and message record of the chunk at ``pos``, in file order, into ``out``.
 
@@ -309,8 +352,9 @@ def _after_zeros(fh: BinaryIO, pos: int, size: int) -> int:
     return pos
 
 
-def _scan(fh: BinaryIO, size: int, out: _Out) -> None:
-    """Walk the records after the bag header; raises `_Stop` where the walk cannot go on."""
+def _scan(fh: BinaryIO, size: int, out: _Out, repairs: list[str]) -> None:
+    """Walk the records after the bag header; raises `_Stop` where the walk cannot go on.
+    ``repairs`` gets a clause per chunk whose damaged data length was read around."""
     from rosbags.rosbag1 import ReaderError
 
     pos = len(MAGIC)
@@ -340,13 +384,20 @@ def _scan(fh: BinaryIO, size: int, out: _Out) -> None:
         start = pos + 8 + hlen
         complete = start + dlen <= size
         if op == _OP_CHUNK:
+            whole = complete and dlen > 0
+            if dlen and not complete:
+                real = _data_length(fh, header, start, size)
+                if real is not None:
+                    repairs.append(
+                        f"the chunk at byte {pos} claims {dlen} bytes of data, past the file's end, but its data "
+                        f"ends after {real}: read so"
+                    )
+                    dlen, whole = real, True
             try:
-                reach = _chunk(
-                    fh, pos, header, start, dlen if complete and dlen else size - start, complete and dlen > 0, out
-                )
+                reach = _chunk(fh, pos, header, start, dlen if whole else size - start, whole, out)
             except ReaderError as err:
                 raise _Stop(pos, f"its chunk header does not parse ({err})", cut=False) from err
-            if not (complete and dlen):
+            if not whole:
                 raise _Stop(pos, _CUT_CHUNK, cut=True, reach=reach)
         elif not complete:
             raise _Stop(pos, "the file ends inside a record", cut=True)
@@ -398,10 +449,11 @@ def reindex(path: Path, folder: Path, reason: str) -> Reindexed:
     size = path.stat().st_size
     out = _Out(folder / f"{path.stem or 'recovered'}.bag")
     stop: _Stop | None = None
+    repairs: list[str] = []
     with path.open("rb") as fh:
         _terminal_connections(fh, size, out)
         try:
-            _scan(fh, size, out)
+            _scan(fh, size, out, repairs)
         except _Stop as err:
             stop = err
     if out.count == 0:
@@ -424,4 +476,5 @@ def reindex(path: Path, folder: Path, reason: str) -> Reindexed:
         stop.detail if stop else "",
         reason,
         "chunk" if stop and stop.detail == _CUT_CHUNK else "record",
+        tuple(repairs),
     )

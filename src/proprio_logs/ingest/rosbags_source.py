@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import heapq
 import re
+import struct
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -24,6 +25,10 @@ from typing import Any
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batches_from_raw
 from proprio_logs.ingest.source import Channel, RawTuple
+
+_READ_ERRORS = (OSError, ValueError, KeyError, AssertionError, UnicodeDecodeError, struct.error, EOFError, MemoryError)
+"""What rosbags' readers raise on damaged bytes besides their own errors: a length read from the
+file that runs past its end is a ``struct.error``, a huge one a ``MemoryError``."""
 
 
 def _describe(err: BaseException) -> str:
@@ -62,7 +67,7 @@ def _open_anyreader(paths: list[Path], path: Path) -> Any:
         raise RecordingError(
             f"{path} is not a readable ROS bag ({_describe(err).removeprefix('AnyReaderError: ')}); is the file complete?"
         ) from err
-    except (Reader1Error, Reader2Error, OSError, ValueError, KeyError, AssertionError, UnicodeDecodeError) as err:
+    except (*_READ_ERRORS, Reader1Error, Reader2Error) as err:
         raise RecordingError(f"{path} is not a readable ROS bag ({_describe(err)}); is the file complete?") from err
     return reader
 
@@ -136,6 +141,8 @@ class RosbagsSource:
                 return _open_anyreader([named], path)
             except RecordingError as err:
                 cause = re.sub(r"\('(.*?)\.?',\)", r"\1", str(err.__cause__ or err)).rstrip(".")
+                if isinstance(err.__cause__, struct.error):  # rosbags unpacked past the bytes a length gave
+                    cause = "a length field in it runs past the end of the file"
                 try:
                     fixed = bag1_recover.reindex(path, self._folder(), f"its index is unreadable: {cause}")
                 except RecordingError:
