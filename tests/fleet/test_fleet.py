@@ -234,7 +234,7 @@ def test_readme_fleet_question_runs(fleet, tmp_path, monkeypatch, capsys) -> Non
     text = (ROOT / "README.md").read_text()
     section = text[text.index("## Many recordings"):]
     code = section[section.index("```python") + len("```python"): section.index("```", section.index("```python") + 9)]
-    assert len(code.strip().splitlines()) == 3 and code.startswith("\nimport polars as pl"), code
+    assert len(code.strip().splitlines()) == 3 and code.startswith("\nimport polars\n"), code  # not "as pl": the Python section imports proprio_logs as pl
     monkeypatch.chdir(tmp_path)
     report = run_fleet(JobSpec(Command.LABEL, out=Path("OUT")), expand_inputs([fleet / "robotA", fleet / "robotB" / "run1"]), workers=1)
     assert not report.failed
