@@ -108,3 +108,31 @@ def test_oserrors_of_the_machine_are_recognised_from_real_failures(full_disk: Pa
         pl.DataFrame({"a": range(100_000)}).write_parquet(full_disk / "x.parquet")
     assert not isinstance(full.value, OSError) and environment_errno(full.value) == errno.ENOSPC
     assert environment_errno(ValueError("no such thing")) is None
+
+
+def test_cli_errors_says_an_oserror_of_the_machine_in_one_line(read_only: Path) -> None:
+    """The last resort for an OSError no stage turned into an error of ours: one line, exit 2."""
+    import typer
+    from typer.testing import CliRunner
+
+    from proprio_logs.cli._common import cli_errors
+
+    app = typer.Typer()
+
+    @app.command()
+    @cli_errors
+    def touch(path: Path) -> None:
+        path.write_text("x")
+
+    r = CliRunner().invoke(app, [str(read_only / "x")])
+    assert r.exit_code == 2
+    assert r.output.strip() == f"error: Cannot use {read_only / 'x'}: the file system is read-only."
+
+
+def test_an_inputs_error_inside_a_write_stays_the_inputs(tmp_path: Path) -> None:
+    """Reading another file while writing fails with that file's error, not "Cannot write OUT"."""
+    from proprio_logs._io import atomic_path
+
+    with pytest.raises(FileNotFoundError), atomic_path(tmp_path / "out.txt") as tmp:
+        tmp.write_text((tmp_path / "missing-input.txt").read_text())
+    assert list(tmp_path.iterdir()) == []
