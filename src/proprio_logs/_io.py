@@ -103,7 +103,8 @@ def os_error_text(e: OSError) -> str:
     return f"Cannot use{where}: {os_error_reason(code)}."
 
 
-def _write_error(out: Path, code: int, param: str) -> OutputError:
+def write_error(out: Path, code: int, param: str = "output") -> OutputError:
+    """The `OutputError` for the machine refusing (``errno`` ``code``) to write ``out``."""
     hint = {
         errno.EACCES: "choose a folder this user can write",
         errno.EPERM: "choose a folder this user can write",
@@ -138,7 +139,7 @@ def output_errors(out: Path, *paths: Path, param: str = "output") -> Iterator[No
         code = environment_errno(e)
         if code is None or not _about(e, (out, *paths)):
             raise
-        raise _write_error(Path(out), code, param) from e
+        raise write_error(Path(out), code, param) from e
 
 
 def _real(path: Path) -> Path:
@@ -259,7 +260,7 @@ def check_output(
         raise OutputError(f"Folder {out.parent} of output {out} does not exist.", param=param)
     if not os.access(resolved.parent, os.W_OK | os.X_OK):
         read_only = bool(os.statvfs(resolved.parent).f_flag & os.ST_RDONLY)
-        raise _write_error(out, errno.EROFS if read_only else errno.EACCES, param)
+        raise write_error(out, errno.EROFS if read_only else errno.EACCES, param)
     return out
 
 
