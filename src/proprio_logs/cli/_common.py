@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import functools
 import os
+import unicodedata
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import typer
 from rich.console import Console, ConsoleDimensions
+from rich.markup import escape
 from typer.exceptions import TyperException
 
 from proprio_logs._io import environment_errno, os_error_reason, os_error_text
@@ -34,8 +36,8 @@ class PipeAwareConsole(Console):
         self._width, self._height = new_size
 
 
-out = PipeAwareConsole()
-err = PipeAwareConsole(stderr=True)
+out = PipeAwareConsole(emoji=False)  # a ":cat:" in a topic or file name is shown as it is
+err = PipeAwareConsole(stderr=True, emoji=False)
 
 EXIT_ERROR = 2
 
@@ -44,10 +46,9 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def one_line(e: BaseException | str) -> str:
     """An error's text as the one line the CLI prints: whitespace runs (a third-party message's
-    newlines) collapsed, rich markup in it escaped (a ``[/imu]`` in a message is no closing tag)."""
-    from rich.markup import escape
-
-    return escape(" ".join(str(e).split()))
+    newlines) collapsed, rich markup in it escaped (a ``[/imu]`` in a message is no closing tag) and
+    control characters shown as escapes (`safe_text`)."""
+    return safe_text(" ".join(str(e).split()))
 
 
 def cli_errors(fn: F) -> F:
@@ -91,7 +92,7 @@ def not_annotated(other_s: dict[str, float], what: str) -> None:
     """One line for the time whose annotation is no class of the profile (not annotated)."""
     if other_s:
         k = 4
-        names = ", ".join(f"{lab!r} {sec:.1f} s" for lab, sec in list(other_s.items())[:k])
+        names = ", ".join(f"{safe_text(repr(lab))} {sec:.1f} s" for lab, sec in list(other_s.items())[:k])
         more = f" and {len(other_s) - k} more" if len(other_s) > k else ""
         out.print(
             f"not annotated: {sum(other_s.values()):.1f} s whose annotation is no class of the profile "
@@ -102,9 +103,7 @@ def not_annotated(other_s: dict[str, float], what: str) -> None:
 
 
 def warn(message: str) -> None:
-    from rich.markup import escape
-
-    err.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    err.print(f"[yellow]warning:[/] {safe_text(message)}", highlight=False, soft_wrap=True)
 
 
 def as_flag(e: ProprioLogsError) -> str:
@@ -139,8 +138,34 @@ def error_text(e: BaseException) -> str:
 
 
 def error_line(e: BaseException) -> str:
-    """What the CLI prints after ``error:`` for a recording that failed: `error_text` with rich
-    markup in it escaped."""
-    from rich.markup import escape
+    """What the CLI prints after ``error:`` for a recording that failed: `error_text` made safe for
+    the terminal (`safe_text`)."""
+    return safe_text(error_text(e))
 
-    return escape(error_text(e))
+
+_BIDI = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+"""Bidirectional controls: they reorder what a terminal shows after them (Trojan Source)."""
+
+
+def printable(s: object) -> str:
+    """``s`` with every control character a recording's name could smuggle to the terminal (C0,
+    DEL, C1: ESC starts its colour, title and cursor sequences), bidirectional controls and line
+    separators shown as a visible escape (``\\x1b``, ``\\u202e``); everything else as it is."""
+    text = str(s)
+    if text.isprintable() and not _BIDI.intersection(text):
+        return text
+    return "".join(_visible(ch) for ch in text)
+
+
+def _visible(ch: str) -> str:
+    if ch in _BIDI or unicodedata.category(ch) in ("Cc", "Zl", "Zp"):
+        return f"\\x{ord(ch):02x}" if ord(ch) < 0x100 else f"\\u{ord(ch):04x}"
+    return ch
+
+
+def safe_text(s: object) -> str:
+    """``s`` (a name from a recording, a file name, a message quoting them) to put in a rich
+    markup string: its markup escaped (``[bold]`` shows as typed) and its control characters
+    visible (`printable`). Table cells take ``rich.text.Text(printable(s))``; JSON keeps the
+    exact names."""
+    return escape(printable(s))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.cli._common import not_annotated, out
+from proprio_logs.cli._common import not_annotated, out, printable, safe_text
 
 
 def _seconds(t_ns: int, t0_ns: int) -> str:
@@ -15,9 +15,10 @@ def _seconds(t_ns: int, t0_ns: int) -> str:
 def print_summary(res: Any, s: Any) -> None:
     """The table of time per predicted activity, then why steps are unknown and the agreement."""
     from rich.table import Table
+    from rich.text import Text
 
     total = sum(s.seconds.values()) or 1.0
-    table = Table(title=f"{res.recording.meta.path.name}: predicted activity", title_justify="left")
+    table = Table(title=Text(f"{printable(res.recording.meta.path.name)}: predicted activity"), title_justify="left")
     for col, just in (("activity", "left"), ("seconds", "right"), ("share", "right")):
         table.add_column(col, justify=just)  # type: ignore[arg-type]
     for name, sec in s.seconds.items():
@@ -61,7 +62,7 @@ def print_body_check(path: Path, devs: list, t0: int) -> None:
             soft_wrap=True,
         )
     out.print(
-        f"the labels above are the classifier's alone; [bold]proprio-logs diff-control {path}[/] weighs both",
+        f"the labels above are the classifier's alone; [bold]proprio-logs diff-control {safe_text(path)}[/] weighs both",
         highlight=False,
         soft_wrap=True,
     )

@@ -14,7 +14,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import err
+from proprio_logs.cli._common import err, safe_text
 from proprio_logs.types import TimeSource
 
 JsonOpt = Annotated[
@@ -75,4 +75,4 @@ def one_or_many(docs: list[Any]) -> Any:
 
 def wrote(path: Path | str, detail: str = "") -> None:
     """``wrote PATH`` and ``detail`` (e.g. ``": 3 epochs"``) on stderr, as every command says it."""
-    err.print(f"wrote {path}{detail}", highlight=False, soft_wrap=True)
+    err.print(f"wrote {safe_text(path)}{detail}", highlight=False, soft_wrap=True)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line, safe_text
 from proprio_logs.cli._diff_options import (
     CheckPhysicalOpt,
     CleanOpt,
@@ -120,7 +120,7 @@ def diff_control_command(
                     wrote(clean_targets[k], f" ({dropped} steps dropped)")
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
-                err.print(f"[bold red]error:[/] {rec}: {error_line(e)}", highlight=False, soft_wrap=True)
+                err.print(f"[bold red]error:[/] {safe_text(rec)}: {error_line(e)}", highlight=False, soft_wrap=True)
             track.advance(rec.name)
     if as_json:
         emit_json(records)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, out, warn
+from proprio_logs.cli._common import cli_errors, out, printable, safe_text, warn
 from proprio_logs.cli._options import emit_json, one_or_many
 from proprio_logs.types import TimeSource
 
@@ -34,8 +34,12 @@ def info_command(
     ] = None,
 ) -> None:
     """Per topic: type, encoding, count, duration, rate, largest gap (on the clock fusion uses, or
-    --time-source; the clock column says which); annotations; profile; warnings."""
+    --time-source; the clock column says which); annotations; profile; warnings.
+
+    Names from the recording (topics, types, encodings, joints, labels) and its file name are
+    shown as they are: markup and terminal control sequences in them are escaped (`safe_text`)."""
     from rich.table import Table
+    from rich.text import Text
 
     from proprio_logs.ingest.summary import summarize
 
@@ -46,7 +50,7 @@ def info_command(
             docs.append(s)  # its warnings are in it
             continue
         out.print(
-            f"[bold]{s['path']}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
+            f"[bold]{safe_text(s['path'])}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
             f"profile: {s['profile'] or 'none'}, times: {s['time_source']}",
             highlight=False,
             soft_wrap=True,
@@ -58,29 +62,29 @@ def info_command(
             )
         for t in s["topics"]:
             gap = "" if t["max_gap_s"] is None else f"{t['max_gap_s']:.3f}"
-            table.add_row(t["topic"], t["type"], t["encoding"], str(t["count"]), f"{t['rate_hz']:.2f}", gap, t["clock"])
+            names = (Text(printable(t[k])) for k in ("topic", "type", "encoding"))
+            table.add_row(*names, str(t["count"]), f"{t['rate_hz']:.2f}", gap, t["clock"])
         out.print(table)
         for t in s["topics"]:
             if "joints" in t:
-                out.print(
-                    f"{t['topic']}: joints {', '.join(t['joints']) or '(no names)'}", highlight=False, soft_wrap=True
-                )
+                joints = ", ".join(map(safe_text, t["joints"])) or "(no names)"
+                out.print(f"{safe_text(t['topic'])}: joints {joints}", highlight=False, soft_wrap=True)
             if "imu_fields" in t:
                 absent = [
                     f for f in ("angular_velocity", "linear_acceleration", "orientation") if f not in t["imu_fields"]
                 ]
                 out.print(
-                    f"{t['topic']}: fills {', '.join(t['imu_fields']) or 'nothing'}"
+                    f"{safe_text(t['topic'])}: fills {', '.join(t['imu_fields']) or 'nothing'}"
                     + (f" (no {', '.join(absent)})" if absent else ""),
                     highlight=False,
                     soft_wrap=True,
                 )
         if s["annotations"]:
-            ann = Table(title=f"annotations on {s['annotation_topic']}")
+            ann = Table(title=Text(f"annotations on {printable(s['annotation_topic'])}"))
             ann.add_column("label")
             ann.add_column("total s", justify="right")
             for label, secs in s["annotations"].items():
-                ann.add_row(label, f"{secs:.2f}")
+                ann.add_row(Text(printable(label)), f"{secs:.2f}")
             out.print(ann)
         for w in s["warnings"]:
             warn(w)

@@ -9,7 +9,7 @@ from typing import Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line, error_text, warn
+from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line, error_text, safe_text, warn
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, label_dataset, no_dataset_options, wants_dataset
 from proprio_logs.cli._label_options import FollowOpt, IdleOpt, LabelOutputOpt, OnlineOpt, PhysicalOpt
 from proprio_logs.cli._label_report import print_body_check, print_summary
@@ -145,7 +145,7 @@ def label_command(
                 docs.append(_label_one(rec, target, options, force, track, as_json, announce))
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
-                err.print(f"[bold red]error:[/] {rec}: {error_line(e)}", highlight=False, soft_wrap=True)
+                err.print(f"[bold red]error:[/] {safe_text(rec)}: {error_line(e)}", highlight=False, soft_wrap=True)
                 docs.append({"recording": str(rec), "error": error_text(e)})
             track.advance(rec.name)
     if as_json:
