@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
 from proprio_logs.analyze.kinds import kind_of
-from proprio_logs.cli._common import err, not_annotated, out, warn
+from proprio_logs.cli._common import err, not_annotated, out, printable, safe_text, warn
 
 
 def _seconds(t_ns: int, t0_ns: int) -> str:
@@ -15,11 +16,14 @@ def _seconds(t_ns: int, t0_ns: int) -> str:
 
 def _print_deviations(path: Path, devs: list, t0: int) -> None:
     from rich.table import Table
+    from rich.text import Text
 
     if not devs:
-        out.print(f"{path.name}: no deviation between control and body", soft_wrap=True)
+        out.print(f"{safe_text(path.name)}: no deviation between control and body", soft_wrap=True)
         return
-    table = Table(title=f"{path.name}: {len(devs)} deviation(s) (s from recording start)", title_justify="left")
+    table = Table(
+        title=Text(f"{printable(path.name)}: {len(devs)} deviation(s) (s from recording start)"), title_justify="left"
+    )
     seq = any(d.observed_sequence not in ((), (d.observed,)) for d in devs)
     for col in ("start", "end", "dur", "commanded", "observed", "conf", "kind", *(("sequence",) if seq else ())):
         right = col in ("start", "end", "dur", "conf")
@@ -31,7 +35,7 @@ def _print_deviations(path: Path, devs: list, t0: int) -> None:
             f"{d.duration_s:.1f}",
             d.commanded,
             d.observed,
-            f"{d.confidence:.2f}",
+            "n/a" if math.isnan(d.confidence) else f"{d.confidence:.2f}",  # the classifier had no window there
             f"[{kind_of(d.kind).style}]{d.kind}[/]",
             *((">".join(d.observed_sequence),) if seq else ()),
         )
@@ -43,14 +47,14 @@ def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
     from proprio_logs.fusion.labels import other_annotations
 
     lab = res.label
-    if lab.ood is not None and lab.ood.flagged:
-        warn(f"{rec}: {lab.ood.message()}")
+    for w in lab.warnings:  # as label says them: the file's (a corrupt chunk, a cut), fusion's, the model's
+        warn(f"{rec}: {w}")
     p = lab.predictions
     if p.commanded is None:
         warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")
     elif physical and res.physical is None:
         err.print(
-            f"{rec.name}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped",
+            f"{safe_text(rec.name)}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped",
             highlight=False,
             soft_wrap=True,
         )

@@ -5,7 +5,10 @@ whose reads wait for bytes that are not there yet, on a helper thread; the calle
 has arrived, a batch per channel, whenever the file pauses. It ends when the writer closes the
 file (its Footer), when the file has not grown for ``idle_s`` seconds, or when ``stop`` is set
 (Ctrl-C). Only MCAP can be read this way: bags are indexed at close, so a growing one is not
-readable yet. Chunked files arrive a chunk at a time (as the writer flushes them).
+readable yet. Chunked files arrive a chunk at a time (as the writer flushes them); where
+following ends inside a chunk (a writer that died, a file cut short), that chunk's complete
+messages are kept, as a plain read of the cut file keeps them. A corrupt chunk is skipped with
+the warning a plain read gives.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from typing import Any, BinaryIO
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batch_of
+from proprio_logs.ingest.mcap_chunks import CHUNK, MAX_CHUNK_BYTES, BadChunk, chunk_too_big, cut_chunk, record_warning
 from proprio_logs.ingest.mcap_source import MAGIC, decoder_for
 from proprio_logs.ingest.source import Channel, RawTuple
 
@@ -96,22 +100,53 @@ class FollowSource:
 
     def _read(self) -> None:
         from mcap.exceptions import EndOfFile, McapError
-        from mcap.records import Footer
-        from mcap.stream_reader import StreamReader
+        from mcap.records import Chunk, Footer, MessageIndex
+        from mcap.stream_reader import StreamReader, breakup_chunk
 
+        reader = StreamReader(self._file, skip_magic=False, emit_chunks=True)  # type: ignore[arg-type]
+        good_end = len(MAGIC)
+        bad: tuple[int, Any, BaseException] | None = None  # a skipped chunk whose message indexes may follow
+        lost: int | None = None
         try:
-            for rec in StreamReader(self._file, skip_magic=False).records:  # type: ignore[arg-type]
+            for rec in reader.records:
+                start, good_end = good_end, reader._stream.count  # noqa: SLF001 (absolute offset after the record)
+                if bad is not None and isinstance(rec, MessageIndex):
+                    lost = (lost or 0) + len(rec.records)
+                    continue
+                if bad is not None:
+                    self.warnings.append(record_warning(self.path, *bad, lost))
+                    bad, lost = None, None
+                if isinstance(rec, Chunk):
+                    try:
+                        if rec.uncompressed_size > MAX_CHUNK_BYTES:
+                            raise BadChunk(chunk_too_big(rec.uncompressed_size))
+                        inner = breakup_chunk(rec, validate_crc=True)
+                    except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own types)
+                        bad = (start, rec, err)
+                        continue
+                    for r in inner:
+                        self._queue.put(r)
+                    continue
                 self._queue.put(rec)
                 if isinstance(rec, Footer):
                     self.finished = True
-        except (EndOfFile, struct.error) as err:
+        except (EndOfFile, struct.error, McapError, ValueError, OSError) as err:
             if not self._file.ended:
                 self.error = err  # a short read the file did not cause: damage
-        except (McapError, ValueError, OSError) as err:
-            if not self._file.ended:  # a record cut where following stopped is no damage
-                self.error = err
+            else:  # following stopped inside a record: a chunk's complete messages are kept
+                self._cut(good_end)
         finally:
+            if bad is not None:
+                self.warnings.append(record_warning(self.path, *bad, lost))
             self._queue.put(_END)
+
+    def _cut(self, at: int) -> None:
+        """The complete records of the chunk at byte ``at``, where the file stops inside it."""
+        self._fh.seek(at)
+        head = self._fh.read(9)
+        if len(head) == 9 and head[0] == CHUNK:
+            for r in cut_chunk(self._fh.read())[0]:
+                self._queue.put(r)
 
     def channels(self) -> list[Channel]:
         return list(self._channels.values())

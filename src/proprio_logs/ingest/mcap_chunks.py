@@ -8,8 +8,9 @@ head (opcode 1, length 8, channel id 2, sequence 4, log time 8, publish time 8, 
 ``mcap.records.Message``) is read for all of them at once. Memory is one chunk at a time.
 
 A chunk that cannot be read (its compressed data or CRC is damaged, its records run past its
-end) is skipped with a warning saying what it held, as ``mcap recover`` does; the other chunks
-are still read.
+end) is skipped with a warning saying where it was and what it held, as ``mcap recover`` does;
+the other chunks are still read. A chunk the file ends inside gives its complete records
+(`cut_chunk`).
 """
 
 from __future__ import annotations
@@ -152,6 +153,90 @@ def _heads(buf: np.ndarray, offs: np.ndarray, cid: int) -> tuple[np.ndarray, ...
     return log.astype(np.int64), pub.astype(np.int64), offs + HEAD, length.astype(np.int64) - (HEAD - 9)
 
 
+def chunk_warning(path: object, offset: int, start_ns: int, end_ns: int, err: BaseException | str, held: str) -> str:
+    """The warning for a chunk skipped as corrupt: where it was, its log times (as its header or
+    index says), why, and what was lost with it (``held``: "its 12 messages")."""
+    why = " ".join(str(err).split()) or type(err).__name__
+    return (
+        f"{path}: the chunk at byte {offset} (log time {start_ns / 1e9:.3f}-{end_ns / 1e9:.3f} s) is corrupt "
+        f"({why}); skipped it and {held}; the rest of the file was read."
+    )
+
+
+def held(count: int | None) -> str:
+    """What a skipped chunk took with it, for `chunk_warning`."""
+    if count is None:
+        return "its messages (how many is unknown: no message index says)"
+    return f"its {count} message{'' if count == 1 else 's'}"
+
+
+def record_warning(path: object, offset: int, chunk: Any, err: BaseException, count: int | None) -> str:
+    """`chunk_warning` for a `mcap.records.Chunk` read in file order (``count``: its message
+    indexes' entries, None where none followed it)."""
+    why = err if str(err) else type(err).__name__
+    return chunk_warning(path, offset, chunk.message_start_time, chunk.message_end_time, why, held(count))
+
+
+def cut_chunk(body: bytes, piece: int = 16384) -> tuple[list[Any], int]:
+    """The complete Schema, Channel and Message records of a chunk the file ends inside, and how
+    many bytes of ``body`` (the chunk record after its opcode and length) they take: the
+    compressed data is decompressed ``piece`` bytes at a time, so the count is the input that
+    had been fed when the last record came out (zstd and lz4 give a block at a time).
+
+    A stream that fails to decompress before its cut is damaged: nothing of it is kept.
+    """
+    from mcap.data_stream import ReadDataStream
+    from mcap.exceptions import McapError
+    from mcap.opcode import Opcode
+    from mcap.records import Channel, Message, Schema
+
+    hdr = ReadDataStream(io.BytesIO(body))
+    try:
+        hdr.read8(), hdr.read8(), hdr.read8(), hdr.read4()
+        compression = hdr.read_prefixed_string()
+        hdr.read8()
+    except (McapError, EOFError, struct.error, ValueError, UnicodeDecodeError):
+        return [], 0
+    begin = hdr.count
+    if compression == "zstd":
+        import zstandard
+
+        dec: Any = zstandard.ZstdDecompressor().decompressobj()
+    elif compression == "lz4":
+        import lz4.frame
+
+        dec = lz4.frame.LZ4FrameDecompressor()
+    elif compression:
+        return [], 0
+    else:
+        dec = None
+    out: list[Any] = []
+    data, pos, reach = bytearray(), 0, 0
+    for fed in range(begin, len(body), piece):
+        raw = body[fed : fed + piece]
+        try:
+            data += raw if dec is None else dec.decompress(raw)
+        except Exception:  # noqa: BLE001 (zstandard and lz4 raise their own types)
+            return [], 0
+        while pos + 9 <= len(data):
+            opcode, length = struct.unpack_from("<BQ", data, pos)
+            if pos + 9 + length > len(data):
+                break
+            record = ReadDataStream(io.BytesIO(bytes(data[pos + 9 : pos + 9 + length])))
+            try:
+                if opcode == Opcode.MESSAGE:
+                    out.append(Message.read(record, length))
+                elif opcode == Opcode.CHANNEL:
+                    out.append(Channel.read(record))
+                elif opcode == Opcode.SCHEMA:
+                    out.append(Schema.read(record))
+            except (McapError, EOFError, struct.error, ValueError, UnicodeDecodeError):
+                return out, reach
+            pos += 9 + length
+            reach = begin + pos if dec is None else fed + len(raw)
+    return out, reach
+
+
 def chunk_batches(
     fh: BinaryIO, summary: Any, wanted: set[int], path: object, warnings: list[str]
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
@@ -186,7 +271,9 @@ def chunk_batches(
                 if any(h is None for h in heads.values()):
                     raise BadChunk("a message record in it has a time past 2^63 ns (after the year 2262)")
         except (BadChunk, McapError, EOFError, struct.error, ValueError, UnicodeDecodeError, MemoryError) as err:
-            warnings.append(_skipped(path, ci, blob, err))
+            said = _skipped(path, ci, blob, err)
+            if said not in warnings:  # a second pass over the file finds the same chunk
+                warnings.append(said)
             continue
         for cid, h in heads.items():
             if h is not None and len(h[0]):
@@ -195,16 +282,13 @@ def chunk_batches(
 
 def _skipped(path: object, ci: Any, blob: bytes, err: BaseException) -> str:
     """The warning for a skipped chunk: where, which times, how many messages (from its index)."""
-    count = 0
-    try:
-        for off in ci.message_index_offsets.values():
-            count += struct.unpack_from("<I", blob, off - ci.chunk_start_offset + 11)[0] // 16
-        held = f"its {count} messages"
-    except struct.error:
-        held = "its messages"
-    start, end = ci.message_start_time / 1e9, ci.message_end_time / 1e9
-    return (
-        f"{path}: the chunk at byte {ci.chunk_start_offset} (log time {start:.3f}-{end:.3f} s) is corrupt "
-        f"({' '.join(str(err).split()) or type(err).__name__}); skipped it and {held if ci.message_index_offsets else 'its messages'}; the rest of the "
-        f"file was read."
-    )
+    count: int | None = 0
+    for cid, off in ci.message_index_offsets.items():
+        entries = _entries(blob, off - ci.chunk_start_offset, cid)
+        if entries is None:
+            count = None
+            break
+        count = (count or 0) + len(entries)
+    if not ci.message_index_offsets:
+        count = None
+    return chunk_warning(path, ci.chunk_start_offset, ci.message_start_time, ci.message_end_time, err, held(count))

@@ -22,6 +22,7 @@ import heapq
 import io
 import json
 import struct
+import zlib
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,7 +32,15 @@ import numpy as np
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
-from proprio_logs.ingest.mcap_chunks import MAX_CHUNK_BYTES, BadChunk, chunk_batches, chunk_too_big, index_log_times
+from proprio_logs.ingest.mcap_chunks import (
+    MAX_CHUNK_BYTES,
+    BadChunk,
+    chunk_batches,
+    chunk_too_big,
+    cut_chunk,
+    index_log_times,
+    record_warning,
+)
 from proprio_logs.ingest.source import Channel, RawTuple
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -63,6 +72,8 @@ class _Scan:
     count: int = 0
     truncated_at: int | None = None
     size: int = 0
+    reach: int = 0
+    """How far into the file the recovered records reach (into a cut chunk's compressed data)."""
 
     def take(self, records: Iterable[Any]) -> Iterator[Any]:
         """Note the schemas and channels among ``records``, count and yield their messages."""
@@ -109,7 +120,7 @@ class McapFile:
             summary = make_reader(self._fh).get_summary()
         except (*_mcap_errors(), OSError):  # type: ignore[misc]  # OSError: too short to hold a footer
             return False
-        if summary is None:
+        if summary is None or not self._summary_crc_ok():
             return False
         self._summary = summary
         # The indexed reader needs every channel a chunk refers to (known from the statistics
@@ -124,6 +135,25 @@ class McapFile:
             and all(c.schema_id == 0 or c.schema_id in summary.schemas for c in summary.channels.values())
             and all(self._within(ci) for ci in summary.chunk_indexes)
         )
+
+    def _summary_crc_ok(self) -> bool:
+        """The footer's summary CRC matches the summary section (mcap's reader does not check it): a
+        damaged summary is not trusted, the file is read record by record, and a warning says so."""
+        self._fh.seek(self.size - 37)
+        foot = self._fh.read(29)
+        if len(foot) < 29 or foot[0] != 0x02:
+            return True  # mcap's reader found a footer: a short file's is checked by it
+        start, _offsets, crc = struct.unpack_from("<QQI", foot, 9)
+        if not crc or not 8 <= start < self.size - 37:
+            return True
+        self._fh.seek(start)
+        if zlib.crc32(self._fh.read(self.size - 12 - start)) == crc:
+            return True
+        self.warnings.append(
+            f"{self.path}: its summary section (from byte {start}) is corrupt (its CRC does not match its data); "
+            f"the file was read record by record instead."
+        )
+        return False
 
     def _within(self, ci: Any) -> bool:
         """A chunk index whose chunk and message indexes lie inside the file (else the summary is
@@ -153,15 +183,17 @@ class McapFile:
         """Schema, Channel and Message records in file order (chunks opened), filling ``scan``'s
         schemas, channels, count and cut; a cut tail is recovered, a damaged chunk skipped with a
         warning. Memory: one chunk."""
-        from mcap.records import Chunk, Footer
+        from mcap.records import Chunk, DataEnd, Footer, MessageIndex
         from mcap.stream_reader import StreamReader, breakup_chunk
 
         self._fh.seek(0)
         reader = StreamReader(self._fh, emit_chunks=True, record_size_limit=self.size)
         good_end = 8
         records = reader.records
-        footer_seen = False
+        footer_seen = summary = False
         skipped: list[str] = []
+        bad: tuple[int, Any, BaseException] | None = None  # a skipped chunk whose message indexes may follow
+        lost: int | None = None
         while True:
             try:
                 rec = next(records)
@@ -170,28 +202,42 @@ class McapFile:
             except _mcap_errors() as err:
                 if footer_seen:
                     break  # the closing magic is damaged: every record was read
-                yield from self._recover_tail(scan, good_end, err)
+                try:
+                    yield from self._recover_tail(scan, good_end, err)
+                except RecordingError:
+                    if not summary:
+                        raise
+                    skipped.append(
+                        f"{self.path}: its summary section is corrupt at byte {good_end} ({reason(err)}); every "
+                        f"message before it was read."
+                    )
                 break
             start, good_end = good_end, reader._stream.count  # noqa: SLF001 (absolute offset after the record)
+            if bad is not None and isinstance(rec, MessageIndex):
+                lost = (lost or 0) + len(rec.records)  # the skipped chunk's index: how many it held
+                continue
+            if bad is not None:
+                skipped.append(record_warning(self.path, *bad, lost))
+                bad, lost = None, None
             if isinstance(rec, Chunk):
                 try:
                     if rec.uncompressed_size > MAX_CHUNK_BYTES:
                         raise BadChunk(chunk_too_big(rec.uncompressed_size))
                     chunk_records = breakup_chunk(rec, validate_crc=True)
                 except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own types)
-                    skipped.append(
-                        f"{self.path}: the chunk at byte {start} (log time {rec.message_start_time / 1e9:.3f}-"
-                        f"{rec.message_end_time / 1e9:.3f} s) is corrupt ({type(err).__name__}: {err}); skipped "
-                        f"it and its messages; the rest of the file was read."
-                    )
+                    bad = (start, rec, err)
                     continue
             else:
                 chunk_records = [rec]
-            yield from scan.take(chunk_records)
+            if not summary:  # the summary repeats the data section's schemas and channels (or damages them)
+                yield from scan.take(chunk_records)
+            summary = summary or isinstance(rec, DataEnd)
             if isinstance(rec, Footer):
                 footer_seen = True
+        if bad is not None:
+            skipped.append(record_warning(self.path, *bad, lost))
         if self._scan is None:
-            self._scan = _Scan(scan.schemas, scan.channels, [], scan.count, scan.truncated_at, scan.size)
+            self._scan = _Scan(scan.schemas, scan.channels, [], scan.count, scan.truncated_at, scan.size, scan.reach)
             self.warnings += skipped
 
     def _structure(self) -> _Scan:
@@ -220,55 +266,12 @@ class McapFile:
                     f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({reason(err)}); "
                     f"try `mcap recover` on it."
                 ) from err
-        scan.truncated_at = good_end
+        scan.truncated_at = scan.reach = good_end
         if len(head) == 9 and opcode == Opcode.CHUNK:
-            yield from scan.take(self._partial_chunk(self._fh.read()))
-
-    @staticmethod
-    def _partial_chunk(body: bytes) -> Iterator[Any]:
-        """Complete records of a chunk whose compressed data is cut short."""
-        from mcap.data_stream import ReadDataStream
-        from mcap.opcode import Opcode
-        from mcap.records import Channel as McapChannel
-        from mcap.records import Message, Schema
-
-        hdr = ReadDataStream(io.BytesIO(body))
-        try:
-            hdr.read8(), hdr.read8(), hdr.read8(), hdr.read4()
-            compression = hdr.read_prefixed_string()
-            hdr.read8()
-        except _mcap_errors():
-            return
-        data = body[hdr.count :]
-        try:
-            if compression == "zstd":
-                import zstandard
-
-                data = zstandard.ZstdDecompressor().decompressobj().decompress(data)
-            elif compression == "lz4":
-                import lz4.frame
-
-                data = lz4.frame.LZ4FrameDecompressor().decompress(data)
-            elif compression:
-                return
-        except Exception:  # noqa: BLE001 (a cut stream may fail anywhere: keep nothing of it)
-            return
-        pos = 0
-        while pos + 9 <= len(data):
-            opcode, length = struct.unpack_from("<BQ", data, pos)
-            if pos + 9 + length > len(data):
-                return
-            body_stream = ReadDataStream(io.BytesIO(data[pos + 9 : pos + 9 + length]))
-            try:
-                if opcode == Opcode.MESSAGE:
-                    yield Message.read(body_stream, length)
-                elif opcode == Opcode.CHANNEL:
-                    yield McapChannel.read(body_stream)
-                elif opcode == Opcode.SCHEMA:
-                    yield Schema.read(body_stream)
-            except _mcap_errors():
-                return
-            pos += 9 + length
+            kept, used = cut_chunk(self._fh.read())
+            if kept:
+                scan.reach = good_end + 9 + used
+            yield from scan.take(kept)
 
     def channels(self) -> dict[int, Any]:
         if self._summary is not None and self._summary_ok:
@@ -287,6 +290,11 @@ class McapFile:
     @property
     def recovered_count(self) -> int:
         return self._structure().count
+
+    @property
+    def recovered_reach(self) -> int:
+        """How many bytes from the start the recovered records take (see `cut_chunk`)."""
+        return self._structure().reach
 
     # ------------------------------------------------------------------ messages
     def messages(self, topics: set[str] | None, ordered: bool) -> Iterator[tuple[Any, Any]]:
@@ -466,11 +474,11 @@ class McapSource:
             out += f.warnings
             cut = f.truncated_at
             if cut is not None:
-                n = f.recovered_count
+                n, reach = f.recovered_count, f.recovered_reach
                 out.append(
                     f"{f.path} is truncated (no summary or footer; it ends inside the record at byte "
-                    f"{cut} of {f.size}): recovered {n} complete messages from the first {cut} bytes "
-                    f"({100.0 * cut / max(f.size, 1):.1f}%); anything after is lost."
+                    f"{cut} of {f.size}): recovered {n} complete messages from the first {reach} bytes "
+                    f"({100.0 * reach / max(f.size, 1):.1f}%); anything after is lost."
                 )
         return out
 

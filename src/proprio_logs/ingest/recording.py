@@ -359,7 +359,7 @@ def inspect_clocks(
                 log_times.setdefault(batch.channel.topic, []).append(batch.log_ns)
                 if ts is TimeSource.publish:
                     pub_times.setdefault(batch.channel.topic, []).append(batch.pub_ns)
-        meta = RecordingMeta(path=path, format=src.format, warnings=_source_warnings(src))
+        meta = RecordingMeta(path=path, format=src.format, warnings=[])
         for t, c in chans.items():
             if c.encoding not in DECODABLE and t in log_times:
                 meta.warnings.append(
@@ -372,6 +372,7 @@ def inspect_clocks(
             clocks = dict.fromkeys(times, "publish")
         elif ts is TimeSource.header:
             _header_times(src, chans, times, clocks, meta.warnings)
+        meta.warnings[:0] = _source_warnings(src)  # after the reads: a chunk they found corrupt is in it
         meta.topics = {t: _topic_info(t, chans.get(t), v) for t, v in sorted(times.items())}
         starts = [i.start_ns for i in meta.topics.values() if i.start_ns is not None]
         ends = [i.end_ns for i in meta.topics.values() if i.end_ns is not None]
@@ -392,13 +393,14 @@ def _header_times(
     if not handlers:
         return
     try:
-        _decode(src, handlers)
+        read, _ = _decode(src, handlers)
     except ProprioLogsError as err:
         warnings.append(f"Header stamps could not be read ({err}); gaps and rates are on log time.")
         return
     for t, (c,) in handlers.items():
         stamps = _joined(c.stamps)
         if c.headerless == c.count or (c.headerless == 0 and not stamps.any()):
-            continue  # no headers, or stamps never set: fusion reads log time too
+            times[t] = _joined(read[t])  # no headers, or never set: log time, of the messages read (not
+            continue  # the index's count, which includes a chunk that turned out corrupt)
         times[t] = stamps
         clocks[t] = "header" if c.headerless == 0 else "header/log"
