@@ -2,7 +2,7 @@
 
 Source: https://github.com/HongminWu/HIRO_SA_DATA, commit 5773e0859eaa2a36db29377ec72d5ad539b645c4
 (2017-04-21): ``REAL_HIRO_ONE_SA_SUCCESS/`` (45 successful trials, AIST Tsukuba, 2012-2014) and
-``REAL_HIRO_ONE_SA_ERROR_CHARAC/`` (17 trials with induced errors, 2016). Licence: the error
+``REAL_HIRO_ONE_SA_ERROR_CHARAC/`` (16 trials with induced errors, 2016; its README says 17). Licence: the error
 folder is ODbL 1.0 (its license.txt, contents under DbCL 1.0); the success folder states none.
 Lab: J. Rojas and colleagues (AIST, later Sun Yat-sen University); method papers: Rojas et al.,
 "A relative-change-based hierarchical taxonomy for cantilever-snap assembly verification", IROS

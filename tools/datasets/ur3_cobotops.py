@@ -17,7 +17,7 @@ jumps by more than 5 s; the counter restarts once, 233 -> 224): ``/joint_states`
 (``sensor_msgs/JointState``, the six UR joint names, velocity = speeds, effort = currents, no
 position), ``/joint_temperatures`` and ``/gripper/current`` (``std_msgs/Float64MultiArray``),
 ``/activity/commanded``: ``protective_stop`` where that flag is set (3 rows set both flags),
-else ``grip_lost``, else ``normal``; shares of the rows 3.8 %, 3.2 %, 93.0 %.
+else ``grip_lost``, else ``normal``; shares of the rows 3.8 %, 3.3 %, 93.0 %.
 
 Published method: none found with a classification figure on a stated split (the UCI page lists
 no baseline). Our split: the recording is one day of consecutive cycles, so whole cycles in time
