@@ -226,6 +226,9 @@ class Predictions:
     """float32[n]: how unlike the model's training data each step's window is, in units of the
     model's threshold (above 1: out of distribution; `learn.ood`); NaN where not scored; None for
     a model without training statistics."""
+    edge: np.ndarray | None = None
+    """bool[n]: valid steps a centred model labelled from a window padded past the recording's
+    first or last valid row (`learn.windows.edge_rows`); None where not recorded."""
 
     def __len__(self) -> int:
         return len(self.t_ns)
@@ -248,7 +251,7 @@ class Predictions:
         return conf
 
     def to_polars(self) -> pl.DataFrame:
-        """``t_ns, predicted, confidence, p_<class>..., commanded, valid`` (and ``ood`` when scored)."""
+        """``t_ns, predicted, confidence, p_<class>..., commanded, valid`` (and ``edge``, ``ood`` when known)."""
         import polars as pl
 
         data: dict[str, object] = {
@@ -260,6 +263,8 @@ class Predictions:
             data[f"p_{c}"] = self.proba[:, k]
         data["commanded"] = list(self.commanded) if self.commanded is not None else [None] * len(self)
         data["valid"] = self.valid.astype(bool)
+        if self.edge is not None:
+            data["edge"] = np.asarray(self.edge, dtype=bool)
         if self.ood is not None:
             data["ood"] = np.asarray(self.ood, dtype=np.float32)
         return pl.DataFrame(data, schema_overrides={"commanded": pl.Utf8})

@@ -41,7 +41,8 @@ def test_label_default_output_beside_input_and_summary(rec, shipped) -> None:
     assert df.columns[:3] == ["t_ns", "predicted", "confidence"]
     assert [c for c in df.columns if c.startswith("p_")] == [f"p_{c}" for c in ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")]
     assert set(df["predicted"]) <= {"standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw", "unknown"}
-    assert set(df.filter(~pl.col("valid"))["predicted"]) == {"unknown"}
+    assert set(df.filter(~pl.col("valid"))["predicted"]) <= {"unknown"}
+    assert df["edge"].sum() == 30 and df.filter(pl.col("edge"))["valid"].all()  # the centred window's edges
     assert set(df["commanded"].drop_nulls()) == {"standing", "forward"}
     assert "pepper.onnx (shipped default for profile 'pepper')" in r.output
     assert "agreement with the commanded activity" in r.output and "predicted activity" in r.output

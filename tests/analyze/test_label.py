@@ -19,7 +19,7 @@ def test_batch_labels_every_grid_step_with_default_model(sims, shipped) -> None:
     assert np.array_equal(p.t_ns, res.frame.t_ns)
     assert set(p.predicted[~p.valid]) <= {"unknown"}
     assert np.isnan(p.proba[~p.valid]).all() and np.isfinite(p.proba[p.valid]).all()
-    assert (~p.valid).sum() >= 30  # the centred window (31 steps) cannot label the edges
+    assert p.edge is not None and p.edge.sum() == 30  # the centred window's edges: from padded windows (issue 22)
     assert p.commanded is not None and set(p.commanded) == {"standing", "forward"}
     s = summarize(p)
     assert sum(s.seconds.values()) == pytest.approx(len(p) / 10.0)

@@ -135,14 +135,16 @@ def test_a_failing_body_check_leaves_the_labels_and_warns(tmp_path, monkeypatch)
 
 
 def test_label_says_why_steps_are_unknown(tmp_path) -> None:
-    """The centred default needs its whole window: (window - 1) steps at the recording's edges
-    have none, and the summary says so (not a sensor gap)."""
+    """The centred default labels the (window - 1) steps at the recording's edges from a padded
+    window, flagged ``edge`` (issue 22): nothing is unknown, so the summary names no cause."""
+    import polars as pl
+
     from proprio_logs.learn import default_model_path, load_model
 
     path = _sample("pepper_interference.mcap")
     md = load_model(default_model_path("pepper")).metadata
     r = runner.invoke(app, ["label", str(path), "-o", str(tmp_path / "l.parquet")])
     assert r.exit_code == 0, r.output
-    edge_s = (md.window - 1) / md.rate_hz
-    assert f"unknown: {edge_s:.1f} s without a full model window" in r.output
-    assert "sensor value missing" not in r.output
+    assert "without a full model window" not in r.output and "sensor value missing" not in r.output
+    df = pl.read_parquet(tmp_path / "l.parquet")
+    assert df["edge"].sum() == md.window - 1 and df["valid"].all()

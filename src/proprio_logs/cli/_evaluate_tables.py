@@ -75,6 +75,8 @@ def _scores_table(ev: Any, title: str) -> Any:
     t.add_row("macro-F1", "", pct(ev.all.macro_f1), "", pct(ev.core.macro_f1))
     if ev.near is not None:
         t.add_row("near transitions", str(ev.near.n), pct(ev.near.accuracy), "", "")
+    if ev.edge is not None and ev.edge.n:
+        t.add_row("recording edges (padded window)", str(ev.edge.n), pct(ev.edge.accuracy), "", "")
     return t
 
 

@@ -2,7 +2,8 @@
 
 Columns of a predictions table: ``t_ns`` (int64 ns), ``predicted``, ``confidence``, one
 ``p_<class>`` per class (float32, null on invalid steps), ``commanded`` (null without
-annotations), ``valid``. The model name and class list go into the Parquet file metadata too.
+annotations), ``valid``, ``edge`` (a centred model's step at the recording's edges, labelled from a padded
+window). The model name and class list go into the Parquet file metadata too.
 Invalid steps are nulls, not NaN: polars and pyarrow count a NaN as a value (``null_count``,
 ``drop_nulls``, ``mean`` would all include it), a null as missing.
 """
@@ -121,6 +122,7 @@ def predictions_from_frame(
         valid=df["valid"].to_numpy().astype(bool),
         commanded=None if all(c is None for c in commanded) else tuple(commanded),
         model=model,
+        edge=df["edge"].to_numpy().astype(bool) if "edge" in df.columns else None,
     )
 
 

@@ -60,6 +60,9 @@ class Evaluation:
     near: Scores | None = None
     other_annotations_s: dict[str, float] = field(default_factory=dict)
     """Seconds per annotation that is no class: not annotated, so not scored (as in `label`)."""
+    edge: Scores | None = None
+    """Only the steps a centred model labelled at the recording's edges from a padded window
+    (`Predictions.edge`; part of ``all``); None where the predictions do not say."""
     common_steps: int | None = None
     """Scored only on the labelled steps every compared model covers (`evaluate_together`): their
     number; None when the model was scored on all the steps it covers."""
@@ -136,7 +139,7 @@ def evaluate_predictions(
     covers (`common_steps`); coverage stays the share of labelled steps this model covers."""
     classes = tuple(preds[0].classes)
     names = list(names) if names is not None else [f"recording {i}" for i in range(len(preds))]
-    yt, yp, nt, per_rec = [], [], [], []
+    yt, yp, nt, et, per_rec = [], [], [], [], []
     labelled = covered = common = 0
     other: dict[str, float] = {}
     for i, (p, nr, name) in enumerate(zip(preds, near, names)):
@@ -154,11 +157,13 @@ def evaluate_predictions(
         yt.append(y[ok])
         yp.append(guess[ok])
         nt.append(np.asarray(nr, bool)[ok])
+        et.append(np.asarray(p.edge, bool)[ok] if p.edge is not None else np.zeros(int(ok.sum()), bool))
         acc = float(np.mean(y[ok] == guess[ok])) if ok.any() else float("nan")
         core = ok & ~np.asarray(nr, bool)
         acc_core = float(np.mean(y[core] == guess[core])) if core.any() else float("nan")
         per_rec.append({"recording": name, "n": int(ok.sum()), "accuracy": acc, "accuracy_core": acc_core})
-    y_true, y_pred, near_all = np.concatenate(yt), np.concatenate(yp), np.concatenate(nt)
+    y_true, y_pred, near_all, edge_all = np.concatenate(yt), np.concatenate(yp), np.concatenate(nt), np.concatenate(et)
+    edges_known = any(p.edge is not None for p in preds)
     return Evaluation(
         model=model or preds[0].model,
         classes=classes,
@@ -168,6 +173,7 @@ def evaluate_predictions(
         recordings=per_rec,
         near=score(y_true[near_all], y_pred[near_all], classes),
         other_annotations_s=dict(sorted(other.items(), key=lambda kv: -kv[1])),
+        edge=score(y_true[edge_all], y_pred[edge_all], classes) if edges_known else None,
         common_steps=common if among is not None else None,
     )
 

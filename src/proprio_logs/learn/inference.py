@@ -130,15 +130,17 @@ class OnnxModel:
                 f"fuse with --rate {m.rate_hz:g}."
             )
 
-    def predict(self, frame: FusedFrame) -> Predictions:
+    def predict(self, frame: FusedFrame, *, edges: bool = True) -> Predictions:
         """Per-step probabilities over the whole frame (batched).
 
-        Steps whose window is not entirely valid (sensor gaps, the recording's edges) get
-        ``valid=False`` and NaN probabilities.
+        Steps whose window is not entirely valid (sensor gaps) get ``valid=False`` and NaN
+        probabilities. A centred model labels the recording's first and last half-window too,
+        from a window padded with the end row (`windows.edge_rows`), flagged in ``edge``
+        (``edges=False``: those stay unknown); a causal model's start stays unknown, as online.
         """
         self.check_frame(frame)
         m = self.metadata
-        from proprio_logs.learn.windows import cut_windows
+        from proprio_logs.learn.windows import cut_windows, edge_rows, valid_rows
 
         x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
@@ -155,6 +157,12 @@ class OnnxModel:
                 part = starts[i : i + BATCH]
                 proba[part + off] = self.predict_windows(cut_windows(x, part, m.window))
         valid[starts + off] = True
+        edge = np.zeros(len(frame), dtype=bool)
+        if edges and not m.causal and len(x) >= m.window:
+            steps, rows = edge_rows(valid_rows(frame, x), m.window)
+            for i in range(0, len(steps), BATCH):
+                proba[steps[i : i + BATCH]] = self.predict_windows(x[rows[i : i + BATCH]])
+            valid[steps] = edge[steps] = True
         commanded = tuple(frame.df["commanded"].to_list()) if "commanded" in frame.df.columns else None
         return Predictions(
             t_ns=frame.t_ns.astype(np.int64),
@@ -163,6 +171,7 @@ class OnnxModel:
             valid=valid,
             commanded=commanded,
             model=self.name,
+            edge=edge,
         )
 
     def features(self, frame: FusedFrame) -> np.ndarray | None:

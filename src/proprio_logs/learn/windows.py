@@ -83,10 +83,32 @@ def window_rows(
     x = frame.matrix(tuple(attributes))
     if len(x) < window:
         return x.astype(np.float32), np.zeros(0, dtype=np.int64), off
-    ok = frame.valid.astype(bool) & np.isfinite(x).all(axis=1)
+    ok = valid_rows(frame, x)
     bad = np.concatenate([[0], np.cumsum(~ok)])
     starts = np.flatnonzero((bad[window:] - bad[:-window]) == 0).astype(np.int64)
     return x.astype(np.float32), starts, off
+
+
+def valid_rows(frame: FusedFrame, x: np.ndarray) -> np.ndarray:
+    """bool[n]: rows a window may hold, the frame's valid ones with every value of ``x`` finite."""
+    return frame.valid.astype(bool) & np.isfinite(x).all(axis=1)
+
+
+def edge_rows(ok: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """A centred window at the recording's edges: the steps within ``window // 2`` of its first and
+    last valid row, ``steps`` int64[m], and the rows each one reads, ``idx`` int64[m, window]: its
+    window with the rows beyond those ends replaced by the end row (edge padding, as a sensor
+    that held still). Only steps whose padded window is all valid (``ok``); none where the valid
+    span is shorter than one window. No step here has a whole window of its own."""
+    h = window // 2
+    v = np.flatnonzero(ok)
+    if len(v) == 0 or v[-1] - v[0] + 1 < window:
+        return np.zeros(0, np.int64), np.zeros((0, window), np.int64)
+    a, b = int(v[0]), int(v[-1])
+    steps = np.concatenate([np.arange(a, a + h), np.arange(b - h + 1, b + 1)]).astype(np.int64)
+    idx = np.clip(steps[:, None] - h + np.arange(window)[None, :], a, b)
+    keep = ok[idx].all(axis=1)
+    return steps[keep], idx[keep]
 
 
 def cut_windows(x: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
