@@ -148,11 +148,12 @@ def _real(path: Path) -> Path:
 
 
 # ---------------------------------------------------------------- our folders
-def mark_ours(folder: Path, kind: str, *, fixed: bool = True) -> None:
-    """Write `MARKER` into ``folder``: proprio-logs wrote it, as a ``kind`` (``"rosbag2"``,
-    ``"dataset"``). ``fixed``: the folder is complete as it is, and its present entries are listed
-    (anything added later is someone else's and stops ``--force``); False for a folder that grows
-    (a dataset), where the marker lists nothing."""
+def mark_ours(folder: Path, kind: str, *, fixed: bool = True, **about: str) -> None:
+    """Write `MARKER` into ``folder`` (atomically): proprio-logs wrote it, as a ``kind``
+    (``"rosbag2"``, ``"dataset"``), with ``about`` (a dataset's ``command``). ``fixed``: the folder
+    is complete as it is, and its present entries are listed (anything added later is someone
+    else's and stops ``--force``); False for a folder that grows (a dataset), where the marker
+    lists nothing."""
     from importlib import metadata
 
     folder = Path(folder)
@@ -161,9 +162,9 @@ def mark_ours(folder: Path, kind: str, *, fixed: bool = True) -> None:
     except metadata.PackageNotFoundError:
         version = "unknown"
     files = sorted(p.name for p in folder.iterdir() if p.name != MARKER) if fixed else None
-    doc = {"tool": _TOOL, "kind": kind, "version": version, "files": files}
-    with output_errors(folder / MARKER), open(folder / MARKER, "w", encoding="utf-8") as f:
-        json.dump(doc, f)
+    doc = {"tool": _TOOL, "kind": kind, "version": version, "files": files, **about}
+    with atomic_path(folder / MARKER) as tmp:
+        tmp.write_text(json.dumps(doc), encoding="utf-8")
 
 
 def read_marker(folder: Path) -> dict | None:

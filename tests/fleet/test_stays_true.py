@@ -18,6 +18,7 @@ from pathlib import Path
 import polars as pl
 import pytest
 
+from proprio_logs._io import MARKER
 from proprio_logs.errors import OutputError
 from proprio_logs.fleet import Command, JobSpec, Status, expand_inputs, run_fleet
 from proprio_logs.fleet.dataset import write_part
@@ -60,7 +61,9 @@ def agrees(out: Path) -> dict[str, str]:
     with_part = {k for k, v in s.items() if v["status"] in ("ok", "skipped")}
     hours = readme_query(out)
     assert set(hours["recording"]) == with_part, (hours, s)
-    steps = pl.scan_parquet(f"{out}/recording=*/*.parquet", hive_partitioning=True).group_by("recording").len().collect()
+    steps = (
+        pl.scan_parquet(f"{out}/recording=*/*.parquet", hive_partitioning=True).group_by("recording").len().collect()
+    )
     assert dict(steps.iter_rows()) == {k: s[k]["steps"] for k in with_part}
     return {k: v["status"] for k, v in s.items()}
 
@@ -101,8 +104,12 @@ def _error_lines(stderr: str) -> list[str]:
 
 def test_a_second_job_on_one_out_fails_cleanly_while_the_first_completes(three, tmp_path) -> None:
     out = tmp_path / "OUT"
-    first = subprocess.Popen([CLI, "label", f"{three}/", "-o", f"{out}/", "--workers", "1"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = subprocess.Popen(
+        [CLI, "label", f"{three}/", "-o", f"{out}/", "--workers", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and first.poll() is None:  # the lock holds the driver's pid
@@ -116,7 +123,8 @@ def test_a_second_job_on_one_out_fails_cleanly_while_the_first_completes(three, 
             assert second.returncode == 2, second.stderr
             assert _error_lines(second.stderr) == [
                 f"error: --output: {out}/ is in use by another proprio-logs job (pid {first.pid}); wait for it to end, or "
-                "write into another folder."]
+                "write into another folder."
+            ]
     finally:
         os.kill(first.pid, signal.SIGCONT)
     _, stderr = first.communicate(timeout=300)
@@ -124,7 +132,8 @@ def test_a_second_job_on_one_out_fails_cleanly_while_the_first_completes(three, 
     assert agrees(out) == dict.fromkeys(IDS, "ok") and not (out / "deviations.parquet").exists()
     after = cli("diff-control", f"{three}/", "-o", f"{out}/")  # later, the other command still is not mixed in
     assert after.returncode == 2 and _error_lines(after.stderr) == [
-        f"error: --output: Folder {out} holds a dataset of 'label'; write the 'diff-control' one into another folder."]
+        f"error: --output: Folder {out} holds a dataset of 'label'; write the 'diff-control' one into another folder."
+    ]
     assert agrees(out) == dict.fromkeys(IDS, "ok")
 
 
@@ -137,18 +146,19 @@ def test_a_folder_of_someone_elses_files_is_never_written(three, tmp_path) -> No
     for cmd, force in (("label", ()), ("label", ("--force",)), ("diff-control", ("--force",))):
         r = cli(cmd, three, "-o", mine, *force)
         assert r.returncode == 2 and _error_lines(r.stderr) == [
-            f"error: --output: {mine}/ holds files proprio-logs did not write; choose an empty or new folder."], r.stderr
+            f"error: --output: {mine}/ holds files proprio-logs did not write; choose an empty or new folder."
+        ], r.stderr
         assert {p.name: p.read_bytes() for p in mine.iterdir()} == before  # not even a lock file
     empty = tmp_path / "empty"
     empty.mkdir()
     assert cli("label", three / "robot2", "-o", empty).returncode == 0
-    assert agrees(empty) == {"c.mcap": "ok"} and (empty / ".proprio-logs-dataset").is_file()
+    assert agrees(empty) == {"c.mcap": "ok"} and (empty / MARKER).is_file()
     # A dataset written before the marker existed is still ours: resumed, not refused.
-    (empty / ".proprio-logs-dataset").unlink()
+    (empty / MARKER).unlink()
     (empty / ".lock").unlink()
     r = cli("label", three / "robot2", "-o", empty)
     assert r.returncode == 0 and "0 ok, 1 skipped" in r.stderr, r.stderr
-    assert json.loads((empty / ".proprio-logs-dataset").read_text())["command"] == "label"
+    assert json.loads((empty / MARKER).read_text())["command"] == "label"
 
 
 def test_a_linked_partition_is_not_followed(three, tmp_path) -> None:
@@ -161,7 +171,8 @@ def test_a_linked_partition_is_not_followed(three, tmp_path) -> None:
     assert r.returncode == 2 and "0 ok, 2 skipped (unchanged), 1 failed" in r.stderr, r.stderr
     assert _error_lines(r.stderr) == [
         f"error: {three / 'robot1' / 'a.mcap'}: {out / 'recording=robot1__a.mcap'} is a symbolic link; parts are "
-        f"written only inside {out}/, so remove the link and run again."]
+        f"written only inside {out}/, so remove the link and run again."
+    ]
     assert list(elsewhere.iterdir()) == []  # nothing landed outside OUT/
     assert agrees(out) == {"robot1__a.mcap": "error", "robot1__b.mcap": "skipped", "robot2__c.mcap": "skipped"}
     r = cli("label", f"{three}/", "-o", f"{out}/", "--force", "--workers", 1)  # --force follows no link either
@@ -193,20 +204,31 @@ def test_summary_and_parts_agree_after_adds_deletes_failures_and_other_jobs(thre
     (three / "robot1" / "b.mcap").unlink()  # deleted: its part goes, said so
     r = cli("label", three, "-o", out, "--workers", 1)
     assert r.returncode == 0 and _notes(r.stderr) == [
-        f"note: removed {out}/recording=robot1__b.mcap (its input is gone: {three / 'robot1' / 'b.mcap'})"]
+        f"note: removed {out}/recording=robot1__b.mcap (its input is gone: {three / 'robot1' / 'b.mcap'})"
+    ]
     assert agrees(out) == dict.fromkeys(["robot1__a.mcap", "robot2__c.mcap", "robot3__d.mcap"], "skipped")
 
     (three / "robot2" / "c.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)  # now failing: part removed
     r = cli("label", three, "-o", out, "--workers", 1)
-    assert r.returncode == 2 and len(_error_lines(r.stderr)) == 1 and _notes(r.stderr) == [
-        f"note: removed {out}/recording=robot2__c.mcap (its input now fails: {three / 'robot2' / 'c.mcap'})"]
+    assert (
+        r.returncode == 2
+        and len(_error_lines(r.stderr)) == 1
+        and _notes(r.stderr)
+        == [f"note: removed {out}/recording=robot2__c.mcap (its input now fails: {three / 'robot2' / 'c.mcap'})"]
+    )
     assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__c.mcap": "error", "robot3__d.mcap": "skipped"}
 
     # Another job over other inputs adds to the dataset; the same file under another root (a
     # narrower folder named) replaces its part, so it never counts twice.
     r = cli("label", three / "robot3", "-o", out, "--workers", 1)
-    assert r.returncode == 0 and "with 2 kept from earlier jobs" in r.stderr and _notes(r.stderr) == [
-        f"note: removed {out}/recording=robot3__d.mcap (its input is now recording=d.mcap: {three / 'robot3' / 'd.mcap'})"]
+    assert (
+        r.returncode == 0
+        and "with 2 kept from earlier jobs" in r.stderr
+        and _notes(r.stderr)
+        == [
+            f"note: removed {out}/recording=robot3__d.mcap (its input is now recording=d.mcap: {three / 'robot3' / 'd.mcap'})"
+        ]
+    )
     assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__c.mcap": "error", "d.mcap": "ok"}
     other = tmp_path / "other"
     other.mkdir()
@@ -214,7 +236,8 @@ def test_summary_and_parts_agree_after_adds_deletes_failures_and_other_jobs(thre
     r = cli("label", other, "-o", out)  # would replace robot3/d.mcap's recording: refused before any work
     assert r.returncode == 2 and _error_lines(r.stderr) == [
         f"error: Input {other / 'd.mcap'} would be recording=d.mcap, which {out}/ holds for {three / 'robot3' / 'd.mcap'}; "
-        "give their common folder instead, or write into another folder."]
+        "give their common folder instead, or write into another folder."
+    ]
     (other / "d.mcap").rename(other / "e.mcap")
     (out / "summary.parquet").unlink()  # as a job killed before its summary leaves it: rows from the parts
     r = cli("label", other, "-o", out)
@@ -227,7 +250,10 @@ def test_diff_control_jobs_add_up_in_deviations_parquet(three, tmp_path) -> None
     r = cli("diff-control", three / "robot1", "-o", f"{out}/", "--workers", 1)
     assert r.returncode == 1, r.stderr  # the interference sample: one deviation each
     r = cli("diff-control", three / "robot2", "-o", out, "--workers", 1, "--json")
-    assert r.returncode == 1 and f"1 deviation(s) in {out / 'deviations.parquet'} (3 with the kept recordings')" in r.stderr
+    assert (
+        r.returncode == 1
+        and f"1 deviation(s) in {out / 'deviations.parquet'} (3 with the kept recordings')" in r.stderr
+    )
     assert [d["recording"] for d in json.loads(r.stdout)] == ["c.mcap"]  # --json: this job's
     devs = pl.read_parquet(out / "deviations.parquet")
     parts = pl.scan_parquet(f"{out}/recording=*/*.parquet", hive_partitioning=True).collect()
@@ -278,8 +304,13 @@ def test_an_unreadable_folder_or_file_is_one_inputs_error_and_the_job_goes_on(sh
     (fleet / "robot3" / "c.mcap").chmod(0o000)
 
     def job() -> subprocess.CompletedProcess:
-        return subprocess.run([*prefix, CLI, "label", f"{fleet}/", "-o", f"{out}/", "--workers", "1"],
-                              capture_output=True, text=True, timeout=300, env={**os.environ, "HOME": str(shared_tmp)})
+        return subprocess.run(
+            [*prefix, CLI, "label", f"{fleet}/", "-o", f"{out}/", "--workers", "1"],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env={**os.environ, "HOME": str(shared_tmp)},
+        )
 
     r = job()
     assert r.returncode == 2 and "unexpected" not in r.stderr and "Traceback" not in r.stderr, r.stderr
@@ -296,7 +327,8 @@ def test_an_unreadable_folder_or_file_is_one_inputs_error_and_the_job_goes_on(sh
     (fleet / "robot3" / "c.mcap").chmod(0o644)
     r = job()
     assert r.returncode == 0 and _notes(r.stderr) == [
-        f"note: dropped robot2 from the summary (its folder was searched this time: {fleet / 'robot2'})"], r.stderr
+        f"note: dropped robot2 from the summary (its folder was searched this time: {fleet / 'robot2'})"
+    ], r.stderr
     assert agrees(out) == {"robot1__a.mcap": "skipped", "robot2__b.mcap": "ok", "robot3__c.mcap": "ok"}
 
 

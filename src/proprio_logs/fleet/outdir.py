@@ -1,7 +1,7 @@
 """The dataset folder ``OUT/``: ours, one job at a time, written only inside.
 
-- Ours: a marker, ``OUT/.proprio-logs-dataset`` (JSON: the command whose parts it holds), says
-  proprio-logs made the folder. A non-empty folder without it holds someone else's files, which
+- Ours: the marker every folder output of ours carries (`proprio_logs._io.MARKER`, kind
+  ``dataset``, with the command whose parts it holds) says proprio-logs made the folder. A non-empty folder without it holds someone else's files, which
   a job would mix with or replace (``summary.parquet`` is a common name), so it is refused, with
   ``--force`` too: ``--force`` redoes our parts, it never deletes a user's files. A dataset
   written before the marker (only a summary, ``deviations.parquet`` and ``recording=*`` parts
@@ -25,11 +25,10 @@ import stat
 from collections.abc import Iterator
 from pathlib import Path
 
-from proprio_logs._io import atomic_path
+from proprio_logs._io import MARKER, mark_ours, read_marker
 from proprio_logs.errors import OutputError
 
 META_KEY = "proprio_logs.fleet"
-MARKER = ".proprio-logs-dataset"
 LOCK = ".lock"
 PART = "part-0.parquet"
 PREFIX = "recording="
@@ -146,12 +145,11 @@ def _earlier_dataset(out: Path, names: list[str]) -> bool:
 
 
 def _read_marker(out: Path) -> dict | None:
-    try:
-        return json.loads((out / MARKER).read_text(encoding="utf-8"))
-    except FileNotFoundError:
+    """The dataset marker's document; None without one; {} for a marker of another kind of output."""
+    if not os.path.lexists(out / MARKER):
         return None
-    except (OSError, ValueError):
-        return {}
+    doc = read_marker(out)
+    return doc if doc is not None and doc.get("kind") == "dataset" else {}
 
 
 def _check_folder(out: Path) -> None:
@@ -162,7 +160,13 @@ def _check_folder(out: Path) -> None:
         )
     if os.path.isfile(out / "metadata.yaml"):
         raise OutputError(f"Output {out} is a rosbag2 folder; write the dataset into another folder.", param="output")
-    if not os.path.isdir(out) or _read_marker(out) is not None:
+    marker = _read_marker(out) if os.path.isdir(out) else None
+    if marker == {}:
+        raise OutputError(
+            f"Output {out} is another kind of proprio-logs output; write the dataset into another folder.",
+            param="output",
+        )
+    if not os.path.isdir(out) or marker is not None:
         return
     try:
         names = sorted(n for n in os.listdir(out) if n != LOCK and not _temporary(n))
@@ -206,8 +210,7 @@ def _claim(out: Path, command: str) -> None:
         if len(found) > 1:
             raise OutputError(f"Folder {out} holds parts of several commands; write into another folder.")
         marker = {"command": next(iter(found), command)}
-        with atomic_path(out / MARKER) as tmp:
-            tmp.write_text(json.dumps({"written_by": "proprio-logs", **marker}) + "\n", encoding="utf-8")
+        mark_ours(out, "dataset", fixed=False, command=marker["command"])
     other = marker.get("command")
     if other is not None and other != command:
         raise OutputError(
