@@ -170,8 +170,13 @@ class FeatureStats:
         cls, sequences: Sequence[tuple[np.ndarray, np.ndarray]], n_classes: int, *, margin: float = FEATURE_MARGIN
     ) -> FeatureStats:
         """From the training recordings, each as (float[n, F] per-step features, NaN where the
-        window is not whole; int[n] class index per step, -1 for none)."""
-        rows = [(np.asarray(f, np.float64), np.asarray(y, np.int64)) for f, y in sequences]
+        window is not whole; int[n] class index per step, -1 for none). A recording that yields
+        no window (shorter than the window, or no valid stretch that long: `windowless`) says
+        nothing of the features and is left out; the caller notes it."""
+        skip = set(windowless(sequences))
+        rows = [
+            (np.asarray(f, np.float64), np.asarray(y, np.int64)) for k, (f, y) in enumerate(sequences) if k not in skip
+        ]
         keep = [(f[(y >= 0) & ~np.isnan(f).any(axis=1)], y[(y >= 0) & ~np.isnan(f).any(axis=1)]) for f, y in rows]
         f = np.concatenate([k[0] for k in keep]) if keep else np.zeros((0, 0))
         y = np.concatenate([k[1] for k in keep]) if keep else np.zeros(0, np.int64)
@@ -245,6 +250,18 @@ class FeatureStats:
             {str(k): float(v) for k, v in (d.get("calibration") or {}).items()},
             float(d.get("warn_share", FEATURE_WARN_SHARE)),
         )
+
+
+def windowless(sequences: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[int]:
+    """Indices of the (features, classes) sequences without one whole window: no row free of
+    NaN, or no feature column at all (a recording of fewer steps than the window: ~24 one-second
+    steps of an arm's cycle under a 31-step window)."""
+    out = []
+    for k, (f, _) in enumerate(sequences):
+        f = np.asarray(f)
+        if f.ndim != 2 or f.shape[1] == 0 or not (~np.isnan(f).any(axis=1)).any():
+            out.append(k)
+    return out
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from proprio_logs.errors import ModelError
 from proprio_logs.learn import data
 from proprio_logs.learn.augment import Augmentation, group_index
 from proprio_logs.learn.metadata import ModelMetadata, model_kind
+from proprio_logs.learn.ood import TrainingStats
 from proprio_logs.learn.windows import window_steps
 from proprio_logs.types import FusedFrame
 
@@ -422,11 +423,17 @@ def train(
         metrics=metrics,
         profile_toml=profile_toml(profile),
     )
-    from proprio_logs.learn.ood import TrainingStats, sensor_map
+    from proprio_logs.learn.ood import sensor_map
 
     t_stats = time.perf_counter()
     stats = TrainingStats.fit(frames, attributes, window=window, mode=_mode(spec.causal), sensors=sensor_map(profile))
-    stats = _with_features(stats, net, frames, classes, mean, scale)
+    stats, windowless = _with_features(stats, net, frames, classes, mean, scale)
+    if windowless:
+        notes.append(
+            f"{len(windowless)} of {len(frames)} training recordings ({', '.join(windowless[:3])}"
+            f"{' ...' if len(windowless) > 3 else ''}) hold no whole window of {window} steps: "
+            "not in the network's feature statistics"
+        )
     timings["stats"] = time.perf_counter() - t_stats
     return TrainResult(
         model=model,
@@ -443,28 +450,32 @@ def train(
     )
 
 
-def _with_features(stats, net, frames: Sequence[FusedFrame], classes: tuple[str, ...], mean, scale):
+def _with_features(
+    stats: TrainingStats, net, frames: Sequence[FusedFrame], classes: tuple[str, ...], mean, scale
+) -> tuple[TrainingStats, list[str]]:
     """``stats`` with the statistics of the network's penultimate features over the training
-    recordings (`ood.FeatureStats`), for a network that has them (`features.penultimate`)."""
+    recordings (`ood.FeatureStats`), for a network that has them (`features.penultimate`), and
+    the names of the recordings left out of them for holding no whole window (`ood.windowless`)."""
     from dataclasses import replace
 
     import torch
 
     from proprio_logs.learn.features import penultimate
-    from proprio_logs.learn.ood import FeatureStats
+    from proprio_logs.learn.ood import FeatureStats, windowless
 
     seqs = []
     for f in frames:
         x, idx = data.windows(f, stats.attributes, stats.window, stats.mode)
         feats = penultimate(net, torch.from_numpy(((x - mean) / scale).astype(np.float32)))
         if feats is None:
-            return stats
+            return stats, []
         per_step = np.full((len(f), feats.shape[1]), np.nan, np.float32)
         per_step[idx] = feats
         y = np.full(len(f), -1, np.int64)
         y[idx] = data.labels(f, classes)[idx]
         seqs.append((per_step, y))
-    return replace(stats, penultimate=FeatureStats.fit(seqs, len(classes)))
+    skipped = [_name(frames[k]) or f"#{k + 1}" for k in windowless(seqs)]
+    return replace(stats, penultimate=FeatureStats.fit(seqs, len(classes))), skipped
 
 
 def plateau(history: Sequence[EpochLog], patience: int) -> bool:
