@@ -112,10 +112,16 @@ def folds_by_run(groups: dict[str, list[str]], n_folds: int, seed: int) -> list[
 
 
 def write_splits(out_dir: Path, train: list[str], test: list[str], about: str, force: bool, **extra: Any) -> Path:
-    """``out_dir/splits.json``: ``{"train": [...], "test": [...], "about": ..., **extra}`` (MCAP names)."""
+    """``out_dir/splits.json``: ``{"train": [...], "test": [...], "about": ..., **extra}`` (MCAP names).
+
+    ``folds`` (in ``extra``) must hold training runs only: cross-validation over them is how a
+    method is developed without looking at the test runs."""
     overlap = set(train) & set(test)
     if overlap:
         raise InputError(f"Runs {sorted(overlap)} are in both train and test.")
+    outside = sorted({r for fold in extra.get("folds", []) for r in fold} - set(train))
+    if outside:
+        raise InputError(f"Folds name runs outside the training runs: {outside[:5]}.")
     path = output_file(out_dir, "splits.json", force)
     data = {"train": sorted(train), "test": sorted(test), "about": about, **extra}
     with atomic_path(path) as tmp:

@@ -25,7 +25,7 @@ window), reproduced in this repo: accuracy 93.96 %, macro-F1 93.99 % (mean of th
 ``metrics/husky/CNN-1700-hamming.dat``); their Mamba 93.68 % (``mamba-1700-optim2.dat``). Their
 split: every run cut into 5 s partitions, a stratified 5-fold over the partitions (seed 21), so
 partitions of one run are in train and test: a split by time inside runs. Ours: whole runs, about
-30 % of each terrain's runs held out (seed 0), plus ``folds``: 5 run-wise folds for a
+30 % of each terrain's runs held out (seed 0), plus ``folds``: 5 run-wise folds of the training runs for a
 cross-validation comparable in size to theirs.
 
     .venv/bin/python tools/datasets/borealtc.py /work/data/borealtc/raw /work/data/borealtc/mcap
@@ -133,9 +133,8 @@ def convert_terrain_runs(
         extra.append(convert_mixed(mixed, output_file(out, "mixed_00.mcap", force), pro_columns))
     test = pick_test(groups, 0.3, seed)
     train = sorted(n for g in groups.values() for n in g if n not in test)
-    write_splits(
-        out, train, test, about, force, folds=folds_by_run(groups, 5, seed), extra=extra, skipped=sorted(skipped)
-    )
+    folds = folds_by_run({g: [n for n in runs if n not in test] for g, runs in groups.items()}, 5, seed)
+    write_splits(out, train, test, about, force, folds=folds, extra=extra, skipped=sorted(skipped))
 
 
 def convert_mixed(path: Path, target: Path, pro_columns: tuple[str, ...]) -> str:
@@ -152,7 +151,7 @@ def convert_mixed(path: Path, target: Path, pro_columns: tuple[str, ...]) -> str
 
 
 ABOUT = (
-    "Whole runs: about 30% of each terrain's runs in test (seed 0); folds: 5 run-wise folds. The "
+    "Whole runs: about 30% of each terrain's runs in test (seed 0); folds: 5 run-wise folds of the training runs. The "
     "published split (LaRocque et al. 2024) is a stratified 5-fold over 5 s partitions of every run "
     "(seed 21): partitions of one run in train and test."
 )

@@ -22,7 +22,7 @@ files' own, from `_common.T0_NS`.
 
 Published method for phases: none found with a per-step figure (RCBHT classifies whole trials as
 success or failure). Our split: whole trials, about 30 % of each protocol's trials (S-02..S-21,
-S-22..S-46, errors) in test (seed 0); ``folds``: 5 trial-wise folds.
+S-22..S-46, errors) in test (seed 0); ``folds``: 5 trial-wise folds of the training trials.
 
     .venv/bin/python tools/datasets/hiro_snap.py /work/data/hiro_snap/raw/REAL_HIRO_ONE_SA_SUCCESS /work/data/hiro_snap/mcap
     .venv/bin/python tools/datasets/hiro_snap.py /work/data/hiro_snap/raw/REAL_HIRO_ONE_SA_ERROR_CHARAC /work/data/hiro_snap/mcap_error
@@ -104,7 +104,7 @@ def trial_streams(folder: Path, starts: np.ndarray) -> list[Stream]:
 
 ABOUT = (
     "Whole trials: about 30% of each protocol's trials (success S-02..S-21, S-22..S-46, error trials) "
-    "in test (seed 0); folds: 5 trial-wise folds. No published per-step phase split or figure was found."
+    "in test (seed 0); folds: 5 trial-wise folds of the training trials. No published per-step phase split or figure was found."
 )
 
 
@@ -123,7 +123,8 @@ def convert(source: Path, out: Path, force: bool) -> None:
         print(f"skipped (no usable phase times in R_State.dat): {', '.join(skipped)}", file=sys.stderr)
     test = pick_test(groups, 0.3, 0)
     train = sorted(n for g in groups.values() for n in g if n not in test)
-    write_splits(out, train, test, ABOUT, force, folds=folds_by_run(groups, 5, 0), skipped=sorted(skipped))
+    folds = folds_by_run({g: [n for n in runs if n not in test] for g, runs in groups.items()}, 5, 0)
+    write_splits(out, train, test, ABOUT, force, folds=folds, skipped=sorted(skipped))
 
 
 if __name__ == "__main__":

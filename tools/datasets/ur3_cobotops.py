@@ -23,7 +23,7 @@ Published method: none found with a classification figure on a stated split (the
 no baseline). Our split: the recording is one day of consecutive cycles, so whole cycles in time
 order, the first 70 % of runs for training and the last 30 % for testing (no random cycle
 assignment: neighbouring cycles share temperatures and wear); ``folds``: 5 contiguous blocks of
-runs for a blocked cross-validation.
+the training runs for a blocked cross-validation.
 
     .venv/bin/python tools/datasets/ur3_cobotops.py /work/data/ur3_cobotops/raw /work/data/ur3_cobotops/mcap
 """
@@ -122,7 +122,7 @@ def streams(t_ns: np.ndarray, v: np.ndarray, labels: np.ndarray) -> list[Stream]
 
 ABOUT = (
     "Whole cycles in time order: the first 70% of runs train, the last 30% test; folds: 5 contiguous "
-    "blocks of runs. No published split or figure was found for this data set."
+    "blocks of the training runs. No published split or figure was found for this data set."
 )
 
 
@@ -134,7 +134,7 @@ def convert(source: Path, out: Path, force: bool) -> None:
         write_mcap(target, streams(t_ns[a:b], values[a:b], labels[a:b]))
         names.append(target.name)
     n_train = int(round(0.7 * len(names)))
-    blocks = [names[i * len(names) // 5 : (i + 1) * len(names) // 5] for i in range(5)]
+    blocks = [names[i * n_train // 5 : (i + 1) * n_train // 5] for i in range(5)]
     write_splits(out, names[:n_train], names[n_train:], ABOUT, force, folds=blocks)
 
 

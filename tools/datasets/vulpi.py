@@ -18,7 +18,7 @@ BorealTC on this copy: accuracy 94.12 %, macro-F1 94.17 % (mean per-class F of
 ``metrics/vulpi/CNN-1700-hamming.dat``); split: stratified 5-fold over 5 s partitions of every
 run (seed 21), partitions of one run in train and test. Ours: whole runs, about 30 % of each
 terrain's runs in test (seed 0); DIRT_ROAD has a single run, so it is in training only and no
-test run shows dirt road; ``folds``: 5 run-wise folds.
+test run shows dirt road; ``folds``: 5 run-wise folds of the training runs.
 
     .venv/bin/python tools/datasets/vulpi.py /work/data/vulpi/raw /work/data/vulpi/mcap
 """
@@ -35,7 +35,7 @@ from borealtc import convert_terrain_runs  # noqa: E402
 
 ABOUT = (
     "Whole runs: about 30% of each terrain's runs in test (seed 0); a terrain with one run "
-    "(dirt_road) is in training only; folds: 5 run-wise folds. The published split (BorealTC's "
+    "(dirt_road) is in training only; folds: 5 run-wise folds of the training runs. The published split (BorealTC's "
     "reproduction of Vulpi et al. 2021) is a stratified 5-fold over 5 s partitions of every run."
 )
 
