@@ -61,8 +61,9 @@ def test_in_distribution_recording_does_not_warn(labelled) -> None:
     assert not any("unlike the model's training data" in w for w in labelled.warnings)
     ood = labelled.predictions.ood
     assert ood is not None and ood.dtype == np.float32 and len(ood) == len(labelled.predictions)
-    assert np.isnan(ood[~labelled.predictions.valid]).all()  # scored exactly where the model labels
-    assert not np.isnan(ood[labelled.predictions.valid]).any()
+    whole = labelled.predictions.valid & ~labelled.predictions.edge  # not the edges' padded windows
+    assert np.isnan(ood[~whole]).all()  # scored exactly where the model labels from a whole window
+    assert not np.isnan(ood[whole]).any()
 
 
 @pytest.mark.parametrize(

@@ -84,11 +84,11 @@ def test_shipped_default_exports_features_per_step() -> None:
     feats = m.features(frame)
     pred = m.predict(frame)
     assert feats is not None and feats.shape == (len(frame), m.stats.penultimate.precision.shape[0])
-    assert np.array_equal(~np.isnan(feats).any(axis=1), pred.valid)
+    assert np.array_equal(~np.isnan(feats).any(axis=1), pred.valid & ~pred.edge)  # whole windows only
     score = m.ood(frame)
     assert score.features is not None and not score.flagged and score.features.share < 0.01
     rel = score.relative
-    assert np.nanmax(rel) < 1.0 and np.array_equal(np.isnan(rel), ~pred.valid)
+    assert np.nanmax(rel) < 1.0 and np.array_equal(np.isnan(rel), ~(pred.valid & ~pred.edge))
 
 
 @pytest.mark.slow

@@ -64,10 +64,10 @@ def report_trained(
     wrote(
         output,
         f": {m.kind} ({'causal' if m.causal else 'centred'}, window {m.window}), "
-        f"{len(m.attributes)} attributes, {res.n_train} training windows from {len(frames)} recordings, "
+        f"{len(m.attributes)} attributes, {res.n_train} training windows from {len(tr['recordings'])} recordings, "
         f"{len(res.history)} epochs in {res.seconds:.1f} s"
         + (
-            f", best val macro-F1 {pct(m.metrics.get('val_macro_f1'))}% (acc {pct(m.metrics.get('val_accuracy'))}%)"
+            f", best val macro-F1 {pct(m.metrics.get('val_macro_f1'))}%, val acc {pct(m.metrics.get('val_accuracy'))}%"
             if "val_macro_f1" in m.metrics
             else ""
         ),
