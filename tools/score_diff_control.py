@@ -21,7 +21,8 @@ Also runs on ``sample_logs/*.mcap`` (when present) and lists what each shows.
     .venv/bin/python tools/score_diff_control.py [--model M] [--out DIR] [--json FILE] [--no-physical]
         [--randomise] [--only SCENARIO,...] [--clean N] [--more N] [--more-from SEED] [--clean-from SEED]
 
-``--more N`` adds N seeds of each drag or push scenario (seeds from 7201: never tuned on).
+``--more N`` adds N seeds of each event scenario (drags, pushes, collisions, skipped commands;
+seeds from 7201, 10 apart per scenario: never tuned on).
 ``--randomise`` simulates every recording with domain randomisation (``Realism(randomise=True)``,
 unit ``seed % 7 + 1``: another body, sensors, floor and timing each), the same seeds otherwise.
 
@@ -78,11 +79,11 @@ def truth_events(path: Path, min_s: float = 1.0) -> list[tuple[int, int, str, st
     return out
 
 
-def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool = True) -> dict:
+def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool = True, body: Path | None = None) -> dict:
     from proprio_logs.analyze import diff_control
 
     t = time.perf_counter()
-    res = diff_control(path, model=model, physical=physical)
+    res = diff_control(path, model=model, physical=physical, body=body)
     seconds = time.perf_counter() - t
     t0 = int(res.label.recording.meta.start_ns or res.label.predictions.t_ns[0])
     truth = truth_events(path)
@@ -133,11 +134,12 @@ def injected(scenario: str, seed: int, floor: str, realism, r: dict) -> dict | N
 
 
 def score_event(
-    path: Path, scenario: str, floor: str, seed: int, realism, model: Path | None, tolerance_s: float, physical: bool = True
+    path: Path, scenario: str, floor: str, seed: int, realism, model: Path | None, tolerance_s: float, physical: bool = True,
+    body: Path | None = None,
 ) -> dict:
     """`score_one` of an event recording, with its injected force (`injected`), the events during
     it dated by the force (`redate`) and a deviation over the force counted as no false alarm."""
-    r = score_one(path, model, tolerance_s, physical)
+    r = score_one(path, model, tolerance_s, physical, body)
     r["scenario"] = f"{scenario}/{floor}"
     r["injected"] = i = injected(scenario, seed, floor, realism, r)
     if i:  # a deviation over the injected force is no false alarm, whatever the truth's labels say
@@ -167,6 +169,7 @@ def redate(r: dict, inj: dict, tolerance_s: float) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", type=Path, default=None, help="model .onnx (default: the shipped pepper model)")
+    ap.add_argument("--body", type=Path, default=None, help="body model .onnx for the physical check")
     ap.add_argument("--out", type=Path, default=Path("/tmp/score_diff_control"), help="folder for the simulated recordings")
     ap.add_argument("--json", type=Path, default=None, help="write every result as JSON")
     ap.add_argument("--tolerance", type=float, default=0.5, help="onset tolerance, seconds")
@@ -176,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", default="", help="comma-separated scenarios of the event set to run (default: all)")
     ap.add_argument("--clean", type=int, default=len(CLEAN_SEEDS), help="how many clean script recordings")
     ap.add_argument("--more", type=int, default=0,
-                    help="also N more seeds (7201, 7202, ...) of each scenario with an injected drag or push")
+                    help="also N more seeds (7201, 7202, ...) of each scenario with an event")
     ap.add_argument("--more-from", type=int, default=7201, help="first seed of --more (10 per scenario)")
     ap.add_argument("--more-only", action="store_true", help="the --more seeds without the 16 standard recordings")
     ap.add_argument("--clean-from", type=int, default=None,
@@ -195,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, list[dict]] = {"events": [], "clean": [], "samples": []}
     if not 0 <= args.more <= 10:
         ap.error("--more takes 0 to 10 (seeds from --more-from, 10 apart per scenario)")
-    forces = [("interference", "grip"), ("interference", "slick"), ("slick-interference", "slick"), ("push", "grip")]
+    forces = [("interference", "grip"), ("interference", "slick"), ("slick-interference", "slick"), ("push", "grip"),
+              ("collision", "grip"), ("skipped-command", "grip")]
     more = [(sc, fl, args.more_from + 10 * i + k) for i, (sc, fl) in enumerate(forces) for k in range(args.more)]
     for scenario, floor, seed in ([] if args.more_only else EVENT_SETS) + more:
         if only and scenario not in only:
@@ -203,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         p = args.out / f"{scenario}-{floor}-{seed}{tag}.mcap"
         if not p.exists():
             simulate("pepper", scenario, seed, p, floor=floor, realism=realism(seed))
-        r = score_event(p, scenario, floor, seed, realism(seed), args.model, args.tolerance, not args.no_physical)
+        r = score_event(p, scenario, floor, seed, realism(seed), args.model, args.tolerance, not args.no_physical, args.body)
         results["events"].append(r)
         for ev in r["events"]:
             how = "MISSED" if not ev["found"] else f"found ({ev['onset_error_s']:+.2f} s, {ev['kind']})"
@@ -218,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         p = args.out / f"script-{seed}{tag}.mcap"
         if not p.exists():
             simulate("pepper", "script", seed, p, realism=realism(seed))
-        r = score_one(p, args.model, args.tolerance, not args.no_physical)
+        r = score_one(p, args.model, args.tolerance, not args.no_physical, args.body)
         results["clean"].append(r)
         print(f"{p.name:34s} clean: {len(r['deviations'])} deviation(s) {r['deviations'] if r['deviations'] else ''}")
     if not args.skip_samples:

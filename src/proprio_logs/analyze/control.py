@@ -12,6 +12,9 @@ import numpy as np
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
 from proprio_logs.analyze.physical import PhysicalCheck, physical_check, wheel_sensors
+from proprio_logs.analyze.physical.body_model import BodyModel, load_body_model
+from proprio_logs.analyze.physical.check import BodyCheck
+from proprio_logs.analyze.physical.check import body_check as learned_check
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
 
@@ -108,9 +111,10 @@ def diff_control(
     time_source: str | None = None,
     progress: Progress | None = None,
     onnx: OnnxModel | None = None,
+    body: Path | BodyModel | None = None,
 ) -> DiffResult:
     """Deviation segments of one recording (see `find_deviations` for the rules); ``progress``
-    and ``onnx`` as for `label_recording`."""
+    and ``onnx`` as for `label_recording`; ``body``: a body model (file) for the physical check."""
     res = label_recording(
         path,
         model=model,
@@ -120,7 +124,7 @@ def diff_control(
         progress=progress,
         onnx=onnx,
     )
-    check = body_check(res, min_duration_s=min_duration_s) if physical else None
+    check = body_check(res, min_duration_s=min_duration_s, body=body) if physical else None
     res = explained(res, check)
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
@@ -132,7 +136,7 @@ class CheckedLabels:
     it could not run or was not asked for) and, when it failed, why (``check_skipped``)."""
 
     label: LabelResult
-    check: PhysicalCheck | None
+    check: PhysicalCheck | BodyCheck | None
     check_skipped: str | None = None
 
     def deviations(self) -> list[Deviation] | None:
@@ -184,7 +188,7 @@ EVENT_REACH_S = 2.0
 window plus the feature score's smoothing (`learn.ood.SMOOTH_STEPS`), rounded up."""
 
 
-def explained(res: LabelResult, check: PhysicalCheck | None) -> LabelResult:
+def explained(res: LabelResult, check: PhysicalCheck | BodyCheck | None) -> LabelResult:
     """``res`` whose out-of-distribution verdict leaves out the steps of the physical check's
     deviations and the model windows around them: a drag or a collision is unlike the training
     data too, but says nothing about the robot (its warning would say to retrain)."""
@@ -205,7 +209,7 @@ def explained(res: LabelResult, check: PhysicalCheck | None) -> LabelResult:
 
 
 def weigh_deviations(
-    res: LabelResult, check: PhysicalCheck | None, *, min_duration_s: float = 0.5
+    res: LabelResult, check: PhysicalCheck | BodyCheck | None, *, min_duration_s: float = 0.5
 ) -> tuple[list[Deviation], list[Deviation]]:
     """``(deviations, classifier's)`` of a labelled recording, as `diff_control` reports them;
     ``check`` None (no physical cross-check): the classifier's alone."""
@@ -225,12 +229,16 @@ def weigh_deviations(
     return merge_deviations(check.deviations, confirmed), cls
 
 
-def body_check(res: LabelResult, *, min_duration_s: float = 0.5) -> PhysicalCheck | None:
+def body_check(
+    res: LabelResult, *, min_duration_s: float = 0.5, body: Path | BodyModel | None = None
+) -> PhysicalCheck | BodyCheck | None:
     """The physical cross-check on a labelled recording, with the wheel streams its labelling pass
     decoded (``res.extra_streams``, see `wheel_sensors`); None where it cannot run."""
-    return physical_check(
-        _with(res.recording, res.extra_streams), res.profile, res.predictions, min_duration_s=min_duration_s
-    )
+    rec = _with(res.recording, res.extra_streams)
+    if body is not None:
+        model = body if isinstance(body, BodyModel) else load_body_model(body)
+        return learned_check(rec, res.profile, res.predictions, model, min_duration_s=min_duration_s)
+    return physical_check(rec, res.profile, res.predictions, min_duration_s=min_duration_s)
 
 
 def _with(recording: Recording, extra: dict[str, Stream]) -> Recording:

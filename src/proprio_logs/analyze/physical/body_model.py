@@ -1,0 +1,305 @@
+"""A body model of a wheeled base, learned from its own clean recordings, as one linear ONNX graph.
+
+What the sensors should show, per grid step, from the command and the body's own state:
+
+* ``cmd_*``: the wheels' twist (vx, vy m/s, wz rad/s) the command implies: each axis of the
+  commanded unit twist times a bank of exponentials of the time since its command started and
+  until it ends, and the previous command's twist times those of the time since (they learn the
+  start latency, the acceleration ramps, the stop before the next annotation and the last
+  creep after it), weighted per axis;
+* ``wheel_*``: the twist the wheels imply (wheel rad/s -> body twist, the wheel geometry),
+  and ``wheel_ax``/``wheel_ay`` its time derivative, which the IMU's acceleration should match;
+* ``current_*``: each wheel's current from the wheels' velocities, accelerations and friction
+  (``tanh`` of the velocity): what driving the base itself costs.
+
+All are linear in one feature row (`features`), so the model is one ``MatMul`` + ``Add`` (no torch
+at label time, nor to fit it: least squares on numpy). The detector's statistics (`residuals`,
+`detector`) and its calibrated threshold travel in the same file's metadata.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proprio_logs._io import atomic_path
+from proprio_logs.analyze.physical.params import CheckParameters
+from proprio_logs.analyze.physical.signals import BaseSignals
+from proprio_logs.errors import ModelError
+from proprio_logs.limits import MAX_NAME_CHARS, SHIPPED_NAME, short_repr, text_problem
+
+BODY_KEY = "proprio_logs_body"
+"""ONNX metadata property holding `BodyMetadata` as JSON."""
+BODY_FORMAT = 1
+AXES = ("vx", "vy", "wz")
+
+
+def _segments(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per step of ``u`` [n, 3]: seconds-free step counts since its command's start and until its
+    end (a command: a run of one twist), and the previous command's twist [n, 3]."""
+    n = len(u)
+    change = np.ones(n, dtype=bool)
+    change[1:] = (u[1:] != u[:-1]).any(axis=1)
+    idx = np.arange(n)
+    start = np.maximum.accumulate(np.where(change, idx, 0))
+    ends = np.flatnonzero(np.append(change[1:], True))
+    end = ends[np.searchsorted(ends, idx)]
+    prev = np.zeros_like(u)
+    prev[1:] = u[np.maximum(start - 1, 0)][1:]
+    prev[start == 0] = 0.0
+    return idx - start, end - idx, prev
+
+
+def feature_names(n_wheels: int, taus_s: tuple[float, ...]) -> tuple[str, ...]:
+    kinds = [("now", 0.0)] + [(d, t) for d in ("since", "until", "before") for t in taus_s]
+    cmd = [f"cmd_{a}_{kind}{tau:g}" for a in AXES for kind, tau in kinds]
+    wheel = [f"{what}_{i}" for what in ("w", "dw", "fric") for i in range(n_wheels)]
+    return (*cmd, *wheel, "one")
+
+
+def output_names(n_wheels: int, currents: bool) -> tuple[str, ...]:
+    cur = [f"current_{i}" for i in range(n_wheels)] if currents else []
+    return (*(f"cmd_{a}" for a in AXES), *(f"wheel_{a}" for a in AXES), "wheel_ax", "wheel_ay", *cur)
+
+
+def features(sig: BaseSignals, params: CheckParameters) -> np.ndarray:
+    """float64[n, F] feature rows of `feature_names` (NaN-free: a missing value reads 0; the
+    step is invalid anyway, `BaseSignals.valid`)."""
+    rate = sig.rate_hz
+    u = np.nan_to_num(sig.command)
+    since, until, prev = _segments(u)
+    taus = np.asarray(params.command_taus_s) * rate
+    e_since = np.exp(-since[:, None] / taus)
+    e_until = np.exp(-until[:, None] / taus)
+    cols = []
+    for a in range(3):
+        cols += [
+            u[:, a],
+            *(u[:, a : a + 1] * e_since).T,
+            *(u[:, a : a + 1] * e_until).T,
+            *(prev[:, a : a + 1] * e_since).T,
+        ]
+    w = np.nan_to_num(sig.wheels)
+    dw = np.gradient(w, axis=0) * rate if len(w) > 1 else np.zeros_like(w)
+    fric = np.tanh(w / params.friction_rads)
+    return np.column_stack([*cols, w, dw, fric, np.ones(len(w))])
+
+
+@dataclass(frozen=True)
+class BodyMetadata:
+    """What a body model file says about itself (JSON under `BODY_KEY`)."""
+
+    profile_name: str
+    profile_hash: str
+    n_wheels: int
+    currents: bool
+    params: dict[str, Any]
+    """`CheckParameters` the model was fitted and calibrated with."""
+    thresholds: dict[str, float]
+    """CUSUM threshold per channel group (``motion``, ``slip``, ``load``; noise floors), each for a
+    share of `params`' target false-alarm rate, from `detector.calibrate` on clean recordings."""
+    calibration: dict[str, Any] = field(default_factory=dict)
+    training: dict[str, Any] = field(default_factory=dict)
+    noise: list[list[float]] = field(default_factory=list)
+    """Per residual channel ``[floor, per unit of motion, per unit of its rate, reference]``
+    (`residuals.noise_scale`; the reference of the recording's own scale, `residuals.trimmed_square`)."""
+    friction: list[list[float]] = field(default_factory=list)
+    """Per load axis (fx, fy, tz) ``[least, most]`` of a recording's own friction
+    (`residuals.friction`) over the clean training recordings; empty: not adapted."""
+    format_version: int = BODY_FORMAT
+
+    def check_parameters(self) -> CheckParameters:
+        kwargs: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in self.params.items()}
+        return CheckParameters(**kwargs)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str, source: str) -> BodyMetadata:
+        """Parse and bound-check; `ModelError` naming the first bad key."""
+        problem = text_problem(text, "json")
+        if problem is not None:
+            raise ModelError(f"{source}: metadata property {BODY_KEY!r} {problem}.")
+        try:
+            d = json.loads(text)
+        except ValueError as err:
+            raise ModelError(f"{source}: metadata property {BODY_KEY!r} is not JSON.") from err
+        if not isinstance(d, dict) or d.get("format_version") != BODY_FORMAT:
+            raise ModelError(f"{source}: not a body model of format {BODY_FORMAT} (retrain it with this version).")
+
+        def bad(key: str, expected: str) -> ModelError:
+            return ModelError(f"{source}: body model {key!r} must be {expected}, got {short_repr(d.get(key))}.")
+
+        for key in ("profile_name", "profile_hash"):
+            if not isinstance(d.get(key), str) or not 0 < len(d[key]) <= MAX_NAME_CHARS:
+                raise bad(key, f"a string of 1 to {MAX_NAME_CHARS} characters")
+        if not isinstance(d.get("n_wheels"), int) or not 1 <= d["n_wheels"] <= 16:
+            raise bad("n_wheels", "a whole number from 1 to 16")
+        if not isinstance(d.get("currents"), bool):
+            raise bad("currents", "true or false")
+        h = d.get("thresholds")
+        if (
+            not isinstance(h, dict)
+            or not 0 < len(h) <= 8
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e6 for v in h.values())
+        ):
+            raise bad("thresholds", "an object of positive numbers per channel group")
+        if not isinstance(d.get("params"), dict):
+            raise bad("params", "a JSON object")
+        md = cls(
+            d["profile_name"],
+            d["profile_hash"],
+            d["n_wheels"],
+            d["currents"],
+            d["params"],
+            {str(k): float(v) for k, v in h.items()},
+            d.get("calibration") or {},
+            d.get("training") or {},
+            _noise(d.get("noise"), bad),
+            _bounds(d.get("friction"), bad),
+        )
+        try:
+            md.check_parameters()
+        except (TypeError, ValueError) as err:
+            raise ModelError(f"{source}: body model 'params' do not fit this version ({err}).") from err
+        return md
+
+
+def _noise(v: Any, bad: Any) -> list[list[float]]:
+    ok = isinstance(v, list) and len(v) <= 64
+    ok = ok and all(
+        isinstance(r, list) and len(r) == 4 and all(isinstance(x, (int, float)) and 0 <= x < 1e6 for x in r) for r in v
+    )
+    if not ok:
+        raise bad("noise", "a list of [floor, motion, rate, reference] rows of non-negative numbers")
+    return [[float(x) for x in r] for r in v]
+
+
+def _bounds(v: Any, bad: Any) -> list[list[float]]:
+    ok = v is None or isinstance(v, list) and len(v) in (0, 3)
+    ok = ok and all(
+        isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) and abs(x) < 1e6 for x in r)
+        for r in v or []
+    )
+    if not ok:
+        raise bad("friction", "three [least, most] rows of numbers")
+    return [[float(x) for x in r] for r in v or []]
+
+
+@dataclass(frozen=True)
+class BodyModel:
+    """The fitted weights (``weights`` float64[F, O], ``bias`` float64[O]) and their metadata;
+    `predict` runs the ONNX graph when the model came from a file (``session``)."""
+
+    weights: np.ndarray
+    bias: np.ndarray
+    metadata: BodyMetadata
+    session: Any = None
+    source: str = "body model"
+
+    @property
+    def params(self) -> CheckParameters:
+        return self.metadata.check_parameters()
+
+    @property
+    def geometry(self) -> np.ndarray:
+        """float64[3, k]: wheel rad/s -> body twist (vx, vy, wz), the ``wheel_*`` outputs' weights."""
+        k = self.metadata.n_wheels
+        names = feature_names(k, self.params.command_taus_s)
+        rows = [names.index(f"w_{i}") for i in range(k)]
+        return self.weights[rows, 3:6].T
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        return output_names(self.metadata.n_wheels, self.metadata.currents)
+
+    def predict(self, sig: BaseSignals) -> dict[str, np.ndarray]:
+        """Output name -> float64[n] on the grid of ``sig``."""
+        x = features(sig, self.params)
+        if self.session is not None:
+            y = self.session.run(None, {"x": x.astype(np.float32)})[0].astype(np.float64)
+        else:
+            y = x @ self.weights + self.bias
+        return {name: y[:, j] for j, name in enumerate(self.outputs)}
+
+    def with_thresholds(self, thresholds: dict[str, float], calibration: dict[str, Any]) -> BodyModel:
+        md = BodyMetadata(**{**asdict(self.metadata), "thresholds": thresholds, "calibration": calibration})
+        return BodyModel(self.weights, self.bias, md)
+
+    def save(self, path: Path) -> Path:
+        """One ONNX file: ``y = x @ W + b`` (float32), the metadata as JSON."""
+        import onnx
+        from onnx import TensorProto, helper, numpy_helper
+
+        n_in, n_out = self.weights.shape
+        graph = helper.make_graph(
+            [
+                helper.make_node("MatMul", ["x", "W"], ["xw"]),
+                helper.make_node("Add", ["xw", "b"], ["y"]),
+            ],
+            "body_model",
+            [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["steps", n_in])],
+            [helper.make_tensor_value_info("y", TensorProto.FLOAT, ["steps", n_out])],
+            [
+                numpy_helper.from_array(self.weights.astype(np.float32), "W"),
+                numpy_helper.from_array(self.bias.astype(np.float32), "b"),
+            ],
+        )
+        model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], producer_name="proprio-logs")
+        model.doc_string = "proprio-logs body model: expected base motion and wheel currents per grid step"
+        helper.set_model_props(model, {BODY_KEY: self.metadata.to_json()})
+        onnx.checker.check_model(model)
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(model.SerializeToString())
+        return path
+
+
+def load_body_model(path: Path | str) -> BodyModel:
+    """Open a body model file; `ModelError` for a file that is none (one line, no traceback)."""
+    import onnxruntime as ort
+
+    path = Path(path)
+    name = path.name
+    try:
+        blob = path.read_bytes()
+    except OSError as err:
+        raise ModelError(f"{name}: cannot read the body model ({err.strerror}).", param="body") from err
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    opts.inter_op_num_threads = 1
+    try:
+        session = ort.InferenceSession(blob, opts, providers=["CPUExecutionProvider"])
+    except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
+        raise ModelError(f"{name}: not an ONNX model ({str(err).splitlines()[0][:120]}).", param="body") from err
+    props = session.get_modelmeta().custom_metadata_map
+    if BODY_KEY not in props:
+        raise ModelError(f"{name}: not a body model (no {BODY_KEY!r} metadata; classifiers go to -m).", param="body")
+    md = BodyMetadata.from_json(props[BODY_KEY], name)
+    n_in = len(feature_names(md.n_wheels, md.check_parameters().command_taus_s))
+    shapes = [tuple(i.shape) for i in session.get_inputs()] + [tuple(o.shape) for o in session.get_outputs()]
+    n_out = len(output_names(md.n_wheels, md.currents))
+    if len(shapes) != 2 or shapes[0][-1] != n_in or shapes[1][-1] != n_out:
+        raise ModelError(
+            f"{name}: the body model's graph does not match its metadata ({n_in} -> {n_out}).", param="body"
+        )
+    # the weights as the graph computes them (its response to each unit feature row), for the
+    # wheel geometry the residuals need
+    probe = np.vstack([np.zeros((1, n_in)), np.eye(n_in)]).astype(np.float32)
+    y = session.run(None, {"x": probe})[0].astype(np.float64)
+    return BodyModel(y[1:] - y[0], y[0], md, session, name)
+
+
+def default_body_path(profile_name: str) -> Path | None:
+    """The shipped body model of a profile (``<models>/<profile>-body.onnx``), None without one."""
+    from proprio_logs.learn.defaults import models_dir
+
+    if SHIPPED_NAME.fullmatch(profile_name) is None or ".." in profile_name:
+        return None  # a profile's name is input: never a path out of the models folder
+    folder = models_dir()
+    p = folder / f"{profile_name}-body.onnx"
+    return p if p.is_file() and p.resolve().parent == folder.resolve() else None

@@ -1,0 +1,91 @@
+"""The physical check with a learned body model: signals -> residuals -> CUSUM -> kinds.
+
+`BodyCheck` is what `analyze.control` weighs the classifier's deviations against: the
+deviations, and per step whether the body did other than commanded (``flagged``) where the
+check had a signal (``valid``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from proprio_logs.analyze.physical.body_model import BodyModel
+from proprio_logs.analyze.physical.detector import episodes, merged
+from proprio_logs.analyze.physical.kinds import classify
+from proprio_logs.analyze.physical.legacy import axis_labels
+from proprio_logs.analyze.physical.residuals import Residuals, residuals
+from proprio_logs.analyze.physical.signals import base_signals
+from proprio_logs.profiles import Profile
+from proprio_logs.types import Deviation, Predictions, Recording
+
+
+@dataclass(frozen=True)
+class BodyCheck:
+    """What the check found: ``deviations``, the ``residuals`` they came from, and bool[n]
+    ``flagged`` (inside a deviation) and ``valid`` (a signal) on the prediction grid."""
+
+    deviations: list[Deviation]
+    residuals: Residuals
+    flagged: np.ndarray
+    valid: np.ndarray
+
+    def confirms(self, d: Deviation, *, min_fraction: float = 0.5) -> bool:
+        """Whether the check also flags ``d``'s span (on at least ``min_fraction`` of the steps it
+        has a signal for); True where it has none (a sensor gap: the classifier stands alone)."""
+        t = self.residuals.t_ns
+        inside = (t >= d.start_ns) & (t < d.end_ns) & self.valid
+        if not inside.any():
+            return True
+        return bool(self.flagged[inside].mean() >= min_fraction)
+
+
+def _command_starts(commanded: np.ndarray) -> np.ndarray:
+    """int64[n]: per step, the step its command (a run of one label) started at."""
+    n = len(commanded)
+    change = np.ones(n, dtype=bool)
+    change[1:] = commanded[1:] != commanded[:-1]
+    return np.maximum.accumulate(np.where(change, np.arange(n), 0))
+
+
+def body_check(
+    recording: Recording,
+    profile: Profile,
+    pred: Predictions,
+    model: BodyModel,
+    *,
+    min_duration_s: float = 0.5,
+) -> BodyCheck | None:
+    """Run the check on the grid of ``pred``; None where the recording lacks the signals
+    (`signals.base_signals`) or the profile has no rest class to stand for a stopped body."""
+    if pred.commanded is None or profile.standing_class is None:
+        return None
+    sig = base_signals(recording, profile, pred)
+    if sig is None:
+        return None
+    params = model.params
+    r = residuals(model, sig)
+    step_ns = int(np.median(np.diff(r.t_ns))) if len(r.t_ns) > 1 else 100_000_000
+    gap = max(1, int(round(params.gap_s * 1e9 / step_ns)))
+    h = np.array([model.metadata.thresholds.get(c.split(".")[0], np.inf) for c in r.channels])
+    groups = merged(episodes(r.z, params.cusum_k, h, gap), gap)
+    cmd = np.asarray(pred.commanded, dtype=object)
+    starts = _command_starts(cmd)
+    classes = axis_labels(profile.base_twist)
+    conf = pred.confidence
+    flagged = np.zeros(len(r.t_ns), dtype=bool)
+    out: list[Deviation] = []
+    for g in groups:
+        # the onset: the earliest change point of the channels that alarmed (the currents answer
+        # a force before the body's motion does)
+        a, b = min(e.onset for e in g), max(e.end for e in g)
+        kind, observed, onset = classify(r, a, b, int(starts[a]), params, classes, profile.standing_class)
+        commanded = str(cmd[onset])
+        if observed == commanded or (b + 1 - onset) * step_ns < min_duration_s * 1e9:
+            continue
+        flagged[onset : b + 1] = True
+        inside = pred.valid[onset : b + 1]
+        c = float(np.nanmean(conf[onset : b + 1][inside])) if inside.any() else float("nan")
+        out.append(Deviation(int(r.t_ns[onset]), int(r.t_ns[b]) + step_ns, commanded, observed, c, kind, (observed,)))
+    return BodyCheck(out, r, flagged, r.valid)

@@ -1,0 +1,107 @@
+"""Fit and calibrate the shipped body model of a wheeled base (``models/<profile>-body.onnx``).
+
+Simulates clean ``script`` recordings of seeds that neither the scorer's development nor its test
+ranges use (fit: ``--fit-from``, calibration: ``--calib-from``; each seed on today's body and on
+a randomised one, unit ``seed % 7 + 1``), fits the body model on the first set
+(`analyze.physical.fit.fit_body_model`) and sets its CUSUM threshold on the second
+(`analyze.physical.detector.calibrate`, the target rate of `CheckParameters.false_alarms_per_h`).
+Recordings already simulated into ``--out`` are reused.
+
+    .venv/bin/python tools/train_body_model.py [--fit N] [--fit-from SEED] [--calib N] [--calib-from SEED]
+        [--out DIR] [-o models/pepper-body.onnx]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+GROUPS = ("motion", "slip", "load")
+
+
+def clean_recordings(seeds: list[int], out: Path) -> list[Path]:
+    """Simulated clean Pepper script recordings of ``seeds``, today's body and randomised."""
+    from proprio_logs.sim.params import Realism
+    from proprio_logs.sim.simulate import simulate
+
+    paths = []
+    for seed in seeds:
+        for rnd in (False, True):
+            p = out / f"script-{seed}{'-rnd' if rnd else ''}.mcap"
+            if not p.exists():
+                simulate("pepper", "script", seed, p, realism=Realism(randomise=True, unit=seed % 7 + 1) if rnd else Realism())
+            paths.append(p)
+    return paths
+
+
+def signals_of(path: Path):
+    """`BaseSignals` of a recording (labelled with the shipped classifier, as diff-control does)."""
+    from proprio_logs.analyze.label import label_recording
+    from proprio_logs.analyze.physical import wheel_sensors
+    from proprio_logs.analyze.physical.signals import base_signals
+
+    res = label_recording(path, extra_sensors=wheel_sensors)
+    rec = replace(res.recording, streams={**res.recording.streams, **res.extra_streams})
+    sig = base_signals(rec, res.profile, res.predictions)
+    if sig is None:
+        raise SystemExit(f"{path}: no wheels, IMU or command to fit on")
+    return sig, res.profile
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fit", type=int, default=6, help="seeds to fit on (each: today's body and a randomised one)")
+    ap.add_argument("--fit-from", type=int, default=9301)
+    ap.add_argument("--calib", type=int, default=6, help="seeds to calibrate the threshold on")
+    ap.add_argument("--calib-from", type=int, default=9401)
+    ap.add_argument("--out", type=Path, default=Path("/tmp/body_model_train"))
+    ap.add_argument("-o", "--output", type=Path, default=ROOT / "models" / "pepper-body.onnx")
+    args = ap.parse_args(argv)
+
+    from proprio_logs.analyze.physical.detector import calibrate, peak_values
+    from proprio_logs.analyze.physical.fit import fit_body_model
+    from proprio_logs.analyze.physical.residuals import residuals
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    fit_paths = clean_recordings(list(range(args.fit_from, args.fit_from + args.fit)), args.out)
+    calib_paths = clean_recordings(list(range(args.calib_from, args.calib_from + args.calib)), args.out)
+    fit = [signals_of(p) for p in fit_paths]
+    profile = fit[0][1]
+    model = fit_body_model(
+        [s for s, _ in fit], profile, training={"recordings": [p.name for p in fit_paths], "simulator": "proprio-logs sim"}
+    )
+    params = model.params
+    peaks: dict[str, list[np.ndarray]] = {}
+    hours = 0.0
+    for p in calib_paths:
+        sig, _ = signals_of(p)
+        r = residuals(model, sig)
+        for g in GROUPS:
+            cols = r.group(g)
+            if len(cols):
+                peaks.setdefault(g, []).append(peak_values(r.z[:, cols], params.cusum_k))
+        hours += r.valid.sum() / sig.rate_hz / 3600
+    share = params.false_alarms_per_h / len(peaks)
+    cals = {g: calibrate(v, hours, share) for g, v in peaks.items()}
+    info = {g: c.as_dict() for g, c in cals.items()} | {"recordings": [p.name for p in calib_paths]}
+    model = model.with_thresholds({g: c.threshold for g, c in cals.items()}, info)
+    model.save(args.output)
+    print(f"wrote {args.output} from {hours:.2f} h of clean recordings, {time.perf_counter() - t0:.0f} s:")
+    for g, c in cals.items():
+        top = float(np.concatenate(peaks[g]).max())
+        print(
+            f"  {g}: threshold {c.threshold:.1f} for {share:.3g}/h (largest clean peak {top:.1f}; "
+            f"tail fitted on {c.fit_range[0]:.1f}..{c.fit_range[1]:.1f}: rate = exp({c.a:.2f} - {c.b:.3f} h))"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
