@@ -13,6 +13,7 @@ from proprio_logs.learn import data
 from proprio_logs.learn.evaluate import evaluate
 from proprio_logs.learn.inference import load_model
 from proprio_logs.learn.windows import edge_rows
+from proprio_logs.types import Predictions
 
 
 def test_edges_are_labelled_from_the_end_row_repeated(model_files, frames, pepper):
@@ -67,3 +68,21 @@ def test_edge_column_round_trips_and_is_scored_apart(model_files, frames, pepper
     assert ev.edge is not None and ev.edge.n == int((pred.edge & labelled).sum()) == 30
     no_cmd = dataclasses.replace(frames[2], df=frames[2].df.with_columns(pl.lit(None, pl.Utf8).alias("commanded")))
     assert m.predict(no_cmd).edge.sum() == 30  # labelling needs no annotation
+
+
+def test_edge_labels_raise_no_deviation():
+    """diff-control reads a padded window's label at the recording's edges as no evidence: a
+    robot recorded mid-move, labelled standing there, is not a deviation (as when it was unknown)."""
+    from proprio_logs.analyze.deviations import find_deviations
+
+    n, classes = 100, ("standing", "forward")
+    guess = np.ones(n, np.int64)
+    guess[:15] = 0  # the first 1.5 s: standing, while forward was commanded
+    proba = np.eye(2, dtype=np.float32)[guess]
+    t = np.arange(n, dtype=np.int64) * 100_000_000
+    edge = np.zeros(n, bool)
+    edge[:15] = True
+    pred = Predictions(t, classes, proba, np.ones(n, bool), ("forward",) * n, "m", edge=edge)
+    assert find_deviations(pred, lag_s=0.2) == [] and pred.valid.all()  # and pred is left as it was
+    unflagged = dataclasses.replace(pred, edge=None)
+    assert [d.observed for d in find_deviations(unflagged, lag_s=0.2)] == ["standing"]

@@ -145,6 +145,8 @@ def find_deviations(
     predicted = pred.predicted
     confidence = pred.confidence
     valid = np.asarray(pred.valid, dtype=bool)
+    if pred.edge is not None:  # a padded window's label at the recording's edges is no evidence of a deviation
+        valid = valid & ~np.asarray(pred.edge, dtype=bool)
     min_ns, lag_ns, gap_ns = int(min_duration_s * 1e9), int(lag_s * 1e9), int(gap_s * 1e9)
 
     out: list[Deviation] = []
