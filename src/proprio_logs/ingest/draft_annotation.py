@@ -2,7 +2,11 @@
 (for `proprio_logs.ingest.profile_draft`).
 
 A label is a class: every distinct value over all the recordings, in order of first appearance,
-whether it changes every few seconds or is one message per run (a terrain, a session's task).
+whether it changes every few seconds or is one message per run (a terrain, a session's task),
+except the values that say there is no label (`no_label`: ``unlabelled``, ``unknown``, ``none``,
+``null``, empty, ``-``): those stretches stay not annotated (not trained on, not scored, never a
+deviation: `proprio_logs.fusion.labels.is_class`), as an annotator who left a gap meant, instead
+of a class of everything between the activities that a model would be taught to predict.
 """
 
 from __future__ import annotations
@@ -25,6 +29,15 @@ HINTS = ("activity", "command", "label", "annotation", "behaviour", "behavior", 
 """Words of a topic name that say it holds labels (any such topic is taken first)."""
 
 
+NO_LABEL = frozenset({"", "-", "--", "unlabelled", "unlabeled", "unknown", "none", "null", "n/a", "nan"})
+"""Values (case and surrounding blanks aside) that mark a stretch as not annotated."""
+
+
+def no_label(value: str | None) -> bool:
+    """True for a value that says "no label" (`NO_LABEL`), and for None."""
+    return value is None or value.strip().lower() in NO_LABEL
+
+
 def is_string(msgtype: str) -> bool:
     """``std_msgs/String`` in any spelling (``std_msgs/msg/String``, a JSON schema named so)."""
     return msgtype.replace(".", "/").split("/")[-1] == "String"
@@ -45,10 +58,10 @@ class AnnotationChoice:
 
 def _label_like(per_file: Sequence[Annotations], hinted: bool) -> str | None:
     """None if the values read look like activity labels, else why not."""
-    values = [lab for a in per_file for lab in a.labels if lab]
+    values = [lab for a in per_file for lab in a.labels if not no_label(lab)]
     distinct = list(dict.fromkeys(values))
     if not distinct:
-        return "it holds no non-empty value"
+        return "it holds no value but ones that say there is no label"
     if len(distinct) > MAX_CLASSES:
         return f"{len(distinct)} distinct values (such as {distinct[0]!r}): free text, not activity labels"
     if hinted:
@@ -90,12 +103,13 @@ def choose_annotation(
         if why is not None:
             reasons[topic] = f"not the annotation: {why}"
             continue
-        classes = tuple(dict.fromkeys(lab for a in per_file for lab in a.labels if lab))
+        classes = tuple(dict.fromkeys(lab for a in per_file for lab in a.labels if not no_label(lab)))
         seconds: dict[str, float] = {}
         for p, a in zip(having, per_file):
             for lab, s in label_durations(a, metas[p].end_ns).items():
                 seconds[lab] = seconds.get(lab, 0.0) + s
-        seconds.pop("", None)
+        unlabelled = {lab: s for lab, s in seconds.items() if no_label(lab) and lab}
+        seconds = {lab: s for lab, s in seconds.items() if not no_label(lab)}
         if len(classes) < 2:
             given_n = f"the {len(paths)} recordings" if len(paths) > 1 else "the recording"
             raise ProfileError(
@@ -106,6 +120,10 @@ def choose_annotation(
         for t in order[order.index(topic) + 1 :]:
             reasons[t] = f"a String topic, not the annotation ({topic} is)"
         reasons[topic] = "annotation: " + ", ".join(f"{c} {seconds.get(c, 0.0):.1f} s" for c in classes)
+        if unlabelled:
+            reasons[topic] += "; no class, not annotated: " + ", ".join(
+                f"{lab!r} {s:.1f} s" for lab, s in sorted(unlabelled.items(), key=lambda kv: -kv[1])
+            )
         missing = tuple(p for p in paths if topic not in metas[p].topics)
         return AnnotationChoice(topic, classes, seconds, reasons, missing)
     found = "; ".join(f"{t} ({reasons[t].removeprefix('not the annotation: ')})" for t in order)
