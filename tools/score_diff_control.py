@@ -26,6 +26,12 @@ seeds from 7201, 10 apart per scenario: never tuned on).
 ``--randomise`` simulates every recording with domain randomisation (``Realism(randomise=True)``,
 unit ``seed % 7 + 1``: another body, sensors, floor and timing each), the same seeds otherwise.
 
+``--dev`` runs the development seeds (9501-9553 events, 9601-9602 clean), ``--test SEED`` a test
+range (6 seeds per scenario from SEED, 8 clean from SEED + 100; never the development or the body
+model's seeds, 9301-9499). The closing summary gives per true kind and scenario: found, right kind,
+right direction (the force's for a drag or a push, ``standing`` for a collision or a skipped
+command), onset within 0.3 s, and false alarms per hour over every recording scored.
+
 Exit status 0 when the bar is met (every event found, no deviation on clean recordings).
 """
 
@@ -96,6 +102,7 @@ def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool
             "found": bool(match),
             "onset_error_s": min(((d.start_ns - s) / 1e9 for d in match), key=abs) if match else None,
             "kind": match[0].kind if match else None,
+            "observed": match[0].observed if match else None,
         })
     false = [
         d for d in res.deviations
@@ -112,6 +119,7 @@ def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool
         "false_alarms": len(false),
         "physical_checked": res.physical is not None,
         "t0_ns": t0,
+        "duration_s": (int(res.label.predictions.t_ns[-1]) - int(res.label.predictions.t_ns[0])) / 1e9,
         "model": str(res.label.model_path),
         "seconds": seconds,
     }
@@ -129,8 +137,13 @@ def injected(scenario: str, seed: int, floor: str, realism, r: dict) -> dict | N
     shift = (int(r["t0_ns"]) - (T0_NS + int(seed) % 100_000 * 3_600_000_000_000)) / 1e9
     a, b = plan.drag.t_s - shift, plan.drag.t_s + plan.drag.duration_s - shift
     hit = sorted((d for d in r["deviations"] if d["start_s"] < b and a < d["end_s"]), key=lambda d: d["start_s"])
+    if plan.drag.along:
+        direction = "backward" if plan.drag.velocity < 0 else "forward"
+    else:
+        direction = "left" if plan.drag.lateral > 0 else "right"
     return {"what": "push" if not plan.drag.along else "drag", "start_s": a, "end_s": b, "found": bool(hit),
-            "delay_s": hit[0]["start_s"] - a if hit else None}
+            "delay_s": hit[0]["start_s"] - a if hit else None, "direction": direction,
+            "kind": hit[0]["kind"] if hit else None, "observed": hit[0]["observed"] if hit else None}
 
 
 def score_event(
@@ -163,7 +176,70 @@ def redate(r: dict, inj: dict, tolerance_s: float) -> None:
         ev["found"] = bool(match)
         ev["onset_error_s"] = min((d["start_s"] - inj["start_s"] for d in match), key=abs) if match else None
         ev["kind"] = match[0]["kind"] if match else None
+        ev["observed"] = match[0]["observed"] if match else None
         ev["dated_by"] = "injected force"
+
+
+TRUE_KIND = {"interference": "interference", "slick-interference": "interference", "push": "interference",
+             "collision": "stalled", "skipped-command": "ignored-command"}
+"""The deviation kind each scenario's event is (a drag or push is an external force)."""
+ONSET_S = 0.3
+"""The issue's onset bar: within 0.3 s of the force's start (or the body's change)."""
+
+
+def scored_events(rs: list[dict], tolerance_s: float) -> list[dict]:
+    """One row per event to find: the injected force of a drag or push (onset its start, the
+    direction it pulls or pushes), else each truth event (a collision, a skipped command: the body
+    stands, onset its change); ``found`` a deviation starting within ``tolerance_s`` of it."""
+    out = []
+    for r in rs:
+        scenario = r["scenario"].split("/")[0]
+        inj = r.get("injected")
+        if inj:
+            hit = [d for d in r["deviations"]
+                   if abs(d["start_s"] - inj["start_s"]) <= tolerance_s and d["start_s"] < inj["end_s"]]
+            d = min(hit, key=lambda d: abs(d["start_s"] - inj["start_s"])) if hit else None
+            rows = [(inj["start_s"], inj["direction"], d)]
+        else:
+            rows = []
+            for e in r["events"]:
+                hit = [d for d in r["deviations"] if abs(d["start_s"] - e["onset_s"]) <= tolerance_s]
+                d = min(hit, key=lambda d: abs(d["start_s"] - e["onset_s"])) if hit else None
+                rows.append((e["onset_s"], "standing", d))
+        for onset, direction, d in rows:
+            out.append({
+                "recording": r["recording"], "scenario": r["scenario"], "kind": TRUE_KIND[scenario],
+                "direction": direction, "onset_s": onset, "found": d is not None,
+                "reported_kind": d["kind"] if d else None, "reported_observed": d["observed"] if d else None,
+                "onset_error_s": d["start_s"] - onset if d else None,
+            })
+    return out
+
+
+def summary(scored: list[dict], results: dict, tolerance_s: float) -> list[str]:
+    """Per true kind and scenario: found, right kind, right direction, onset within `ONSET_S`, the
+    onset errors' range; then false alarms per hour over every recording scored."""
+    lines = []
+    groups = sorted({(e["kind"], e["scenario"]) for e in scored})
+    for kind in sorted({k for k, _ in groups}) + ["all"]:
+        for sc in sorted({s for k, s in groups if k == kind}) + ["all"]:
+            es = [e for e in scored if (kind == "all" or e["kind"] == kind) and (sc == "all" or e["scenario"] == sc)]
+            if not es or (kind == "all" and sc != "all"):
+                continue
+            f = [e for e in es if e["found"]]
+            err = [e["onset_error_s"] for e in f]
+            lines.append(
+                f"{kind + ' ' + ('' if sc == 'all' else sc):40s} found {len(f)}/{len(es)}, right kind "
+                f"{sum(e['reported_kind'] == e['kind'] for e in f)}, right direction "
+                f"{sum(e['reported_observed'] == e['direction'] for e in f)}, onset within {ONSET_S} s "
+                f"{sum(abs(x) <= ONSET_S for x in err)}" + (f" ({min(err):+.2f}..{max(err):+.2f} s)" if err else "")
+            )
+    rs = results["events"] + results["clean"]
+    hours = sum(r.get("duration_s", 0.0) for r in rs) / 3600
+    false = sum(r["false_alarms"] for r in results["events"]) + sum(len(r["deviations"]) for r in results["clean"])
+    lines.append(f"false alarms: {false} in {hours:.2f} h ({false / hours if hours else float('nan'):.2f}/h); "
+                 f"clean recordings with a deviation: {sum(1 for r in results['clean'] if r['deviations'])}/{len(results['clean'])}")
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -184,7 +260,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--more-only", action="store_true", help="the --more seeds without the 16 standard recordings")
     ap.add_argument("--clean-from", type=int, default=None,
                     help="clean recordings from this seed on instead of 7101-7110")
+    ap.add_argument("--dev", action="store_true",
+                    help="the development seeds: --more-only --more 3 --more-from 9501 --clean 2 --clean-from 9601")
+    ap.add_argument("--test", type=int, default=None, metavar="SEED",
+                    help="a test range from SEED: --more-only --more 6 --more-from SEED --clean 8 --clean-from SEED+100")
     args = ap.parse_args(argv)
+    if args.dev and args.test is not None:
+        ap.error("--dev or --test, not both")
+    if args.dev:
+        args.more_only, args.more, args.more_from, args.clean, args.clean_from = True, 3, 9501, 2, 9601
+    if args.test is not None:
+        if 9501 <= args.test <= 9700 or 9301 <= args.test < 9500:
+            ap.error("--test seeds must not be the development (9501-9700) or body-model (9301-9499) seeds")
+        args.more_only, args.more, args.more_from, args.clean, args.clean_from = True, 6, args.test, 8, args.test + 100
 
     from proprio_logs.sim.params import Realism
     from proprio_logs.sim.simulate import simulate
@@ -237,26 +325,16 @@ def main(argv: list[str] | None = None) -> int:
             found = sum(e["found"] for e in r["events"])
             print(f"sample {p.name}: {len(r['deviations'])} deviation(s) [{devs}]; truth events found {found}/{len(r['events'])}")
 
-    for sc in sorted({r["scenario"] for r in results["events"]}):
-        rs = [r for r in results["events"] if r["scenario"] == sc]
-        e_ = [e for r in rs for e in r["events"]]
-        on = [e["onset_error_s"] for e in e_ if e["found"]]
-        inj = [r["injected"] for r in rs if r.get("injected")]
-        d_ = [i["delay_s"] for i in inj if i["found"]]
-        print(f"  {sc:28s} found {sum(e['found'] for e in e_)}/{len(e_)}, onset "
-              + (f"{min(on):+.2f}..{max(on):+.2f} s" if on else "-") + f", false alarms {sum(r['false_alarms'] for r in rs)}"
-              + (f"; injected events reported {len(d_)}/{len(inj)}, " + (f"{min(d_):+.2f}..{max(d_):+.2f} s after they start" if d_ else "-")
-                 if inj else ""))
+    scored = scored_events(results["events"], args.tolerance)
+    print()
+    print(f"{'development' if args.dev else 'test' if args.test is not None else 'chosen'} seeds, "
+          f"{'randomised bodies' if args.randomise else 'today’s body'}:")
+    for line in summary(scored, results, args.tolerance):
+        print("  " + line)
     ev = [e for r in results["events"] for e in r["events"]]
     found = sum(e["found"] for e in ev)
-    errs = [abs(e["onset_error_s"]) for e in ev if e["found"]]
     clean_devs = sum(len(r["deviations"]) for r in results["clean"])
-    false = sum(r["false_alarms"] for r in results["events"])
-    print()
-    print(f"events found: {found}/{len(ev)} (onset |error| median {np.median(errs) if errs else float('nan'):.2f} s, "
-          f"max {max(errs) if errs else float('nan'):.2f} s); false alarms on event recordings: {false}")
-    print(f"clean script recordings with a deviation: {sum(1 for r in results['clean'] if r['deviations'])}/{len(results['clean'])} "
-          f"({clean_devs} deviation(s))")
+    results["scored"] = scored
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
     return 0 if found == len(ev) and clean_devs == 0 else 1

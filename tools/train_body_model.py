@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-GROUPS = ("motion", "slip", "load")
+GROUPS = ("motion", "slip", "load", "force")
 
 
 def clean_recordings(seeds: list[int], out: Path) -> list[Path]:

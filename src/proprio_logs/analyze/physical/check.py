@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from proprio_logs.analyze.physical.body_model import BodyModel
-from proprio_logs.analyze.physical.detector import episodes, merged
+from proprio_logs.analyze.physical.detector import Episode, episodes, merged
 from proprio_logs.analyze.physical.kinds import classify
 from proprio_logs.analyze.physical.legacy import axis_labels
 from proprio_logs.analyze.physical.residuals import Residuals, residuals
@@ -49,6 +49,16 @@ def _command_starts(commanded: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(np.where(change, np.arange(n), 0))
 
 
+def onset_of(r: Residuals, eps: list[Episode]) -> int:
+    """The deviation's onset: the earliest change point of its wheel channels (load, motion: the
+    currents answer a force at once, the wheels' motion an obstacle or a skipped command), or of
+    its IMU channels where the wheels did not change (a drag on a slick floor the wheels never
+    feel). The IMU's acceleration residual is the noisiest: where the wheels changed too, its
+    run may have left zero on noise before the change."""
+    wheels = [e for e in eps if r.channels[e.channel].split(".")[0] != "slip"]
+    return min(e.onset for e in wheels or eps)
+
+
 def body_check(
     recording: Recording,
     profile: Profile,
@@ -77,10 +87,9 @@ def body_check(
     flagged = np.zeros(len(r.t_ns), dtype=bool)
     out: list[Deviation] = []
     for g in groups:
-        # the onset: the earliest change point of the channels that alarmed (the currents answer
-        # a force before the body's motion does)
-        a, b = min(e.onset for e in g), max(e.end for e in g)
-        kind, observed, onset = classify(r, a, b, int(starts[a]), params, classes, profile.standing_class)
+        a, b = onset_of(r, g), max(e.end for e in g)
+        near = [e for e in g if abs(e.onset - a) <= gap]  # what changed with the onset, not at a release
+        kind, observed, onset = classify(r, near, a, b, int(starts[a]), params, classes, profile.standing_class, h)
         commanded = str(cmd[onset])
         if observed == commanded or (b + 1 - onset) * step_ns < min_duration_s * 1e9:
             continue

@@ -27,6 +27,8 @@ class Episode:
     end: int
     peak: float
     onset: int
+    alarm: int
+    """The step the statistic first passed the threshold."""
 
 
 def cusum(z: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
@@ -95,7 +97,7 @@ def episodes(z: np.ndarray, k: float, h: np.ndarray, reach: int) -> list[Episode
                 if p > h[c]:
                     alarm = a + int(np.argmax(s[a : b + 1] > h[c]))
                     glr = change_point(x, a, min(b, alarm + reach))
-                    out.append(Episode(c, sign, a, b, p, a if glr - a <= reach else glr))
+                    out.append(Episode(c, sign, a, b, p, a if glr - a <= reach else glr, alarm))
     return sorted(out, key=lambda e: e.start)
 
 

@@ -3,10 +3,10 @@
 * commanded motion, the wheels stopped (under `CheckParameters.still_fraction` of the expected
   motion) without having moved in this command and without load: ``ignored-command``, dated from
   the command's start (the body never changed);
-* commanded motion, the wheels stopped after moving, or loaded: ``stalled`` (blocked: a collision);
-* otherwise an external force, ``interference``: its direction is the larger (against each axis'
-  typical speed) of the body's motion off the command: the wheels' twist minus the expected one,
-  plus the slip velocity the IMU adds (its acceleration residual integrated from the onset).
+* commanded motion, the wheels stopped (not driven backwards: that is a drag) after moving, or
+  loaded: ``stalled`` (blocked: a collision);
+* otherwise an external force, ``interference``: its direction is the body's motion off the
+  command, voted by the motion and slip channels that changed (`direction`).
 """
 
 from __future__ import annotations
@@ -14,24 +14,45 @@ from __future__ import annotations
 import numpy as np
 
 from proprio_logs.analyze.kinds import IGNORED, INTERFERENCE, STALLED
+from proprio_logs.analyze.physical.detector import Episode
 from proprio_logs.analyze.physical.params import CheckParameters
 from proprio_logs.analyze.physical.residuals import Residuals
 
 
-def motion_off(r: Residuals, a: int, b: int, dt: float) -> np.ndarray:
-    """float64[3]: the mean motion off the command over steps ``a..b`` (vx, vy m/s; wz rad/s)."""
-    sl = slice(a, b + 1)
-    wheels = np.nanmean(r.wheel_twist[sl] - r.expected[sl], axis=0)
-    slip = r.raw[sl][:, r.group("slip")]
-    vel = np.nancumsum(np.nan_to_num(slip[:, :2]) * dt, axis=0)
-    return np.array([wheels[0] + vel[:, 0].mean(), wheels[1] + vel[:, 1].mean(), wheels[2] + np.nanmean(slip[:, 2])])
+AXIS = {"vx": 0, "ax": 0, "fx": 0, "vy": 1, "ay": 1, "fy": 1, "wz": 2, "tz": 2}
+"""Each channel's body axis (`residuals.Residuals.channels`: ``group.axis``)."""
+
+
+def direction(r: Residuals, eps: list[Episode], h: np.ndarray) -> tuple[int, int]:
+    """``(axis, sign)`` of the body's motion off the command: the vote of the motion and slip
+    channels that changed (each its evidence, peak over threshold); without any, the opposite of
+    the load channels' (the wheels push against the force)."""
+    votes = np.zeros((3, 2))
+    moved = [e for e in eps if r.channels[e.channel].split(".")[0] in ("motion", "slip")]
+    if not moved:
+        eps = [e for e in eps if r.channels[e.channel].split(".")[0] == "load"] or eps
+    for e in moved or eps:
+        name = r.channels[e.channel]
+        sign = e.sign if moved else -e.sign
+        votes[AXIS[name.split(".")[1]], int(sign > 0)] += e.peak / h[e.channel]
+    axis, side = np.unravel_index(int(np.argmax(votes)), votes.shape)
+    return int(axis), 1 if side else -1
 
 
 def classify(
-    r: Residuals, a: int, b: int, command_start: int, params: CheckParameters, axis_classes: np.ndarray, standing: str
+    r: Residuals,
+    eps: list[Episode],
+    a: int,
+    b: int,
+    command_start: int,
+    params: CheckParameters,
+    axis_classes: np.ndarray,
+    standing: str,
+    h: np.ndarray,
 ) -> tuple[str, str, int]:
-    """``(kind, observed class, onset step)`` of a deviation over steps ``a..b`` whose command
-    started at ``command_start``; ``axis_classes`` from `legacy.axis_labels`."""
+    """``(kind, observed class, onset step)`` of a deviation over steps ``a..b`` (the channels'
+    episodes ``eps``, thresholds ``h``) whose command started at ``command_start``;
+    ``axis_classes`` from `legacy.axis_labels`."""
     sl = slice(a, b + 1)
     exp = r.expected[sl]
     moving = float(np.nanmedian(np.linalg.norm(exp / r.typical, axis=1))) > 0.5
@@ -40,7 +61,7 @@ def classify(
         w = r.wheel_twist[command_start : b + 1] / r.typical
         progress = (w * e).sum(1) / np.maximum((e * e).sum(1), 1e-9)
         inside = progress[a - command_start :]
-        stopped = float(np.nanmedian(inside)) < params.still_fraction
+        stopped = abs(float(np.nanmedian(inside))) < params.still_fraction
         moved_before = bool((progress[: max(a - command_start, 0) + 1] > 0.5).any())
         load = r.group("load")
         loaded = (
@@ -50,7 +71,6 @@ def classify(
             return IGNORED, standing, command_start
         if stopped:
             return STALLED, standing, a
-    off = motion_off(r, a, b, float(np.median(np.diff(r.t_ns))) / 1e9 if len(r.t_ns) > 1 else 0.1)
-    axis = int(np.argmax(np.abs(off) / r.typical))
-    observed = axis_classes[axis, int(off[axis] > 0)]
+    axis, sign = direction(r, eps, h)
+    observed = axis_classes[axis, int(sign > 0)]
     return INTERFERENCE, observed if observed is not None else standing, a

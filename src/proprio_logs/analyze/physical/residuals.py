@@ -7,7 +7,9 @@ Three groups of channels, each per axis (vx, vy, wz) or per wheel:
 * ``slip``: the IMU's acceleration and yaw rate minus what the wheels imply (a body that moves
   otherwise than its wheels: a drag on a slick floor);
 * ``load``: the wheel currents minus what driving the base costs (a force the wheels fight), as
-  the force (fx, fy) and torque (tz) they put on the body.
+  the force (fx, fy) and torque (tz) they put on the body;
+* ``force``: the load's and the slip's evidence summed per axis (an external force does both:
+  a pull on a slick floor that neither shows clearly alone).
 
 Per recording the command's expected motion is rescaled per axis (`speed_gain`), every channel
 is centred (sensor biases; the IMU's and the currents' drifting
@@ -39,7 +41,7 @@ class Residuals:
     friction: np.ndarray
     """float64[3]: the recording's own friction per load axis (`friction`), before clipping."""
     raw: np.ndarray
-    """[n, C] residuals in the signals' units, centred."""
+    """[n, C] residuals in the signals' units, centred (``force``: as ``z``)."""
     expected: np.ndarray
     """[n, 3] the command's expected twist, rescaled to this recording."""
     wheel_twist: np.ndarray
@@ -199,4 +201,12 @@ def residuals(model: BodyModel, sig: BaseSignals, *, own: bool = True) -> Residu
     if own and model.metadata.noise:
         ref = np.asarray(model.metadata.noise, dtype=np.float64)[: raw.shape[1], 3]
         scale = model_floor * np.sqrt([max(trimmed_square(unit[ok, j]), 1e-12) for j in range(raw.shape[1])] / ref)
-    return Residuals(sig.t_ns, tuple(names), raw / scale, own_friction, raw, expected, wheel, ok, typical)
+    z = raw / scale
+    if "load.fx" in names:
+        # an external force both loads the wheels and accelerates the body against them: the
+        # two sensors' evidence summed (the wheels push against the force: the load's sign flips)
+        force = (z[:, 6:9] - z[:, 3:6]) / np.sqrt(2.0)
+        names += [f"force.{a}" for a in ("fx", "fy", "tz")]
+        z = np.column_stack([z, force])
+        raw = np.column_stack([raw, force])
+    return Residuals(sig.t_ns, tuple(names), z, own_friction, raw, expected, wheel, ok, typical)
