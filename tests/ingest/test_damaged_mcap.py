@@ -117,7 +117,9 @@ def _fuzz_module():
 
 def test_seeded_fuzz_of_every_reader_finds_no_bug(tmp_path: Path) -> None:
     """tools/fuzz.py's mutations (truncation, flips, swaps, huge lengths, duplicated slices) on a
-    recording in every format, the samples and the real bags: every answer is honest."""
+    recording in every format, the samples and the real bags, and its campaign (hostile schemas,
+    profile values, model metadata): every answer is honest, no mutant's code runs, nothing is
+    left in the temporary folder."""
     fuzz = _fuzz_module()
     seeds = fuzz.default_seeds(tmp_path)
     bugs: list[str] = []
