@@ -23,6 +23,9 @@ def test_sequences_without_a_window_are_left_out_of_the_fit() -> None:
     alone = FeatureStats.fit([seqs[0], seqs[3]], n_classes=2)
     np.testing.assert_array_equal(fitted.precision, alone.precision)
     assert fitted.threshold == alone.threshold
+    d = fitted.distance(f[:7])  # fewer steps than the smoothing: each the mean of those within 5 steps
+    np.testing.assert_allclose(fitted.step_scores(f[:7]), [d[max(0, i - 5) : i + 6].mean() for i in range(7)])
+    FeatureStats.fit([seqs[0], (f[200:207], y[200:207])], n_classes=2)
     with pytest.raises(ModelError, match="two labelled training windows"):
         FeatureStats.fit([short, gaps], n_classes=2)
 

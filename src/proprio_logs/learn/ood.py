@@ -210,8 +210,9 @@ class FeatureStats:
         d = np.zeros(len(f))
         if ok.any():
             d[ok] = self.distance(f[ok])
-        k = np.ones(SMOOTH_STEPS)
-        num, den = np.convolve(d, k, mode="same"), np.convolve(ok.astype(np.float64), k, mode="same")
+        k, lo = np.ones(SMOOTH_STEPS), (SMOOTH_STEPS - 1) // 2  # "same" for any length, a 7-step cycle too
+        num = np.convolve(d, k)[lo : lo + len(d)]
+        den = np.convolve(ok.astype(np.float64), k)[lo : lo + len(d)]
         return np.where(ok, num / np.maximum(den, 1.0), np.nan)
 
     def score(self, features: np.ndarray, warn_share: float | None = None) -> OODScore:
