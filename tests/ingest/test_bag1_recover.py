@@ -225,7 +225,7 @@ def test_reindexing_holds_a_chunk_not_the_bag(tmp_path: Path) -> None:
 
     from rosbags.rosbag1 import Writer
 
-    from proprio_logs.ingest.bag1_recover import index_problem, reindex
+    from proprio_logs.ingest.bag.bag1_recover import index_problem, reindex
 
     src = tmp_path / "big.bag"
     w = Writer(src)

@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from proprio_logs.ingest import open_recording
+from proprio_logs.ingest.columnar.layout import derive
 from proprio_logs.ingest.formats import open_source
-from proprio_logs.ingest.layout import derive
 from proprio_logs.writers import FORMATS, RecordingWriter
 
 from ._gen import T0, ext_for, make_readings, write_readings

@@ -24,8 +24,8 @@ from typing import Any, BinaryIO
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batch_of
-from proprio_logs.ingest.mcap_chunks import CHUNK, MAX_CHUNK_BYTES, BadChunk, chunk_too_big, cut_chunk, record_warning
-from proprio_logs.ingest.mcap_source import MAGIC, decoder_for
+from proprio_logs.ingest.mcap.chunks import CHUNK, MAX_CHUNK_BYTES, BadChunk, chunk_too_big, cut_chunk, record_warning
+from proprio_logs.ingest.mcap.source import MAGIC, decoder_for
 from proprio_logs.ingest.source import Channel, RawTuple
 
 POLL_S = 0.2
@@ -213,7 +213,7 @@ class FollowSource:
         dec = self._decoders.get(cid)
         if dec is None:
             if self._factories is None:
-                from proprio_logs.ingest.mcap_source import decoder_factories
+                from proprio_logs.ingest.mcap.source import decoder_factories
 
                 self._factories = decoder_factories()
             mc = self._mcap_channels[cid]

@@ -13,8 +13,8 @@ import stat
 from pathlib import Path
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
-from proprio_logs.ingest.mcap_source import MAGIC as MCAP_MAGIC
-from proprio_logs.ingest.mcap_source import McapSource
+from proprio_logs.ingest.mcap.source import MAGIC as MCAP_MAGIC
+from proprio_logs.ingest.mcap.source import McapSource
 from proprio_logs.ingest.source import Source
 
 BAG_MAGIC = b"#ROSBAG V2.0\n"
@@ -105,7 +105,7 @@ def open_source(path: Path | str) -> Source:
     path = Path(path)
     check_input(path)
     if path.is_dir():
-        from proprio_logs.ingest.rosbags_source import RosbagsSource
+        from proprio_logs.ingest.bag.source import RosbagsSource
 
         if (path / "metadata.yaml").is_file():
             storage, files = _rosbag2_storage(path)
@@ -148,7 +148,7 @@ def open_source(path: Path | str) -> Source:
 
 def _any_truncated(files: list[Path]) -> bool:
     """Whether a ``.db3`` of a rosbag2 folder is shorter than its header says (read it alone)."""
-    from proprio_logs.ingest.sqlite_recover import truncation
+    from proprio_logs.ingest.bag.sqlite_recover import truncation
 
     return any(f.suffix == ".db3" and f.is_file() and truncation(f) for f in files)
 
@@ -162,7 +162,7 @@ def _open_file(path: Path) -> Source:
     if head.startswith(MCAP_MAGIC):
         return McapSource([path])
     if head.startswith(BAG_MAGIC):
-        from proprio_logs.ingest.rosbags_source import RosbagsSource
+        from proprio_logs.ingest.bag.source import RosbagsSource
 
         return RosbagsSource(path, format="bag")
     if head.startswith(SQLITE_MAGIC):
@@ -170,7 +170,7 @@ def _open_file(path: Path) -> Source:
             raise UnsupportedFormatError(
                 f"{path} is an SQLite database but not named .db3; rename it to .db3 if it is a rosbag2 storage file."
             )
-        from proprio_logs.ingest.rosbags_source import RosbagsSource
+        from proprio_logs.ingest.bag.source import RosbagsSource
 
         return RosbagsSource(path, format="rosbag2")
     if not head:

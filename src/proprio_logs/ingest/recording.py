@@ -11,7 +11,7 @@ import numpy as np
 from proprio_logs.errors import ProfileError, ProprioLogsError, TopicError
 from proprio_logs.ingest.columnar import ChannelReader, MessageDecoder
 from proprio_logs.ingest.formats import open_source
-from proprio_logs.ingest.mcap_source import McapSource
+from proprio_logs.ingest.mcap.source import McapSource
 from proprio_logs.ingest.source import Channel, Source
 from proprio_logs.ingest.streams import Collector, LabelCollector, StampCollector, collector_for, sort_dedupe
 from proprio_logs.profiles.loader import load_profile, match_profile

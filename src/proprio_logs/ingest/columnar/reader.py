@@ -19,8 +19,8 @@ import numpy as np
 
 from proprio_logs.errors import RecordingError
 from proprio_logs.ingest.batch import RawBatch
+from proprio_logs.ingest.columnar.layout import Layout, derive
 from proprio_logs.ingest.fields import get, stamp_ns
-from proprio_logs.ingest.layout import Layout, derive
 
 FAST_ENCODINGS = frozenset({"cdr", "ros1"})
 """Serialisations with fixed-width numbers at layout-determined offsets."""

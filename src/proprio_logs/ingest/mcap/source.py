@@ -32,7 +32,7 @@ import numpy as np
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
-from proprio_logs.ingest.mcap_chunks import (
+from proprio_logs.ingest.mcap.chunks import (
     MAX_CHUNK_BYTES,
     BadChunk,
     chunk_batches,
@@ -388,7 +388,7 @@ def decoder_factories() -> list[Any]:
     from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoders
     from mcap_ros2.decoder import DecoderFactory as Ros2Decoders
 
-    from proprio_logs.ingest.ros1_decoder import Ros1Decoders
+    from proprio_logs.ingest.mcap.ros1_decoder import Ros1Decoders
 
     return [Ros2Decoders(), Ros1Decoders(), ProtobufDecoders()]
 

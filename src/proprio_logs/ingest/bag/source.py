@@ -129,7 +129,7 @@ class RosbagsSource:
 
     def _open_bag(self, path: Path) -> Any:
         """The bag, or where its index is missing or unreadable, its re-indexed copy."""
-        from proprio_logs.ingest import bag1_recover
+        from proprio_logs.ingest.bag import bag1_recover
 
         reason = bag1_recover.index_problem(path)
         if reason is None:
@@ -154,7 +154,7 @@ class RosbagsSource:
 
     def _open_rosbag2(self, path: Path, files: list[Path] | None) -> Any:
         """The folder or ``.db3`` files; a ``.db3`` shorter than its header says, its readable rows."""
-        from proprio_logs.ingest import sqlite_recover
+        from proprio_logs.ingest.bag import sqlite_recover
 
         if files is None and path.is_dir():
             return _open_anyreader([path], path)
