@@ -43,8 +43,10 @@ def test_unknown_keys_name_the_closest_valid_one():
 def test_docs_name_every_profile_key():
     from pathlib import Path
 
-    from proprio_logs.profiles import loader
+    from proprio_logs.profiles import SENSOR_KINDS, loader
+    from proprio_logs.profiles.kinds import kind_keys
 
     doc = (Path(__file__).parents[2] / "docs" / "profiles.md").read_text()
-    keys = set(loader._TOP_KEYS) | {k for ks in loader._SENSOR_KEYS.values() for k in ks} | {"transform", "cutoff_hz"}
+    sensor_keys = {k for kind in SENSOR_KINDS.names() for k in kind_keys(SENSOR_KINDS[kind])}
+    keys = set(loader._TOP_KEYS) | sensor_keys | {"transform", "cutoff_hz"}
     assert [k for k in sorted(keys) if not any(f"`{s}`" in doc for s in (k, f"[{k}]", f"[[{k}]]"))] == []

@@ -3,9 +3,11 @@
 A profile (TOML) names the topics and fields that make each sensor, the joint order, the scaling
 ranges, the IMU preprocessing, the annotation topic, the class list and the grid rate. Shipped:
 ``pepper`` (the reference method's 50 attributes) and ``nao`` (65). ``load_profile`` validates
-on load and raises `ProfileError` with the offending key.
+on load and raises `ProfileError` with the offending key. Sensor kinds are classes registered
+by name (`kinds`: `Sensor`, `sensor_kind`; the built-in ones in `sensors`).
 """
 
+from proprio_logs.profiles.kinds import SENSOR_KINDS, Sensor, Summary, sensor_kind
 from proprio_logs.profiles.loader import (
     available_profiles,
     load_profile,
@@ -14,20 +16,13 @@ from proprio_logs.profiles.loader import (
     parse_profile,
     profile_path,
 )
-from proprio_logs.profiles.model import (
-    BASE_TWIST,
-    AnnotationSpec,
-    FieldsSensor,
-    ImuOutput,
-    ImuSensor,
-    JointStateSensor,
-    Profile,
-    Sensor,
-)
+from proprio_logs.profiles.model import BASE_TWIST, AnnotationSpec, Profile
 from proprio_logs.profiles.render import profile_toml, render_profile
+from proprio_logs.profiles.sensors import FieldsSensor, ImuOutput, ImuSensor, JointStateSensor
 
 __all__ = [
     "BASE_TWIST",
+    "SENSOR_KINDS",
     "AnnotationSpec",
     "FieldsSensor",
     "ImuOutput",
@@ -35,6 +30,7 @@ __all__ = [
     "JointStateSensor",
     "Profile",
     "Sensor",
+    "Summary",
     "available_profiles",
     "load_profile",
     "loads_profile",
@@ -43,4 +39,5 @@ __all__ = [
     "profile_path",
     "profile_toml",
     "render_profile",
+    "sensor_kind",
 ]

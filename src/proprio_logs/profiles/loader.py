@@ -1,12 +1,12 @@
 """Load and validate robot profiles from TOML.
 
 Every problem is reported as a `ProfileError` naming the file, the key and what was expected,
-so a user editing their own profile can fix it without reading this code.
+so a user editing their own profile can fix it without reading this code. The loader reads the
+keys every sensor has; the rest of a ``[[sensors]]`` table is its kind's (`kinds.SENSOR_KINDS`).
 """
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import tomllib
@@ -19,7 +19,6 @@ from proprio_logs.errors import ProfileError
 from proprio_logs.limits import (
     MAX_GAP_FACTOR,
     MAX_ITEMS,
-    MAX_NAME_CHARS,
     MAX_PROFILE_CHARS,
     MAX_RATE_HZ,
     MAX_SECONDS,
@@ -32,21 +31,11 @@ from proprio_logs.limits import (
     short_repr,
     text_problem,
 )
-from proprio_logs.profiles.model import (
-    SUMMARY_STATS,
-    AnnotationSpec,
-    FieldsSensor,
-    ImuOutput,
-    ImuSensor,
-    JointStateSensor,
-    Profile,
-    Sensor,
-    Summary,
-)
+from proprio_logs.profiles.kinds import SENSOR_KINDS, SUMMARY_STATS, Common, Sensor, Summary, kind_keys
+from proprio_logs.profiles.model import AnnotationSpec, Profile
+from proprio_logs.profiles.table import Table
 
 SHIPPED_DIR = Path(__file__).parent
-_IMU_FIELDS = ("angular_velocity", "linear_acceleration", "orientation")
-_TRANSFORMS = ("raw", "low", "high", "euler")
 _TOP_KEYS = (
     "name",
     "description",
@@ -60,11 +49,6 @@ _TOP_KEYS = (
     "twist",
     "sensors",
 )
-_SENSOR_KEYS = {
-    "joint_state": ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index", "resample", "summary"),
-    "imu": ("name", "kind", "topic", "outputs", "resample", "summary"),
-    "fields": ("name", "kind", "topic", "paths", "names", "lo", "hi", "resample", "summary"),
-}
 MAX_SUMMARY_S = 60.0
 """Longest summary window: a minute of readings is far beyond any activity's time scale."""
 MAX_BANDS = 32
@@ -138,106 +122,12 @@ def loads_profile(text: str, *, source: str = "<text>") -> Profile:
     return parse_profile(data, source=source, text=text)
 
 
-def _key(key: object) -> str:
-    """A key as a message quotes it: cut short when a damaged file made it long."""
-    text = str(key)
-    return text if len(text) <= MAX_NAME_CHARS else f"{text[:40]}... ({len(text):,} characters)"
-
-
-class _Ctx:
-    """Reads typed keys out of a TOML table, failing with the key's full path; values are bounded
-    (`proprio_logs.limits`: lists of at most MAX_ITEMS, names of at most MAX_NAME_CHARS)."""
-
-    def __init__(self, table: Mapping[str, Any], where: str, source: str) -> None:
-        if not isinstance(table, Mapping):
-            raise ProfileError(f"Profile {source}: {where} must be a table, got {short_repr(table)}.")
-        self.t, self.where, self.source = table, where, source
-
-    def only(self, allowed: tuple[str, ...]) -> None:
-        """`ProfileError` for a key not in ``allowed`` (a typo would otherwise load as the default)."""
-        for key in self.t:
-            if key not in allowed:
-                close = difflib.get_close_matches(str(key), allowed, n=1) if len(str(key)) <= MAX_NAME_CHARS else []
-                hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(allowed)}."
-                raise ProfileError(
-                    f"Profile {self.source}: unknown key '{self.where}{_key(key)}'; {hint} (docs/profiles.md lists every key)"
-                )
-
-    def fail(self, key: str, expected: str) -> ProfileError:
-        got = self.t.get(key, "nothing")
-        return ProfileError(
-            f"Profile {self.source}: '{self.where}{_key(key)}' must be {expected}, got {short_repr(got)}."
-        )
-
-    def get(
-        self, key: str, kind: type | tuple[type, ...], expected: str, default: Any = ..., *, long_ok: bool = False
-    ) -> Any:
-        """``self.t[key]`` of type ``kind`` (a list of at most MAX_ITEMS, a string of at most
-        MAX_NAME_CHARS unless ``long_ok``), ``default`` when absent (`fail` without one)."""
-        if key not in self.t:
-            if default is ...:
-                raise self.fail(key, expected)
-            return default
-        v = self.t[key]
-        if (
-            not isinstance(v, kind)
-            or isinstance(v, bool)
-            and bool not in (kind if isinstance(kind, tuple) else (kind,))
-        ):
-            raise self.fail(key, expected)
-        if isinstance(v, list) and len(v) > MAX_ITEMS:
-            raise self.fail(key, f"{expected}, at most {MAX_ITEMS:,} of them")
-        if isinstance(v, str) and not long_ok and len(v) > MAX_NAME_CHARS:
-            raise self.fail(key, f"{expected} of at most {MAX_NAME_CHARS} characters")
-        return v
-
-    def number(self, key: str, lo: float, hi: float, expected: str, default: float) -> float:
-        """A finite number in ``[lo, hi]`` (``default`` when absent)."""
-        v = self.get(key, (int, float), expected, default)
-        if not in_range(v, lo, hi):
-            raise self.fail(key, expected)
-        return float(v)
-
-    def str_list(self, key: str, default: Any = ...) -> tuple[str, ...] | None:
-        v = self.get(key, list, "a list of strings", default)
-        if v is None:
-            return None
-        if not all(isinstance(x, str) and x for x in v):
-            raise self.fail(key, "a list of non-empty strings")
-        if any(len(x) > MAX_NAME_CHARS for x in v):
-            raise self.fail(key, f"a list of names of at most {MAX_NAME_CHARS} characters each")
-        return tuple(v)
-
-    def num_list(self, key: str, n: int, default: Any = ...) -> tuple[float, ...] | None:
-        v = self.get(key, list, f"a list of {n} numbers", default)
-        if v is None:
-            return None
-        if len(v) != n or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v):
-            raise self.fail(key, f"a list of {n} numbers (one per name)")
-        bad = next((i for i, x in enumerate(v) if not math.isfinite(as_number(x) or 0.0)), None)
-        if bad is not None:
-            raise self.fail(key, f"a list of {n} finite numbers (not {short_repr(v[bad])} at index {bad})")
-        return tuple(float(x) for x in v)
-
-
-def _ranges(c: _Ctx, n: int, required: bool) -> tuple[tuple[float, ...] | None, tuple[float, ...] | None]:
-    lo = c.num_list("lo", n, ... if required else None)
-    hi = c.num_list("hi", n, ... if required else None)
-    if (lo is None) != (hi is None):
-        raise c.fail("hi" if hi is None else "lo", "given together with 'lo'/'hi'")
-    if lo is not None and hi is not None:
-        bad = [i for i, (a, b) in enumerate(zip(lo, hi)) if not a < b]
-        if bad:
-            raise c.fail("hi", f"greater than 'lo' for every entry (not at index {bad[0]})")
-    return lo, hi
-
-
 def _summary(table: Mapping[str, Any], i: int, source: str) -> Summary | None:
     """A sensor's ``summary`` table (None when absent)."""
     raw = table.get("summary")
     if raw is None:
         return None
-    c = _Ctx(raw, f"sensors[{i}].summary.", source)
+    c = Table(raw, f"sensors[{i}].summary.", source)
     c.only(("window_s", "stats", "bands_hz"))
     need = f"a window in seconds, above 0 and at most {MAX_SUMMARY_S:g}"
     window = c.get("window_s", (int, float), need)
@@ -259,92 +149,21 @@ def _summary(table: Mapping[str, Any], i: int, source: str) -> Summary | None:
 
 
 def _sensor(table: Mapping[str, Any], i: int, source: str) -> Sensor:
-    c = _Ctx(table, f"sensors[{i}].", source)
+    """A ``[[sensors]]`` table: the keys every kind has, then its kind's own (`SENSOR_KINDS`)."""
+    c = Table(table, f"sensors[{i}].", source)
     name = c.get("name", str, "a sensor name such as 'joint'")
     topic = c.get("topic", str, "a topic name such as '/joint_states'")
-    kind = c.get("kind", str, "one of 'joint_state', 'imu', 'fields'")
-    if kind in _SENSOR_KEYS:
-        c.only(_SENSOR_KEYS[kind])
+    kinds = f"one of {', '.join(map(repr, SENSOR_KINDS.names()))}"
+    kind = c.get("kind", str, kinds)
+    if kind in SENSOR_KINDS:
+        c.only(kind_keys(SENSOR_KINDS[kind]))
     resample = c.get("resample", str, "'interp' or 'mean'", "interp")
     if resample not in ("interp", "mean"):
         raise c.fail("resample", "'interp' or 'mean'")
     summary = _summary(table, i, source)
-    if kind == "joint_state":
-        field_ = c.get("field", str, "'position', 'velocity' or 'effort'", "position")
-        if field_ not in ("position", "velocity", "effort"):
-            raise c.fail("field", "'position', 'velocity' or 'effort'")
-        names = c.str_list("names")
-        assert names is not None
-        if len(set(names)) != len(names):
-            raise c.fail("names", "a list of distinct joint names")
-        lo, hi = _ranges(c, len(names), required=True)
-        index = c.get("index", list, "a list of array indices, one per name", None)
-        if index is not None:
-            ok = all(isinstance(x, int) and not isinstance(x, bool) and 0 <= x < MAX_ITEMS for x in index)
-            if len(index) != len(names) or not ok:
-                raise c.fail("index", f"a list of {len(names)} non-negative integers (each below {MAX_ITEMS:,})")
-            index = tuple(index)
-        return JointStateSensor(
-            name=name,
-            topic=topic,
-            field=field_,
-            names=names,
-            prefix=c.get("prefix", str, "a string", ""),
-            lo=lo,  # type: ignore[arg-type]  # required=True: never None
-            hi=hi,  # type: ignore[arg-type]
-            index=index,
-            resample=resample,  # type: ignore[arg-type]
-            summary=summary,
-        )
-    if kind == "imu":
-        raw_outputs = c.get("outputs", list, "a list of IMU outputs")
-        outputs = []
-        for k, o in enumerate(raw_outputs):
-            oc = _Ctx(o, f"sensors[{i}].outputs[{k}].", source)
-            oc.only(("field", "name", "transform", "cutoff_hz"))
-            f = oc.get("field", str, f"one of {_IMU_FIELDS}")
-            if f not in _IMU_FIELDS:
-                raise oc.fail("field", f"one of {_IMU_FIELDS}")
-            tr = oc.get("transform", str, f"one of {_TRANSFORMS}", "raw")
-            if tr not in _TRANSFORMS:
-                raise oc.fail("transform", f"one of {_TRANSFORMS}")
-            if tr == "euler" and f != "orientation":
-                raise oc.fail("transform", "'euler' only for field 'orientation'")
-            need = f"a positive number (Hz) of at most {MAX_RATE_HZ:g} for a 'low' or 'high' output"
-            cutoff = oc.get("cutoff_hz", (int, float), need, None)
-            if (tr in ("low", "high") and cutoff is None) or (
-                cutoff is not None and not in_range(cutoff, 0.0, MAX_RATE_HZ, lo_open=True)
-            ):
-                raise oc.fail("cutoff_hz", need)
-            outputs.append(
-                ImuOutput(
-                    field=f,
-                    name=oc.get("name", str, "an attribute name prefix"),  # type: ignore[arg-type]
-                    transform=tr,
-                    cutoff_hz=None if cutoff is None else float(cutoff),
-                )  # type: ignore[arg-type]
-            )
-        if not outputs:
-            raise c.fail("outputs", "a non-empty list of IMU outputs")
-        return ImuSensor(name=name, topic=topic, outputs=tuple(outputs), resample=resample, summary=summary)  # type: ignore[arg-type]
-    if kind == "fields":
-        paths = c.str_list("paths")
-        assert paths is not None
-        names = c.str_list("names", None) or paths
-        if len(names) != len(paths):
-            raise c.fail("names", f"a list of {len(paths)} names, one per path")
-        lo, hi = _ranges(c, len(paths), required=False)
-        return FieldsSensor(
-            name=name,
-            topic=topic,
-            paths=paths,
-            names=names,
-            lo=lo,
-            hi=hi,
-            resample=resample,
-            summary=summary,  # type: ignore[arg-type]
-        )
-    raise c.fail("kind", "one of 'joint_state', 'imu', 'fields'")
+    if kind not in SENSOR_KINDS:
+        raise c.fail("kind", kinds)
+    return SENSOR_KINDS[kind].parse(c, Common(name=name, topic=topic, resample=resample, summary=summary))
 
 
 def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, tuple[float, float, float]], ...]:
@@ -352,8 +171,8 @@ def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, 
     if raw is None:
         return ()
     if not isinstance(raw, Mapping) or not raw:
-        raise _Ctx({"twist": raw}, "", source).fail("twist", "a table of class = [vx, vy, wz]")
-    c = _Ctx(raw, "twist.", source)
+        raise Table({"twist": raw}, "", source).fail("twist", "a table of class = [vx, vy, wz]")
+    c = Table(raw, "twist.", source)
     out = []
     for name, v in raw.items():
         if name not in classes:
@@ -367,7 +186,7 @@ def _twist(raw: Any, classes: tuple[str, ...], source: str) -> tuple[tuple[str, 
 
 def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str = "") -> Profile:
     """Validate a profile given as a parsed TOML table (``text``: the TOML it came from, if any)."""
-    c = _Ctx(data, "", source)
+    c = Table(data, "", source)
     c.only(_TOP_KEYS)
     classes = c.str_list("classes")
     assert classes is not None
@@ -382,7 +201,7 @@ def parse_profile(data: Mapping[str, Any], *, source: str = "<dict>", text: str 
         raise c.fail("sensors", "sensors with distinct names")
     ann = None
     if "annotation" in data:
-        ac = _Ctx(data["annotation"], "annotation.", source)
+        ac = Table(data["annotation"], "annotation.", source)
         ac.only(("topic", "field"))
         ann = AnnotationSpec(
             topic=ac.get("topic", str, "a topic name"), field=ac.get("field", str, "a field path", "data")

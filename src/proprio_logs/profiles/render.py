@@ -11,7 +11,8 @@ import tomllib
 from typing import Any
 
 from proprio_logs.errors import ProfileError
-from proprio_logs.profiles.model import FieldsSensor, ImuSensor, JointStateSensor, Profile, Sensor
+from proprio_logs.profiles.kinds import Sensor
+from proprio_logs.profiles.model import Profile
 
 
 def toml_value(v: Any) -> str:
@@ -28,21 +29,8 @@ def toml_value(v: Any) -> str:
 
 
 def _sensor(s: Sensor) -> dict[str, Any]:
-    d: dict[str, Any] = {"name": s.name, "kind": s.kind, "topic": s.topic}
-    if isinstance(s, JointStateSensor):
-        d |= {"field": s.field, "prefix": s.prefix, "names": s.names, "lo": s.lo, "hi": s.hi}
-        if s.index is not None:
-            d["index"] = s.index
-    elif isinstance(s, ImuSensor):
-        d["outputs"] = [
-            {"field": o.field, "name": o.name, "transform": o.transform}
-            | ({} if o.cutoff_hz is None else {"cutoff_hz": o.cutoff_hz})
-            for o in s.outputs
-        ]
-    elif isinstance(s, FieldsSensor):
-        d |= {"paths": s.paths, "names": s.names}
-        if s.lo is not None and s.hi is not None:
-            d |= {"lo": s.lo, "hi": s.hi}
+    """The keys every kind has, its kind's own (`Sensor.table`) between them, defaults left out."""
+    d: dict[str, Any] = {"name": s.name, "kind": s.kind, "topic": s.topic} | s.table()
     if s.resample != "interp":
         d["resample"] = s.resample
     if s.summary is not None:
