@@ -2,16 +2,19 @@
 
 One `Preprocessor` per profile sensor serves both paths: `batch` transforms a whole stream with
 numpy, `step` transforms one reading at a time, and both compute the same numbers (bit-for-bit
-for scaling and quaternion signs; the filter and trigonometry within a few ulps).
+for scaling and quaternion signs; the filter and trigonometry within a few ulps). It picks the
+sensor's raw columns, runs its kind's step (`PREPROCESSORS`, by the key the kind names:
+`proprio_logs.profiles.kinds.Sensor.preprocessor`), then scales where the sensor has a range:
 
-- JointState / fields sensors with ``lo``/``hi``: ``(x - lo) / (hi - lo)``, clipped to
+- ``values`` (JointState, fields): the raw values as they are.
+- a sensor with ``lo``/``hi`` (`Sensor.scaling`): ``(x - lo) / (hi - lo)``, clipped to
   ``[0, 1]``; every clipped value is counted per attribute and reported in `warnings`.
-- IMU ``raw``: the vector as measured; the orientation quaternion (W, X, Y, Z) made
+- ``imu`` ``raw``: the vector as measured; the orientation quaternion (W, X, Y, Z) made
   sign-continuous (q and -q are one rotation: a reading is negated when its dot product with
   the previous finite reading is negative; the first is negated when its W is negative).
-- IMU ``euler``: roll, pitch, yaw (X, Y, Z, radians) of the normalised quaternion, unwrapped
+- ``imu`` ``euler``: roll, pitch, yaw (X, Y, Z, radians) of the normalised quaternion, unwrapped
   over time like `numpy.unwrap` so a +-pi wrap never looks like motion.
-- IMU ``low``: a causal 2nd-order Butterworth low-pass (`fusion.filters`: scipy's ``butter`` and
+- ``imu`` ``low``: a causal 2nd-order Butterworth low-pass (`fusion.filters`: scipy's ``butter`` and
   ``lfilter`` without scipy's import, `batch` block by block, `step` by the recursion) at
   ``cutoff_hz``, designed for the sensor's nominal rate (1 / its period). The filter starts in
   steady state on the first reading and restarts the same way after every gap (readings further
@@ -20,13 +23,15 @@ for scaling and quaternion signs; the filter and trigonometry within a few ulps)
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Protocol
 
 import numpy as np
 
 from proprio_logs.errors import FusionError
 from proprio_logs.fusion import filters
-from proprio_logs.profiles.model import FieldsSensor, ImuOutput, ImuSensor, JointStateSensor, Sensor
+from proprio_logs.profiles.kinds import Registry, Sensor
+from proprio_logs.profiles.sensors import IMU_FIELDS, ImuOutput, ImuSensor
 
 FILTER_ORDER = 2
 _AXES = ("x", "y", "z")
@@ -91,86 +96,97 @@ def _segment_starts(t_ns: np.ndarray, finite: np.ndarray, max_gap_ns: float) -> 
     return start & finite
 
 
-class Preprocessor:
-    """Turns one sensor's raw readings into its profile values (``attributes``: the sensor's
-    `value_attributes`, in order; its summaries, if any, are computed on the grid from these).
+class Step(Protocol):
+    """A kind's own transform of a sensor's raw columns (in `Sensor.raw_fields` order) into its
+    `Sensor.value_attributes`; made as ``factory(sensor, period_ns=..., max_gap_ns=...)``.
+    `batch` may return (and the `Preprocessor` then scales in place) its own ``raw``."""
 
-    ``fields`` are the stream's column names; ``period_ns`` the sensor's nominal reading period
-    (sets the filter's sampling rate) and ``max_gap_ns`` the gap limit (restarts the filter).
-    Call either `batch` once per stream or `step` per reading, not both on one instance.
-    """
+    def batch(self, t_ns: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        """float64[n, attributes] from ``t_ns`` int64[n] and ``raw`` float64[n, columns]."""
+        ...
 
-    def __init__(self, sensor: Sensor, fields: Sequence[str], *, period_ns: float, max_gap_ns: float) -> None:
+    def step(self, t_ns: int, raw: np.ndarray, gap: bool) -> np.ndarray:
+        """float64[attributes] of one reading; ``gap``: it follows a gap (restart any state)."""
+        ...
+
+
+PREPROCESSORS: Registry[Callable[..., Step]] = Registry("preprocessor")
+"""Key (a sensor kind's `Sensor.preprocessor`) -> what makes its `Step` (a class)."""
+
+
+class Values:
+    """The raw values as they are (the ``values`` step: joint states, fields)."""
+
+    def __init__(self, sensor: Sensor, *, period_ns: float, max_gap_ns: float) -> None:
+        pass
+
+    def batch(self, t_ns: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        return raw
+
+    def step(self, t_ns: int, raw: np.ndarray, gap: bool) -> np.ndarray:
+        return raw
+
+
+PREPROCESSORS.add("values", Values)
+
+
+class ImuSteps:
+    """The ``imu`` step: each output of an `ImuSensor` from its field (module docstring)."""
+
+    def __init__(self, sensor: ImuSensor, *, period_ns: float, max_gap_ns: float) -> None:
         self.sensor = sensor
-        self.attributes: tuple[str, ...] = sensor.value_attributes
-        self.max_gap_ns = float(max_gap_ns)
-        self.clipped = np.zeros(len(self.attributes), dtype=np.int64)
-        self._cols = _column_index(fields, sensor.raw_fields, sensor.name)
-        self._lo: np.ndarray | None = None
-        self._span: np.ndarray | None = None
-        if isinstance(sensor, JointStateSensor | FieldsSensor) and sensor.lo is not None and sensor.hi is not None:
-            self._lo = np.asarray(sensor.lo, dtype=np.float64)
-            self._span = np.asarray(sensor.hi, dtype=np.float64) - self._lo
+        self.max_gap_ns = max_gap_ns
+        raw = sensor.raw_fields
+        self._field_cols = {
+            f: np.array([raw.index(f"{f}.{c}") for c in (_QUAT if f == "orientation" else _AXES)])
+            for f in IMU_FIELDS
+            if f"{f}.{'w' if f == 'orientation' else 'x'}" in raw
+        }
         self._filters: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        if isinstance(sensor, ImuSensor):
-            raw = sensor.raw_fields
-            self._field_cols = {
-                f: np.array([raw.index(f"{f}.{c}") for c in (_QUAT if f == "orientation" else _AXES)])
-                for f in ("angular_velocity", "linear_acceleration", "orientation")
-                if f"{f}.{'w' if f == 'orientation' else 'x'}" in raw
-            }
-            fs = 1e9 / period_ns
-            for o in sensor.outputs:
-                if o.transform in ("low", "high") and o.cutoff_hz is not None and o.cutoff_hz not in self._filters:
-                    if not o.cutoff_hz < fs / 2:
-                        raise FusionError(
-                            f"Sensor {sensor.name!r} output {o.name!r}: cutoff_hz {o.cutoff_hz} must be below "
-                            f"half the sensor's rate ({fs:.3g} Hz / 2); lower cutoff_hz in the profile."
-                        )
-                    b, a = filters.butter(FILTER_ORDER, o.cutoff_hz, fs)
-                    self._filters[o.cutoff_hz] = (b, a, filters.lfilter_zi(b, a))
+        fs = 1e9 / period_ns
+        for o in sensor.outputs:
+            if o.transform in ("low", "high") and o.cutoff_hz is not None and o.cutoff_hz not in self._filters:
+                if not o.cutoff_hz < fs / 2:
+                    raise FusionError(
+                        f"Sensor {sensor.name!r} output {o.name!r}: cutoff_hz {o.cutoff_hz} must be below "
+                        f"half the sensor's rate ({fs:.3g} Hz / 2); lower cutoff_hz in the profile."
+                    )
+                b, a = filters.butter(FILTER_ORDER, o.cutoff_hz, fs)
+                self._filters[o.cutoff_hz] = (b, a, filters.lfilter_zi(b, a))
         # streaming state
-        self._last_t: int | None = None
         self._q_prev: np.ndarray | None = None
         self._q_sign = 1.0
         self._eu_prev: np.ndarray | None = None
         self._eu_corr = np.zeros(3)
         self._z: dict[float, np.ndarray | None] = {c: None for c in self._filters}
 
-    # ---- batch -------------------------------------------------------------------------------
-    def batch(self, t_ns: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """float64[n, len(attributes)] from a stream's ``t_ns`` int64[n] and ``values`` [n, d]."""
-        raw = np.asarray(values, dtype=np.float64)[:, self._cols]
-        if not isinstance(self.sensor, ImuSensor):
-            return self._scale(raw)
+    def _outputs(
+        self,
+        raw: np.ndarray,
+        orientation: Callable[[np.ndarray, ImuOutput], np.ndarray],
+        lowpass: Callable[[np.ndarray, float], np.ndarray],
+    ) -> np.ndarray:
+        """Every output of ``raw`` (one reading or [n, columns]); each low-pass computed once."""
         parts: list[np.ndarray] = []
-        cache: dict[tuple[str, float], np.ndarray] = {}
+        lows: dict[tuple[str, float], np.ndarray] = {}
         for o in self.sensor.outputs:
-            x = raw[:, self._pos(o)]
+            x = raw[..., self._field_cols[o.field]]
             if o.field == "orientation":
-                parts.append(self._batch_orientation(x, o))
+                parts.append(orientation(x, o))
             elif o.transform == "raw":
                 parts.append(x)
             else:
                 assert o.cutoff_hz is not None
                 key = (o.field, o.cutoff_hz)
-                if key not in cache:
-                    cache[key] = self._batch_lowpass(t_ns, x, o.cutoff_hz)
-                low = cache[key]
+                if key not in lows:
+                    lows[key] = lowpass(x, o.cutoff_hz)
+                low = lows[key]
                 parts.append(low if o.transform == "low" else x - low)
-        return np.concatenate(parts, axis=1) if parts else np.zeros((len(raw), 0))
+        return np.concatenate(parts, axis=-1) if parts else np.zeros((*raw.shape[:-1], 0))
 
-    def _pos(self, o: ImuOutput) -> np.ndarray:
-        return self._field_cols[o.field]
-
-    def _scale(self, raw: np.ndarray) -> np.ndarray:
-        """In place on ``raw`` (the caller's own copy): an hour of 50 Hz joints is 25 MB an array."""
-        if self._lo is None or self._span is None:
-            return raw
-        x = np.subtract(raw, self._lo, out=raw)
-        x /= self._span
-        self.clipped += np.count_nonzero(x < 0.0, axis=0) + np.count_nonzero(x > 1.0, axis=0)
-        return np.clip(x, 0.0, 1.0, out=x)
+    # ---- batch -------------------------------------------------------------------------------
+    def batch(self, t_ns: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        return self._outputs(raw, self._batch_orientation, lambda x, cutoff: self._batch_lowpass(t_ns, x, cutoff))
 
     def _batch_orientation(self, q: np.ndarray, o: ImuOutput) -> np.ndarray:
         if o.transform == "euler":
@@ -195,36 +211,8 @@ class Preprocessor:
         return out
 
     # ---- streaming ---------------------------------------------------------------------------
-    def step(self, t_ns: int, values: np.ndarray) -> np.ndarray:
-        """float64[len(attributes)] for one reading (``values`` float[d], the stream's columns)."""
-        raw = np.asarray(values, dtype=np.float64)[self._cols]
-        gap = self._last_t is not None and (t_ns - self._last_t) > self.max_gap_ns
-        self._last_t = t_ns
-        if not isinstance(self.sensor, ImuSensor):
-            if self._lo is None or self._span is None:
-                return raw
-            x = (raw - self._lo) / self._span
-            outside = (x < 0.0) | (x > 1.0)
-            if outside.any():
-                self.clipped += outside
-                x = np.clip(x, 0.0, 1.0)
-            return x
-        parts: list[np.ndarray] = []
-        lows: dict[tuple[str, float], np.ndarray] = {}
-        for o in self.sensor.outputs:
-            x = raw[self._pos(o)]
-            if o.field == "orientation":
-                parts.append(self._step_orientation(x, o))
-            elif o.transform == "raw":
-                parts.append(x)
-            else:
-                assert o.cutoff_hz is not None
-                key = (o.field, o.cutoff_hz)
-                if key not in lows:
-                    lows[key] = self._step_lowpass(x, o, gap)
-                low = lows[key]
-                parts.append(low if o.transform == "low" else x - low)
-        return np.concatenate(parts) if parts else np.zeros(0)
+    def step(self, t_ns: int, raw: np.ndarray, gap: bool) -> np.ndarray:
+        return self._outputs(raw, self._step_orientation, lambda x, cutoff: self._step_lowpass(x, cutoff, gap))
 
     def _step_orientation(self, q: np.ndarray, o: ImuOutput) -> np.ndarray:
         if not np.isfinite(q).all():
@@ -242,13 +230,12 @@ class Preprocessor:
         self._q_prev = q
         return q * self._q_sign
 
-    def _step_lowpass(self, x: np.ndarray, o: ImuOutput, gap: bool) -> np.ndarray:
-        assert o.cutoff_hz is not None
-        b, a, zi = self._filters[o.cutoff_hz]
+    def _step_lowpass(self, x: np.ndarray, cutoff: float, gap: bool) -> np.ndarray:
+        b, a, zi = self._filters[cutoff]
         if not np.isfinite(x).all():
-            self._z[o.cutoff_hz] = None
+            self._z[cutoff] = None
             return np.full(3, np.nan)
-        z = self._z[o.cutoff_hz]
+        z = self._z[cutoff]
         if z is None or gap:
             z = zi[:, None] * x[None, :]
         # scipy's lfilter kernel (direct form II transposed), same operation order.
@@ -257,8 +244,65 @@ class Preprocessor:
         for k in range(len(z) - 1):
             nz[k] = z[k + 1] + x * b[k + 1] - y * a[k + 1]
         nz[-1] = x * b[-1] - y * a[-1]
-        self._z[o.cutoff_hz] = nz
+        self._z[cutoff] = nz
         return y
+
+
+PREPROCESSORS.add("imu", ImuSteps)
+
+
+class Preprocessor:
+    """Turns one sensor's raw readings into its profile values (``attributes``: the sensor's
+    `value_attributes`, in order; its summaries, if any, are computed on the grid from these).
+
+    ``fields`` are the stream's column names; ``period_ns`` the sensor's nominal reading period
+    (sets the filter's sampling rate) and ``max_gap_ns`` the gap limit (restarts the filter).
+    Call either `batch` once per stream or `step` per reading, not both on one instance.
+    """
+
+    def __init__(self, sensor: Sensor, fields: Sequence[str], *, period_ns: float, max_gap_ns: float) -> None:
+        self.sensor = sensor
+        self.attributes: tuple[str, ...] = sensor.value_attributes
+        self.max_gap_ns = float(max_gap_ns)
+        self.clipped = np.zeros(len(self.attributes), dtype=np.int64)
+        self._cols = _column_index(fields, sensor.raw_fields, sensor.name)
+        self._lo: np.ndarray | None = None
+        self._span: np.ndarray | None = None
+        if sensor.scaling is not None:
+            lo, hi = sensor.scaling
+            self._lo = np.asarray(lo, dtype=np.float64)
+            self._span = np.asarray(hi, dtype=np.float64) - self._lo
+        self._kind = PREPROCESSORS[sensor.preprocessor](sensor, period_ns=period_ns, max_gap_ns=self.max_gap_ns)
+        self._last_t: int | None = None
+
+    def batch(self, t_ns: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """float64[n, len(attributes)] from a stream's ``t_ns`` int64[n] and ``values`` [n, d]."""
+        raw = np.asarray(values, dtype=np.float64)[:, self._cols]
+        return self._scale(self._kind.batch(t_ns, raw))
+
+    def _scale(self, raw: np.ndarray) -> np.ndarray:
+        """In place on ``raw`` (the caller's own copy): an hour of 50 Hz joints is 25 MB an array."""
+        if self._lo is None or self._span is None:
+            return raw
+        x = np.subtract(raw, self._lo, out=raw)
+        x /= self._span
+        self.clipped += np.count_nonzero(x < 0.0, axis=0) + np.count_nonzero(x > 1.0, axis=0)
+        return np.clip(x, 0.0, 1.0, out=x)
+
+    def step(self, t_ns: int, values: np.ndarray) -> np.ndarray:
+        """float64[len(attributes)] for one reading (``values`` float[d], the stream's columns)."""
+        raw = np.asarray(values, dtype=np.float64)[self._cols]
+        gap = self._last_t is not None and (t_ns - self._last_t) > self.max_gap_ns
+        self._last_t = t_ns
+        v = self._kind.step(t_ns, raw, gap)
+        if self._lo is None or self._span is None:
+            return v
+        x = (v - self._lo) / self._span
+        outside = (x < 0.0) | (x > 1.0)
+        if outside.any():
+            self.clipped += outside
+            x = np.clip(x, 0.0, 1.0)
+        return x
 
     # ---- report ------------------------------------------------------------------------------
     def warnings(self, n_readings: int | None = None) -> list[str]:

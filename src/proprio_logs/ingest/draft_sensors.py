@@ -29,6 +29,7 @@ import numpy as np
 
 from proprio_logs.ingest.fields import get
 from proprio_logs.ingest.message_fields import IMU_FIELDS, numeric_fields
+from proprio_logs.profiles.kinds import SENSOR_KINDS, kind_keys
 
 JS_FIELDS = ("position", "velocity", "effort")
 TURN = 2 * math.pi
@@ -247,11 +248,7 @@ def decide(c: Candidate, stats: dict[str, Stats], failed: dict[str, str]) -> Dec
     that could not be read, with why)."""
     left = list(c.notes) + [f"{c.tables[n].get('field', 'its fields')} ({why})" for n, why in failed.items()]
     ok = {n: s for n, s in stats.items() if n not in failed}
-    if c.kind == "joint_state":
-        return _decide_joints(c, ok, left)
-    if c.kind == "imu":
-        return _decide_imu(c, ok, left)
-    return _decide_fields(c, ok, left)
+    return _DECIDE.get(c.kind, _decide_fields)(c, ok, left)
 
 
 def _decide_joints(c: Candidate, stats: dict[str, Stats], left: list[str]) -> Decision:
@@ -376,6 +373,10 @@ def _decide_fields(c: Candidate, stats: dict[str, Stats], left: list[str]) -> De
     return Decision([SensorDraft(role, c.topic, table, detail, s.rate_hz)], left)
 
 
+_DECIDE = {"joint_state": _decide_joints, "imu": _decide_imu, "fields": _decide_fields}
+"""A candidate's kind -> what decides its sensors."""
+
+
 def snake(text: str) -> str:
     """``/robot/limb/left`` -> ``robot_limb_left``."""
     return "_".join(p for p in re.split(r"[^A-Za-z0-9]+", text) if p).lower()
@@ -406,7 +407,6 @@ def name_sensors(drafts: list[SensorDraft]) -> list[SensorDraft]:
             else:
                 d.table = {"name": name, **d.table}
     for d in drafts:  # keep the table's keys in the order the docs list them
-        if d.table["kind"] == "joint_state":
-            order = ("name", "kind", "topic", "field", "prefix", "names", "lo", "hi", "index")
-            d.table = {k: d.table[k] for k in order if k in d.table}
+        order = kind_keys(SENSOR_KINDS[d.table["kind"]])
+        d.table = {k: d.table[k] for k in order if k in d.table}
     return sorted(drafts, key=lambda d: (ROLE_RANK.get(d.role, 5), d.topic))

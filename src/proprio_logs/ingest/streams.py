@@ -7,6 +7,9 @@ path); `plan` tells the reader which fields make a row, `build` turns copied col
 with the same rules as ``row``. `finish` then chooses the times (header by default, falling
 back to log time for messages without a header), sorts, and de-duplicates them (first reading
 of a timestamp kept), counting both in warnings. Memory is that of the sensor's own arrays.
+
+A sensor's kind names its collector by key (`proprio_logs.profiles.kinds.Sensor.collector`);
+`COLLECTORS` holds them: ``paths`` (any numeric fields), ``joint_state``, ``imu``.
 """
 
 from __future__ import annotations
@@ -20,7 +23,8 @@ import numpy as np
 from proprio_logs.errors import TopicError
 from proprio_logs.ingest.columnar import Plan
 from proprio_logs.ingest.fields import get, getter, stamp_ns
-from proprio_logs.profiles.model import FieldsSensor, ImuSensor, JointStateSensor, Sensor
+from proprio_logs.profiles.kinds import Registry, Sensor
+from proprio_logs.profiles.sensors import IMU_FIELDS, ImuSensor, JointStateSensor
 from proprio_logs.types import Stream, TimeSource
 
 
@@ -51,9 +55,12 @@ class Collector:
         """Append a batch: ``stamp`` is the header stamp where ``header``, else the log time."""
         if not self.type:
             self.type = msgtype
-        self._parts.append((stamp, log_ns, pub_ns, rows))
+        self._keep(stamp, log_ns, pub_ns, rows)
         self.count += len(stamp)
         self.headerless += len(header) - int(np.count_nonzero(header))
+
+    def _keep(self, stamp: np.ndarray, log_ns: np.ndarray, pub_ns: np.ndarray, rows: np.ndarray) -> None:
+        self._parts.append((stamp, log_ns, pub_ns, rows))
 
     def row(self, msg: Any) -> Any:
         raise NotImplementedError
@@ -95,6 +102,11 @@ class Collector:
         return stream, self.warnings + warnings
 
 
+COLLECTORS: Registry[Callable[[Any, str], Collector]] = Registry("collector")
+"""Key (a sensor kind's `Sensor.collector`) -> what makes the collector of such a sensor, called
+as ``factory(sensor, where)`` (``where`` names the sensor in messages): a `Collector` class."""
+
+
 def sort_dedupe(t: np.ndarray, values: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """Sort by ``t`` (stable) and keep the first reading of each timestamp; warn about both."""
     warnings: list[str] = []
@@ -121,12 +133,9 @@ class JointStateCollector(Collector):
     message whose field array is empty gives a NaN row (counted in a warning).
     """
 
-    def __init__(self, sensor: JointStateSensor, profile_name: str) -> None:
-        super().__init__(
-            sensor.name, sensor.topic, sensor.raw_fields, f"sensor {sensor.name!r} of profile {profile_name!r}"
-        )
+    def __init__(self, sensor: JointStateSensor, where: str) -> None:
+        super().__init__(sensor.name, sensor.topic, sensor.raw_fields, where)
         self.sensor = sensor
-        self.profile_name = profile_name
         self._lookup: dict[tuple[str, ...], np.ndarray] = {}
         self._fixed = np.asarray(sensor.index, dtype=np.intp) if sensor.index is not None else None
         self._nan = np.full(len(sensor.names), np.nan)
@@ -216,13 +225,17 @@ class JointStateCollector(Collector):
         return super().finish(source)
 
 
-class PathCollector(Collector):
-    """Numeric fields by path (``angular_velocity.x``, ``motor.current[3]``, ``data[0]``)."""
+COLLECTORS.add("joint_state", JointStateCollector)
 
-    def __init__(self, name: str, topic: str, paths: tuple[str, ...], where: str) -> None:
-        super().__init__(name, topic, paths, where)
+
+class PathCollector(Collector):
+    """Numeric fields by path (``angular_velocity.x``, ``motor.current[3]``, ``data[0]``): the
+    sensor's `Sensor.raw_fields`."""
+
+    def __init__(self, sensor: Sensor, where: str) -> None:
+        super().__init__(sensor.name, sensor.topic, sensor.raw_fields, where)
         try:
-            self._getters: list[Callable[[Any], Any]] = [getter(p) for p in paths]
+            self._getters: list[Callable[[Any], Any]] = [getter(p) for p in self.fields]
         except ValueError as err:
             raise TopicError(
                 f"Field path {err.args[0]!r} of {where} is malformed; write e.g. 'motor.current[3]'."
@@ -249,6 +262,9 @@ class PathCollector(Collector):
         return Plan(tuple(self._getters), _no_key, _floats)
 
 
+COLLECTORS.add("paths", PathCollector)
+
+
 def _no_key(msg: Any) -> None:
     return None
 
@@ -262,11 +278,9 @@ class ImuCollector(PathCollector):
     and a warning counts them.
     """
 
-    _PARTS = ("angular_velocity", "linear_acceleration", "orientation")
-
     def __init__(self, sensor: ImuSensor, where: str) -> None:
-        super().__init__(sensor.name, sensor.topic, sensor.raw_fields, where)
-        cols = {f: [k for k, c in enumerate(self.fields) if c.startswith(f + ".")] for f in self._PARTS}
+        super().__init__(sensor, where)
+        cols = {f: [k for k, c in enumerate(self.fields) if c.startswith(f + ".")] for f in IMU_FIELDS}
         self._cols = {f: c for f, c in cols.items() if c}
         self._cov = {f: getter(f"{f}_covariance[0]") for f in self._cols}
         self.missing = dict.fromkeys(self._cols, 0)
@@ -327,15 +341,12 @@ class ImuCollector(PathCollector):
         return stream, warnings
 
 
+COLLECTORS.add("imu", ImuCollector)
+
+
 def collector_for(sensor: Sensor, profile_name: str) -> Collector:
-    where = f"sensor {sensor.name!r} of profile {profile_name!r}"
-    if isinstance(sensor, JointStateSensor):
-        return JointStateCollector(sensor, profile_name)
-    if isinstance(sensor, ImuSensor):
-        return ImuCollector(sensor, where)
-    if isinstance(sensor, FieldsSensor):
-        return PathCollector(sensor.name, sensor.topic, sensor.paths, where)
-    raise TypeError(sensor)
+    """The collector its kind names (`Sensor.collector`, a key of `COLLECTORS`)."""
+    return COLLECTORS[sensor.collector](sensor, f"sensor {sensor.name!r} of profile {profile_name!r}")
 
 
 class StampCollector(Collector):
@@ -346,20 +357,9 @@ class StampCollector(Collector):
         super().__init__(topic, topic, (), f"the header stamps of {topic}")
         self.stamps: list[np.ndarray] = []
 
-    def extend(
-        self,
-        msgtype: str,
-        stamp: np.ndarray,
-        header: np.ndarray,
-        log_ns: np.ndarray,
-        pub_ns: np.ndarray,
-        rows: np.ndarray,
-    ) -> None:
+    def _keep(self, stamp: np.ndarray, log_ns: np.ndarray, pub_ns: np.ndarray, rows: np.ndarray) -> None:
         """Keep the stamps alone (the header stamp, else the log time): 8 bytes a message."""
-        self.type = self.type or msgtype
         self.stamps.append(np.asarray(stamp, dtype=np.int64))
-        self.count += len(stamp)
-        self.headerless += len(header) - int(np.count_nonzero(header))
 
     def row(self, msg: Any) -> Any:
         return ()
