@@ -83,6 +83,7 @@ def test_borealtc_runs_wheels_imu_and_labels(tmp_path: Path) -> None:
     splits = json.loads((out / "splits.json").read_text())
     assert sorted(splits["train"] + splits["test"]) == ["asphalt_00.mcap", "snow_00.mcap"]
     assert splits["skipped"] == ["snow_01"] and splits["extra"] == ["mixed_00.mcap"]
+    assert sorted(r for f in splits["folds"] for r in f) == splits["train"]  # folds of the training runs only
     prof = profile(
         ["asphalt", "snow"],
         IMU,
@@ -170,6 +171,7 @@ def test_ur3_cobotops_cycles_flags_and_real_clock(tmp_path: Path) -> None:
     ok(convert("ur3_cobotops", src, out))
     splits = json.loads((out / "splits.json").read_text())
     assert splits["train"] == ["run_000_cycle_001.mcap"] and splits["test"] == ["run_001_cycle_002.mcap"]
+    assert sorted(r for f in splits["folds"] for r in f) == splits["train"]
     names = [
         "shoulder_pan_joint",
         "shoulder_lift_joint",
@@ -223,6 +225,7 @@ def test_hiro_snap_wrench_joints_and_phases(tmp_path: Path) -> None:
     splits = json.loads((out / "splits.json").read_text())
     assert splits["skipped"] == ["20160930-HIRO_ERROR-05"]
     assert sorted(splits["train"] + splits["test"]) == ["20121127-HIROSA-S-02.mcap", "20121127-HIROSA-S-30.mcap"]
+    assert sorted(r for f in splits["folds"] for r in f) == splits["train"]
     ft = {
         "name": "ft",
         "kind": "fields",
