@@ -408,6 +408,12 @@ def staged_output(out: Path, *, kind: str = "folder", param: str = "output") -> 
 
 
 # ---------------------------------------------------------------- naming
+def is_rosbag2(path: Path | str) -> bool:
+    """A rosbag2 bag's folder: it holds a ``metadata.yaml``. The one test of it for readers and
+    writers alike (here, below ingest, because outputs ask it too: a folder of outputs is none)."""
+    return os.path.isfile(os.path.join(path, "metadata.yaml"))
+
+
 def default_output(recording: Path, suffix: str) -> Path:
     """The one output-naming rule: ``<rec stem><suffix>`` beside the input (``run.mcap`` with
     ``.labels.parquet`` is ``run.labels.parquet``; a rosbag2 folder ``run/`` gives ``run<suffix>``
@@ -434,7 +440,7 @@ def output_targets(
         )
     if output is None:
         targets = [default_output(r, suffix) for r in recordings]
-    elif output.is_dir() and not (output / "metadata.yaml").is_file():  # a folder of outputs, not a rosbag2 output
+    elif output.is_dir() and not is_rosbag2(output):  # a folder of outputs, not a rosbag2 output
         targets = [output / default_output(r, suffix).name for r in recordings]
     else:
         targets = [output]

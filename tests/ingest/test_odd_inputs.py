@@ -137,7 +137,8 @@ def test_a_folder_of_unrelated_mcaps_is_many_recordings_not_one(tmp_path: Path) 
     from proprio_logs.errors import UnsupportedFormatError
     from proprio_logs.fleet import expand_inputs
     from proprio_logs.ingest import messages
-    from proprio_logs.ingest.formats import open_source, split_bag_files
+    from proprio_logs.ingest.bag.rosbag2 import split_bag_files
+    from proprio_logs.ingest.formats import open_source
     from proprio_logs.writers import RecordingWriter
 
     loose, split = tmp_path / "loose", tmp_path / "split"

@@ -11,14 +11,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from proprio_logs._io import is_rosbag2
 from proprio_logs.errors import OutputError
-from proprio_logs.export.bag_annotate import copy_bag_with_predictions, is_rosbag1, is_rosbag2
+from proprio_logs.export.bag_annotate import copy_bag_with_predictions, is_rosbag1, is_rosbag2_input
 from proprio_logs.export.mcap_annotate import copy_with_predictions
+from proprio_logs.ingest.formats import sniff
 from proprio_logs.types import Deviation, Predictions
 
 __all__ = ["annotated_kind", "check_annotated", "write_annotated"]
-
-_MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 def annotated_kind(dst: Path) -> str | None:
@@ -28,16 +28,9 @@ def annotated_kind(dst: Path) -> str | None:
     suffix = dst.suffix.lower()
     if suffix in (".mcap", ".bag"):
         return suffix[1:]
-    if (dst.is_dir() and (dst / "metadata.yaml").is_file()) or (not suffix and not dst.exists()):
+    if is_rosbag2(dst) or (not suffix and not dst.exists()):
         return "rosbag2"
     return None
-
-
-def _is_mcap(path: Path) -> bool:
-    if not path.is_file():
-        return False
-    with path.open("rb") as f:
-        return f.read(8) == _MCAP_MAGIC
 
 
 def check_annotated(src: Path, dst: Path) -> str:
@@ -48,11 +41,11 @@ def check_annotated(src: Path, dst: Path) -> str:
     src, dst = Path(src), Path(dst)
     kind = annotated_kind(dst)
     ok: tuple[str, ...]
-    if _is_mcap(src):
+    if sniff(src) == "mcap":
         fmt, ok = "an MCAP file", ("mcap",)
     elif is_rosbag1(src):
         fmt, ok = "a ROS 1 bag", ("mcap", "bag")
-    elif is_rosbag2(src):
+    elif is_rosbag2_input(src):
         fmt, ok = "a rosbag2 bag", ("mcap", "rosbag2")
     else:
         fmt, ok = "no MCAP file or ROS bag", ()
@@ -84,6 +77,6 @@ def write_annotated(
     """
     src, dst = Path(src), Path(dst)
     kind = check_annotated(src, dst)
-    if kind == "mcap" and _is_mcap(src):
+    if kind == "mcap" and sniff(src) == "mcap":
         return copy_with_predictions(src, dst, predictions, deviations, force=force)
     return copy_bag_with_predictions(src, dst, predictions, deviations, as_mcap=kind == "mcap", force=force)

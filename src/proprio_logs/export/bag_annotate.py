@@ -19,28 +19,25 @@ from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from proprio_logs._io import check_output, staged_output
+from proprio_logs._io import check_output, is_rosbag2, staged_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import TOPICS, EncodedChannel, activity_channels
 from proprio_logs.export.mcap_annotate import merged
+from proprio_logs.ingest.formats import sniff
 from proprio_logs.types import Deviation, Predictions
 
-__all__ = ["copy_bag_with_predictions", "is_rosbag1", "is_rosbag2"]
+__all__ = ["copy_bag_with_predictions", "is_rosbag1", "is_rosbag2_input"]
 
 
 def is_rosbag1(path: Path) -> bool:
-    """A ROS 1 bag file (by its magic, not its name)."""
-    path = Path(path)
-    if not path.is_file():
-        return False
-    with path.open("rb") as f:
-        return f.read(13) == b"#ROSBAG V2.0\n"
+    """A ROS 1 bag file (by its magic, not its name: `proprio_logs.ingest.formats.sniff`)."""
+    return sniff(path) == "bag"
 
 
-def is_rosbag2(path: Path) -> bool:
-    """A rosbag2 folder (``metadata.yaml``) or a lone ``.db3`` storage file."""
+def is_rosbag2_input(path: Path) -> bool:
+    """A rosbag2 bag rosbags' reader copies: a rosbag2 folder (`is_rosbag2`) or a lone ``.db3``."""
     path = Path(path)
-    return (path.is_dir() and (path / "metadata.yaml").is_file()) or (path.is_file() and path.suffix == ".db3")
+    return is_rosbag2(path) or (path.is_file() and path.suffix == ".db3")
 
 
 def _open_reader(src: Path, ros1: bool) -> Any:
@@ -209,7 +206,7 @@ def copy_bag_with_predictions(
 
     src, dst = Path(src), Path(dst)
     ros1 = is_rosbag1(src)
-    if not ros1 and not is_rosbag2(src):
+    if not ros1 and not is_rosbag2_input(src):
         raise RecordingError(f"{src} is no ROS bag (a .bag file, a rosbag2 folder or a .db3 file).")
     check_output(dst, inputs=[src], force=force, folder=not (as_mcap or ros1))
     default = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)

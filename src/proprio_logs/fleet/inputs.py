@@ -18,6 +18,7 @@ import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path, PosixPath
 
+from proprio_logs._io import is_rosbag2
 from proprio_logs.errors import InputError
 
 RECORDING_SUFFIXES = (".mcap", ".bag")
@@ -49,14 +50,15 @@ def _unreadable(folder: Path | str, err: OSError) -> str:
 
 
 def is_rosbag2_folder(path: Path) -> bool:
-    """A folder that is one rosbag2 recording: its ``metadata.yaml`` says so, or without one, its
-    files are named as one bag split over several (`proprio_logs.ingest.formats.split_bag_files`).
-    Raises `OSError` for a folder that cannot be listed."""
-    from proprio_logs.ingest.formats import split_bag_files
+    """A folder that is one rosbag2 recording: its ``metadata.yaml`` says so (`is_rosbag2`), or
+    without one, its files are named as one bag split over several
+    (`proprio_logs.ingest.bag.rosbag2.split_bag_files`). Raises `OSError` for a folder that cannot
+    be listed."""
+    from proprio_logs.ingest.bag.rosbag2 import split_bag_files
 
     if not os.path.isdir(path):
         return False
-    return os.path.isfile(Path(path) / "metadata.yaml") or split_bag_files(path) is not None
+    return is_rosbag2(path) or split_bag_files(path) is not None
 
 
 def find_recordings(folder: Path, base: Path | None = None) -> list[Path]:

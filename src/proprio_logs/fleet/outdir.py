@@ -25,7 +25,7 @@ import stat
 from collections.abc import Iterator
 from pathlib import Path
 
-from proprio_logs._io import MARKER, mark_ours, read_marker
+from proprio_logs._io import MARKER, is_rosbag2, mark_ours, read_marker
 from proprio_logs.errors import OutputError
 
 META_KEY = "proprio_logs.fleet"
@@ -158,7 +158,7 @@ def _check_folder(out: Path) -> None:
         raise OutputError(
             f"Output {out} is a file; the dataset of many recordings needs a folder (end -o with '/').", param="output"
         )
-    if os.path.isfile(out / "metadata.yaml"):
+    if is_rosbag2(out):
         raise OutputError(f"Output {out} is a rosbag2 folder; write the dataset into another folder.", param="output")
     marker = _read_marker(out) if os.path.isdir(out) else None
     if marker == {}:

@@ -26,7 +26,7 @@ from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batch_of
 from proprio_logs.ingest.mcap.chunks import CHUNK, MAX_CHUNK_BYTES, BadChunk, chunk_too_big, cut_chunk, record_warning
 from proprio_logs.ingest.mcap.source import MAGIC, decoder_for
-from proprio_logs.ingest.source import Channel, RawTuple
+from proprio_logs.ingest.source import Channel, RawTuple, Source
 
 POLL_S = 0.2
 """How long a read waits before looking at the file again."""
@@ -69,13 +69,14 @@ class _Growing:
         return out
 
 
-class FollowSource:
+class FollowSource(Source):
     """A `Source` over a growing MCAP: `batches` blocks for new messages until the end."""
 
     format = "mcap"
 
     def __init__(self, path: Path, *, idle_s: float | None = None, poll_s: float = POLL_S) -> None:
         self.path = Path(path)
+        self.name = str(self.path)
         self.warnings: list[str] = []
         self._fh = self.path.open("rb")
         head = self._fh.read(len(MAGIC))
@@ -150,9 +151,6 @@ class FollowSource:
 
     def channels(self) -> list[Channel]:
         return list(self._channels.values())
-
-    def message_count(self, topics: set[str]) -> int | None:
-        return None
 
     def _take(self, rec: Any, topics: set[str] | None, pending: dict[int, list[Any]]) -> None:
         from mcap.records import Channel as McapChannel

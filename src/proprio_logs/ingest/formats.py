@@ -1,4 +1,10 @@
-"""Which reader a path needs: sniffed from its content and layout, not trusted from its name.
+"""The format registry: which reader a path needs, sniffed from its content and layout, not
+trusted from its name.
+
+Each format module registers a `FormatSpec` (`register_format`) when imported: the MCAP reader
+(`ingest.mcap`), the ROS bags (`ingest.bag`: ``.bag``, rosbag2). `open_source` asks each in
+the order registered whether a path is its, and opens it with the first that says yes; as
+rosbags keeps its storage plugins, so a new format is one module and no branch here.
 
 Anything that is no regular file or folder (a named pipe, a socket, a device) is refused before
 it is opened: reading a FIFO blocks until someone writes to it, which may be never.
@@ -8,18 +14,17 @@ from __future__ import annotations
 
 import errno
 import os
-import re
 import stat
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
-from proprio_logs.ingest.mcap.source import MAGIC as MCAP_MAGIC
-from proprio_logs.ingest.mcap.source import McapSource
 from proprio_logs.ingest.source import Source
 
-BAG_MAGIC = b"#ROSBAG V2.0\n"
-SQLITE_MAGIC = b"SQLite format 3\x00"
-SUPPORTED = "an MCAP file (.mcap), a ROS 1 bag (.bag), a rosbag2 folder or a lone rosbag2 .db3"
+HEAD = 16
+"""Bytes of a file's start that sniffing sees (every format's magic fits)."""
+
 _SPECIAL = (
     (stat.S_ISFIFO, "a named pipe (FIFO)"),
     (stat.S_ISSOCK, "a socket"),
@@ -58,121 +63,73 @@ def check_input(path: Path, *, what: str = "Recording", folder_ok: bool = True) 
     )
 
 
-def _rosbag2_storage(folder: Path) -> tuple[str, list[Path]]:
-    """Storage identifier and files of a rosbag2 folder, from its metadata.yaml."""
-    from ruamel.yaml import YAML, YAMLError
+@dataclass(frozen=True)
+class FormatSpec:
+    """One recording format. ``sniff(path, head)``: whether ``path`` (a regular file, or a
+    folder) is of this format, from ``head``, its first `HEAD` bytes (empty for a folder), and
+    its layout; it opens nothing. ``open(path)``: the opened `Source` (the caller closes it), or
+    a `RecordingError` saying why this file of the format cannot be read. ``what``: the format
+    as error messages list it (``"an MCAP file (.mcap)"``)."""
 
-    meta = folder / "metadata.yaml"
-    fix = "Fix it, or move it out of the folder to read the folder's storage files without it."
-    try:
-        info = YAML(typ="safe").load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
-        storage = str(info.get("storage_identifier", ""))
-        files = [folder / str(f) for f in info.get("relative_file_paths", [])]
-        compression = str(info.get("compression_mode", "") or "")
-    except UnicodeDecodeError as err:
-        raise RecordingError(
-            f"{meta} is not valid rosbag2 metadata (it is not UTF-8 text: byte 0x{err.object[err.start]:02x} at "
-            f"position {err.start}). {fix}"
-        ) from err
-    except (OSError, YAMLError, KeyError, TypeError, AttributeError, ValueError) as err:
-        detail = " ".join(str(err).split()) or type(err).__name__
-        raise RecordingError(f"{meta} is not valid rosbag2 metadata ({detail}). {fix}") from err
-    if compression:
-        storage = storage + "+compressed"
-    return storage, files
+    name: str
+    what: str
+    sniff: Callable[[Path, bytes], bool]
+    open: Callable[[Path], Source]
 
 
-_SPLIT = re.compile(r"^(?P<name>.+)_(?P<k>\d+)\.(?P<ext>mcap|db3)$")
+FORMATS: dict[str, FormatSpec] = {}
+"""The registered formats by name, in the order they are sniffed."""
 
 
-def split_bag_files(folder: Path) -> list[Path] | None:
-    """The storage files of one rosbag2 bag split over several files, recognised without its
-    metadata.yaml by rosbag2's naming (``<name>_0.mcap``, ``<name>_1.mcap``, ...: one name, one
-    extension, indices 0..n-1), in index order; None when the folder's files are not that."""
-    files = [f for f in Path(folder).iterdir() if f.suffix in (".mcap", ".db3") and not f.name.startswith(".")]
-    found = [(_SPLIT.match(f.name), f) for f in files]
-    if len(files) < 2 or any(m is None for m, _ in found):
-        return None
-    keys = {(m.group("name"), m.group("ext")) for m, _ in found if m is not None}
-    order = sorted((int(m.group("k")), f) for m, f in found if m is not None)
-    if len(keys) != 1 or [k for k, _ in order] != list(range(len(order))):
-        return None
-    return [f for _, f in order]
+def register_format(spec: FormatSpec) -> None:
+    """Read ``spec``'s files from now on (a later spec of the same name replaces it in place)."""
+    FORMATS[spec.name] = spec
+
+
+def supported() -> str:
+    """What proprio-logs reads, for error messages: every registered format's ``what``."""
+    return ", ".join(spec.what for spec in FORMATS.values())
 
 
 def open_source(path: Path | str) -> Source:
-    """Open any supported recording as a `Source` (caller closes it)."""
+    """Open any supported recording as a `Source` (caller closes it, or uses it in ``with``)."""
     path = Path(path)
     check_input(path)
-    if path.is_dir():
-        from proprio_logs.ingest.bag.source import RosbagsSource
-
-        if (path / "metadata.yaml").is_file():
-            storage, files = _rosbag2_storage(path)
-            for f in files:
-                if os.path.lexists(f):
-                    check_input(f, what="Storage file", folder_ok=False)
-            if storage == "mcap" and files and all(f.is_file() for f in files):
-                return McapSource(files, format="rosbag2-mcap")
-            if storage.startswith("sqlite3") and _any_truncated(files):
-                return RosbagsSource(path, format="rosbag2", files=files)
-            return RosbagsSource(path, format="rosbag2" if storage.startswith("sqlite3") else "rosbag2-mcap")
-        mcaps = sorted(path.glob("*.mcap"))
-        for f in mcaps:
-            check_input(f, what="Storage file", folder_ok=False)
-        split = split_bag_files(path) if len(mcaps) > 1 else None
-        if len(mcaps) > 1 and split is None:
-            raise UnsupportedFormatError(
-                f"Folder {path} holds {len(mcaps)} .mcap files but no metadata.yaml, and their names are not one "
-                f"split bag's (<name>_0.mcap, <name>_1.mcap, ...): they are {len(mcaps)} recordings. Give one of "
-                f"them, or give the folder to label, diff-control or evaluate, which read each as a recording."
-            )
-        if mcaps:
-            src = McapSource(split or mcaps, format="rosbag2-mcap")
-            if len(mcaps) > 1:
-                src.warnings.append(f"{path} has no metadata.yaml: read its {len(mcaps)} .mcap files as one recording.")
-            return src
-        dbs = sorted(path.glob("*.db3"))
-        if dbs:
-            for f in dbs:
-                check_input(f, what="Storage file", folder_ok=False)
-            bag = RosbagsSource(path, format="rosbag2", files=dbs)
-            what = "its .db3 file" if len(dbs) == 1 else f"its {len(dbs)} .db3 files as one recording"
-            bag.warnings.insert(0, f"{path} has no metadata.yaml: read {what}, as `ros2 bag reindex` would.")
-            return bag
-        raise UnsupportedFormatError(
-            f"Folder {path} is no rosbag2 bag (no metadata.yaml, no .mcap or .db3 inside); expected {SUPPORTED}."
-        )
-    return _open_file(path)
+    folder = path.is_dir()
+    head = b"" if folder else _head(path)
+    spec = _spec(path, head)
+    if spec is not None:
+        return spec.open(path)
+    if folder:
+        raise UnsupportedFormatError(f"Folder {path} is no recording proprio-logs reads; expected {supported()}.")
+    if not head:
+        raise RecordingError(f"{path} is empty (0 bytes); expected {supported()}.")
+    raise UnsupportedFormatError(f"{path} is not a recording proprio-logs reads; expected {supported()}.")
 
 
-def _any_truncated(files: list[Path]) -> bool:
-    """Whether a ``.db3`` of a rosbag2 folder is shorter than its header says (read it alone)."""
-    from proprio_logs.ingest.bag.sqlite_recover import truncation
-
-    return any(f.suffix == ".db3" and f.is_file() and truncation(f) for f in files)
-
-
-def _open_file(path: Path) -> Source:
+def _head(path: Path) -> bytes:
     try:
         with path.open("rb") as fh:
-            head = fh.read(16)
+            return fh.read(HEAD)
     except OSError as err:
         raise RecordingError(f"Recording {path} cannot be read ({err.strerror}); check its permissions.") from err
-    if head.startswith(MCAP_MAGIC):
-        return McapSource([path])
-    if head.startswith(BAG_MAGIC):
-        from proprio_logs.ingest.bag.source import RosbagsSource
 
-        return RosbagsSource(path, format="bag")
-    if head.startswith(SQLITE_MAGIC):
-        if path.suffix != ".db3":
-            raise UnsupportedFormatError(
-                f"{path} is an SQLite database but not named .db3; rename it to .db3 if it is a rosbag2 storage file."
-            )
-        from proprio_logs.ingest.bag.source import RosbagsSource
 
-        return RosbagsSource(path, format="rosbag2")
-    if not head:
-        raise RecordingError(f"{path} is empty (0 bytes); expected {SUPPORTED}.")
-    raise UnsupportedFormatError(f"{path} is not a recording proprio-logs reads; expected {SUPPORTED}.")
+def _spec(path: Path, head: bytes) -> FormatSpec | None:
+    return next((spec for spec in FORMATS.values() if spec.sniff(path, head)), None)
+
+
+def sniff(path: Path | str) -> str | None:
+    """The name of the format ``path`` is (as `open_source` would read it), from its first bytes;
+    None for a path that is no regular file or folder, or no format's (`OSError` where the file
+    cannot be read)."""
+    path = Path(path)
+    if path.is_dir():
+        head = b""
+    elif path.is_file():
+        with path.open("rb") as fh:
+            head = fh.read(HEAD)
+    else:
+        return None
+    spec = _spec(path, head)
+    return spec.name if spec is not None else None

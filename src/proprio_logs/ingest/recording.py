@@ -11,7 +11,6 @@ import numpy as np
 from proprio_logs.errors import ProfileError, ProprioLogsError, TopicError
 from proprio_logs.ingest.columnar import ChannelReader, MessageDecoder
 from proprio_logs.ingest.formats import open_source
-from proprio_logs.ingest.mcap.source import McapSource
 from proprio_logs.ingest.source import Channel, Source
 from proprio_logs.ingest.streams import Collector, LabelCollector, StampCollector, collector_for, sort_dedupe
 from proprio_logs.profiles.loader import load_profile, match_profile
@@ -27,17 +26,6 @@ def _time_source(value: TimeSource | str | None, profile: Profile | None) -> Tim
         return TimeSource(value)
     except ValueError:
         raise ProfileError(f"time_source {value!r} is not one of 'header', 'log', 'publish'.", param=param) from None
-
-
-def _source_warnings(src: Source) -> list[str]:
-    out = list(src.warnings)
-    if isinstance(src, McapSource):
-        out += src.file_warnings()
-    return out
-
-
-def src_name(src: Source) -> str:
-    return str(getattr(src, "path", None) or ", ".join(str(f.path) for f in getattr(src, "files", [])))
 
 
 def _topic_types(src: Source) -> dict[str, str]:
@@ -83,7 +71,7 @@ def _decode(
         ch = batch.channel
         dec = decoders.get(ch.key)
         if dec is None:
-            dec = decoders[ch.key] = MessageDecoder(src.decoder(ch), src_name(src))
+            dec = decoders[ch.key] = MessageDecoder(src.decoder(ch), src.name)
         decoded: dict[int, Any] = {}
         masks: dict[bytes, np.ndarray] = {}
         for h in handlers[ch.topic]:
@@ -253,7 +241,7 @@ def read_source(
         labels = LabelCollector(prof.annotation.topic, prof.annotation.field)
         handlers.setdefault(labels.topic, []).append(labels)
     log_times, copied = _decode(src, handlers, progress, fast_path=fast_path)
-    warnings = _source_warnings(src)
+    warnings = src.file_warnings()
     streams = {}
     for c in collectors:
         stream, w = c.finish(time_source)
@@ -350,7 +338,7 @@ def inspect_clocks(
         wanted = set(topics) if topics is not None else None
         log_times: dict[str, list[np.ndarray]] = {t: [] for t in chans if wanted is None or t in wanted}
         pub_times: dict[str, list[np.ndarray]] = {t: [] for t in log_times}
-        indexed = src.index_log_times(wanted) if isinstance(src, McapSource) and ts is not TimeSource.publish else None
+        indexed = src.index_log_times(wanted) if ts is not TimeSource.publish else None
         if indexed is not None:
             for t, parts in indexed.items():
                 log_times.setdefault(t, []).extend(parts)
@@ -372,7 +360,7 @@ def inspect_clocks(
             clocks = dict.fromkeys(times, "publish")
         elif ts is TimeSource.header:
             _header_times(src, chans, times, clocks, meta.warnings)
-        meta.warnings[:0] = _source_warnings(src)  # after the reads: a chunk they found corrupt is in it
+        meta.warnings[:0] = src.file_warnings()  # after the reads: a chunk they found corrupt is in it
         meta.topics = {t: _topic_info(t, chans.get(t), v) for t, v in sorted(times.items())}
         starts = [i.start_ns for i in meta.topics.values() if i.start_ns is not None]
         ends = [i.end_ns for i in meta.topics.values() if i.end_ns is not None]

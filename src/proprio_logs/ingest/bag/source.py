@@ -24,7 +24,7 @@ from typing import Any
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batches_from_raw
-from proprio_logs.ingest.source import Channel, RawTuple
+from proprio_logs.ingest.source import Channel, RawTuple, Source
 
 _READ_ERRORS = (OSError, ValueError, KeyError, AssertionError, UnicodeDecodeError, struct.error, EOFError, MemoryError)
 """What rosbags' readers raise on damaged bytes besides their own errors: a length read from the
@@ -72,7 +72,7 @@ def _open_anyreader(paths: list[Path], path: Path) -> Any:
     return reader
 
 
-class RosbagsSource:
+class RosbagsSource(Source):
     """A rosbag1 ``.bag``, a rosbag2 folder with sqlite3 storage, or lone ``.db3`` files.
 
     ``files``: the ``.db3`` storage files to read as one recording (a folder without
@@ -81,6 +81,7 @@ class RosbagsSource:
 
     def __init__(self, path: Path, *, format: str, files: list[Path] | None = None) -> None:
         self.path = path
+        self.name = str(path)
         self.format = format
         self.warnings: list[str] = []
         self._tmp: tempfile.TemporaryDirectory[str] | None = None

@@ -41,7 +41,7 @@ from proprio_logs.ingest.mcap.chunks import (
     index_log_times,
     record_warning,
 )
-from proprio_logs.ingest.source import Channel, RawTuple
+from proprio_logs.ingest.source import Channel, RawTuple, Source
 
 MAGIC = b"\x89MCAP0\r\n"
 _OPCODES = frozenset(range(0x01, 0x10))
@@ -430,10 +430,11 @@ def decoder_for(
 _FORMATS = {"cdr": "mcap-ros2", "ros1": "mcap-ros1", "json": "mcap-json", "protobuf": "mcap-protobuf"}
 
 
-class McapSource:
+class McapSource(Source):
     """One or several MCAP files read as one recording (merged in log-time order)."""
 
     def __init__(self, paths: list[Path], *, format: str | None = None) -> None:
+        self.name = ", ".join(str(p) for p in paths)
         self.files: list[McapFile] = []
         try:
             for i, p in enumerate(paths):
@@ -469,7 +470,7 @@ class McapSource:
 
     def file_warnings(self) -> list[str]:
         """Sentences for damaged files: chunks skipped, files that ended early (how much was recovered)."""
-        out = []
+        out = list(self.warnings)
         for f in self.files:
             out += f.warnings
             cut = f.truncated_at
