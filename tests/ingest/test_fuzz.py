@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from proprio_logs.errors import ProprioLogsError
@@ -38,6 +38,7 @@ def _read_all(path: Path) -> None:
     cut=st.floats(0.0, 1.0),
     flips=st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), max_size=4),
 )
+@example(fmt="bag", cut=0.5, flips=[(0.1342602610990458, 0)])  # a connection type 'sensor_msgs\x00JointState'
 def test_damaged_files_fail_cleanly(tmp_path_factory, originals, fmt, cut, flips):
     data = bytearray(originals[fmt])
     for where, byte in flips:

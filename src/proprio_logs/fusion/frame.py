@@ -26,10 +26,14 @@ def _stream(recording: Recording, profile: Profile, name: str) -> Stream:
         )
     if len(s) < 2:
         said = recording.meta.warnings  # first the file's own (a corrupt chunk, a cut): the likely reason
-        why = f"Reading it warned: {said[0]}" + (f" (and {len(said) - 1} more warning(s))" if len(said) > 1 else "")
+        why = (
+            f"Reading it warned: {said[0]}" + (f" (and {len(said) - 1} more warning(s))" if len(said) > 1 else "")
+            if said
+            else "Check that the topic was recorded."
+        )
         raise FusionError(
             f"Sensor {name!r} (topic {s.topic}) of {recording.meta.path} has {len(s)} reading(s); "
-            f"fusion needs at least 2 to interpolate. {why if said else 'Check that the topic was recorded.'}"
+            f"fusion needs at least 2 to interpolate. {why}"
         )
     return s
 

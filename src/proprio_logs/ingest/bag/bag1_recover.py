@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import bz2
 import io
+import re
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -36,6 +37,10 @@ MAX_RECORD = 1 << 30
 _OP_MSG, _OP_BAGHEADER, _OP_CHUNK, _OP_CONNECTION = 2, 3, 5, 7
 _U32 = struct.Struct("<I")
 _CUT_CHUNK = "the file ends inside a chunk"
+
+
+_MSGTYPE = re.compile(r"[A-Za-z][A-Za-z0-9_]*/(msg/)?[A-Za-z][A-Za-z0-9_]*")
+"""A connection's message type as a bag writes it (``pkg/Type``; ``pkg/msg/Type`` seen too)."""
 
 
 class _Stop(Exception):
@@ -186,9 +191,12 @@ def _connection(header: Any, data: bytes) -> tuple[int, dict[str, Any]]:
     from rosbags.typesys.msg import normalize_msgtype
 
     fields = _header(data)
+    msgtype = fields.get_string("type")
+    if not _MSGTYPE.fullmatch(msgtype):  # rosbags' writer asserts on what it cannot denormalise
+        raise ValueError(f"its type {msgtype[:80]!r} is no ROS message type name")
     info: dict[str, Any] = {
         "topic": header.get_string("topic"),
-        "msgtype": normalize_msgtype(fields.get_string("type")),
+        "msgtype": normalize_msgtype(msgtype),
         "msgdef": fields.get_string("message_definition"),
         "md5sum": fields.get_string("md5sum") or "*",
     }
