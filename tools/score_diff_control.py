@@ -86,10 +86,10 @@ def truth_events(path: Path, min_s: float = 1.0) -> list[tuple[int, int, str, st
 
 
 def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool = True, body: Path | None = None) -> dict:
-    from proprio_logs.analyze import diff_control
+    from proprio_logs.api import diff_control_file
 
     t = time.perf_counter()
-    res = diff_control(path, model=model, physical=physical, body=body)
+    res = diff_control_file(path, model=model, physical=physical, body=body)
     seconds = time.perf_counter() - t
     t0 = int(res.label.recording.meta.start_ns or res.label.predictions.t_ns[0])
     truth = truth_events(path)

@@ -5,10 +5,14 @@ ranges use (fit: ``--fit-from``, calibration: ``--calib-from``; each seed on tod
 a randomised one, unit ``seed % 7 + 1``), fits the body model on the first set
 (`analyze.physical.fit.fit_body_model`) and sets its CUSUM threshold on the second
 (`analyze.physical.detector.calibrate`, the target rate of `CheckParameters.false_alarms_per_h`).
-Recordings already simulated into ``--out`` are reused.
+Recordings already simulated into ``--out`` are reused. For your own robot, ``--recordings`` and
+``--calib-recordings`` name its clean recordings instead (labelled with the profile's shipped or
+matched classifier, as ``diff-control`` does), and ``-o`` the model file; ``diff-control --body``
+or ``<models>/<profile>-body.onnx`` uses it.
 
     .venv/bin/python tools/train_body_model.py [--fit N] [--fit-from SEED] [--calib N] [--calib-from SEED]
         [--out DIR] [-o models/pepper-body.onnx]
+    .venv/bin/python tools/train_body_model.py --recordings A.mcap B.mcap --calib-recordings C.mcap -o my-body.onnx
 """
 
 from __future__ import annotations
@@ -16,7 +20,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -42,13 +45,11 @@ def clean_recordings(seeds: list[int], out: Path) -> list[Path]:
 
 def signals_of(path: Path):
     """`BaseSignals` of a recording (labelled with the shipped classifier, as diff-control does)."""
-    from proprio_logs.analyze.label import label_recording
-    from proprio_logs.analyze.physical import wheel_sensors
+    from proprio_logs import api
     from proprio_logs.analyze.physical.signals import base_signals
 
-    res = label_recording(path, extra_sensors=wheel_sensors)
-    rec = replace(res.recording, streams={**res.recording.streams, **res.extra_streams})
-    sig = base_signals(rec, res.profile, res.predictions)
+    res = api.label(api.open_recording(path))
+    sig = base_signals(res.recording, res.profile, res.predictions)
     if sig is None:
         raise SystemExit(f"{path}: no wheels, IMU or command to fit on")
     return sig, res.profile
@@ -60,9 +61,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fit-from", type=int, default=9301)
     ap.add_argument("--calib", type=int, default=6, help="seeds to calibrate the threshold on")
     ap.add_argument("--calib-from", type=int, default=9401)
+    ap.add_argument("--recordings", type=Path, nargs="+", default=None,
+                    help="your robot's clean recordings to fit on (instead of simulated ones)")
+    ap.add_argument("--calib-recordings", type=Path, nargs="+", default=None,
+                    help="other clean recordings of it to calibrate the threshold on (with --recordings)")
     ap.add_argument("--out", type=Path, default=Path("/tmp/body_model_train"))
     ap.add_argument("-o", "--output", type=Path, default=ROOT / "models" / "pepper-body.onnx")
     args = ap.parse_args(argv)
+    if (args.recordings is None) != (args.calib_recordings is None):
+        ap.error("--recordings and --calib-recordings go together (fit on some, calibrate on others)")
 
     from proprio_logs.analyze.physical.detector import calibrate, peak_values
     from proprio_logs.analyze.physical.fit import fit_body_model
@@ -70,8 +77,11 @@ def main(argv: list[str] | None = None) -> int:
 
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    fit_paths = clean_recordings(list(range(args.fit_from, args.fit_from + args.fit)), args.out)
-    calib_paths = clean_recordings(list(range(args.calib_from, args.calib_from + args.calib)), args.out)
+    if args.recordings is not None:
+        fit_paths, calib_paths = list(args.recordings), list(args.calib_recordings)
+    else:
+        fit_paths = clean_recordings(list(range(args.fit_from, args.fit_from + args.fit)), args.out)
+        calib_paths = clean_recordings(list(range(args.calib_from, args.calib_from + args.calib)), args.out)
     fit = [signals_of(p) for p in fit_paths]
     profile = fit[0][1]
     model = fit_body_model(

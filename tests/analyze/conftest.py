@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -45,7 +46,7 @@ def sims(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def models_dir(sims, pepper, tmp_path_factory) -> Path:
     """A models folder like the shipped one: ``pepper.onnx`` (centred TCN) and ``pepper-causal.onnx``
-    (the causal reference LSTM), trained briefly on the 60 s script."""
+    (the causal reference LSTM), trained briefly on the 60 s script, and the shipped body model."""
     pytest.importorskip("torch")
     from proprio_logs.fusion import fuse
     from proprio_logs.ingest import open_recording
@@ -57,6 +58,7 @@ def models_dir(sims, pepper, tmp_path_factory) -> Path:
     for kind, name in (("tcn", "pepper.onnx"), ("lstm-ref", "pepper-causal.onnx")):
         r = train([frame], pepper, kind=kind, epochs=3, seed=0)
         save_model(r.model, r.metadata, d / name)
+    shutil.copy(Path(__file__).resolve().parents[2] / "models" / "pepper-body.onnx", d)  # the shipped body model
     return d
 
 

@@ -1,5 +1,6 @@
-"""The physical cross-check on simulated Pepper interference: slick floor (only the IMU feels the
-drag), grip floor (wheels back-driven); wheel-to-body map fitted from the recording."""
+"""The physical cross-check with the shipped body model on simulated Pepper: interference on a
+slick floor (the wheels keep turning, the IMU and the currents feel the drag) and a grip floor
+(the wheels back-driven), a collision, a skipped command, a push; renamed classes; no wheels."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 import proprio_logs as pl
-from proprio_logs.analyze.physical import base_motion, physical_deviations, wheel_joints, wheels_from
+from proprio_logs.analyze.physical import physical_deviations, wheel_joints
 from proprio_logs.fusion import fuse
 from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles import load_profile
@@ -38,7 +39,7 @@ def _no_model_predictions(frame, profile) -> Predictions:
 
 
 @pytest.mark.parametrize("floor", ["slick", "grip"])
-def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> None:
+def test_drag_is_found_within_a_third_of_a_second_of_the_force(sims, pepper, floor) -> None:
     path = sims[floor]
     rec, frame = _open(path, pepper)
     devs = physical_deviations(rec, pepper, _no_model_predictions(frame, pepper))
@@ -46,9 +47,9 @@ def test_drag_is_found_with_onset_within_half_a_second(sims, pepper, floor) -> N
     (d,) = devs
     start = rec.meta.start_ns
     assert (d.commanded, d.observed, d.kind) == ("forward", "backward", "interference")
-    assert -0.3 < (d.start_ns - start) / 1e9 - force_onset(floor, start) < 0.5  # dated by the wheels' load
-    assert (d.start_ns - start) / 1e9 < _truth_onset(path, start) + 0.5  # before the body turns round
-    assert d.duration_s > 2.0  # the slip is held while the wheels keep turning
+    assert abs((d.start_ns - start) / 1e9 - force_onset(floor, start)) <= 0.3  # the force's start
+    assert (d.start_ns - start) / 1e9 < _truth_onset(path, start)  # before the body turns round
+    assert d.duration_s > 2.0  # the whole drag, while the wheels keep turning
 
 
 def test_collision_is_a_stall_from_the_impact_on(sims, pepper) -> None:
@@ -62,23 +63,31 @@ def test_collision_is_a_stall_from_the_impact_on(sims, pepper) -> None:
     labels = list(gt.labels)
     first_move = labels.index("forward")
     impact = int(gt.t_ns[first_move + labels[first_move:].index("standing")])
-    assert abs(d.start_ns - impact) / 1e9 < 0.5
+    assert abs(d.start_ns - impact) / 1e9 <= 0.3
 
 
-def test_slick_floor_wheels_keep_turning_and_the_fit_is_physical(sims, pepper) -> None:
-    path = sims["slick"]
+@pytest.mark.parametrize("scenario, seed", [("push", 21), ("skipped-command", 22)])
+def test_a_push_has_its_side_and_a_skipped_command_dates_from_the_command(tmp_path, pepper, scenario, seed) -> None:
+    pytest.importorskip("mujoco")
+    from proprio_logs.sim.simulate import T0_NS, plan_scenario, simulate
+
+    path = simulate("pepper", scenario, seed, tmp_path / f"{scenario}.mcap").path
     rec, frame = _open(path, pepper)
-    wheels = wheels_from(rec)
-    assert wheels is not None and wheels[1].shape[1] == 3
-    m = base_motion(frame.t_ns, rec, wheels)
-    # wheels in profile order (FR, B, FL); forward: FR and FL turn opposite ways, the back wheel
-    # not at all; 0.07 m radius at +-60 deg -> vx ~0.04 m/s per rad/s of each. One forward move
-    # only excites that wheel pattern, so the fit is pinned along it (others are unidentifiable).
-    forward_pattern = np.array([1.0, 0.0, -1.0])
-    assert float(m.fit[0] @ forward_pattern) == pytest.approx(0.08, abs=0.015)
-    assert abs(float(m.fit[1] @ forward_pattern)) < 0.015  # no sideways motion from it
-    backward = np.nanmin(m.residual[:, 0])
-    assert backward < -0.4  # the body goes backwards while its wheels say forwards
+    devs = physical_deviations(rec, pepper, _no_model_predictions(frame, pepper))
+    assert devs is not None
+    _, plan = plan_scenario("pepper", scenario, seed)
+    t0 = T0_NS + seed * 3_600_000_000_000
+    if scenario == "push":
+        (d,) = devs
+        side = "left" if plan.drag.lateral > 0 else "right"
+        assert (d.kind, d.observed) == ("interference", side)
+        assert abs((d.start_ns - t0) / 1e9 - plan.drag.t_s) <= 0.3
+    else:
+        skipped = [c for c in plan.commands if not c.executed]
+        assert len(devs) == len(skipped)
+        for d, c in zip(devs, skipped):
+            assert (d.kind, d.commanded, d.observed) == ("ignored-command", c.activity, "standing")
+            assert abs((d.start_ns - t0) / 1e9 - c.t_s) <= 0.15  # the annotation's step
 
 
 def test_a_recording_read_without_its_wheels_is_not_checked_nor_read_again(sims, pepper, monkeypatch) -> None:

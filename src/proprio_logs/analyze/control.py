@@ -1,5 +1,7 @@
 """``diff-control`` as a function: label a recording, then find where the body disagreed with
-the control, from the classifier and (for wheeled robots) the physical cross-check."""
+the control, from the classifier and (for wheeled robots with a body model) the physical
+cross-check; a robot with neither wheels nor a body model gets the classifier's deviations alone,
+and a warning says so where it has wheels."""
 
 from __future__ import annotations
 
@@ -11,10 +13,15 @@ import numpy as np
 
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
 from proprio_logs.analyze.label import LabelResult, label_recording
-from proprio_logs.analyze.physical import PhysicalCheck, physical_check, wheel_sensors
-from proprio_logs.analyze.physical.body_model import BodyModel, load_body_model
-from proprio_logs.analyze.physical.check import BodyCheck
-from proprio_logs.analyze.physical.check import body_check as learned_check
+from proprio_logs.analyze.physical import (
+    BodyModel,
+    PhysicalCheck,
+    body_model_for,
+    load_body_model,
+    physical_check,
+    wheel_joints,
+    wheel_sensors,
+)
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
 
@@ -27,7 +34,7 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class DiffResult:
     """``deviations``: the physical cross-check's (``physical``; None where it could not run: no
-    wheels, no IMU orientation) plus the classifier's (``classifier``) that physics confirms
+    wheels, no IMU orientation, no body model) plus the classifier's (``classifier``) that physics confirms
     (`PhysicalCheck.confirms`) and that overlap none of them; without physics, the classifier's.
     ``cleaned``: the fused frame with the deviating steps dropped for training (`drop_deviations`)."""
 
@@ -125,6 +132,8 @@ def diff_control(
         onnx=onnx,
     )
     check = body_check(res, min_duration_s=min_duration_s, body=body) if physical else None
+    if physical and check is None:
+        res = _says_why(res, body)
     res = explained(res, check)
     devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
     return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
@@ -136,7 +145,7 @@ class CheckedLabels:
     it could not run or was not asked for) and, when it failed, why (``check_skipped``)."""
 
     label: LabelResult
-    check: PhysicalCheck | BodyCheck | None
+    check: PhysicalCheck | None
     check_skipped: str | None = None
 
     def deviations(self) -> list[Deviation] | None:
@@ -158,7 +167,7 @@ def label_checked(
     onnx: OnnxModel | None = None,
     follow: Follow | None = None,
 ) -> CheckedLabels:
-    """`label_recording` plus, with ``physical``, the wheel-odometry cross-check in the same pass
+    """`label_recording` plus, with ``physical``, the physical cross-check in the same pass
     over the file. The cross-check is optional: its errors become ``check_skipped``, never fail
     the labels. Shared by ``label`` on one file and by the fleet's workers."""
     from proprio_logs.errors import ProprioLogsError
@@ -180,6 +189,8 @@ def label_checked(
         check = body_check(res)
     except ProprioLogsError as e:
         return CheckedLabels(res, None, f"physical cross-check skipped: {e}")
+    if check is None:
+        res = _says_why(res, None)
     return CheckedLabels(explained(res, check), check)
 
 
@@ -188,7 +199,7 @@ EVENT_REACH_S = 2.0
 window plus the feature score's smoothing (`learn.ood.SMOOTH_STEPS`), rounded up."""
 
 
-def explained(res: LabelResult, check: PhysicalCheck | BodyCheck | None) -> LabelResult:
+def explained(res: LabelResult, check: PhysicalCheck | None) -> LabelResult:
     """``res`` whose out-of-distribution verdict leaves out the steps of the physical check's
     deviations and the model windows around them: a drag or a collision is unlike the training
     data too, but says nothing about the robot (its warning would say to retrain)."""
@@ -209,7 +220,7 @@ def explained(res: LabelResult, check: PhysicalCheck | BodyCheck | None) -> Labe
 
 
 def weigh_deviations(
-    res: LabelResult, check: PhysicalCheck | BodyCheck | None, *, min_duration_s: float = 0.5
+    res: LabelResult, check: PhysicalCheck | None, *, min_duration_s: float = 0.5
 ) -> tuple[list[Deviation], list[Deviation]]:
     """``(deviations, classifier's)`` of a labelled recording, as `diff_control` reports them;
     ``check`` None (no physical cross-check): the classifier's alone."""
@@ -231,14 +242,37 @@ def weigh_deviations(
 
 def body_check(
     res: LabelResult, *, min_duration_s: float = 0.5, body: Path | BodyModel | None = None
-) -> PhysicalCheck | BodyCheck | None:
+) -> PhysicalCheck | None:
     """The physical cross-check on a labelled recording, with the wheel streams its labelling pass
     decoded (``res.extra_streams``, see `wheel_sensors`); None where it cannot run."""
+    model = body_model(res.profile, body)
+    if model is None:
+        return None
     rec = _with(res.recording, res.extra_streams)
-    if body is not None:
-        model = body if isinstance(body, BodyModel) else load_body_model(body)
-        return learned_check(rec, res.profile, res.predictions, model, min_duration_s=min_duration_s)
-    return physical_check(rec, res.profile, res.predictions, min_duration_s=min_duration_s)
+    return physical_check(rec, res.profile, res.predictions, model, min_duration_s=min_duration_s)
+
+
+def body_model(profile: Profile, body: Path | BodyModel | None = None) -> BodyModel | None:
+    """``body`` (a model or its file), else the profile's shipped body model; None without one."""
+    if isinstance(body, BodyModel):
+        return body
+    return load_body_model(body) if body is not None else body_model_for(profile.name)
+
+
+NO_BODY_MODEL = (
+    "no body model for profile {name!r}: the physical cross-check is skipped, deviations are the classifier's "
+    "alone (fit one on clean recordings: tools/train_body_model.py --recordings)"
+)
+"""The warning of a wheeled robot without a body model (the classifier-only path says so)."""
+
+
+def _says_why(res: LabelResult, body: Path | BodyModel | None) -> LabelResult:
+    """``res`` with `NO_BODY_MODEL` among its warnings where the robot has wheels and a command
+    but no body model to check them with."""
+    p = res.profile
+    if res.predictions.commanded is None or wheel_joints(p) is None or body_model(p, body) is not None:
+        return res
+    return replace(res, warnings=(*res.warnings, NO_BODY_MODEL.format(name=p.name)))
 
 
 def _with(recording: Recording, extra: dict[str, Stream]) -> Recording:

@@ -1,59 +1,38 @@
-"""Physical cross-check of a wheeled base: what the body did against what was commanded.
+"""Physical cross-check of a wheeled base with a body model learned from clean recordings.
 
-Today's check lives in `legacy` (hand-set thresholds); this package's modules replace it
-piece by piece (issue 23).
+The pipeline, one module a step: `signals` (the base's signals on the prediction grid),
+`body_model` (what they should show, a linear ONNX model), `fit` (least squares on clean
+recordings), `residuals` (observed minus expected, normalised per recording), `detector` (CUSUM
+whose threshold a false-alarm rate sets, change points), `kinds` (kind and direction from the
+residuals), `check` (all of it on one recording), `params` (every constant, with the measurement
+that set it), `wheels` (where the wheels are).
 """
 
-from proprio_logs.analyze.physical.legacy import (
-    BLOCK_FRACTION,
-    VELOCITY_SIGMAS,
-    VELOCITY_SIGMAS_LOADED,
+from proprio_logs.analyze.physical.body_model import BodyModel, body_model_for, default_body_path, load_body_model
+from proprio_logs.analyze.physical.check import PhysicalCheck, physical_check, physical_deviations
+from proprio_logs.analyze.physical.params import CheckParameters
+from proprio_logs.analyze.physical.wheels import (
     WHEEL_STREAMS,
-    BaseMotion,
-    PhysicalCheck,
-    _leaky_sum,
-    _normalisers,
-    _velocity_slip,
     axis_labels,
-    base_motion,
-    blocked_base,
-    dated_by_load,
-    load_onset,
-    noise_floor,
-    off_pattern,
-    physical_check,
-    physical_deviations,
-    side_motion,
     wheel_currents,
     wheel_joints,
-    wheel_load,
     wheel_sensors,
     wheels_from,
 )
 
 __all__ = [
-    "BLOCK_FRACTION",
-    "VELOCITY_SIGMAS",
-    "VELOCITY_SIGMAS_LOADED",
     "WHEEL_STREAMS",
-    "BaseMotion",
+    "BodyModel",
+    "CheckParameters",
     "PhysicalCheck",
-    "_leaky_sum",
-    "_normalisers",
-    "_velocity_slip",
     "axis_labels",
-    "base_motion",
-    "blocked_base",
-    "dated_by_load",
-    "load_onset",
-    "noise_floor",
-    "off_pattern",
+    "body_model_for",
+    "default_body_path",
+    "load_body_model",
     "physical_check",
     "physical_deviations",
-    "side_motion",
     "wheel_currents",
     "wheel_joints",
-    "wheel_load",
     "wheel_sensors",
     "wheels_from",
 ]

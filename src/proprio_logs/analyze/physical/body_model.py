@@ -19,6 +19,7 @@ at label time, nor to fit it: least squares on numpy). The detector's statistics
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -303,3 +304,15 @@ def default_body_path(profile_name: str) -> Path | None:
     folder = models_dir()
     p = folder / f"{profile_name}-body.onnx"
     return p if p.is_file() and p.resolve().parent == folder.resolve() else None
+
+
+@functools.lru_cache(maxsize=8)
+def _cached(path: str, mtime_ns: int) -> BodyModel:
+    return load_body_model(path)
+
+
+def body_model_for(profile_name: str) -> BodyModel | None:
+    """The shipped body model of a profile (`default_body_path`), opened once per file version;
+    None without one."""
+    p = default_body_path(profile_name)
+    return None if p is None else _cached(str(p), p.stat().st_mtime_ns)

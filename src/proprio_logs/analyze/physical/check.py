@@ -1,6 +1,6 @@
 """The physical check with a learned body model: signals -> residuals -> CUSUM -> kinds.
 
-`BodyCheck` is what `analyze.control` weighs the classifier's deviations against: the
+`PhysicalCheck` is what `analyze.control` weighs the classifier's deviations against: the
 deviations, and per step whether the body did other than commanded (``flagged``) where the
 check had a signal (``valid``).
 """
@@ -11,18 +11,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proprio_logs.analyze.physical.body_model import BodyModel
-from proprio_logs.analyze.physical.detector import Episode, episodes, merged
+from proprio_logs.analyze.physical.body_model import BodyModel, body_model_for
+from proprio_logs.analyze.physical.detector import Episode, episodes, merged, peaks
 from proprio_logs.analyze.physical.kinds import classify
-from proprio_logs.analyze.physical.legacy import axis_labels
 from proprio_logs.analyze.physical.residuals import Residuals, residuals
 from proprio_logs.analyze.physical.signals import base_signals
+from proprio_logs.analyze.physical.wheels import axis_labels, wheel_joints
+from proprio_logs.errors import ModelError
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, Predictions, Recording
 
 
 @dataclass(frozen=True)
-class BodyCheck:
+class PhysicalCheck:
     """What the check found: ``deviations``, the ``residuals`` they came from, and bool[n]
     ``flagged`` (inside a deviation) and ``valid`` (a signal) on the prediction grid."""
 
@@ -49,28 +50,63 @@ def _command_starts(commanded: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(np.where(change, np.arange(n), 0))
 
 
-def onset_of(r: Residuals, eps: list[Episode]) -> int:
-    """The deviation's onset: the earliest change point of its wheel channels (load, motion: the
-    currents answer a force at once, the wheels' motion an obstacle or a skipped command), or of
-    its IMU channels where the wheels did not change (a drag on a slick floor the wheels never
-    feel). The IMU's acceleration residual is the noisiest: where the wheels changed too, its
-    run may have left zero on noise before the change."""
-    wheels = [e for e in eps if r.channels[e.channel].split(".")[0] != "slip"]
-    return min(e.onset for e in wheels or eps)
+def onset_of(r: Residuals, eps: list[Episode], h: np.ndarray) -> int:
+    """The deviation's onset: the change point of its strongest (peak over threshold) wheel
+    channel (load, motion: the currents answer a force at once, the wheels' motion an obstacle or
+    a skipped command), or the earliest of its IMU channels' where the wheels did not change (a
+    drag on a slick floor the wheels barely feel; a later one is its release). The IMU's
+    acceleration residual is the noisiest: where the wheels changed too, its change point is the
+    less certain."""
+    wheels = [e for e in eps if r.channels[e.channel].split(".")[0] in ("load", "motion")]
+    if wheels:
+        return max(wheels, key=lambda e: e.peak / h[e.channel]).onset
+    return min(e.onset for e in eps)
 
 
-def body_check(
+def held(r: Residuals, groups: list[list[Episode]], reach: int, k: float, fraction: float) -> list[list[Episode]]:
+    """Groups held from a slip (the body accelerated against its wheels) to its release: the
+    opposite acceleration on the same axis within ``reach`` steps whose CUSUM reaches ``fraction``
+    of the slip's (the same velocity change back; it need not pass the threshold itself: the
+    slip already did). Between them the body moved otherwise than its wheels at a steady speed,
+    which an acceleration residual does not show. Groups the release reaches are joined."""
+    out: list[list[Episode]] = []
+    for g in groups:
+        release = []
+        for e in g:
+            if not r.channels[e.channel].startswith("slip."):
+                continue
+            lo = e.end + 1
+            x = -e.sign * r.z[lo : lo + reach, e.channel]
+            back = [(a, b, p) for a, b, p in peaks(x, k) if p >= fraction * e.peak]
+            if back:
+                a, b, p = back[0]
+                release.append(Episode(e.channel, -e.sign, lo + a, lo + b, p, lo + a, lo + a))
+        g = g + release
+        if out and min(e.start for e in g) <= max(e.end for e in out[-1]):
+            out[-1] = out[-1] + g
+        else:
+            out.append(g)
+    return out
+
+
+def physical_check(
     recording: Recording,
     profile: Profile,
     pred: Predictions,
     model: BodyModel,
     *,
     min_duration_s: float = 0.5,
-) -> BodyCheck | None:
+) -> PhysicalCheck | None:
     """Run the check on the grid of ``pred``; None where the recording lacks the signals
     (`signals.base_signals`) or the profile has no rest class to stand for a stopped body."""
     if pred.commanded is None or profile.standing_class is None:
         return None
+    if wheel_joints(profile) is not None and len(wheel_joints(profile)[1]) != model.metadata.n_wheels:  # type: ignore[index]
+        raise ModelError(
+            f"{model.source}: a body model of {model.metadata.n_wheels} wheels, profile {profile.name!r} has "
+            f"{len(wheel_joints(profile)[1])}.",  # type: ignore[index]
+            param="body",
+        )
     sig = base_signals(recording, profile, pred)
     if sig is None:
         return None
@@ -79,7 +115,9 @@ def body_check(
     step_ns = int(np.median(np.diff(r.t_ns))) if len(r.t_ns) > 1 else 100_000_000
     gap = max(1, int(round(params.gap_s * 1e9 / step_ns)))
     h = np.array([model.metadata.thresholds.get(c.split(".")[0], np.inf) for c in r.channels])
-    groups = merged(episodes(r.z, params.cusum_k, h, gap), gap)
+    ramps = tuple(max(1, int(round(x * 1e9 / step_ns))) for x in params.ramps_s)
+    groups = merged(episodes(r.z, params.cusum_k, h, gap, ramps, max(ramps)), gap)
+    groups = held(r, groups, int(round(params.hold_s * 1e9 / step_ns)), params.cusum_k, params.release_fraction)
     cmd = np.asarray(pred.commanded, dtype=object)
     starts = _command_starts(cmd)
     classes = axis_labels(profile.base_twist)
@@ -87,7 +125,7 @@ def body_check(
     flagged = np.zeros(len(r.t_ns), dtype=bool)
     out: list[Deviation] = []
     for g in groups:
-        a, b = onset_of(r, g), max(e.end for e in g)
+        a, b = onset_of(r, g, h), max(e.end for e in g)
         near = [e for e in g if abs(e.onset - a) <= gap]  # what changed with the onset, not at a release
         kind, observed, onset = classify(r, near, a, b, int(starts[a]), params, classes, profile.standing_class, h)
         commanded = str(cmd[onset])
@@ -97,4 +135,23 @@ def body_check(
         inside = pred.valid[onset : b + 1]
         c = float(np.nanmean(conf[onset : b + 1][inside])) if inside.any() else float("nan")
         out.append(Deviation(int(r.t_ns[onset]), int(r.t_ns[b]) + step_ns, commanded, observed, c, kind, (observed,)))
-    return BodyCheck(out, r, flagged, r.valid)
+    return PhysicalCheck(out, r, flagged, r.valid)
+
+
+def physical_deviations(
+    recording: Recording,
+    profile: Profile,
+    pred: Predictions,
+    *,
+    model: BodyModel | None = None,
+    min_duration_s: float = 0.5,
+) -> list[Deviation] | None:
+    """Deviations the physical check finds (`physical_check`) with ``model`` or the profile's
+    shipped body model; None where it cannot run (no body model, no wheels, IMU or command).
+
+    ``confidence`` of each is the classifier's mean confidence over its span."""
+    model = model or body_model_for(profile.name)
+    if model is None:
+        return None
+    check = physical_check(recording, profile, pred, model, min_duration_s=min_duration_s)
+    return None if check is None else check.deviations

@@ -44,27 +44,34 @@ def cusum(z: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
     return s, start
 
 
-def change_point(z: np.ndarray, a: int, t: int) -> int:
-    """The step in ``a..t`` after which ``z`` [n] changed: the generalised likelihood ratio's
-    estimate under the better fitting of two alternatives, a step of unknown size (a push, an
-    impact) and a ramp of unknown slope (a pull that builds up), each from ``tau`` on: the
-    argmax over ``tau`` of the squared projection of ``z[tau..t]`` on the shape, over the shape's
-    squared norm (positive projections only). A CUSUM run may leave zero on a small bias well
-    before the change; a large change after it dominates these statistics wherever the run began."""
+def change_point(z: np.ndarray, a: int, t: int, ramps: tuple[int, ...]) -> int:
+    """The step in ``a..t`` at which ``z`` [n] began to change: the generalised likelihood
+    ratio's estimate over shapes that rise linearly from 0 at ``tau`` to an unknown level over
+    one of ``ramps`` steps and stay there (1 step: a jump, an impact; more: a push or a pull that
+    builds up): the argmax over ``tau`` and the ramp of the squared projection of ``z[tau..t]``
+    on the shape over the shape's squared norm (positive projections only). Unlike a CUSUM run's
+    start, which leaves zero only once the change exceeds the reference value, this places a
+    slow build-up's start where it began."""
     seg = np.nan_to_num(z[a : t + 1]).astype(np.float64)
     m = len(seg)
     if m <= 1:
         return a
-    i = np.arange(m, dtype=np.float64)
-    suf = np.cumsum(seg[::-1])[::-1]  # sum of z[tau..t]
-    suf_i = np.cumsum((seg * i)[::-1])[::-1]  # sum of z * index over tau..t
-    n = m - i  # steps from tau to t
-    step = np.where(suf > 0, suf**2 / n, -1.0)
-    proj = suf_i - i * suf  # sum of z[j] * (j - tau)
-    norm = (n - 1) * n * (2 * n - 1) / 6.0  # sum of (j - tau)^2
-    ramp = np.where((proj > 0) & (norm > 0), proj**2 / np.maximum(norm, 1e-12), -1.0)
-    best = step if step.max() >= ramp.max() else ramp
-    return a + int(np.argmax(best))
+    j = np.arange(m, dtype=np.float64)
+    s0 = np.concatenate([[0.0], np.cumsum(seg)])
+    s1 = np.concatenate([[0.0], np.cumsum(seg * j)])
+    tau = np.arange(m)
+    best, where = -1.0, 0
+    for ramp in ramps:
+        end = np.minimum(tau + ramp, m)
+        rising = ((s1[end] - s1[tau]) - tau * (s0[end] - s0[tau])) / ramp  # sum z_j (j - tau) / ramp
+        proj = rising + (s0[m] - s0[end])  # plus the plateau
+        n_rise = end - tau
+        norm = (n_rise - 1) * n_rise * (2 * n_rise - 1) / (6.0 * ramp**2) + (m - end)
+        stat = np.where((proj > 0) & (norm > 0), proj**2 / np.maximum(norm, 1e-12), -1.0)
+        i = int(np.argmax(stat))
+        if stat[i] > best:
+            best, where = float(stat[i]), i
+    return a + where
 
 
 def peaks(z: np.ndarray, k: float) -> list[tuple[int, int, float]]:
@@ -83,22 +90,44 @@ def peaks(z: np.ndarray, k: float) -> list[tuple[int, int, float]]:
     return out
 
 
-def episodes(z: np.ndarray, k: float, h: np.ndarray, reach: int) -> list[Episode]:
+def episodes(
+    z: np.ndarray, k: float, h: np.ndarray, reach: int, ramps: tuple[int, ...], lookback: int
+) -> list[Episode]:
     """Every channel's and sign's episodes of ``z`` [n, C] whose peak exceeds its channel's ``h``
-    [C]. The onset is the run's start (where the evidence began to accumulate), unless the
-    change point (`change_point`, sought up to ``reach`` steps after the alarm) lies more than
-    ``reach`` steps later: then the run left zero on a small bias, and the change came later."""
+    [C]. The onset is the change point (`change_point` with ``ramps``) from ``lookback`` steps
+    before the run's start (a build-up begins under the reference value) to ``reach`` steps after
+    the alarm (the change's level shows after it). The episode ends at the statistic's peak
+    before it falls by ``h`` (`alarms`)."""
     out = []
     for c in range(z.shape[1]):
         for sign in (1, -1):
             x = sign * z[:, c]
-            s, _ = cusum(x, k)
-            for a, b, p in peaks(x, k):
-                if p > h[c]:
-                    alarm = a + int(np.argmax(s[a : b + 1] > h[c]))
-                    glr = change_point(x, a, min(b, alarm + reach))
-                    out.append(Episode(c, sign, a, b, p, a if glr - a <= reach else glr, alarm))
+            for a, b, p, alarm in alarms(x, k, float(h[c])):
+                onset = change_point(x, max(0, a - lookback), min(b, alarm + reach), ramps)
+                out.append(Episode(c, sign, a, b, p, onset, alarm))
     return sorted(out, key=lambda e: e.start)
+
+
+def alarms(x: np.ndarray, k: float, h: float) -> list[tuple[int, int, float, int]]:
+    """``(start, peak step, peak, alarm step)`` of each change of ``x`` [n] the CUSUM passes ``h``
+    on. A change ends at the statistic's peak before it falls by ``h`` from it (or to 0), and the
+    CUSUM restarts after it: it would otherwise take peak / k steps to forget a long change, and
+    join the next one to it (two skipped commands a minute apart)."""
+    out = []
+    pos, n = 0, len(x)
+    while pos < n:
+        s, start = cusum(x[pos:], k)
+        over = s > h
+        if not over.any():
+            break
+        i = int(np.argmax(over))
+        seg = s[i:]
+        dropped = np.flatnonzero((np.maximum.accumulate(seg) - seg > h) | (seg <= 0))
+        j = int(dropped[0]) if len(dropped) else len(seg)
+        top = i + int(np.argmax(seg[:j]))
+        out.append((pos + int(start[top]), pos + top, float(s[top]), pos + i))
+        pos += top + 1
+    return out
 
 
 def merged(eps: list[Episode], gap: int) -> list[list[Episode]]:
@@ -165,6 +194,4 @@ def calibrate(peak_sets: list[np.ndarray], hours: float, rate_per_h: float, *, l
     if b <= 0:
         raise ValueError("the clean peaks' tail does not fall with the threshold")
     h = float((a - np.log(rate_per_h)) / b)
-    return Calibration(
-        max(h, float(p[0])), rate_per_h, hours, float(a), float(b), (float(hs[0]), float(hs[-1])), int(ok.sum())
-    )
+    return Calibration(h, rate_per_h, hours, float(a), float(b), (float(hs[0]), float(hs[-1])), int(ok.sum()))

@@ -4,7 +4,7 @@
   motion) without having moved in this command and without load: ``ignored-command``, dated from
   the command's start (the body never changed);
 * commanded motion, the wheels stopped (not driven backwards: that is a drag) after moving, or
-  loaded: ``stalled`` (blocked: a collision);
+  loaded: ``stalled`` (blocked: a collision), dated by the wheels' motion (the body's change);
 * otherwise an external force, ``interference``: its direction is the body's motion off the
   command, voted by the motion and slip channels that changed (`direction`).
 """
@@ -17,7 +17,6 @@ from proprio_logs.analyze.kinds import IGNORED, INTERFERENCE, STALLED
 from proprio_logs.analyze.physical.detector import Episode
 from proprio_logs.analyze.physical.params import CheckParameters
 from proprio_logs.analyze.physical.residuals import Residuals
-
 
 AXIS = {"vx": 0, "ax": 0, "fx": 0, "vy": 1, "ay": 1, "fy": 1, "wz": 2, "tz": 2}
 """Each channel's body axis (`residuals.Residuals.channels`: ``group.axis``)."""
@@ -52,7 +51,7 @@ def classify(
 ) -> tuple[str, str, int]:
     """``(kind, observed class, onset step)`` of a deviation over steps ``a..b`` (the channels'
     episodes ``eps``, thresholds ``h``) whose command started at ``command_start``;
-    ``axis_classes`` from `legacy.axis_labels`."""
+    ``axis_classes`` from `wheels.axis_labels`."""
     sl = slice(a, b + 1)
     exp = r.expected[sl]
     moving = float(np.nanmedian(np.linalg.norm(exp / r.typical, axis=1))) > 0.5
@@ -62,15 +61,18 @@ def classify(
         progress = (w * e).sum(1) / np.maximum((e * e).sum(1), 1e-9)
         inside = progress[a - command_start :]
         stopped = abs(float(np.nanmedian(inside))) < params.still_fraction
-        moved_before = bool((progress[: max(a - command_start, 0) + 1] > 0.5).any())
+        expects = (e * e).sum(1) >= 0.25  # half the typical speed or more: a ratio that means something
+        before = slice(0, max(a - command_start, 0) + 1)
+        moved_before = bool(((progress[before] > 0.5) & expects[before]).any())
         load = r.group("load")
         loaded = (
             len(load) > 0 and float(np.nanmax(np.nanmedian(np.abs(r.z[sl][:, load]), axis=0))) >= params.loaded_sigmas
         )
         if stopped and not moved_before and not loaded:
             return IGNORED, standing, command_start
-        if stopped:
-            return STALLED, standing, a
+        if stopped:  # dated by the body's change: the wheels' motion
+            body = [e.onset for e in eps if r.channels[e.channel].startswith("motion.")]
+            return STALLED, standing, min(body) if body else a
     axis, sign = direction(r, eps, h)
     observed = axis_classes[axis, int(sign > 0)]
     return INTERFERENCE, observed if observed is not None else standing, a

@@ -26,10 +26,21 @@ class CheckParameters:
     a drag or a collision lasts 3-5 s)."""
     cusum_k: float = 1.0
     """The CUSUM's reference value (noise floors per step): it detects mean shifts above twice this."""
+    ramps_s: tuple[float, ...] = (0.1, 0.5, 1.0, 2.0)
+    """Build-up times (s) of the change shapes the onset is fitted with (`detector.change_point`):
+    an impact (one step), a push (0.5 s to its force on the simulator), a pull on a slick floor
+    (1-2 s)."""
     false_alarms_per_h: float = 0.1
     """Target false-alarm rate of the calibrated threshold (the issue's 1 per 10 h of clean operation)."""
     gap_s: float = 0.5
     """Alarms of one channel closer than this merge into one deviation."""
+    hold_s: float = 10.0
+    """Longest steady slip (s) between a slip's start and its opposite end that is one deviation
+    (the simulator's drags last 3-4.5 s; a longer one reads as two)."""
+    release_fraction: float = 0.5
+    """A slip's release is the opposite acceleration whose CUSUM reaches this share of the slip's
+    (the same velocity change back, through noise: on a slick-floor drag, ``simulate --scenario
+    interference --floor slick --seed 13``, the release reached 0.75 of the start)."""
     still_fraction: float = 0.25
     """The wheels count as stopped below this fraction of the command's expected motion."""
     loaded_sigmas: float = 3.0

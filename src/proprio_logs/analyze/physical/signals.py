@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proprio_logs.analyze.physical.legacy import _interp, _quat_rotate_inv, wheel_currents, wheel_joints, wheels_from
+from proprio_logs.analyze.physical.wheels import on_grid, rotate_into_body, wheel_currents, wheel_joints, wheels_from
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Predictions, Recording
 
@@ -83,19 +83,19 @@ def base_signals(recording: Recording, profile: Profile, pred: Predictions, *, i
     if wheels is None or s is None or any(f not in s.fields for f in need) or len(s) < 20 or len(pred) < 20:
         return None
     t = np.asarray(pred.t_ns, dtype=np.int64)
-    acc = _interp(t, s.t_ns, np.stack([s.column(f"linear_acceleration.{c}") for c in "xyz"], 1))
+    acc = on_grid(t, s.t_ns, np.stack([s.column(f"linear_acceleration.{c}") for c in "xyz"], 1))
     q_raw = np.stack([s.column(f"orientation.{c}") for c in "wxyz"], 1)
-    q = _interp(t, s.t_ns, q_raw * quaternion_signs(q_raw)[:, None])
+    q = on_grid(t, s.t_ns, q_raw * quaternion_signs(q_raw)[:, None])
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     g = float(np.nanmedian(np.linalg.norm(acc, axis=1)))
-    lin = acc - _quat_rotate_inv(np.nan_to_num(q), np.tile([0.0, 0.0, g], (len(t), 1)))
-    gyro = _interp(t, s.t_ns, s.column("angular_velocity.z")[:, None])[:, 0]
+    lin = acc - rotate_into_body(np.nan_to_num(q), np.tile([0.0, 0.0, g], (len(t), 1)))
+    gyro = on_grid(t, s.t_ns, s.column("angular_velocity.z")[:, None])[:, 0]
     cur = wheel_currents(recording, profile)
     return BaseSignals(
         t,
         command_twist(pred, profile.base_twist),
         _step_mean(t, *wheels),
-        None if cur is None else _interp(t, *cur),
+        None if cur is None else on_grid(t, *cur),
         lin[:, :2],
         gyro,
     )
