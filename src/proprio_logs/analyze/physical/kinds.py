@@ -4,7 +4,9 @@
   motion) without having moved in this command and without load: ``ignored-command``, dated from
   the command's start (the body never changed);
 * commanded motion, the wheels stopped (not driven backwards: that is a drag) after moving, or
-  loaded: ``stalled`` (blocked: a collision), dated by the wheels' motion (the body's change);
+  loaded, or slowed (under `CheckParameters.blocked_fraction`) with the body held back along its
+  command (wheels spinning against an obstacle): ``stalled`` (blocked: a collision), dated by the
+  wheels' motion (the body's change);
 * otherwise an external force, ``interference``: its direction is the body's motion off the
   command, voted by the motion and slip channels that changed (`direction`).
 """
@@ -70,9 +72,15 @@ def classify(
         )
         if stopped and not moved_before and not loaded:
             return IGNORED, standing, command_start
-        if stopped:  # dated by the body's change: the wheels' motion
-            body = [e.onset for e in eps if r.channels[e.channel].startswith("motion.")]
+        axis, sign = direction(r, eps, h)
+        along = np.nanmean(e[a - command_start :], axis=0)  # the commanded motion over the deviation
+        against = bool(abs(along[axis]) >= 0.5 and along[axis] * sign < 0)  # held back along it
+        slowed = -params.still_fraction < float(np.nanmedian(inside)) < params.blocked_fraction
+        if stopped or (slowed and against):  # dated by the body's change: the wheels' motion
+            body = [x.onset for x in eps if r.channels[x.channel].startswith("motion.")]
             return STALLED, standing, min(body) if body else a
+        observed = axis_classes[axis, int(sign > 0)]
+        return INTERFERENCE, observed if observed is not None else standing, a
     axis, sign = direction(r, eps, h)
     observed = axis_classes[axis, int(sign > 0)]
     return INTERFERENCE, observed if observed is not None else standing, a

@@ -42,6 +42,12 @@ class CheckParameters:
     (the same velocity change back, through noise: on a slick-floor drag, ``simulate --scenario
     interference --floor slick --seed 13``, the release reached 0.75 of the start)."""
     still_fraction: float = 0.25
-    """The wheels count as stopped below this fraction of the command's expected motion."""
+    """The wheels count as stopped below this fraction of the command's expected motion (a skipped
+    command's stay under 0.05; collisions' creep at 0.19-0.35 on today's body)."""
+    blocked_fraction: float = 0.75
+    """Wheels under this fraction of the expected motion, the body held back along its command,
+    are blocked: on the development seeds (9501-9546) collisions' wheels kept 0.19-0.67 of it
+    against the wall (randomised bodies spin them), slick-floor drags' 0.90-1.01, grip drags'
+    -0.49 to -0.79 (driven backwards)."""
     loaded_sigmas: float = 3.0
     """A deviation loads the wheels where their current residual's median reaches this many noise floors."""
