@@ -25,19 +25,19 @@ AXIS = {"vx": 0, "ax": 0, "fx": 0, "vy": 1, "ay": 1, "fy": 1, "wz": 2, "tz": 2}
 
 
 def direction(r: Residuals, eps: list[Episode], h: np.ndarray) -> tuple[int, int]:
-    """``(axis, sign)`` of the body's motion off the command: the vote of the motion and slip
-    channels that changed (each its evidence, peak over threshold); without any, the opposite of
-    the load channels' (the wheels push against the force)."""
-    votes = np.zeros((3, 2))
+    """``(axis, sign)`` of the body's motion off the command: per axis the signed sum of the
+    evidence (peak over threshold) of the motion and slip channels that changed (the body moves as
+    its wheels do plus what it slips: a wheel yaw and an opposite gyro yaw cancel), the largest;
+    without any, the opposite of the load channels' (the wheels push against the force)."""
+    votes = np.zeros(3)
     moved = [e for e in eps if r.channels[e.channel].split(".")[0] in ("motion", "slip")]
     if not moved:
         eps = [e for e in eps if r.channels[e.channel].split(".")[0] == "load"] or eps
     for e in moved or eps:
         name = r.channels[e.channel]
-        sign = e.sign if moved else -e.sign
-        votes[AXIS[name.split(".")[1]], int(sign > 0)] += e.peak / h[e.channel]
-    axis, side = np.unravel_index(int(np.argmax(votes)), votes.shape)
-    return int(axis), 1 if side else -1
+        votes[AXIS[name.split(".")[1]]] += (e.sign if moved else -e.sign) * e.peak / h[e.channel]
+    axis = int(np.argmax(np.abs(votes)))
+    return axis, 1 if votes[axis] > 0 else -1
 
 
 def classify(
