@@ -31,7 +31,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch) -> None:
 
 def test_front_door_matches_the_file_level_functions() -> None:
     import proprio_logs as pl
-    from proprio_logs.analyze.control import diff_control
+    from proprio_logs.api import diff_control_file as diff_control
 
     sample = ROOT / "sample_logs" / "pepper_interference.mcap"
     rec = pl.open_recording(sample)
@@ -49,7 +49,7 @@ def test_load_view_is_what_diff_control_and_fuse_give(tmp_path, monkeypatch) -> 
     """`view`'s one call: labels and deviations as diff-control finds them; with labels=False or
     without a shipped model, sensors and heatmap only, and the warning says why."""
     import proprio_logs as pl
-    from proprio_logs.analyze.control import diff_control
+    from proprio_logs.api import diff_control_file as diff_control
     from proprio_logs.api import load_view
 
     sample = ROOT / "sample_logs" / "pepper_interference.mcap"

@@ -11,8 +11,8 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).parents[1] / "src" / "proprio_logs"
-ORDER = ("errors", "limits", "profiles", "types", "_io", "_procs", "writers", "ingest", "fusion", "learn", "analyze", "export", "sim", "fleet",
-         "api", "cli")
+ORDER = ("errors", "limits", "profiles", "types", "_io", "_procs", "writers", "ingest", "fusion", "learn", "analyze", "export", "sim",
+         "api", "fleet", "cli")
 
 
 def _modules() -> dict[str, tuple[set[str], set[str]]]:

@@ -98,8 +98,8 @@ def test_a_wheel_install_finds_the_shipped_models(tmp_path):
 def test_labelling_a_recording_imports_no_training_library():
     """torch and scikit-learn are training's; labelling a sample end to end loads neither."""
     loaded = _modules_after(
-        "from proprio_logs.analyze.control import label_checked; "
-        f"label_checked(__import__('pathlib').Path({str(ROOT / 'sample_logs' / 'pepper_interference.mcap')!r}))"
+        "from proprio_logs.api import label_file; "
+        f"label_file(__import__('pathlib').Path({str(ROOT / 'sample_logs' / 'pepper_interference.mcap')!r}))"
     )
     assert not {"torch", "sklearn"} & loaded
     assert "onnxruntime" in loaded  # it did label

@@ -87,7 +87,7 @@ def run(
 ) -> dict:
     """Simulate (or reuse), train every kind (or reuse those of ``reuse`` saved by an earlier run), evaluate;
     the result as a JSON-ready dict."""
-    from proprio_logs.learn.data import load_frames
+    from proprio_logs.api import load_frames
     from proprio_logs.learn.early import early_segments
     from proprio_logs.learn.segments import open_segment_model, save_segment_model, train_segments
     from proprio_logs.profiles import load_profile

@@ -91,7 +91,7 @@ def score_one(path: Path, model: Path | None, tolerance_s: float, physical: bool
     t = time.perf_counter()
     res = diff_control_file(path, model=model, physical=physical, body=body)
     seconds = time.perf_counter() - t
-    t0 = int(res.label.recording.meta.start_ns or res.label.predictions.t_ns[0])
+    t0 = res.label.t0_ns
     truth = truth_events(path)
     tol = int(tolerance_s * 1e9)
     events = []

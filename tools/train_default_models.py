@@ -61,8 +61,8 @@ def simulate_cached(robot: str, seed: int, cache: Path, realism, name: str) -> P
 
 def frames_for(robot: str, paths: list[Path], cache: Path):
     """Fused frames, cached as Parquet beside the recordings (fusing is the slow part of a rerun)."""
+    from proprio_logs.api import load_frames
     from proprio_logs.fusion import read_frame, write_frame
-    from proprio_logs.learn.data import load_frames
     from proprio_logs.profiles import load_profile
 
     profile = load_profile(robot)

@@ -1,4 +1,4 @@
-"""The front door in Python: the pipeline as a few calls on in-memory objects.
+"""The one front door: the pipeline as calls on in-memory objects, and the path-level calls over them.
 
     import proprio_logs as pl
     rec = pl.open_recording("run.mcap")          # profile matched, in rec.meta.profile
@@ -7,29 +7,93 @@
     pl.save_rrd("run.rrd", rec, res, devs)
     frame = pl.fuse(rec)
 
-Only `open_recording` takes a path (and `load_view`, the whole of ``proprio-logs view``'s
-reading from a file); every other call takes what the one before gave. The stages underneath
-(``ingest``, ``fusion``, ``learn``, ``analyze``, ``export``) are the same the CLI runs.
+Only `open_recording` reads a recording (through ``ingest``, the one stage that opens one); every
+other object-level call takes what the one before gave. The path-level calls (`label_file`,
+`diff_control_file`, `load_view`, `load_frames`, `label_segments_file`, `evaluate_early`) choose
+the model and profile, open, then run the object-level calls: the CLI, the fleet's workers and the
+tools go through them, so that every caller runs the same code.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
-from proprio_logs.errors import ProfileError
+from proprio_logs._procs import one_thread_each
+from proprio_logs.analyze.control import CheckedLabels, DiffResult, label_checked
+from proprio_logs.analyze.control import diff_control as diff_stage
+from proprio_logs.analyze.label import LabelResult, label_recording, summarize
+from proprio_logs.analyze.physical import BodyModel, wheel_sensors
+from proprio_logs.analyze.segments import SegmentReport, segment_report
+from proprio_logs.errors import ModelError, ProfileError
+from proprio_logs.export.tables import (
+    deviations_frame,
+    predictions_frame,
+    predictions_from_frame,
+    predictions_metadata,
+    write_table,
+)
+from proprio_logs.fusion import fuse as fuse_stage
+from proprio_logs.fusion import read_frame, retrim
+from proprio_logs.ingest import open_recording as open_stage
+from proprio_logs.ingest import recording_profile
+from proprio_logs.ingest.bag.rosbag2 import split_bag_files
+from proprio_logs.ingest.follow import Follow
+from proprio_logs.ingest.recording import Progress
+from proprio_logs.learn.data import near_transition
+from proprio_logs.learn.defaults import default_model_path
+from proprio_logs.learn.early import DEFAULT_STEPS, EarlyCurve, early_segments, early_steps, is_segment_model_file
+from proprio_logs.learn.evaluate import Evaluation, evaluate_predictions, predictions_table
+from proprio_logs.learn.evaluate import evaluate as evaluate_stage
+from proprio_logs.learn.inference import OnnxModel, load_model, open_model
+from proprio_logs.learn.segments import open_segment_model
+from proprio_logs.learn.train import TrainResult
+from proprio_logs.learn.train import train as train_stage
+from proprio_logs.profiles import Profile, load_profile
+from proprio_logs.types import Deviation, FusedFrame, Predictions, Recording
 
-if TYPE_CHECKING:
-    from proprio_logs.analyze.control import DiffResult
-    from proprio_logs.analyze.deviations import Deviation
-    from proprio_logs.analyze.label import LabelResult
-    from proprio_logs.ingest.recording import Progress
-    from proprio_logs.learn.evaluate import Evaluation
-    from proprio_logs.learn.train import TrainResult
-    from proprio_logs.profiles import Profile
-    from proprio_logs.types import FusedFrame, Predictions, Recording
+# The calls below, and what the fleet, the commands and the tools use of the stages beyond them:
+# the one list of what code outside the stages reaches inside them (tests/test_layers.py).
+__all__ = [
+    "CheckedLabels",
+    "DiffResult",
+    "LabelResult",
+    "SegmentReport",
+    "ViewData",
+    "default_model_path",
+    "deviations_frame",
+    "diff_control",
+    "diff_control_file",
+    "evaluate",
+    "evaluate_early",
+    "evaluate_predictions",
+    "fuse",
+    "label",
+    "label_file",
+    "label_segments_file",
+    "load_frames",
+    "load_model",
+    "load_view",
+    "near_transition",
+    "open_recording",
+    "predictions_frame",
+    "predictions_from_frame",
+    "predictions_metadata",
+    "predictions_table",
+    "recording_profile",
+    "resolve_model",
+    "save_rrd",
+    "split_bag_files",
+    "summarize",
+    "train",
+    "write_table",
+]
+
+
+def _profile_of(profile: Profile | str | Path | None) -> Profile | None:
+    return load_profile(profile) if isinstance(profile, (str, Path)) else profile
 
 
 def open_recording(
@@ -38,18 +102,25 @@ def open_recording(
     *,
     time_source: str | None = None,
     progress: Progress | None = None,
+    follow: Follow | None = None,
+    extras: bool = True,
 ) -> Recording:
     """Read a recording for ``profile`` (None: the shipped profile its topics match), plus, in
-    the same pass, the streams the analyses need beyond the profile's sensors (a wheeled base's
-    wheel joints, for `diff_control`'s physical check) where the file has them."""
-    from proprio_logs.analyze.label import _open, recording_profile
-    from proprio_logs.analyze.physical import wheel_sensors
-    from proprio_logs.profiles import load_profile
-
+    the same pass and with ``extras``, the streams the analyses need beyond the profile's sensors
+    (a wheeled base's wheel joints, for `diff_control`'s physical check) into ``extras``, where
+    the file has them. ``follow``: the recording is still being written; read it as it grows (see
+    `proprio_logs.ingest.follow`) until following ends."""
     path = Path(path)
-    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile or recording_profile(path)
-    rec, extra = _open(path, prof, wheel_sensors(prof), time_source, progress)
-    return replace(rec, streams={**rec.streams, **extra}) if extra else rec
+    prof = _profile_of(profile) or recording_profile(path)
+    return open_stage(
+        path,
+        prof,
+        extra_sensors=wheel_sensors(prof) if extras else (),
+        time_source=time_source,
+        progress=progress,
+        follow=follow is not None,
+        idle_s=None if follow is None else follow.idle_s,
+    )
 
 
 def _profile(recording: Recording) -> Profile:
@@ -61,57 +132,134 @@ def _profile(recording: Recording) -> Profile:
     return prof
 
 
-def _split(recording: Recording) -> tuple[Recording, dict]:
-    """The recording with its profile's streams only, and the others (the analyses' extras)."""
-    own = {s.name for s in _profile(recording).sensors}
-    extra = {k: v for k, v in recording.streams.items() if k not in own}
-    return (
-        (replace(recording, streams={k: v for k, v in recording.streams.items() if k in own}), extra)
-        if extra
-        else (recording, {})
-    )
-
-
 def fuse(recording: Recording, *, rate_hz: float | None = None) -> FusedFrame:
     """The recording on one time grid (its profile's rate unless ``rate_hz``)."""
-    from proprio_logs.fusion import fuse as fuse_stage
-
-    return fuse_stage(_split(recording)[0], _profile(recording), rate_hz=rate_hz)
+    return fuse_stage(recording, _profile(recording), rate_hz=rate_hz)
 
 
-def label(recording: Recording, *, model: Path | str | None = None, online: bool = False) -> LabelResult:
-    """Label every grid step: with ``model`` (its embedded profile must be the recording's), or
-    the shipped model of the recording's profile (centred; causal with ``online``)."""
-    from proprio_logs.analyze.label import label_opened, resolve_model
-    from proprio_logs.learn.inference import load_model
+def resolve_model(
+    path: Path | str, *, model: Path | str | None = None, profile: Profile | str | None = None, online: bool = False
+) -> tuple[Path, Profile]:
+    """The model file and profile to label the recording at ``path`` with.
 
-    prof = _profile(recording)
-    model_path, prof = resolve_model(
-        recording.meta.path, model=None if model is None else Path(model), profile=prof, online=online
-    )
-    own, extra = _split(recording)
-    return label_opened(own, prof, load_model(model_path, prof), model_path, online=online, extra_streams=extra)
+    A named model brings its profile (embedded in it); a given ``profile`` must be that one (see
+    `load_model`). Without a model, the shipped model of the recording's profile (``profile``, else
+    the one its topics match, read from the file's index): ``default`` (centred) offline,
+    ``causal`` online.
+    """
+    prof = _profile_of(profile)
+    if model is not None:
+        own = open_model(model, prof).profile
+        assert own is not None  # open_model raises otherwise
+        return Path(model), own
+    if prof is None:
+        prof = recording_profile(Path(path))
+    variant = "causal" if online else "default"
+    found = default_model_path(prof.name, variant)
+    if found is None:
+        raise ModelError(
+            f"No shipped {variant} model for profile {prof.name!r} (expected models/{prof.name}"
+            f"{'-causal' if online else ''}.onnx); pass --model with a model trained by 'proprio-logs train'.",
+            param="model",
+        )
+    return found, prof
+
+
+def _model(
+    path: Path, model: Path | str | OnnxModel | None, profile: Profile | str | None, online: bool
+) -> tuple[OnnxModel, Profile]:
+    """The loaded model to label ``path`` with and its profile (a loaded ``model``: as it is,
+    for ``profile`` or its own), checked for ``online`` before any reading."""
+    if isinstance(model, OnnxModel):
+        prof = _profile_of(profile) or model.profile
+        if prof is None:
+            raise ModelError(f"Model {model.name} carries no profile; give the profile it was trained with.")
+        onnx = model
+    else:
+        model_path, prof = resolve_model(path, model=model, profile=profile, online=online)
+        onnx = load_model(model_path, prof)
+    if online and not onnx.metadata.causal:
+        onnx.stepper()  # raises the ModelError that says to use a causal model
+    return onnx, prof
+
+
+def label(recording: Recording, *, model: Path | str | OnnxModel | None = None, online: bool = False) -> LabelResult:
+    """Label every grid step: with ``model`` (a file or a loaded model; its profile must be the
+    recording's), or the shipped model of the recording's profile (centred; causal with ``online``)."""
+    onnx, _ = _model(recording.meta.path, model, _profile(recording), online)
+    return label_recording(recording, onnx, online=online)
 
 
 def diff_control(
     recording: Recording,
     labels: LabelResult | None = None,
     *,
-    model: Path | str | None = None,
+    model: Path | str | OnnxModel | None = None,
     physical: bool = True,
     min_duration_s: float = 0.5,
+    body: Path | BodyModel | None = None,
 ) -> DiffResult:
     """Where the body did other than commanded: `label`'s disagreements (``labels``, else
-    labelled here) weighed by the physical cross-check on the wheel streams already read."""
-    from proprio_logs.analyze.control import DiffResult, body_check, drop_deviations, explained, weigh_deviations
-
+    labelled here with ``model``) weighed by the physical cross-check on the wheel streams
+    already read (``body``: a body model, or its file, instead of the profile's)."""
     res = labels if labels is not None else label(recording, model=model)
-    if labels is not None and not labels.extra_streams:  # labelled elsewhere: the wheels ``recording`` holds
-        res = replace(res, extra_streams=_split(recording)[1])
-    check = body_check(res, min_duration_s=min_duration_s) if physical else None
-    res = explained(res, check)
-    devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
-    return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
+    return diff_stage(res, physical=physical, min_duration_s=min_duration_s, body=body)
+
+
+def _read(
+    path: Path | str,
+    model: Path | str | OnnxModel | None,
+    profile: Profile | str | None,
+    *,
+    online: bool = False,
+    time_source: str | None = None,
+    progress: Progress | None = None,
+    follow: Follow | None = None,
+    extras: bool = True,
+) -> tuple[Recording, OnnxModel]:
+    """The recording at ``path``, read once for the model's profile, and the model: chosen and
+    loaded first, so that a bad model costs no reading."""
+    path = Path(path)
+    onnx, prof = _model(path, model, profile, online)
+    rec = open_recording(path, prof, time_source=time_source, progress=progress, follow=follow, extras=extras)
+    return rec, onnx
+
+
+def label_file(
+    path: Path | str,
+    *,
+    model: Path | str | OnnxModel | None = None,
+    online: bool = False,
+    profile: Profile | str | None = None,
+    time_source: str | None = None,
+    physical: bool = True,
+    progress: Progress | None = None,
+    follow: Follow | None = None,
+) -> CheckedLabels:
+    """`label` and, with ``physical``, the physical cross-check of the recording at ``path``
+    (`label_checked`: its errors never fail the labels), read once. ``model`` as for
+    `label` (a loaded one with its ``profile``: a fleet worker loads it once); ``progress``:
+    messages decoded (`proprio_logs.ingest.open_recording`)."""
+    rec, onnx = _read(
+        path, model, profile, online=online, time_source=time_source, progress=progress, follow=follow, extras=physical
+    )
+    return label_checked(label(rec, model=onnx, online=online), physical=physical)
+
+
+def diff_control_file(
+    path: Path | str,
+    *,
+    model: Path | str | OnnxModel | None = None,
+    profile: Profile | str | None = None,
+    time_source: str | None = None,
+    progress: Progress | None = None,
+    physical: bool = True,
+    min_duration_s: float = 0.5,
+    body: Path | BodyModel | None = None,
+) -> DiffResult:
+    """`diff_control` of the recording at ``path``, read once (arguments as for `label_file`)."""
+    rec, onnx = _read(path, model, profile, time_source=time_source, progress=progress, extras=physical)
+    return diff_control(rec, model=onnx, physical=physical, min_duration_s=min_duration_s, body=body)
 
 
 def save_rrd(
@@ -123,8 +271,7 @@ def save_rrd(
     force: bool = False,
 ) -> Path:
     """One Rerun ``.rrd``: sensors, the fused heatmap, predicted and commanded lanes, deviations."""
-    from proprio_logs.analyze.control import DiffResult
-    from proprio_logs.export.viewer import save_rrd as save
+    from proprio_logs.export.viewer import save_rrd as save  # rerun: heavy, loaded when used
 
     devs = deviations.deviations if isinstance(deviations, DiffResult) else deviations
     frame = labels.frame if labels is not None else fuse(recording)
@@ -161,15 +308,11 @@ def load_view(
     ``diff-control`` finds them. Without a shipped model for its profile (no ``model`` given) it
     falls back to sensors and heatmap, and says so in ``warnings``; a given ``model`` that fails
     raises."""
-    from proprio_logs.errors import ModelError
-
     path, model = Path(path), None if model is None else Path(model)
     warnings: list[str] = []
     if labels:
-        from proprio_logs.analyze.control import diff_control as diff_stage
-
         try:
-            result = diff_stage(path, model=model, profile=profile, progress=progress)
+            result = diff_control_file(path, model=model, profile=profile, progress=progress)
         except ModelError as e:
             if model is not None:
                 raise
@@ -191,21 +334,108 @@ def _view_unlabelled(
     path: Path, model: Path | None, profile: str | None, progress: Progress | None, warnings: list[str]
 ) -> ViewData:
     """Sensors and heatmap only, for the profile ``model`` carries, else ``profile`` or the matching one."""
-    from proprio_logs.analyze.label import recording_profile
-    from proprio_logs.fusion import fuse as fuse_stage
-    from proprio_logs.ingest import open_recording as open_stage
-    from proprio_logs.profiles import load_profile
-
-    if model is not None:
-        from proprio_logs.learn.inference import open_model
-
-        prof = open_model(model, profile).profile
-        assert prof is not None  # open_model gives every model a profile
-    else:
-        prof = load_profile(profile) if profile is not None else recording_profile(path)
-    rec = open_stage(path, prof, progress=progress)
-    frame = fuse_stage(rec, prof)
+    prof = open_model(model, profile).profile if model is not None else _profile_of(profile)
+    rec = open_recording(path, prof, progress=progress, extras=False)
+    frame = fuse(rec)
     return ViewData(rec, frame, None, [], (*warnings, *rec.meta.warnings, *frame.warnings))
+
+
+def load_frames(
+    paths: Sequence[Path | str],
+    profile: Profile,
+    *,
+    trim_s: float | None = None,
+    progress: Progress | None = None,
+    workers: int = 1,
+    on_frame: Callable[[Path], None] | None = None,
+) -> list[FusedFrame]:
+    """Fuse each recording (or read a fused ``.parquet``) with ``profile``; one frame per file.
+
+    ``trim_s`` sets how far around a change of ``commanded`` a step is ``near_transition``;
+    ``progress`` goes to `open_recording` (one bar: pass one path per call). ``workers`` > 1
+    reads that many files at once in spawned processes (one compute thread each; ``progress`` is
+    not used there), in input order; ``on_frame(path)`` after each file.
+    """
+    files = [Path(p) for p in paths]
+    if workers > 1 and len(files) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with (
+            one_thread_each(),
+            ProcessPoolExecutor(min(workers, len(files)), mp_context=multiprocessing.get_context("spawn")) as pool,
+        ):
+            futures = [pool.submit(load_frames, [p], profile, trim_s=trim_s) for p in files]
+            frames = []
+            for p, fut in zip(files, futures):
+                frames.append(fut.result()[0])
+                if on_frame:
+                    on_frame(p)
+        return frames
+    frames = []
+    for p in files:
+        frames.append(_frame(p, profile, trim_s, progress))
+        if on_frame:
+            on_frame(p)
+    return frames
+
+
+def _frame(path: Path, profile: Profile, trim_s: float | None, progress: Progress | None) -> FusedFrame:
+    if path.suffix != ".parquet":
+        return fuse_stage(open_recording(path, profile, progress=progress, extras=False), profile, trim_s=trim_s)
+    frame = read_frame(path)
+    if frame.profile_name != profile.name:
+        raise ModelError(
+            f"Fused frame {path} was made with profile {frame.profile_name!r}, not {profile.name!r}; "
+            "fuse the recording again with this profile or pass the recording itself."
+        )
+    return retrim(frame, trim_s) if trim_s is not None else frame
+
+
+def label_segments_file(
+    path: Path | str,
+    model: Path | str,
+    *,
+    profile: Profile | str | None = None,
+    time_source: str | None = None,
+    progress: Progress | None = None,
+) -> SegmentReport:
+    """``label --segments``: open the segment model and the recording at ``path`` (fused with the
+    model's profile, or ``profile``) and label each annotated segment. `ModelError` if ``model``
+    is a per-step model or carries no profile and none is given."""
+    try:
+        sm = open_segment_model(model)
+    except ModelError as e:
+        raise ModelError(
+            f"label --segments needs a segment model (train --kind lda-prefix or another segment kind): {e}",
+            param="model",
+        ) from e
+    prof = _profile_of(profile) or sm.profile
+    if prof is None:
+        raise ModelError(f"Model {sm.name} carries no profile; give the profile it was trained with.", param="profile")
+    rec = open_recording(path, prof, time_source=time_source, progress=progress, extras=False)
+    return segment_report(rec, fuse(rec), sm, Path(model))
+
+
+def evaluate_early(
+    model: Path | str, recordings: Sequence[Path], *, profile: Profile | str | None = None, max_n: int | None = None
+) -> EarlyCurve:
+    """``evaluate --early``: the model's (segment or per-step) accuracy after n readings, on the
+    recordings fused with its profile."""
+    path = Path(model)
+    if not recordings:
+        raise ModelError("evaluate --early needs recordings to evaluate on.")
+    if is_segment_model_file(path):
+        sm = open_segment_model(path)
+        prof = _profile_of(profile) or sm.profile
+        if prof is None:
+            raise ModelError(
+                f"Model {path.name} carries no profile; give the profile it was trained with.", param="profile"
+            )
+        return early_segments(sm, load_frames(recordings, prof), max_n=max_n)
+    om = open_model(path, profile)
+    assert om.profile is not None  # open_model gives every model a profile
+    return early_steps(om, load_frames(recordings, om.profile), max_n=max_n or DEFAULT_STEPS)
 
 
 def train(
@@ -213,31 +443,23 @@ def train(
     *,
     profile: Profile | str | None = None,
     kind: str = "tcn",
-    **options: object,
+    **options: Any,
 ) -> TrainResult:
     """Train a ``kind`` model on recordings (or fused frames) of one profile (needs the ``train``
     extra); ``options`` as for `proprio_logs.learn.train.train`. Save it with
     ``result.save(path)`` or see `TrainResult`."""
-    from proprio_logs.learn.train import train as train_stage
-    from proprio_logs.profiles import load_profile
-    from proprio_logs.types import FusedFrame
-
     frames = [r if isinstance(r, FusedFrame) else fuse(r) for r in recordings]
-    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
+    prof = _profile_of(profile)
     if prof is None:
         metas = {r.meta.profile.name for r in recordings if not isinstance(r, FusedFrame) and r.meta.profile}
         if len(metas) != 1:
             raise ProfileError("train: pass profile=...; the recordings do not name one profile.")
         prof = next(r.meta.profile for r in recordings if not isinstance(r, FusedFrame) and r.meta.profile)
-    return train_stage(frames, prof, kind=kind, **options)  # type: ignore[arg-type]
+    return train_stage(frames, prof, kind=kind, **options)
 
 
 def evaluate(model: Path | str, recordings: Sequence[Recording | FusedFrame]) -> Evaluation:
     """Accuracy, per-class scores and confusion of ``model`` on recordings with a commanded activity."""
-    from proprio_logs.learn.evaluate import evaluate as evaluate_stage
-    from proprio_logs.learn.inference import open_model
-    from proprio_logs.types import FusedFrame
-
     onnx = open_model(Path(model), None)
     frames = [r if isinstance(r, FusedFrame) else fuse(r) for r in recordings]
     return evaluate_stage(onnx, frames)[0]

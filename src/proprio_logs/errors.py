@@ -59,3 +59,11 @@ class InputError(ProprioLogsError):
 class ResourceError(ProprioLogsError):
     """The machine refuses what a command needs: a busy or privileged port, a permission, a full or
     read-only disk. The user's to fix (a write is an `OutputError` naming its output)."""
+
+
+def one_line(e: BaseException | str) -> str:
+    """An error's text on one line, whitespace runs (a third-party message's newlines) collapsed;
+    an exception without text is its type's name. The one rule of every place that quotes an
+    error: the CLI's error lines, the fleet summary's ``error`` column, warnings that give a reason."""
+    text = " ".join(str(e).split())
+    return text or (type(e).__name__ if isinstance(e, BaseException) else "")

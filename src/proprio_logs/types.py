@@ -134,14 +134,25 @@ class RecordingMeta:
             return 0.0
         return (self.end_ns - self.start_ns) / 1e9
 
+    def origin_ns(self, t_ns: np.ndarray) -> int:
+        """The origin of "seconds from the start" for times ``t_ns`` of this recording (grid steps):
+        ``start_ns``, else the first of them (0 without any). The one rule every report counts by."""
+        return int(self.start_ns or (t_ns[0] if len(t_ns) else 0))
+
 
 @dataclass(frozen=True)
 class Recording:
-    """A recording decoded into one columnar ``Stream`` per profile sensor, plus annotations."""
+    """A recording decoded into one columnar ``Stream`` per profile sensor, plus annotations.
+
+    ``extras``: streams read in the same pass beyond the profile's sensors, for the analyses (a
+    wheeled base's wheels for the physical check: `proprio_logs.ingest.open_recording`'s
+    ``extra_sensors``); never fused, empty where the file could not give them.
+    """
 
     streams: dict[str, Stream]
     annotations: Annotations
     meta: RecordingMeta
+    extras: dict[str, Stream] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 from typer.testing import CliRunner
 
-from proprio_logs.analyze import classifier_health, diff_control, find_deviations
+from proprio_logs.analyze import classifier_health, find_deviations
+from proprio_logs.api import diff_control_file
 from proprio_logs.cli import app
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -24,7 +25,7 @@ def _lost(res):
 
 
 def test_health_of_a_good_and_a_lost_model() -> None:
-    res = diff_control(SAMPLE)
+    res = diff_control_file(SAMPLE)
     h = res.health
     assert h.physical and h.annotated_steps > 3000
     assert h.rate is not None and h.rate < 0.02  # the shipped model on its own simulator

@@ -1,18 +1,23 @@
-"""label_recording on simulated recordings: batch, online == batch, model choice, summary."""
+"""Labelling simulated recordings: batch, online == batch, model choice, summary."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from proprio_logs.analyze.label import label_recording, summarize
+from proprio_logs.analyze.label import summarize
+from proprio_logs.api import label, open_recording
 from proprio_logs.errors import ModelError
 
 pytestmark = pytest.mark.slow
 
 
+def _label(path, **how):
+    return label(open_recording(path), **how)
+
+
 def test_batch_labels_every_grid_step_with_default_model(sims, shipped) -> None:
-    res = label_recording(sims["grip"])
+    res = _label(sims["grip"])
     assert res.model_path == shipped / "pepper.onnx"
     p = res.predictions
     assert len(p) == len(res.frame) and p.proba.shape == (len(p), 7)
@@ -28,9 +33,9 @@ def test_batch_labels_every_grid_step_with_default_model(sims, shipped) -> None:
 
 def test_online_equals_batch_with_the_same_causal_model(sims, shipped) -> None:
     causal = shipped / "pepper-causal.onnx"
-    res = label_recording(sims["grip"], online=True)
+    res = _label(sims["grip"], online=True)
     assert res.model_path == causal and res.online
-    batch = label_recording(sims["grip"], model=causal)
+    batch = _label(sims["grip"], model=causal)
     a, b = res.predictions, batch.predictions
     assert np.array_equal(a.t_ns, b.t_ns)
     assert np.array_equal(a.valid, b.valid)
@@ -48,10 +53,10 @@ def test_online_equals_batch_with_the_same_causal_model(sims, shipped) -> None:
 
 def test_online_refuses_a_centred_model(sims, shipped) -> None:
     with pytest.raises(ModelError, match=r"is centred .* cannot run step by step; use a causal model"):
-        label_recording(sims["grip"], model=shipped / "pepper.onnx", online=True)
+        _label(sims["grip"], model=shipped / "pepper.onnx", online=True)
 
 
 def test_no_shipped_model_says_what_to_do(sims, tmp_path, monkeypatch) -> None:
     monkeypatch.setenv("PROPRIO_LOGS_MODELS", str(tmp_path))
     with pytest.raises(ModelError, match=r"No shipped default model for profile 'pepper' .*pass --model"):
-        label_recording(sims["grip"])
+        _label(sims["grip"])

@@ -69,36 +69,36 @@ def test_sample_label_mcap_copy_reads_back(tmp_path) -> None:
 def test_wheels_come_from_the_labelling_pass(monkeypatch):
     """diff_control decodes the wheel streams with the labelled ones: no second read of the file."""
     import proprio_logs.analyze.physical as physical
-    import proprio_logs.ingest as ingest
-    from proprio_logs.analyze.control import diff_control
+    import proprio_logs.ingest.recording as reading
+    from proprio_logs.api import diff_control_file
 
     path = _sample("pepper_interference.mcap")
     reads = []
-    read = ingest.open_recording
+    read = reading.read_source
 
     def counted(*a, **k):
-        reads.append(a[0])
+        reads.append(k["path"])
         return read(*a, **k)
 
-    monkeypatch.setattr(ingest, "open_recording", counted)
-    res = diff_control(path)
+    monkeypatch.setattr(reading, "read_source", counted)
+    res = diff_control_file(path)
     assert reads == [path]
-    assert set(res.label.extra_streams) == set(physical.WHEEL_STREAMS)
+    assert set(res.label.recording.extras) == set(physical.WHEEL_STREAMS)
     assert set(res.label.recording.streams) == {"joint", "imu", "current"}
     assert res.physical and res.deviations[0].kind == "interference"
 
 
 def test_extra_sensors_the_file_lacks_do_not_stop_labelling():
-    from proprio_logs.analyze.label import label_recording
-    from proprio_logs.profiles import JointStateSensor
+    from proprio_logs import api
+    from proprio_logs.ingest import open_recording
+    from proprio_logs.profiles import JointStateSensor, load_profile
 
     path = _sample("pepper_interference.mcap")
     missing = JointStateSensor("ghost", "/no_such_topic", "position", ("A",), "g_", (0.0,), (1.0,))
-    res = label_recording(path, extra_sensors=lambda p: (missing,))
-    plain = label_recording(path)
-    assert res.extra_streams == {}
-    assert (res.predictions.predicted == plain.predictions.predicted).all()
-    assert res.recording.streams.keys() == plain.recording.streams.keys()
+    rec = open_recording(path, load_profile("pepper"), extra_sensors=(missing,))
+    plain = api.open_recording(path, extras=False)
+    assert rec.extras == {} and rec.streams.keys() == plain.streams.keys()
+    assert (api.label(rec).predictions.predicted == api.label(plain).predictions.predicted).all()
 
 
 def test_label_reports_the_body_check_where_the_body_was_dragged(tmp_path) -> None:

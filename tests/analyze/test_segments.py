@@ -38,7 +38,7 @@ def arm_run(tmp_path_factory):
 
 
 def test_label_segments_table_json_and_console(arm_run, tmp_path) -> None:
-    from proprio_logs.learn.data import load_frames
+    from proprio_logs.api import load_frames
     from proprio_logs.learn.segments import open_segment_model, segment_sequences
 
     rec, model = arm_run

@@ -8,7 +8,7 @@ import numpy as np
 import onnx
 import pytest
 
-from proprio_logs.learn import data
+from proprio_logs.learn import windows
 from proprio_logs.learn.artifact import torch_proba
 from proprio_logs.learn.inference import load_model
 from proprio_logs.learn.metadata import METADATA_KEY
@@ -20,7 +20,7 @@ KINDS = ("lstm-ref", "tcn", "tcn-causal")
 @pytest.mark.parametrize("batch", [1, 3, 257])
 def test_torch_and_onnxruntime_agree(kind, batch, trained, model_files, frames):
     m = load_model(model_files[kind])
-    x, _ = data.windows(frames[2], m.metadata.attributes, m.metadata.window, m.metadata.mode)
+    x, _ = windows.windows(frames[2], m.metadata.attributes, m.metadata.window, m.metadata.mode)
     x = x[:batch]
     ref = torch_proba(trained[kind].model, x)
     got = m.predict_windows(x)

@@ -9,7 +9,7 @@ import onnx
 import pytest
 
 from proprio_logs.errors import ModelError
-from proprio_logs.learn import data
+from proprio_logs.learn import windows
 from proprio_logs.learn.inference import load_model
 from proprio_logs.learn.metadata import METADATA_KEY
 from proprio_logs.profiles import load_profile
@@ -20,7 +20,7 @@ def test_predict_marks_steps_without_a_full_window(model_files, frames, pepper):
     m = load_model(model_files["tcn"], pepper)
     pred = m.predict(f, edges=False)  # the recording's edges from padded windows: test_edges.py
     assert len(pred) == len(f) and pred.classes == pepper.classes
-    _, idx = data.windows(f, pepper.attributes, 31, "centred")
+    _, idx = windows.windows(f, pepper.attributes, 31, "centred")
     assert np.array_equal(np.flatnonzero(pred.valid), idx)
     assert not pred.valid[:15].any() and not pred.valid[-15:].any() and pred.valid[15]
     assert np.isnan(pred.proba[~pred.valid]).all() and np.isfinite(pred.proba[pred.valid]).all()
@@ -49,7 +49,7 @@ def test_sequence_pass_equals_the_window_by_window_pass(model_files, trained, fr
     assert np.array_equal(seq.valid, win.valid) and seq.valid.sum() > 1000
     np.testing.assert_allclose(seq.proba[seq.valid], win.proba[win.valid], rtol=0, atol=2e-6)
     assert np.isnan(seq.proba[~seq.valid]).all()
-    X, idx = data.windows(f, pepper.attributes, 31, m.metadata.mode)
+    X, idx = windows.windows(f, pepper.attributes, 31, m.metadata.mode)
     ref = torch_proba(trained[kind].model, X)
     np.testing.assert_allclose(seq.proba[idx], ref, rtol=0, atol=2e-6)
 

@@ -30,9 +30,9 @@ PEPPER = ROOT / "models" / "pepper.onnx"
 
 @pytest.fixture(scope="module")
 def labelled():
-    from proprio_logs.analyze.label import label_recording
+    from proprio_logs import api
 
-    return label_recording(SAMPLE)
+    return api.label(api.open_recording(SAMPLE))
 
 
 def _rotate_imu(frame, deg: float):

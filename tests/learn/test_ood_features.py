@@ -128,13 +128,13 @@ def test_training_stores_feature_statistics_for_tcns(trained, tmp_path: Path) ->
 def test_a_drag_the_physics_explains_does_not_warn() -> None:
     """The interference sample: the drag is unlike any training window (the features say so), but
     the physical check explains it, so neither label nor diff-control says to retrain."""
-    from proprio_logs.analyze.control import diff_control, label_checked
+    from proprio_logs.api import diff_control_file, label_file
 
     sample = ROOT / "sample_logs" / "pepper_interference.mcap"
-    checked = label_checked(sample)
+    checked = label_file(sample)
     assert checked.check is not None and checked.check.deviations
     raw = load_model(PEPPER).ood(checked.label.frame)
     assert raw.flagged and not raw.attributes_flagged  # the drag alone, seen by the features
     assert not checked.label.ood.flagged
     assert not any("unlike the model's training data" in w for w in checked.label.warnings)
-    assert not diff_control(sample).label.ood.flagged
+    assert not diff_control_file(sample).label.ood.flagged

@@ -9,8 +9,8 @@ pytest.importorskip("mujoco")
 
 @pytest.mark.slow
 def test_tiny_model_on_short_simulated_recordings(tmp_path, pepper):
+    from proprio_logs.api import load_frames
     from proprio_logs.learn.artifact import save_model
-    from proprio_logs.learn.data import load_frames
     from proprio_logs.learn.evaluate import evaluate
     from proprio_logs.learn.inference import load_model
     from proprio_logs.learn.train import train

@@ -77,8 +77,8 @@ def test_bad_holdout_and_batch(frames, pepper):
 
 
 def test_frames_read_by_two_processes_equal_the_serial_ones(tmp_path, pepper):
+    from proprio_logs.api import load_frames
     from proprio_logs.fusion import write_frame
-    from proprio_logs.learn.data import load_frames
     from proprio_logs.learn.synthetic import synthetic_frame
 
     paths = []

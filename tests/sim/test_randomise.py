@@ -79,12 +79,12 @@ def test_factors_show_in_the_recording(tmp_path: Path) -> None:
 
 
 def test_randomised_tilt_outside_training_warns(tmp_path: Path) -> None:
-    from proprio_logs.analyze.label import label_recording
+    from proprio_logs import api
 
     _, _ = _sim(tmp_path, "today", None, duration=25.0, seed=8)
     _, _ = _sim(tmp_path, "tilted", replace(Domain(), imu_rotation=(0.0, np.deg2rad(10.0), 0.0)), duration=25.0, seed=8)
-    ok = label_recording(tmp_path / "today.mcap")
-    bad = label_recording(tmp_path / "tilted.mcap")
+    ok = api.label(api.open_recording(tmp_path / "today.mcap"))
+    bad = api.label(api.open_recording(tmp_path / "tilted.mcap"))
     assert not ok.ood.flagged
     assert bad.ood.flagged and bad.ood.top[0][1] == "imu"
     assert any("unlike the model's training data" in w and "proprio-logs train" in w for w in bad.warnings)

@@ -26,7 +26,7 @@ def main() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from proprio_logs.learn import data
+    from proprio_logs.learn import windows
     from proprio_logs.learn.artifact import to_onnx_bytes
     from proprio_logs.learn.inference import model_from_bytes
     from proprio_logs.learn.synthetic import synthetic_frame
@@ -44,7 +44,7 @@ def main() -> None:
         per_epoch = float(np.median([h.seconds for h in res.history]))
         params = sum(p.numel() for p in res.model.net.parameters())
         m = model_from_bytes(to_onnx_bytes(res.model, res.metadata), kind)
-        x, _ = data.windows(test, m.metadata.attributes, m.metadata.window, m.metadata.mode)
+        x, _ = windows.windows(test, m.metadata.attributes, m.metadata.window, m.metadata.mode)
         one = x[:1]
         for _ in range(50):
             m.predict_windows(one)

@@ -12,7 +12,7 @@ them out, and trains each kind twice on the same split:
 Per run: seconds reading+fusing, cutting windows, epochs (count, best, s/epoch), validation,
 training statistics, ONNX export, total; and the held-out accuracy of the kept epoch. Then one
 short run per kind with 1 and 2 torch threads (s/epoch), and the recordings read by 1 and by
-2 processes (`data.load_frames(workers=)`, 3 passes over them). The machine's other load moves every
+2 processes (`api.load_frames(workers=)`, 3 passes over them). The machine's other load moves every
 figure: compare the ratios within one run.
 
     .venv/bin/python tools/bench/bench_train.py [--recordings 8] [--val 2] [--kinds tcn,lstm-ref]
@@ -53,8 +53,8 @@ def _recordings(cache: Path, n: int) -> list[Path]:
 
 
 def _run(paths, val_paths, profile, kind: str, *, before: bool, epochs: int | None) -> dict:
+    from proprio_logs.api import load_frames
     from proprio_logs.learn.artifact import to_onnx_bytes
-    from proprio_logs.learn.data import load_frames
     from proprio_logs.learn.train import train
 
     t0 = time.perf_counter()
@@ -100,7 +100,7 @@ def main() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from proprio_logs.learn.data import load_frames
+    from proprio_logs.api import load_frames
     from proprio_logs.profiles import load_profile
 
     profile = load_profile("pepper")

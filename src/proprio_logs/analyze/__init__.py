@@ -1,11 +1,19 @@
 """analyze: what the body did (``label``) and where it disagreed with the control (``diff-control``).
 
-Front doors: `label_recording` (recording -> `LabelResult` with per-step `Predictions`),
-`find_deviations` (`Predictions` -> `Deviation` segments), `diff_control` (both, plus the
-physical cross-check of a wheeled base), `drop_deviations` (training hygiene).
+Steps: `label_recording` (a read `Recording` and a loaded model -> `LabelResult` with per-step
+`Predictions`), `find_deviations` (`Predictions` -> `Deviation` segments), `label_checked` and
+`diff_control` (a `LabelResult` weighed by the physical cross-check of a wheeled base),
+`drop_deviations` (training hygiene). Files are opened and models chosen by `proprio_logs.api`.
 """
 
-from proprio_logs.analyze.control import ClassifierHealth, DiffResult, classifier_health, diff_control
+from proprio_logs.analyze.control import (
+    CheckedLabels,
+    ClassifierHealth,
+    DiffResult,
+    classifier_health,
+    diff_control,
+    label_checked,
+)
 from proprio_logs.analyze.deviations import (
     KINDS,
     deviation_mask,
@@ -18,6 +26,7 @@ from proprio_logs.analyze.physical import physical_deviations
 
 __all__ = [
     "KINDS",
+    "CheckedLabels",
     "ClassifierHealth",
     "DiffResult",
     "LabelResult",
@@ -27,6 +36,7 @@ __all__ = [
     "diff_control",
     "drop_deviations",
     "find_deviations",
+    "label_checked",
     "label_recording",
     "merge_deviations",
     "physical_deviations",

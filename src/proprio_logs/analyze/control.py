@@ -1,5 +1,5 @@
-"""``diff-control`` as a function: label a recording, then find where the body disagreed with
-the control, from the classifier and (for wheeled robots with a body model) the physical
+"""``diff-control`` as a function: where, in a labelled recording, the body disagreed with the
+control, from the classifier and (for wheeled robots with a body model) the physical
 cross-check; a robot with neither wheels nor a body model gets the classifier's deviations alone,
 and a warning says so where it has wheels."""
 
@@ -7,12 +7,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from proprio_logs.analyze.deviations import drop_deviations, find_deviations, merge_deviations
-from proprio_logs.analyze.label import LabelResult, label_recording
+from proprio_logs.analyze.label import LabelResult
 from proprio_logs.analyze.physical import (
     BodyModel,
     PhysicalCheck,
@@ -20,15 +19,10 @@ from proprio_logs.analyze.physical import (
     load_body_model,
     physical_check,
     wheel_joints,
-    wheel_sensors,
 )
+from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import Profile
-from proprio_logs.types import Deviation, FusedFrame, Recording, Stream
-
-if TYPE_CHECKING:
-    from proprio_logs.ingest.follow import Follow
-    from proprio_logs.ingest.recording import Progress
-    from proprio_logs.learn.inference import OnnxModel
+from proprio_logs.types import Deviation, FusedFrame
 
 
 @dataclass(frozen=True)
@@ -109,34 +103,15 @@ def classifier_health(res: DiffResult) -> ClassifierHealth:
 
 
 def diff_control(
-    path: Path,
-    *,
-    model: Path | None = None,
-    min_duration_s: float = 0.5,
-    physical: bool = True,
-    profile: Profile | str | None = None,
-    time_source: str | None = None,
-    progress: Progress | None = None,
-    onnx: OnnxModel | None = None,
-    body: Path | BodyModel | None = None,
+    res: LabelResult, *, physical: bool = True, min_duration_s: float = 0.5, body: Path | BodyModel | None = None
 ) -> DiffResult:
-    """Deviation segments of one recording (see `find_deviations` for the rules); ``progress``
-    and ``onnx`` as for `label_recording`; ``body``: a body model (file) for the physical check."""
-    res = label_recording(
-        path,
-        model=model,
-        profile=profile,
-        time_source=time_source,
-        extra_sensors=wheel_sensors if physical else None,
-        progress=progress,
-        onnx=onnx,
-    )
-    check = body_check(res, min_duration_s=min_duration_s, body=body) if physical else None
-    if physical and check is None:
-        res = _says_why(res, body)
-    res = explained(res, check)
-    devs, cls = weigh_deviations(res, check, min_duration_s=min_duration_s)
-    return DiffResult(res, devs, cls, None if check is None else check.deviations, drop_deviations(res.frame, devs))
+    """Deviation segments of a labelled recording (see `find_deviations` for the rules), weighed
+    by the physical cross-check with ``physical`` (`label_checked`, whose errors are this call's);
+    ``body``: a body model (file) for it."""
+    lc = label_checked(res, physical=physical, min_duration_s=min_duration_s, body=body, strict=True)
+    devs, cls = weigh_deviations(lc.label, lc.check, min_duration_s=min_duration_s)
+    check = None if lc.check is None else lc.check.deviations
+    return DiffResult(lc.label, devs, cls, check, drop_deviations(lc.label.frame, devs))
 
 
 @dataclass(frozen=True)
@@ -147,51 +122,39 @@ class CheckedLabels:
     label: LabelResult
     check: PhysicalCheck | None
     check_skipped: str | None = None
+    min_duration_s: float = 0.5
 
     def deviations(self) -> list[Deviation] | None:
         """The deviations `diff_control` would report; None without a commanded activity."""
         if self.label.predictions.commanded is None:
             return None
-        return weigh_deviations(self.label, self.check)[0]
+        return weigh_deviations(self.label, self.check, min_duration_s=self.min_duration_s)[0]
 
 
 def label_checked(
-    path: Path,
+    res: LabelResult,
     *,
-    model: Path | None = None,
-    online: bool = False,
-    profile: Profile | str | None = None,
-    time_source: str | None = None,
     physical: bool = True,
-    progress: Progress | None = None,
-    onnx: OnnxModel | None = None,
-    follow: Follow | None = None,
+    min_duration_s: float = 0.5,
+    body: Path | BodyModel | None = None,
+    strict: bool = False,
 ) -> CheckedLabels:
-    """`label_recording` plus, with ``physical``, the physical cross-check in the same pass
-    over the file. The cross-check is optional: its errors become ``check_skipped``, never fail
-    the labels. Shared by ``label`` on one file and by the fleet's workers."""
-    from proprio_logs.errors import ProprioLogsError
-
-    res = label_recording(
-        path,
-        model=model,
-        online=online,
-        profile=profile,
-        time_source=time_source,
-        extra_sensors=wheel_sensors if physical else None,
-        progress=progress,
-        onnx=onnx,
-        follow=follow,
-    )
+    """Labels and, with ``physical``, the physical cross-check on the wheels read beside them;
+    the out-of-distribution verdict `explained` by its deviations, a warning where a wheeled base
+    has no body model (`NO_BODY_MODEL`). The check's errors become ``check_skipped``: for
+    ``label`` the check is optional and never fails the labels; ``strict`` (``diff-control``)
+    raises them."""
     if not physical:
-        return CheckedLabels(res, None)
+        return CheckedLabels(res, None, min_duration_s=min_duration_s)
     try:
-        check = body_check(res)
+        check = body_check(res, min_duration_s=min_duration_s, body=body)
     except ProprioLogsError as e:
-        return CheckedLabels(res, None, f"physical cross-check skipped: {e}")
+        if strict:
+            raise
+        return CheckedLabels(res, None, f"physical cross-check skipped: {e}", min_duration_s)
     if check is None:
-        res = _says_why(res, None)
-    return CheckedLabels(explained(res, check), check)
+        res = _says_why(res, body)
+    return CheckedLabels(explained(res, check), check, None, min_duration_s)
 
 
 EVENT_REACH_S = 2.0
@@ -243,13 +206,12 @@ def weigh_deviations(
 def body_check(
     res: LabelResult, *, min_duration_s: float = 0.5, body: Path | BodyModel | None = None
 ) -> PhysicalCheck | None:
-    """The physical cross-check on a labelled recording, with the wheel streams its labelling pass
-    decoded (``res.extra_streams``, see `wheel_sensors`); None where it cannot run."""
+    """The physical cross-check on a labelled recording, with the wheel streams read beside its
+    sensors (the recording's ``extras``, see `wheel_sensors`); None where it cannot run."""
     model = body_model(res.profile, body)
     if model is None:
         return None
-    rec = _with(res.recording, res.extra_streams)
-    return physical_check(rec, res.profile, res.predictions, model, min_duration_s=min_duration_s)
+    return physical_check(res.recording, res.profile, res.predictions, model, min_duration_s=min_duration_s)
 
 
 def body_model(profile: Profile, body: Path | BodyModel | None = None) -> BodyModel | None:
@@ -273,7 +235,3 @@ def _says_why(res: LabelResult, body: Path | BodyModel | None) -> LabelResult:
     if res.predictions.commanded is None or wheel_joints(p) is None or body_model(p, body) is not None:
         return res
     return replace(res, warnings=(*res.warnings, NO_BODY_MODEL.format(name=p.name)))
-
-
-def _with(recording: Recording, extra: dict[str, Stream]) -> Recording:
-    return replace(recording, streams={**recording.streams, **extra}) if extra else recording

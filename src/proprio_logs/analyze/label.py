@@ -1,6 +1,6 @@
 """Label every grid step of a recording with the activity the body performed.
 
-Batch path: ``open_recording -> fuse -> OnnxModel.predict``. Online path (``online=True``): the
+Batch path: ``fuse -> OnnxModel.predict``. Online path (``online=True``): the
 recording's readings are replayed in time order through `proprio_logs.fusion.StreamingFuser`
 and a causal model's `Stepper`, one reading at a time, as on the robot; it gives the same
 predictions as the batch path with the same causal model and measures the per-step latency.
@@ -9,20 +9,19 @@ predictions as the batch path with the same causal model and measures the per-st
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from proprio_logs.errors import ModelError
-from proprio_logs.profiles import Profile, Sensor, load_profile
-from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording, Stream
+from proprio_logs.errors import ProfileError
+from proprio_logs.fusion import StreamingFuser, fuse
+from proprio_logs.fusion.frame import build_frame, nominal_periods
+from proprio_logs.profiles import Profile
+from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording
 
 if TYPE_CHECKING:
-    from proprio_logs.ingest.follow import Follow
-    from proprio_logs.ingest.recording import Progress
     from proprio_logs.learn.inference import OnnxModel
     from proprio_logs.learn.ood import OODScore
 
@@ -46,11 +45,14 @@ class LabelResult:
     batch_max_diff: float | None = None
     batch_agrees: bool | None = None
     warnings: tuple[str, ...] = field(default=())
-    extra_streams: dict[str, Stream] = field(default_factory=dict)
-    """Streams of ``extra_sensors`` decoded in the same pass (not fused, not in ``recording``)."""
     ood: OODScore | None = None
     """How unlike the model's training data the recording is (None: the model has no training
     statistics); when ``ood.flagged``, its `OODScore.message` is among the ``warnings``."""
+
+    @property
+    def t0_ns(self) -> int:
+        """The recording's start, which every "seconds from the start" counts from (`RecordingMeta.origin_ns`)."""
+        return self.recording.meta.origin_ns(self.predictions.t_ns)
 
     def summary(self) -> LabelSummary:
         """Time per predicted activity and agreement with the command (`summarize`)."""
@@ -72,99 +74,17 @@ class LabelResult:
         }
 
 
-def recording_profile(path: Path) -> Profile:
-    """The shipped profile whose topics the recording holds; `ProfileError` if none does."""
-    from proprio_logs.ingest import inspect
-    from proprio_logs.ingest.recording import resolve_profile
+def label_recording(rec: Recording, onnx: OnnxModel, *, online: bool = False) -> LabelResult:
+    """Fuse and label a recording (read for its profile, `proprio_logs.api.open_recording`) with
+    the loaded model ``onnx``; ``online``: replayed reading by reading through a causal model.
 
-    return resolve_profile(None, {t: info.type for t, info in inspect(path).topics.items()}, path)
-
-
-def resolve_model(
-    path: Path, *, model: Path | None = None, profile: Profile | str | None = None, online: bool = False
-) -> tuple[Path, Profile]:
-    """The model file and profile to label ``path`` with.
-
-    A named model brings its profile (embedded in it); a given ``profile`` must be that one (see
-    `load_model`). Without a model, the shipped model of the recording's profile: ``default``
-    (centred) offline, ``causal`` online.
+    Raises `ModelError` for a centred model with ``online``, `ProfileError` for a recording read
+    without a profile.
     """
-    from proprio_logs.learn.defaults import default_model_path
-    from proprio_logs.learn.inference import open_model
-
-    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
-    if model is not None:
-        own = open_model(model, prof).profile
-        assert own is not None  # open_model raises otherwise
-        return Path(model), own
+    prof = rec.meta.profile
     if prof is None:
-        prof = recording_profile(Path(path))
-    variant = "causal" if online else "default"
-    found = default_model_path(prof.name, variant)
-    if found is None:
-        raise ModelError(
-            f"No shipped {variant} model for profile {prof.name!r} (expected models/{prof.name}"
-            f"{'-causal' if online else ''}.onnx); pass --model with a model trained by 'proprio-logs train'.",
-            param="model",
-        )
-    return found, prof
-
-
-def label_recording(
-    path: Path,
-    *,
-    model: Path | None = None,
-    online: bool = False,
-    profile: Profile | str | None = None,
-    time_source: str | None = None,
-    extra_sensors: Callable[[Profile], Sequence[Sensor]] | None = None,
-    progress: Progress | None = None,
-    onnx: OnnxModel | None = None,
-    follow: Follow | None = None,
-) -> LabelResult:
-    """Open, fuse and label one recording.
-
-    ``time_source`` (``header``/``log``/``publish``) overrides the profile's clock choice.
-    ``extra_sensors(profile)``: sensors to decode in the same pass over the file for later
-    checks (e.g. wheel velocities); returned in ``extra_streams``. Where the recording cannot
-    give them, they are left out and the recording is read for the profile's sensors alone.
-    ``progress(done, total)``: messages decoded (see `proprio_logs.ingest.open_recording`).
-    ``onnx``: the model, already loaded for ``profile`` (a `Profile`), so that a worker labelling
-    many recordings loads it once (`proprio_logs.fleet`); ``model`` is then ignored.
-    ``follow``: the recording is still being written; read it as it grows (see
-    `proprio_logs.ingest.follow`) and label what arrived when following ends.
-
-    Raises the stages' `ProprioLogsError` subclasses (unreadable recording, no matching
-    profile, model for another profile, centred model with ``online``).
-    """
-    from proprio_logs.learn.inference import load_model
-
-    path = Path(path)
-    if onnx is not None and isinstance(profile, Profile):
-        model_path, prof = Path(onnx.path or onnx.name), profile
-    else:
-        model_path, prof = resolve_model(path, model=model, profile=profile, online=online)
-        onnx = load_model(model_path, prof)
-    if online and not onnx.metadata.causal:
-        onnx.stepper()  # raises the ModelError that says to use a causal model
-    rec, extra = _open(path, prof, extra_sensors(prof) if extra_sensors else (), time_source, progress, follow)
-    return label_opened(rec, prof, onnx, model_path, online=online, extra_streams=extra)
-
-
-def label_opened(
-    rec: Recording,
-    prof: Profile,
-    onnx: OnnxModel,
-    model_path: Path,
-    *,
-    online: bool = False,
-    extra_streams: dict[str, Stream] | None = None,
-) -> LabelResult:
-    """Fuse and label a recording already read with ``prof`` (``extra_streams``: streams the
-    later checks need beyond the profile's, e.g. the wheels), with the loaded model ``onnx``."""
-    from proprio_logs.fusion import fuse
-
-    extra = extra_streams or {}
+        raise ProfileError(f"Recording {rec.meta.path} carries no profile; open it with proprio_logs.open_recording.")
+    model_path = Path(onnx.path or onnx.name)
     if online and not onnx.metadata.causal:
         onnx.stepper()  # raises the ModelError that says to use a causal model
     warnings = list(rec.meta.warnings) + list(onnx.warnings)
@@ -179,7 +99,6 @@ def label_opened(
             model_path,
             prof,
             warnings=tuple(warnings + list(frame.warnings) + _ood_warning(ood)),
-            extra_streams=extra,
             ood=ood,
         )
     sframe, pred, latency = _label_online(rec, prof, onnx, frame)
@@ -196,7 +115,6 @@ def label_opened(
         batch_max_diff=diff,
         batch_agrees=agrees,
         warnings=tuple(warnings + list(sframe.warnings) + _ood_warning(ood)),
-        extra_streams=extra,
         ood=ood,
     )
 
@@ -215,55 +133,10 @@ def _ood_warning(ood: OODScore | None) -> list[str]:
     return [ood.message()] if ood is not None and ood.flagged else []
 
 
-def _open(
-    path: Path,
-    prof: Profile,
-    extra: Sequence[Sensor],
-    time_source: str | None,
-    progress: Progress | None = None,
-    follow: Follow | None = None,
-) -> tuple[Recording, dict[str, Stream]]:
-    """One pass for the profile's sensors plus ``extra``; the recording holds the profile's only.
-    A followed recording is read once, extras included (its wheels may simply not be there)."""
-    from proprio_logs.errors import ProprioLogsError
-    from proprio_logs.ingest import open_recording
-
-    if follow is not None:
-        both = open_recording(
-            path,
-            replace(prof, sensors=(*prof.sensors, *extra)),
-            time_source=time_source,
-            progress=progress,
-            follow=True,
-            idle_s=follow.idle_s,
-        )
-        both.meta.profile = prof
-        own = {s.name for s in prof.sensors}
-        extras = {k: v for k, v in both.streams.items() if k not in own and len(v)}
-        return replace(both, streams={k: v for k, v in both.streams.items() if k in own}), extras
-    if extra:
-        try:
-            both = open_recording(
-                path, replace(prof, sensors=(*prof.sensors, *extra)), time_source=time_source, progress=progress
-            )
-        except ProprioLogsError:
-            pass  # an extra the file lacks must not stop labelling: read the profile's alone
-        else:
-            both.meta.profile = prof  # read with the extras; the recording is the profile's
-            own = {s.name for s in prof.sensors}
-            streams = {k: v for k, v in both.streams.items() if k in own}
-            extras = {k: v for k, v in both.streams.items() if k not in own}
-            return replace(both, streams=streams), extras
-    return open_recording(path, prof, time_source=time_source, progress=progress), {}
-
-
 def _label_online(
     rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame
 ) -> tuple[FusedFrame, Predictions, np.ndarray]:
     """Replay the recording reading by reading through StreamingFuser and the model's Stepper."""
-    from proprio_logs.fusion import StreamingFuser
-    from proprio_logs.fusion.frame import build_frame, nominal_periods
-
     names = [s.name for s in prof.sensors]
     fuser = StreamingFuser(
         prof,

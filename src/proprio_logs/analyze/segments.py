@@ -2,8 +2,8 @@
 
 The per-step labeller answers "what is the body doing now"; a segment model answers "which motion
 was this", and `learn.segment_label` says after how many readings it knew. This module is the
-recording-level front door: open and fuse the recording with the model's profile, label its
-segments, and summarise them for the console, JSON and the ``.segments`` table.
+recording-level step: label a fused recording's segments and summarise them for the console, JSON
+and the ``.segments`` table (`proprio_logs.api.label_segments_file` opens and fuses it).
 """
 
 from __future__ import annotations
@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.learn.segment_label import SegmentLabel, label_segments
+from proprio_logs.learn.segments import SegmentModel
 from proprio_logs.profiles import Profile
+from proprio_logs.types import FusedFrame, Recording
 
 SEGMENTS_SUFFIX = ".segments.parquet"
 TABLE_COLUMNS = {
@@ -36,7 +38,7 @@ TABLE_COLUMNS = {
 
 @dataclass(frozen=True)
 class SegmentReport:
-    """What `label_recording_segments` produced; times in ``records`` relative to ``t0_ns``."""
+    """What `segment_report` produced; times in ``records`` relative to ``t0_ns``."""
 
     recording: Path
     model_path: Path
@@ -68,44 +70,17 @@ class SegmentReport:
         }
 
 
-def label_recording_segments(
-    path: Path | str,
-    model: Path | str,
-    *,
-    profile: Profile | str | None = None,
-    time_source: str | None = None,
-    progress=None,
-) -> SegmentReport:
-    """Open the segment model and ``path`` (fused with the model's profile, or ``profile``) and
-    label each annotated segment. `ModelError` if ``model`` is a per-step model or carries no
-    profile and none is given."""
-    from proprio_logs.errors import ModelError
-    from proprio_logs.fusion import fuse
-    from proprio_logs.ingest import open_recording
-    from proprio_logs.learn.segments import open_segment_model
-    from proprio_logs.profiles import load_profile
-
-    try:
-        sm = open_segment_model(model)
-    except ModelError as e:
-        raise ModelError(
-            f"label --segments needs a segment model (train --kind lda-prefix or another segment kind): {e}",
-            param="model",
-        ) from e
-    prof = profile or sm.profile
-    if prof is None:
-        raise ModelError(f"Model {sm.name} carries no profile; give the profile it was trained with.", param="profile")
-    if not isinstance(prof, Profile):
-        prof = load_profile(prof)
-    rec = open_recording(path, prof, time_source=time_source, progress=progress)
-    frame = fuse(rec, prof)
+def segment_report(recording: Recording, frame: FusedFrame, model: SegmentModel, model_path: Path) -> SegmentReport:
+    """Each annotated segment of ``frame`` (the fused ``recording``, with ``model``'s profile)
+    labelled by the segment model; a warning where the recording has no annotations."""
+    prof = recording.meta.profile
+    assert prof is not None  # the recording was read for the model's profile
     warnings: tuple[str, ...] = tuple(frame.warnings)
     if "commanded" not in frame.df.columns or frame.df["commanded"].null_count() == len(frame):
         where = (
             f"on {prof.annotation.topic}" if prof.annotation else f"(profile {prof.name!r} names no annotation topic)"
         )
-        warnings += (f"{Path(path).name} has no annotations {where}: no segments to label.",)
-    t0 = int(rec.meta.start_ns or (frame.t_ns[0] if len(frame) else 0))
-    return SegmentReport(
-        Path(path), Path(model), prof, tuple(sm.metadata.classes), label_segments(sm, frame), t0, warnings
-    )
+        warnings += (f"{recording.meta.path.name} has no annotations {where}: no segments to label.",)
+    t0 = recording.meta.origin_ns(frame.t_ns)
+    labels = label_segments(model, frame)
+    return SegmentReport(recording.meta.path, model_path, prof, tuple(model.metadata.classes), labels, t0, warnings)

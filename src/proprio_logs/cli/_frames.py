@@ -10,9 +10,9 @@ from proprio_logs.cli._progress import progress_bar
 
 
 def load_frames(paths: list[Path], prof: Any, what: str, **kw: Any) -> list:
-    """`proprio_logs.learn.data.load_frames` file by file under a bar on stderr: messages read
+    """`proprio_logs.api.load_frames` file by file under a bar on stderr: messages read
     per file, files done."""
-    from proprio_logs.learn.data import load_frames as load
+    from proprio_logs.api import load_frames as load
 
     frames: list = []
     with progress_bar(len(paths), what) as track:

@@ -1,5 +1,5 @@
 """``label --segments``: each annotated segment labelled as a whole by a segment model. Thin: parse,
-call `proprio_logs.analyze.segments.label_recording_segments`, write the ``.segments`` table, print."""
+call `proprio_logs.api.label_segments_file`, write the ``.segments`` table, print."""
 
 from __future__ import annotations
 
@@ -75,7 +75,8 @@ def label_segments_command(
 ) -> None:
     """``label --segments`` over ``paths`` (one output each, as ``label``'s)."""
     from proprio_logs._io import output_targets
-    from proprio_logs.analyze.segments import SEGMENTS_SUFFIX, label_recording_segments
+    from proprio_logs.analyze.segments import SEGMENTS_SUFFIX
+    from proprio_logs.api import label_segments_file
     from proprio_logs.errors import ProprioLogsError
     from proprio_logs.export.tables import TABLE_SUFFIXES, write_table
     from proprio_logs.ingest.formats import check_input
@@ -95,7 +96,7 @@ def label_segments_command(
     for rec, target in zip(paths, targets):
         try:
             check_input(rec)
-            report = label_recording_segments(rec, model, profile=profile, time_source=time_source)
+            report = label_segments_file(rec, model, profile=profile, time_source=time_source)
             for w in report.warnings:
                 warn(f"{rec}: {w}")
             meta = {"proprio_logs.segments": json.dumps({"model": str(model), "classes": list(report.classes)})}

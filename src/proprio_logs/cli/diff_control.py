@@ -1,5 +1,5 @@
 """CLI: ``proprio-logs diff-control`` (where the body disagreed with the control). Thin: parse,
-call `proprio_logs.analyze.diff_control`, print with rich (or ``--json``), write the files asked for."""
+call `proprio_logs.api.diff_control_file`, print with rich (or ``--json``), write the files asked for."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def diff_control_command(
     --json prints every deviation as one JSON list on stdout (each with its recording);
     --json-file and --csv write them to files."""
     from proprio_logs._io import check_output, output_targets
-    from proprio_logs.analyze import diff_control
+    from proprio_logs.api import diff_control_file
     from proprio_logs.errors import OutputError, ProprioLogsError
     from proprio_logs.export.tables import deviation_records, write_deviation_records
     from proprio_logs.fleet import expand_inputs
@@ -96,7 +96,7 @@ def diff_control_command(
         for k, rec in enumerate(paths):
             try:
                 check_input(rec)
-                res = diff_control(
+                res = diff_control_file(
                     rec,
                     model=model,
                     min_duration_s=min_duration,

@@ -60,8 +60,9 @@ def evaluate_cmd(
     from proprio_logs.learn.inference import open_model
 
     if early:
+        from proprio_logs.api import evaluate_early
         from proprio_logs.fleet import expand_inputs
-        from proprio_logs.learn.early import early_table, evaluate_early, plot_early
+        from proprio_logs.learn.early import early_table, plot_early
 
         curve = evaluate_early(model, expand_inputs(recordings or [], from_list=from_list), profile=profile)
         if plots is not None:

@@ -13,7 +13,7 @@ from proprio_logs.limits import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RA
 
 
 def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
-    from proprio_logs.analyze.label import recording_profile
+    from proprio_logs.api import recording_profile
     from proprio_logs.profiles import load_profile
 
     return load_profile(profile) if profile is not None else recording_profile(path)

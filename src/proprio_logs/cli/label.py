@@ -1,5 +1,5 @@
 """CLI: ``proprio-logs label`` (what the body did, per step). Thin: parse, call
-`proprio_logs.analyze.control.label_checked`, write, print with rich (or ``--json``)."""
+`proprio_logs.api.label_file`, write, print with rich (or ``--json``)."""
 
 from __future__ import annotations
 
@@ -30,20 +30,20 @@ from proprio_logs.cli._segments import SegmentsOpt, label_segments_command
 
 def _label_one(rec: Path, target: Path, options: dict, force: bool, track: Any, as_json: bool, announce: Any) -> dict:
     """Label, write and report one recording; its JSON document."""
-    from proprio_logs.analyze.control import label_checked
     from proprio_logs.analyze.label import summarize
+    from proprio_logs.api import label_file
     from proprio_logs.export.labelled import write_labelled
     from proprio_logs.export.tables import deviation_records
     from proprio_logs.ingest.formats import check_input
 
     check_input(rec)
-    lc = label_checked(rec, progress=track.reading(rec.name), **options)
+    lc = label_file(rec, progress=track.reading(rec.name), **options)
     res, check = lc.label, lc.check
     announce(res)
     warnings = [*res.warnings, *([lc.check_skipped] if lc.check_skipped else [])]
     for w in warnings:
         warn(f"{rec}: {w}")
-    write_labelled(res, rec, target, check, force=force)
+    write_labelled(res, rec, target, lc.deviations(), force=force)
     wrote(target)
     s = summarize(res.predictions, res.frame)
     t0 = int(res.recording.meta.start_ns or res.predictions.t_ns[0])

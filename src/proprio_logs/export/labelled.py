@@ -4,10 +4,14 @@ labelled copy of the recording (`proprio_logs.export.annotated`)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from proprio_logs._io import output_targets
 from proprio_logs.errors import OutputError
+
+if TYPE_CHECKING:
+    from proprio_logs.analyze.label import LabelResult
+    from proprio_logs.types import Deviation
 
 LABELS_SUFFIX = ".labels.parquet"
 
@@ -33,16 +37,16 @@ def check_label_targets(recordings: list[Path], output: Path | None, *, force: b
     return targets
 
 
-def write_labelled(res: Any, rec: Path, target: Path, check: Any = None, *, force: bool = False) -> Path:
-    """``res`` (a `proprio_logs.analyze.label.LabelResult`) as a table, or as a labelled copy of
-    ``rec`` carrying the deviations ``diff-control`` would report (``check``: the physical
-    cross-check, or None)."""
-    from proprio_logs.analyze.control import weigh_deviations
+def write_labelled(
+    res: LabelResult, rec: Path, target: Path, deviations: list[Deviation] | None = None, *, force: bool = False
+) -> Path:
+    """``res`` as a table, or as a labelled copy of ``rec`` carrying ``deviations`` (those
+    ``diff-control`` would report, `proprio_logs.analyze.control.CheckedLabels.deviations`; None
+    without a commanded activity)."""
     from proprio_logs.export.annotated import annotated_kind, write_annotated
     from proprio_logs.export.tables import write_predictions
 
     if annotated_kind(target) is None:
         write_predictions(res.predictions, target, inputs=[rec], force=force)
         return Path(target)
-    devs = weigh_deviations(res, check)[0] if res.predictions.commanded is not None else None
-    return write_annotated(rec, target, res.predictions, devs, force=force)
+    return write_annotated(rec, target, res.predictions, deviations, force=force)

@@ -2,8 +2,8 @@
 
 Inputs (`expand_inputs`: files, folders searched recursively, globs, list files) become
 recordings with ids relative to the roots given, stable as recordings arrive (`recording_ids`);
-each runs the single-file library function (`label_checked`, `diff_control`, `load_frames` +
-predict) in a worker that loads its model once (`cache`); results become a Hive-partitioned
+each runs the single-file call of `proprio_logs.api` (`label_file`, `diff_control_file`,
+`load_frames` + predict) in a worker that loads its model once (`cache`); results become a Hive-partitioned
 dataset, ``OUT/recording=<id>/part-0.parquet``, and ``OUT/summary.parquet`` (`dataset`),
 resumable (`resume`), in a folder that is ours and held by one job at a time (`outdir`), whose
 summary keeps earlier jobs' recordings and agrees with its parts (`merge`). Front door:

@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from proprio_logs import api
 from proprio_logs.fleet.spec import JobSpec
 
 _models: dict[tuple[str, str], tuple[Any, Any, str]] = {}
@@ -43,17 +44,14 @@ def model_for(recording: Path, spec: JobSpec) -> tuple[Any, Any, str]:
     With ``spec.model`` the choice does not depend on the recording and is resolved once; without,
     each recording's profile picks the shipped default (`resolve_model` inspects the file only).
     """
-    from proprio_logs.analyze.label import resolve_model
-    from proprio_logs.learn.inference import load_model
-
     if spec.model is not None:
         key = (str(spec.model), _profile_key(spec.profile), spec.online)
         if key not in _resolved:
-            _resolved[key] = resolve_model(recording, model=spec.model, profile=spec.profile, online=spec.online)
+            _resolved[key] = api.resolve_model(recording, model=spec.model, profile=spec.profile, online=spec.online)
         path, prof = _resolved[key]
     else:
-        path, prof = resolve_model(recording, profile=spec.profile, online=spec.online)
+        path, prof = api.resolve_model(recording, profile=spec.profile, online=spec.online)
     mkey = (os.path.realpath(path), prof.hash)
     if mkey not in _models:
-        _models[mkey] = (load_model(path, prof), prof, file_sha256(Path(path)))
+        _models[mkey] = (api.load_model(path, prof), prof, file_sha256(Path(path)))
     return _models[mkey]

@@ -17,7 +17,7 @@ from typing import Any
 
 import polars as pl
 
-from proprio_logs.export.tables import write_table
+from proprio_logs.api import write_table
 from proprio_logs.fleet.outdir import (
     DEVIATIONS,
     META_KEY,

@@ -54,7 +54,7 @@ def is_rosbag2_folder(path: Path) -> bool:
     without one, its files are named as one bag split over several
     (`proprio_logs.ingest.bag.rosbag2.split_bag_files`). Raises `OSError` for a folder that cannot
     be listed."""
-    from proprio_logs.ingest.bag.rosbag2 import split_bag_files
+    from proprio_logs.api import split_bag_files
 
     if not os.path.isdir(path):
         return False

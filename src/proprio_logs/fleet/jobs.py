@@ -1,5 +1,5 @@
-"""The work for one recording, as a worker runs it: the same library functions as the
-single-file commands (`label_checked`, `diff_control`, `load_frames` + `OnnxModel.predict`),
+"""The work for one recording, as a worker runs it: the same `proprio_logs.api` calls as the
+single-file commands (`label_file`, `diff_control_file`, `load_frames` + `OnnxModel.predict`),
 the part written into the dataset, and a `JobResult`. A worker never raises: a recording that
 fails becomes an ``error`` result with its one-line message, and the job goes on."""
 
@@ -11,15 +11,11 @@ from typing import Any
 
 import polars as pl
 
-from proprio_logs.errors import ProprioLogsError
+from proprio_logs import api
+from proprio_logs.errors import ProprioLogsError, one_line
 from proprio_logs.fleet import cache
 from proprio_logs.fleet.dataset import write_part
 from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput, Status
-
-
-def one_line(e: BaseException) -> str:
-    """An error's message on one line (the summary's ``error`` column)."""
-    return " ".join(str(e).split()) or type(e).__name__
 
 
 def run_job(spec: JobSpec, rec: RecordingInput) -> JobResult:
@@ -104,18 +100,14 @@ def _finish(
 
 
 def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
-    from proprio_logs.analyze.control import label_checked
-    from proprio_logs.analyze.label import summarize
-    from proprio_logs.export.tables import predictions_frame, predictions_metadata
-
-    lc = label_checked(
-        rec.path, online=spec.online, profile=prof, time_source=spec.time_source, physical=spec.physical, onnx=onnx
+    lc = api.label_file(
+        rec.path, model=onnx, online=spec.online, profile=prof, time_source=spec.time_source, physical=spec.physical
     )
     res, pred = lc.label, lc.label.predictions
     devs = lc.deviations()
     figures = {
         "steps": len(pred),
-        "agreement": summarize(pred, res.frame).agreement,
+        "agreement": api.summarize(pred, res.frame).agreement,
         "deviations": None if devs is None else len(devs),
         "duration_s": res.recording.meta.duration_s,
         "model": str(res.model_path),
@@ -124,35 +116,33 @@ def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -
     return _finish(
         spec,
         rec,
-        predictions_frame(pred),
+        api.predictions_frame(pred),
         figures,
         warnings,
         res.model_path,
         sha,
         prof.name,
         _messages(res.recording),
-        predictions_metadata(pred),
+        api.predictions_metadata(pred),
     )
 
 
 def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
-    from proprio_logs.analyze import diff_control, summarize
-    from proprio_logs.export.tables import deviations_frame
-
-    res = diff_control(
+    res = api.diff_control_file(
         rec.path,
+        model=onnx,
         min_duration_s=spec.min_duration_s,
         physical=spec.physical,
         profile=prof,
         time_source=spec.time_source,
-        onnx=onnx,
     )
     lab = res.label
-    t0 = int(lab.recording.meta.start_ns or lab.predictions.t_ns[0])
-    df = deviations_frame(res.deviations, recording=rec.id, t0_ns=t0).with_columns(pl.lit(str(rec.path)).alias("path"))
+    df = api.deviations_frame(res.deviations, recording=rec.id, t0_ns=lab.t0_ns).with_columns(
+        pl.lit(str(rec.path)).alias("path")
+    )
     figures = {
         "steps": len(lab.predictions),
-        "agreement": summarize(lab.predictions, lab.frame).agreement,
+        "agreement": api.summarize(lab.predictions, lab.frame).agreement,
         "deviations": len(res.deviations),
         "duration_s": lab.recording.meta.duration_s,
         "model": str(lab.model_path),
@@ -166,17 +156,12 @@ def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) ->
 
 
 def _evaluate(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:
-    from proprio_logs.analyze.label import summarize
-    from proprio_logs.export.tables import predictions_metadata
-    from proprio_logs.learn.data import load_frames, near_transition
-    from proprio_logs.learn.evaluate import predictions_table
-
-    frame = load_frames([rec.path], prof)[0]
+    frame = api.load_frames([rec.path], prof)[0]
     pred = onnx.predict(frame)
-    df = predictions_table(pred, near_transition(frame)).with_columns(pl.col(pl.Float32).fill_nan(None))
+    df = api.predictions_table(pred, api.near_transition(frame)).with_columns(pl.col(pl.Float32).fill_nan(None))
     figures = {
         "steps": len(pred),
-        "agreement": summarize(pred, frame).agreement,
+        "agreement": api.summarize(pred, frame).agreement,
         "deviations": None,
         "duration_s": (float(frame.t_ns[-1] - frame.t_ns[0]) / 1e9) if len(frame) else 0.0,
         "model": str(onnx.path),
@@ -191,7 +176,7 @@ def _evaluate(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str
         sha,
         prof.name,
         0,
-        predictions_metadata(pred),
+        api.predictions_metadata(pred),
         keep_table=True,
     )
 

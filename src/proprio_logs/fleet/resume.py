@@ -34,7 +34,7 @@ def fingerprint(path: Path) -> tuple[int, int]:
 
 def _expected_model(spec: JobSpec, profile: str) -> Path | None:
     """The model a rerun would use for a recording of ``profile``: ``spec.model`` or the shipped default."""
-    from proprio_logs.learn.defaults import default_model_path
+    from proprio_logs.api import default_model_path
 
     if spec.model is not None:
         return Path(spec.model)

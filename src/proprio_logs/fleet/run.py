@@ -167,7 +167,7 @@ def _tables(spec: JobSpec, results: list[JobResult]) -> dict[str, pl.DataFrame]:
 def _with_deviations(report: FleetReport, rows: list[dict[str, Any]] | None) -> FleetReport:
     """This job's deviations; with a dataset, ``OUT/deviations.parquet`` of every recording the
     summary ``rows`` give a part (this job's and kept ones, read back from their parts)."""
-    from proprio_logs.export.tables import deviations_frame, write_table
+    from proprio_logs.api import deviations_frame, write_table
 
     empty = deviations_frame([]).with_columns(pl.lit(None, pl.Utf8).alias("path"))
     devs = pl.concat([empty, *report.tables.values()], how="diagonal_relaxed")
@@ -186,8 +186,7 @@ def _with_deviations(report: FleetReport, rows: list[dict[str, Any]] | None) -> 
 
 def _with_evaluation(report: FleetReport) -> FleetReport:
     """Per recording and pooled scores (`evaluate_predictions`) over the recordings that have predictions."""
-    from proprio_logs.export.tables import predictions_from_frame
-    from proprio_logs.learn.evaluate import evaluate_predictions
+    from proprio_logs.api import evaluate_predictions, predictions_from_frame
 
     if not report.tables:
         return report

@@ -14,8 +14,8 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from proprio_logs._procs import one_thread_each
-from proprio_logs.errors import ProprioLogsError
-from proprio_logs.fleet.jobs import one_line, run_job
+from proprio_logs.errors import ProprioLogsError, one_line
+from proprio_logs.fleet.jobs import run_job
 from proprio_logs.fleet.spec import JobResult, JobSpec, RecordingInput, Status
 
 OnResult = Callable[[JobResult], None]

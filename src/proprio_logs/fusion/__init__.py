@@ -15,6 +15,7 @@ Conventions both paths share (so they agree bit for bit):
 
 from proprio_logs.fusion.frame import fuse, nominal_periods
 from proprio_logs.fusion.frame_io import read_frame, read_frames, write_frame, write_frames
+from proprio_logs.fusion.labels import retrim
 from proprio_logs.fusion.streaming import FusedRow, StreamingFuser, fuse_streaming
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "nominal_periods",
     "read_frame",
     "read_frames",
+    "retrim",
     "write_frame",
     "write_frames",
 ]

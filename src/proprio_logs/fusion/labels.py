@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
 
-from proprio_logs.types import Annotations
+import numpy as np
+import polars as pl
+
+from proprio_logs.types import Annotations, FusedFrame
 
 
 def labels_on_grid(annotations: Annotations, t_ns: np.ndarray) -> np.ndarray:
@@ -42,6 +45,17 @@ def near_transition(annotations: Annotations, t_ns: np.ndarray, trim_s: float) -
     after = np.abs(changes[np.minimum(k, len(changes) - 1)] - t_ns)
     before = np.abs(t_ns - changes[np.maximum(k - 1, 0)])
     return np.minimum(after, before) <= trim
+
+
+def retrim(frame: FusedFrame, trim_s: float) -> FusedFrame:
+    """A stored frame with ``near_transition`` recomputed for another trim, from its label changes."""
+    cmd = np.asarray(frame.df["commanded"].to_list(), dtype=object)
+    keep = np.ones(len(cmd), dtype=bool)
+    keep[1:] = cmd[1:] != cmd[:-1]
+    keep &= cmd != None  # noqa: E711 (element-wise)
+    ann = Annotations(frame.t_ns[keep].astype(np.int64), tuple(cmd[keep]))
+    near = near_transition(ann, frame.t_ns, trim_s)
+    return dataclasses.replace(frame, df=frame.df.with_columns(pl.Series("near_transition", near)))
 
 
 def is_class(commanded, classes) -> np.ndarray:

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +15,7 @@ from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.source import Channel, Source
 from proprio_logs.ingest.streams import Collector, LabelCollector, StampCollector, collector_for, sort_dedupe
 from proprio_logs.profiles.loader import load_profile, match_profile
-from proprio_logs.profiles.model import Profile
+from proprio_logs.profiles.model import Profile, Sensor
 from proprio_logs.types import Annotations, Recording, RecordingMeta, TimeSource, TopicInfo
 
 
@@ -118,10 +119,18 @@ def resolve_profile(profile: Profile | str | Path | None, topics: Mapping[str, s
     return load_profile(name)
 
 
+def recording_profile(path: Path | str) -> Profile:
+    """The shipped profile whose topics the recording holds (`inspect`, no decoding); `ProfileError`
+    naming the fix if none does."""
+    path = Path(path)
+    return resolve_profile(None, {t: info.type for t, info in inspect(path).topics.items()}, path)
+
+
 def open_recording(
     path: Path | str,
     profile: Profile | str | None = None,
     *,
+    extra_sensors: Sequence[Sensor] = (),
     time_source: TimeSource | str | None = None,
     progress: Progress | None = None,
     fast_path: bool = True,
@@ -141,8 +150,14 @@ def open_recording(
     ``follow`` reads an MCAP that is still being written, as it grows (`FollowSource`), until
     its writer closes it, it has not grown for ``idle_s`` seconds, or Ctrl-C; ``profile`` must
     then be given (the topics are not known yet). What arrived by then is the recording.
+    ``extra_sensors``: sensors beyond the profile's, decoded in the same pass into
+    `Recording.extras` (the analyses' wheel streams); where the file cannot give them it is read
+    for the profile's alone, ``extras`` empty (a followed one is read once, without the extras
+    that did not arrive).
     """
     path = Path(path)
+    if extra_sensors:
+        return _with_extras(path, profile, tuple(extra_sensors), time_source, progress, fast_path, follow, idle_s)
     if follow:
         return _follow(path, profile, time_source, progress, fast_path, idle_s)
     src = open_source(path)
@@ -161,6 +176,33 @@ def open_recording(
         return read_source(src, prof, path=path, time_source=ts, progress=progress, fast_path=fast_path)
     finally:
         src.close()
+
+
+def _with_extras(
+    path: Path,
+    profile: Profile | str | None,
+    extra: tuple[Sensor, ...],
+    time_source: TimeSource | str | None,
+    progress: Progress | None,
+    fast_path: bool,
+    follow: bool,
+    idle_s: float | None,
+) -> Recording:
+    """`open_recording` for the profile's sensors plus ``extra`` in one pass, ``extra`` split off
+    into `Recording.extras`."""
+    prof = resolve_profile(profile, {}, path) if profile is not None else recording_profile(path)
+    how: dict[str, Any] = {"time_source": time_source, "progress": progress, "fast_path": fast_path}
+    both = replace(prof, sensors=(*prof.sensors, *extra))
+    try:
+        rec = open_recording(path, both, follow=follow, idle_s=idle_s, **how)
+    except ProprioLogsError:
+        if follow:
+            raise
+        return open_recording(path, prof, **how)  # an extra the file lacks must not stop the reading
+    rec.meta.profile = prof  # read with the extras; the recording is the profile's
+    own = {s.name for s in prof.sensors}
+    extras = {k: v for k, v in rec.streams.items() if k not in own and (len(v) or not follow)}
+    return Recording({k: v for k, v in rec.streams.items() if k in own}, rec.annotations, rec.meta, extras)
 
 
 def _follow(

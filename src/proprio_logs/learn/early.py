@@ -105,31 +105,13 @@ def early_steps(model, frames: Sequence[FusedFrame], *, max_n: int = DEFAULT_STE
     return EarlyCurve(model.name, m.kind, False, list(range(1, max_n + 1)), acc, cnt, list(m.classes))
 
 
-def evaluate_early(
-    model_path: Path | str, recordings: Sequence[Path], *, profile=None, max_n: int | None = None
-) -> EarlyCurve:
-    """Open the model (segment or per-step) and its recordings (fused with its profile) and compute its curve."""
-    from proprio_logs.learn.data import load_frames
-    from proprio_logs.learn.inference import _metadata, _session, open_model
-    from proprio_logs.learn.segments import is_segment_metadata, open_segment_model
+def is_segment_model_file(path: Path) -> bool:
+    """Whether ``path`` is a segment model (`segments`) rather than a per-step one (a missing
+    file is neither: the per-step loader says so)."""
+    from proprio_logs.learn.inference import _metadata, _session
+    from proprio_logs.learn.segments import is_segment_metadata
 
-    path = Path(model_path)
-    if not recordings:
-        raise ModelError("evaluate --early needs recordings to evaluate on.")
-    if path.is_file() and is_segment_metadata(_metadata(_session(str(path), str(path)), str(path))):
-        sm = open_segment_model(path)
-        prof = profile or sm.profile
-        if prof is None:
-            raise ModelError(
-                f"Model {path.name} carries no profile; give the profile it was trained with.", param="profile"
-            )
-        if isinstance(prof, (str, Path)):
-            from proprio_logs.profiles import load_profile
-
-            prof = load_profile(prof)
-        return early_segments(sm, load_frames(list(recordings), prof), max_n=max_n)
-    om = open_model(path, profile)
-    return early_steps(om, load_frames(list(recordings), om.profile), max_n=max_n or DEFAULT_STEPS)
+    return path.is_file() and is_segment_metadata(_metadata(_session(str(path), str(path)), str(path)))
 
 
 def plot_early(

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from proprio_logs.errors import ModelError
-from proprio_logs.learn import data
+from proprio_logs.learn import windows
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 from proprio_logs.learn.windows import check_attributes, first_few
 from proprio_logs.limits import file_problem, short_repr, text_problem
@@ -142,7 +142,7 @@ class OnnxModel:
         m = self.metadata
         from proprio_logs.learn.windows import cut_windows, edge_rows, valid_rows
 
-        x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
+        x, starts, off = windows.window_rows(frame, m.attributes, m.window, m.mode)
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
         valid = np.zeros(len(frame), dtype=bool)
         if self._sequence and len(starts):
@@ -184,7 +184,7 @@ class OnnxModel:
             return memo[1]
         self.check_frame(frame)
         m = self.metadata
-        x, starts, off = data.window_rows(frame, m.attributes, m.window, m.mode)
+        x, starts, off = windows.window_rows(frame, m.attributes, m.window, m.mode)
         if len(x) < m.window:
             return np.full((len(frame), 0), np.nan, np.float32)
         return _per_step(self._sequence_pass(x, ["features_seq"])[0], starts, off, len(frame))

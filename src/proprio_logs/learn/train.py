@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs.errors import ModelError
-from proprio_logs.learn import data
+from proprio_logs.learn import data, windows
 from proprio_logs.learn.augment import Augmentation, group_index
 from proprio_logs.learn.metadata import ModelMetadata, model_kind
 from proprio_logs.learn.ood import TrainingStats
@@ -166,7 +166,7 @@ def dataset(
     """float32[m, W, d] windows and int64[m] targets over all frames (each frame on its own)."""
     xs, ys = [], []
     for f in frames:
-        x, idx = data.windows(f, attributes, window, mode)
+        x, idx = windows.windows(f, attributes, window, mode)
         y = data.labels(f, classes)[idx]
         keep = y >= 0
         if exclude_near_transition:
@@ -465,7 +465,7 @@ def _with_features(
 
     seqs = []
     for f in frames:
-        x, idx = data.windows(f, stats.attributes, stats.window, stats.mode)
+        x, idx = windows.windows(f, stats.attributes, stats.window, stats.mode)
         feats = penultimate(net, torch.from_numpy(((x - mean) / scale).astype(np.float32)))
         if feats is None:
             return stats, []

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
@@ -19,10 +19,8 @@ from proprio_logs.types import FusedFrame
 if TYPE_CHECKING:
     from sklearn.preprocessing import StandardScaler
 
-WindowMode = Literal["causal", "centred"]
 
-
-def window_offset(window: int, mode: WindowMode) -> int:
+def window_offset(window: int, mode: str) -> int:
     """Row of ``t`` inside a window: ``window - 1`` (causal, ends at t) or ``window // 2`` (centred)."""
     if mode == "causal":
         return window - 1
@@ -71,7 +69,7 @@ def check_attributes(frame: FusedFrame, attributes: Sequence[str], *, reader: st
 
 
 def window_rows(
-    frame: FusedFrame, attributes: Sequence[str], window: int, mode: WindowMode = "centred"
+    frame: FusedFrame, attributes: Sequence[str], window: int, mode: str = "centred"
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """What `windows` cuts, without cutting it: ``x`` float32[n, d] (``attributes`` order), the
     first rows ``starts`` int64[m] of every window whose rows are all valid, and the offset of
@@ -118,7 +116,7 @@ def cut_windows(x: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
 
 
 def windows(
-    frame: FusedFrame, attributes: Sequence[str], window: int, mode: WindowMode = "centred"
+    frame: FusedFrame, attributes: Sequence[str], window: int, mode: str = "centred"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Every window of ``window`` consecutive rows whose rows are all valid.
 
