@@ -32,15 +32,12 @@ def run_job(spec: JobSpec, rec: RecordingInput) -> JobResult:
             f"unexpected {type(e).__name__}: {one_line(e)}. This is a bug in proprio-logs; rerun this "
             "recording alone with PROPRIO_LOGS_DEBUG=1 for the traceback and report it."
         )
-    return JobResult(
-        rec.id,
-        str(rec.path),
-        Status.ERROR,
-        error=message,
-        error_param=param,
-        worker=os.getpid(),
-        model_loads=cache.loads(),
-    )
+    return _result(rec, Status.ERROR, error=message, error_param=param)
+
+
+def _result(rec: RecordingInput, status: Status, **fields: Any) -> JobResult:
+    """``rec``'s result, said by this worker process (its pid and the models it has loaded)."""
+    return JobResult(rec.id, str(rec.path), status, worker=os.getpid(), model_loads=cache.loads(), **fields)
 
 
 def part_meta(
@@ -86,17 +83,7 @@ def _finish(
     if spec.out is not None:
         meta = part_meta(spec, rec, model_path, sha, profile, figures, warnings)
         write_part(spec.out, rec.id, df, meta, extra_metadata)
-    return JobResult(
-        rec.id,
-        str(rec.path),
-        Status.OK,
-        messages=messages,
-        warnings=warnings,
-        worker=os.getpid(),
-        model_loads=cache.loads(),
-        table=df if keep_table else None,
-        **figures,
-    )
+    return _result(rec, Status.OK, messages=messages, warnings=warnings, table=df if keep_table else None, **figures)
 
 
 def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -> JobResult:

@@ -53,7 +53,8 @@ def wheel_sensors(profile: Profile) -> tuple[JointStateSensor, ...]:
     """Sensors that decode the wheel velocities and positions (stream names `WHEEL_STREAMS`).
 
     Added to a profile's own sensors they come out of the same pass over the recording as the
-    labelled streams (`label_recording(..., extra_sensors=...)`); empty for a base without wheels.
+    labelled streams, into `Recording.extras` (`proprio_logs.ingest.open_recording(..., extra_sensors=)`);
+    empty for a base without wheels.
     """
     found = wheel_joints(profile)
     if found is None:
@@ -72,8 +73,7 @@ def wheels_from(recording: Recording) -> tuple[np.ndarray, np.ndarray] | None:
     Uses the JointState ``velocity`` field; differentiates ``position`` where velocities are absent.
     """
     for name in WHEEL_STREAMS:
-        extras = getattr(recording, "extras", {})  # read beside the profile's sensors (ingest's `Recording.extras`)
-        s = extras.get(name, recording.streams.get(name))
+        s = recording.extras.get(name, recording.streams.get(name))  # read beside the profile's sensors
         if s is None:
             continue
         ok = np.isfinite(s.values).all(axis=1)

@@ -14,7 +14,7 @@ import re
 from pathlib import Path
 
 from proprio_logs._io import is_rosbag2
-from proprio_logs.errors import RecordingError, UnsupportedFormatError
+from proprio_logs.errors import RecordingError, UnsupportedFormatError, one_line
 from proprio_logs.ingest.bag.sqlite_recover import MAGIC as SQLITE_MAGIC
 from proprio_logs.ingest.bag.sqlite_recover import truncation
 from proprio_logs.ingest.formats import check_input, supported
@@ -59,7 +59,7 @@ def _storage(folder: Path) -> tuple[str, list[Path]]:
             f"position {err.start}). {fix}"
         ) from err
     except (OSError, YAMLError, KeyError, TypeError, AttributeError, ValueError) as err:
-        detail = " ".join(str(err).split()) or type(err).__name__
+        detail = one_line(err)
         raise RecordingError(f"{meta} is not valid rosbag2 metadata ({detail}). {fix}") from err
     if compression:
         storage = storage + "+compressed"

@@ -23,6 +23,8 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
+from proprio_logs.errors import one_line
+
 MESSAGE = 0x05
 CHUNK = 0x06
 MESSAGE_INDEX = 0x07
@@ -156,7 +158,7 @@ def _heads(buf: np.ndarray, offs: np.ndarray, cid: int) -> tuple[np.ndarray, ...
 def chunk_warning(path: object, offset: int, start_ns: int, end_ns: int, err: BaseException | str, held: str) -> str:
     """The warning for a chunk skipped as corrupt: where it was, its log times (as its header or
     index says), why, and what was lost with it (``held``: "its 12 messages")."""
-    why = " ".join(str(err).split()) or type(err).__name__
+    why = one_line(err)
     return (
         f"{path}: the chunk at byte {offset} (log time {start_ns / 1e9:.3f}-{end_ns / 1e9:.3f} s) is corrupt "
         f"({why}); skipped it and {held}; the rest of the file was read."

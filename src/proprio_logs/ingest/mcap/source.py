@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs.errors import RecordingError, UnsupportedFormatError
+from proprio_logs.errors import RecordingError, UnsupportedFormatError, one_line
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
 from proprio_logs.ingest.mcap.chunks import (
     MAX_CHUNK_BYTES,
@@ -47,13 +47,6 @@ MAGIC = b"\x89MCAP0\r\n"
 _OPCODES = frozenset(range(0x01, 0x10))
 """The record opcodes of the MCAP spec: a cut record has one of them, random bytes rarely."""
 _READ_ERRORS = (EOFError, struct.error, ValueError, KeyError, UnicodeDecodeError, OverflowError, MemoryError)
-
-
-def reason(err: BaseException) -> str:
-    """An exception as the reason in a message: its text, or its type where it has none (mcap
-    raises some errors with no text)."""
-    text = " ".join(str(err).split())
-    return text if text else type(err).__name__
 
 
 def _mcap_errors() -> tuple[type[BaseException], ...]:
@@ -208,7 +201,7 @@ class McapFile:
                     if not summary:
                         raise
                     skipped.append(
-                        f"{self.path}: its summary section is corrupt at byte {good_end} ({reason(err)}); every "
+                        f"{self.path}: its summary section is corrupt at byte {good_end} ({one_line(err)}); every "
                         f"message before it was read."
                     )
                 break
@@ -263,7 +256,7 @@ class McapFile:
                 ) from err
             if good_end + 9 + length <= self.size:
                 raise RecordingError(
-                    f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({reason(err)}); "
+                    f"{self.path} is corrupt: the record at byte {good_end} cannot be read ({one_line(err)}); "
                     f"try `mcap recover` on it."
                 ) from err
         scan.truncated_at = scan.reach = good_end
@@ -314,7 +307,7 @@ class McapFile:
                 ):
                     yield channel, message
             except _mcap_errors() as err:
-                raise RecordingError(f"{self.path} is corrupt: {reason(err)}; try `mcap recover` on it.") from err
+                raise RecordingError(f"{self.path} is corrupt: {one_line(err)}; try `mcap recover` on it.") from err
             return
         scan = self.scan(topics)
         msgs = scan.messages
@@ -415,7 +408,7 @@ def decoder_for(
     except Exception as err:  # noqa: BLE001 (a schema the support packages cannot parse is bad input)
         raise RecordingError(
             f"{path} is corrupt or mislabelled: the schema of topic {channel.topic} "
-            f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {reason(err)[:300]})."
+            f"({channel.type or 'unnamed'}) cannot be parsed ({type(err).__name__}: {one_line(err)[:300]})."
         ) from err
     if dec is None:
         raise UnsupportedFormatError(
