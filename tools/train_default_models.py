@@ -89,7 +89,12 @@ def main() -> int:
     ap.add_argument("--mix", choices=("randomised", "corner"), default="randomised",
                     help="the TCNs' training data: today's corner plus randomised recordings, with augment.ROBUST; or the corner alone")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--real-data", type=Path, nargs="+", metavar="ROWS.json",
+                    help="only rewrite README.md's real-data section from tools/bench/real_data.py --json files")
     args = ap.parse_args()
+    if args.real_data:
+        write_real_data(args.real_data, args.out / "README.md")
+        return 0
     robots = [r.strip() for r in args.robots.split(",") if r.strip()]
     for r in robots:
         simulate_all(r, args.cache)
@@ -337,8 +342,86 @@ def lofo_section(rows: list[dict] | None) -> list[str]:
     return out + [""]
 
 
-KEPT = ("## Experiment 1", "## Training time")
-"""Sections of models/README.md other tools' figures fill (experiment1.py, bench_train.py): kept on rewrite."""
+REAL_DATA = "## Real data"
+KEPT = ("## Experiment 1", "## Training time", REAL_DATA)
+"""Sections of models/README.md other tools' figures fill (experiment1.py, bench_train.py, the
+real-data section `write_real_data` writes): kept on rewrite."""
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * float(x):.1f}"
+
+
+def real_data_section(rows: list[dict]) -> list[str]:
+    """models/README.md's real-data section from `tools/bench/real_data.py` rows (test and CV)."""
+    by = {(r["dataset"], r["kind"], r["mode"]): r for r in rows}
+    sets = list(dict.fromkeys(r["dataset"] for r in rows))
+    kinds = list(dict.fromkeys(r["kind"] for r in rows))
+    epochs = sorted({r.get("epochs_option") for r in rows}, key=str)
+    out = [
+        f"{REAL_DATA} (tools/bench/real_data.py)",
+        "",
+        "Written by `tools/train_default_models.py --real-data` from `tools/bench/real_data.py --json` (do not edit",
+        "by hand). Real robots' data sets, converted to MCAP by `tools/datasets/` (sources, licences and splits in",
+        "their docstrings) and split by whole run or person, through the path a user takes: `profile init` on",
+        "the training runs, unedited; `train` with its defaults"
+        + ("" if epochs == [None] else f" (`--epochs` {', '.join(str(e) for e in epochs)})")
+        + "; `evaluate`. *CV*: trained on four folds of",
+        "the training runs and scored on the fifth, the folds' confusion matrices pooled (a class no training",
+        "run of a fold has is not scored there); *test*: trained on all training runs, scored once on the test",
+        "runs. Accuracy and macro-F1 (over the classes the scored runs have) of every annotated step. The",
+        "published methods' figures are on their own splits (time inside runs for the terrain sets: partitions",
+        "of one run in training and test), not ours; issue 22's bar is for ours. Seconds per epoch are wall time",
+        "on a 2-core machine shared with other jobs.",
+        "",
+        "| data set | model | runs train/test | CV acc % | CV macro-F1 % | test acc % | test macro-F1 % | bar (issue 22) | s/epoch | published method | its acc % | its macro-F1 % | its split |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- | ---: | --- | ---: | ---: | --- |",
+    ]
+    notes = []
+    for name in sets:
+        for kind in kinds:
+            cv, test = by.get((name, kind, "cv")), by.get((name, kind, "test"))
+            r = test or cv
+            if r is None:
+                continue
+            p, bar = r["published"], r.get("bar", {})
+            causal = kind == "tcn-causal" and "accuracy_causal" in bar
+            want = [f"acc >= {_pct(bar['accuracy_causal'] if causal else bar['accuracy'])}"] if (causal or "accuracy" in bar) else []
+            want += [f"F1 >= {_pct(bar['macro_f1'])}"] if "macro_f1" in bar and not causal else []
+            per_epoch = [f["training"]["seconds_per_epoch"] for f in r["folds"] if f["training"].get("seconds_per_epoch")]
+            out.append(
+                f"| {name} | {kind} | {r['train_runs']}/{r['test_runs']} | {_pct(cv and cv['accuracy'])} | "
+                f"{_pct(cv and cv['macro_f1'])} | {_pct(test and test['accuracy'])} | {_pct(test and test['macro_f1'])} | "
+                f"{', '.join(want) or '-'} | {f'{sum(per_epoch) / len(per_epoch):.2f}' if per_epoch else '-'} | "
+                f"{p['method']} | {_pct(p['accuracy'])} | {_pct(p['macro_f1'])} | {p['split']} |"
+            )
+            if test and kind == kinds[0]:
+                f1 = ", ".join(f"{c} {_pct(v)}" for c, v in test["per_class_f1"].items())
+                notes.append(f"- {name}, {kind}, test F1 % per class: {f1}.")
+    out += ["", *notes, "", "Reproduce (data converted first where missing; the raw files as the converters' docstrings say):", "",
+            "```bash",
+            "nice -n 10 .venv/bin/python tools/bench/real_data.py --cv --json real_cv.json",
+            "nice -n 10 .venv/bin/python tools/bench/real_data.py --json real_test.json",
+            ".venv/bin/python tools/train_default_models.py --real-data real_cv.json real_test.json",
+            "```", ""]
+    return out
+
+
+def write_real_data(files: list[Path], path: Path) -> None:
+    """Replace (or add, before the kept sections) the real-data section of the README at ``path``."""
+    rows = [r for f in files for r in json.loads(Path(f).read_text())]
+    lines = path.read_text().splitlines() if path.exists() else []
+    start = next((i for i, ln in enumerate(lines) if ln.startswith(REAL_DATA)), None)
+    if start is not None:
+        end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
+        del lines[start:end]
+    else:
+        start = next((i for i, ln in enumerate(lines) if ln.startswith(KEPT[:2])), len(lines))
+    lines[start:start] = real_data_section(rows)
+    tmp = path.with_suffix(".md.part")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
+    print(f"wrote {path} (real-data section, {len(rows)} rows)", file=sys.stderr)
 
 
 def kept_sections(path: Path) -> list[str]:
