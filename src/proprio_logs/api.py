@@ -19,77 +19,201 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
+from proprio_logs._io import (
+    MARKER,
+    atomic_path,
+    check_output,
+    default_output,
+    environment_errno,
+    is_rosbag2,
+    mark_ours,
+    os_error_reason,
+    os_error_text,
+    output_targets,
+    read_marker,
+)
 from proprio_logs._procs import one_thread_each
 from proprio_logs.analyze.control import CheckedLabels, DiffResult, label_checked
 from proprio_logs.analyze.control import diff_control as diff_stage
+from proprio_logs.analyze.kinds import kind_of
 from proprio_logs.analyze.label import LabelResult, label_recording, summarize
 from proprio_logs.analyze.physical import BodyModel, wheel_sensors
-from proprio_logs.analyze.segments import SegmentReport, segment_report
+from proprio_logs.analyze.segments import SEGMENTS_SUFFIX, SegmentReport, segment_report
 from proprio_logs.errors import ModelError, ProfileError
+from proprio_logs.export.activity_channels import TOPICS as ACTIVITY_TOPICS
+from proprio_logs.export.labelled import check_label_targets, write_labelled
 from proprio_logs.export.tables import (
+    TABLE_SUFFIXES,
+    deviation_records,
     deviations_frame,
+    frame_deviation_records,
     predictions_frame,
     predictions_from_frame,
     predictions_metadata,
+    write_deviation_records,
     write_table,
 )
 from proprio_logs.fusion import fuse as fuse_stage
-from proprio_logs.fusion import read_frame, retrim
+from proprio_logs.fusion import read_frame, retrim, write_frame, write_frames
+from proprio_logs.fusion.labels import other_annotations
 from proprio_logs.ingest import open_recording as open_stage
 from proprio_logs.ingest import recording_profile
 from proprio_logs.ingest.bag.rosbag2 import split_bag_files
 from proprio_logs.ingest.follow import Follow
+from proprio_logs.ingest.formats import check_input
+from proprio_logs.ingest.profile_draft import draft as draft_profile
 from proprio_logs.ingest.recording import Progress
-from proprio_logs.learn.data import near_transition
+from proprio_logs.ingest.summary import summarize as recording_summary
+from proprio_logs.learn.artifact import save_model
+from proprio_logs.learn.data import attributes_of, near_transition, other_annotations_of
 from proprio_logs.learn.defaults import default_model_path
-from proprio_logs.learn.early import DEFAULT_STEPS, EarlyCurve, early_segments, early_steps, is_segment_model_file
-from proprio_logs.learn.evaluate import Evaluation, evaluate_predictions, predictions_table
+from proprio_logs.learn.early import (
+    DEFAULT_STEPS,
+    EarlyCurve,
+    early_segments,
+    early_steps,
+    early_table,
+    is_segment_model_file,
+    plot_early,
+)
+from proprio_logs.learn.evaluate import (
+    Evaluation,
+    ablation,
+    evaluate_predictions,
+    evaluate_together,
+    plot_confusion,
+    predictions_table,
+)
+from proprio_logs.learn.evaluate import evaluate as evaluate_frames
 from proprio_logs.learn.evaluate import evaluate as evaluate_stage
-from proprio_logs.learn.inference import OnnxModel, load_model, open_model
-from proprio_logs.learn.segments import open_segment_model
-from proprio_logs.learn.train import TrainResult
+from proprio_logs.learn.inference import OnnxModel, check_model_file, load_model, open_model
+from proprio_logs.learn.metadata import MODEL_KINDS, SEGMENT_KINDS, check_window, model_kind
+from proprio_logs.learn.segments import is_segment_kind, open_segment_model, save_segment_model, train_segments
+from proprio_logs.learn.train import TrainResult, default_window_s
 from proprio_logs.learn.train import train as train_stage
-from proprio_logs.profiles import Profile, load_profile
-from proprio_logs.types import Deviation, FusedFrame, Predictions, Recording
+from proprio_logs.learn.windows import window_steps
+from proprio_logs.limits import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
+from proprio_logs.profiles import Profile, available_profiles, load_profile
+from proprio_logs.profiles.model import AnnotationSpec
+from proprio_logs.sim import Realism, simulate
+from proprio_logs.sim.simulate import TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC
+from proprio_logs.types import Deviation, FusedFrame, Predictions, Recording, TimeSource
 
 # The calls below, and what the fleet, the commands and the tools use of the stages beyond them:
 # the one list of what code outside the stages reaches inside them (tests/test_layers.py).
 __all__ = [
+    "ACTIVITY_TOPICS",
+    "AnnotationSpec",
     "CheckedLabels",
+    "Deviation",
     "DiffResult",
+    "Follow",
+    "FusedFrame",
     "LabelResult",
+    "MARKER",
+    "MAX_GAP_FACTOR",
+    "MAX_RATE_HZ",
+    "MAX_SECONDS",
+    "MIN_RATE_HZ",
+    "MODEL_KINDS",
+    "OnnxModel",
+    "Predictions",
+    "Profile",
+    "Progress",
+    "Realism",
+    "Recording",
+    "SEGMENTS_SUFFIX",
+    "SEGMENT_KINDS",
     "SegmentReport",
+    "TABLE_SUFFIXES",
+    "TRUTH_ACTIVITY_TOPIC",
+    "TRUTH_TWIST_TOPIC",
+    "TimeSource",
     "ViewData",
+    "ablation",
+    "atomic_path",
+    "attributes_of",
+    "available_profiles",
+    "check_input",
+    "check_label_targets",
+    "check_model_file",
+    "check_output",
+    "check_window",
     "default_model_path",
+    "default_output",
+    "default_window_s",
+    "deviation_records",
     "deviations_frame",
     "diff_control",
     "diff_control_file",
+    "draft_profile",
+    "early_table",
+    "environment_errno",
     "evaluate",
     "evaluate_early",
+    "evaluate_frames",
     "evaluate_predictions",
+    "evaluate_together",
+    "frame_deviation_records",
     "fuse",
+    "is_rosbag2",
+    "is_segment_kind",
+    "kind_of",
     "label",
     "label_file",
     "label_segments_file",
     "load_frames",
     "load_model",
+    "load_profile",
     "load_view",
+    "mark_ours",
+    "model_kind",
     "near_transition",
+    "one_thread_each",
+    "open_model",
     "open_recording",
+    "os_error_reason",
+    "os_error_text",
+    "other_annotations",
+    "other_annotations_of",
+    "output_targets",
+    "plot_confusion",
+    "plot_early",
     "predictions_frame",
     "predictions_from_frame",
     "predictions_metadata",
     "predictions_table",
+    "read_marker",
     "recording_profile",
+    "recording_summary",
     "resolve_model",
+    "save_model",
     "save_rrd",
+    "save_segment_model",
+    "simulate",
     "split_bag_files",
     "summarize",
     "train",
+    "train_segments",
+    "viewer",
+    "window_steps",
+    "write_deviation_records",
+    "write_frame",
+    "write_frames",
+    "write_labelled",
     "write_table",
 ]
+
+
+def viewer() -> ModuleType:
+    """`proprio_logs.export.viewer` (Rerun's recording, viewer and web server), imported when asked
+    for: rerun is heavy, and reads ``RUST_LOG`` as it is imported."""
+    from proprio_logs.export import viewer as module
+
+    return module
 
 
 def _profile_of(profile: Profile | str | Path | None) -> Profile | None:

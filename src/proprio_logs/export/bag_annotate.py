@@ -23,6 +23,7 @@ from proprio_logs._io import check_output, is_rosbag2, staged_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import TOPICS, EncodedChannel, activity_channels
 from proprio_logs.export.mcap_annotate import merged
+from proprio_logs.ingest.bag.reader import open_bag_reader
 from proprio_logs.ingest.formats import sniff
 from proprio_logs.types import Deviation, Predictions
 
@@ -38,20 +39,6 @@ def is_rosbag2_input(path: Path) -> bool:
     """A rosbag2 bag rosbags' reader copies: a rosbag2 folder (`is_rosbag2`) or a lone ``.db3``."""
     path = Path(path)
     return is_rosbag2(path) or (path.is_file() and path.suffix == ".db3")
-
-
-def _open_reader(src: Path, ros1: bool) -> Any:
-    from rosbags.rosbag1 import Reader as Reader1
-    from rosbags.rosbag1 import ReaderError as Reader1Error
-    from rosbags.rosbag2 import Reader as Reader2
-    from rosbags.rosbag2 import ReaderError as Reader2Error
-
-    reader = Reader1(src) if ros1 else Reader2(src)
-    try:
-        reader.open()
-    except (Reader1Error, Reader2Error, OSError, ValueError, KeyError) as err:
-        raise RecordingError(f"{src} is not a readable ROS bag ({err}); is the file complete?") from err
-    return reader
 
 
 def _ros2_definition(conn: Any, default: Any) -> tuple[str, str, str]:
@@ -211,7 +198,7 @@ def copy_bag_with_predictions(
     check_output(dst, inputs=[src], force=force, folder=not (as_mcap or ros1))
     default = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     added = activity_channels(predictions, deviations, encoding="ros1" if ros1 else "cdr")
-    reader = _open_reader(src, ros1)
+    reader = open_bag_reader(src, ros1=ros1)
     try:
         with staged_output(dst, kind="rosbag2") as target:
             sink: Any = _McapSink(target, ros1, default) if as_mcap else _BagSink(target, ros1, src, default)

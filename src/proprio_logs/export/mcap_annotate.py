@@ -19,6 +19,7 @@ from pathlib import Path
 from proprio_logs._io import atomic_path, check_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import PREDICTED_TOPIC, TOPICS, EncodedChannel, activity_channels
+from proprio_logs.ingest.mcap.records import channel_encodings, mcap_records
 from proprio_logs.types import Deviation, Predictions
 
 __all__ = ["PREDICTED_TOPIC", "copy_with_predictions", "mcap_encoding"]
@@ -26,33 +27,11 @@ __all__ = ["PREDICTED_TOPIC", "copy_with_predictions", "mcap_encoding"]
 _PROFILE_ENCODING = {"ros2": "cdr", "ros1": "ros1"}
 
 
-def _channel_encodings(src: Path) -> set[str]:
-    """Message encodings of the input's channels: from the summary, else from a pass over the records."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-    from mcap.records import Channel
-    from mcap.stream_reader import StreamReader
-
-    with open(src, "rb") as f:
-        try:
-            summary = make_reader(f).get_summary()
-        except (McapError, ValueError, EOFError):
-            summary = None
-        if summary is not None and summary.channels:
-            return {c.message_encoding for c in summary.channels.values() if c.topic not in TOPICS}
-        f.seek(0)
-        return {
-            r.message_encoding
-            for r in StreamReader(f, record_size_limit=1 << 31).records
-            if isinstance(r, Channel) and r.topic not in TOPICS
-        }
-
-
 def mcap_encoding(profile: str, src: Path) -> str:
     """The message encoding the added channels take in a copy of ``src`` (header ``profile``)."""
     if profile in _PROFILE_ENCODING:
         return _PROFILE_ENCODING[profile]
-    found = _channel_encodings(src)
+    found = channel_encodings(src, exclude=TOPICS)
     return found.pop() if found in ({"cdr"}, {"ros1"}) else "json"
 
 
@@ -80,7 +59,6 @@ def copy_with_predictions(
     """
     from mcap.exceptions import McapError
     from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
     from mcap.writer import Writer
 
     src, dst = Path(src), Path(dst)
@@ -94,8 +72,7 @@ def copy_with_predictions(
     channel_ids: dict[int, int] = {}
     skipped: set[int] = set()
     try:
-        with open(src, "rb") as fin, atomic_path(dst) as tmp, open(tmp, "wb") as fout:
-            reader = StreamReader(fin, record_size_limit=1 << 31)
+        with mcap_records(src) as records, atomic_path(dst) as tmp, open(tmp, "wb") as fout:
             writer: Writer | None = None
             added: list[EncodedChannel] = []
             added_ids: list[int] = []
@@ -121,7 +98,7 @@ def copy_with_predictions(
                     writer.add_message(added_ids[nxt[1]], nxt[0], nxt[2], nxt[0])
                     nxt = next(pending, None)
 
-            for rec in reader.records:
+            for rec in records:
                 if isinstance(rec, Header):
                     writer = start(rec.profile)
                     continue

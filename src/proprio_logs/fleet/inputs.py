@@ -18,7 +18,7 @@ import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path, PosixPath
 
-from proprio_logs._io import is_rosbag2
+from proprio_logs.api import is_rosbag2
 from proprio_logs.errors import InputError
 
 RECORDING_SUFFIXES = (".mcap", ".bag")

@@ -25,7 +25,7 @@ import stat
 from collections.abc import Iterator
 from pathlib import Path
 
-from proprio_logs._io import MARKER, is_rosbag2, mark_ours, read_marker
+from proprio_logs.api import MARKER, is_rosbag2, mark_ours, read_marker
 from proprio_logs.errors import OutputError
 
 META_KEY = "proprio_logs.fleet"

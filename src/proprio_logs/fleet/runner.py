@@ -13,7 +13,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from proprio_logs._procs import one_thread_each
+from proprio_logs.api import one_thread_each
 from proprio_logs.errors import ProprioLogsError, one_line
 from proprio_logs.fleet.jobs import run_job
 from proprio_logs.fleet.spec import JobResult, JobSpec, RecordingInput, Status
