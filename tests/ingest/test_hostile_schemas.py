@@ -2,7 +2,9 @@
 
 Each case is a real MCAP: a generated Pepper recording (`_gen.write_readings`, the project's
 writers) copied with mcap's own `Writer` (ours writes only sound schemas), its ``/joint_states``
-schema replaced by a hostile one in the encoding under test. `info`, `label` and `fuse` run it
+schema replaced by a hostile one in the encoding under test; or a real ``.bag`` or rosbag2
+folder copied with rosbags' own writers, the definition of its JointState connections replaced
+(rosbags builds the types of a bag's definitions as Python source when the bag is opened). `info`, `label` and `fuse` run it
 through the installed console script, with cwd, HOME and TMPDIR in a fresh folder and a
 ``sitecustomize`` audit hook (`sys.addaudithook`) that logs every file written, folder made,
 process started, and every compile of source holding the payload's marker. Each run exits 0 or
@@ -31,6 +33,10 @@ import pytest
 from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 from mcap.writer import Writer
+from rosbags.rosbag1 import Reader as Bag1Reader
+from rosbags.rosbag1 import Writer as Bag1Writer
+from rosbags.rosbag2 import Reader as Bag2Reader
+from rosbags.rosbag2 import Writer as Bag2Writer
 
 from proprio_logs.ingest import open_recording
 from proprio_logs.ingest.formats import open_source
@@ -290,9 +296,11 @@ def _lstat(p: Path) -> tuple[int, int, int] | None:
     return st.st_ino, st.st_size, st.st_mtime_ns
 
 
-def run_hostile(tmp_path: Path, rec: Path) -> list[tuple[str, int, str, list[str]]]:
+def run_hostile(tmp_path: Path, rec: Path, *, repairs: bool = False) -> list[tuple[str, int, str, list[str]]]:
     """``info``, ``label`` and ``fuse`` on ``rec`` (in cwd ``tmp_path/work``), checking what every
-    run must leave alone; returns (command, exit status, stderr, audit log lines) per run."""
+    run must leave alone; returns (command, exit status, stderr, audit log lines) per run.
+    ``repairs``: writes inside TMPDIR are allowed too (a ``.bag`` that does not open is re-indexed
+    into a temporary copy first); it must still be as it was after each run."""
     work, home, tmp, hook = (tmp_path / n for n in ("work", "home", "tmp", "hook"))
     for d in (work, home, tmp, hook):
         d.mkdir(exist_ok=True)
@@ -329,9 +337,15 @@ def run_hostile(tmp_path: Path, rec: Path) -> list[tuple[str, int, str, list[str
         assert not [a for a in audit if a.startswith("spawn")], what
         compiled = [json.loads(a.split("\t", 2)[2]) for a in audit if a.startswith("compile")]
         assert [code for src in compiled for code in _code(src)] == [], what
-        outside = [a for a in audit if a.startswith("write") and not Path(a.split("\t", 1)[1]).is_relative_to(work)]
+        allowed = (work, tmp) if repairs else (work,)
+        outside = [
+            a
+            for a in audit
+            if a.startswith("write") and not any(Path(a.split("\t", 1)[1]).is_relative_to(d) for d in allowed)
+        ]
         assert outside == [], what
         assert [a for a in audit if a.startswith("modules")] == ["modules"], what  # nothing of genpy or mcap_ros1
+        assert _tree(tmp) == before, what
     assert not [p for p in tmp_path.rglob("PWNED")]
     assert _tree(tmp) == before and _tree(home) == before_home and target.read_text() == "untouched\n"
     assert _lstat(Path("/tmp/foo")) == tmp_foo
@@ -388,3 +402,89 @@ def test_ros1_mcap_decodes_to_rosbags_messages_both_ways(tmp_path: Path) -> None
         np.testing.assert_array_equal(rec.streams["joint"].t_ns, r.joint_t)
         np.testing.assert_array_equal(rec.streams["joint"].values, r.joint)
         np.testing.assert_array_equal(rec.streams["current"].values, r.current)
+
+
+BAG_CASES = [
+    # (id, base format, the JointState definition from the base's, the error must say)
+    (
+        "bag-digit-in-section-header",
+        "bag",
+        lambda d: f"{d}{SEP}MSG: 9lives/Header\nuint32 seq\n",
+        "'9lives/msg/Header'",
+    ),
+    ("bag-code-in-section-header", "bag", lambda d: f'{d}{SEP}MSG: evil/X"); {RUN}; ("\nfloat64 x\n', ""),
+    ("bag-code-in-constant-name", "bag", lambda d: f"string {RUN};X=1\n{d}", ""),
+    ("bag-dunder-field-name", "bag", lambda d: f"float64 __class__\n{d}", ""),
+    ("rosbag2-digit-in-section-header", "rosbag2", lambda d: f"{d}{SEP}MSG: 9lives/Header\nuint32 seq\n", "9lives"),
+    ("rosbag2-code-in-constant-name", "rosbag2", lambda d: f"string {RUN};X=1\n{d}", ""),
+    ("rosbag2idl-code", "rosbag2", lambda d: f"{SEP}IDL: sensor_msgs/msg/JointState\n{IDL}", ""),
+]
+
+
+def _rewrite_bag(src: Path, dst: Path, fmt: str, definition: Callable[[str], str]) -> None:
+    """``src`` copied with rosbags' writer, the definition of every JointState connection replaced
+    (its hash kept: rosbags checks it only after building the types)."""
+    if fmt == "bag":
+        with Bag1Reader(src) as r, Bag1Writer(dst) as w:
+            conns = {
+                c.id: w.add_connection(
+                    c.topic,
+                    c.msgtype,
+                    msgdef=definition(c.msgdef.data) if "JointState" in c.msgtype else c.msgdef.data,
+                    md5sum=c.digest,
+                )
+                for c in r.connections
+            }
+            for c, t, data in r.messages():
+                w.write(conns[c.id], t, data)
+        return
+    with Bag2Reader(src) as r2, Bag2Writer(dst, version=9) as w2:
+        conns = {
+            c.id: w2.add_connection(
+                c.topic,
+                c.msgtype,
+                msgdef=definition(c.msgdef.data) if "JointState" in c.msgtype else c.msgdef.data,
+                rihs01=c.digest,
+                serialization_format=c.ext.serialization_format,
+                offered_qos_profiles=c.ext.offered_qos_profiles,
+            )
+            for c in r2.connections
+        }
+        for c, t, data in r2.messages():
+            w2.write(conns[c.id], t, data)
+
+
+@pytest.fixture(scope="module")
+def bag_bases(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("bag_bases")
+    r = make_readings(1.0)
+    return {"bag": write_readings(d / "base.bag", r, "bag"), "rosbag2": write_readings(d / "base", r, "rosbag2")}
+
+
+@pytest.mark.parametrize(("case", "fmt", "definition", "say"), BAG_CASES, ids=[c[0] for c in BAG_CASES])
+def test_hostile_bag_definition_runs_nothing(
+    tmp_path: Path, bag_bases: dict[str, Path], case: str, fmt: str, definition: Callable[[str], str], say: str
+) -> None:
+    """A bag's definitions are refused before rosbags builds them: every command is one line and
+    exit 2 (`9lives` parsed, and its class did not compile: "unexpected SyntaxError ... a bug")."""
+    rec = tmp_path / "work" / ("rec.bag" if fmt == "bag" else "rec")
+    rec.parent.mkdir()
+    _rewrite_bag(bag_bases[fmt], rec, fmt, definition)
+    runs = run_hostile(tmp_path, rec, repairs=fmt == "bag")
+    assert [rc for _cmd, rc, _err, _audit in runs] == [2, 2, 2], runs
+    for _cmd, _rc, err, _audit in runs:
+        assert f"{rec.name} is " in err and say in err, err
+        if say:
+            assert "is corrupt or mislabelled: the message definition of topic /joint_" in err, err
+            assert "(sensor_msgs/msg/JointState) cannot be parsed (it defines a type named " in err, err
+
+
+@pytest.mark.parametrize("fmt", ["bag", "rosbag2"])
+def test_a_sound_bag_copy_through_the_same_harness(tmp_path: Path, bag_bases: dict[str, Path], fmt: str) -> None:
+    """The copy itself is sound: with the definitions unchanged every command succeeds."""
+    rec = tmp_path / "work" / ("rec.bag" if fmt == "bag" else "rec")
+    rec.parent.mkdir()
+    _rewrite_bag(bag_bases[fmt], rec, fmt, lambda d: d)
+    runs = run_hostile(tmp_path, rec)
+    assert [rc for _cmd, rc, _err, _audit in runs] == [0, 0, 0], runs
+    assert {"rec.labels.parquet", "rec.parquet"} <= {p.name for p in rec.parent.iterdir()}

@@ -1,9 +1,10 @@
 """rosbag1 files and sqlite3 rosbag2 bags (folders or lone ``.db3``) as a `Source`, via rosbags.
 
 `AnyReader` opens the bag and builds the typestore (types from the bag's own definitions, or
-ROS 2 Humble for bags that carry none). Messages are read from each storage file with that
-file's own connections: rosbags' directory reader matches storage connections to the
-``metadata.yaml`` ones by QoS too, and real bags whose two QoS strings differ (rosbag2's own
+ROS 2 Humble for bags that carry none), once `definitions` has checked that none of them puts
+more than names and literals into the code rosbags builds. Messages are read from each storage
+file with that file's own connections: rosbags' directory reader matches storage connections to
+the ``metadata.yaml`` ones by QoS too, and real bags whose two QoS strings differ (rosbag2's own
 ``talker`` test bag) then yield no message at all.
 
 Damaged inputs are repaired into a temporary folder first (removed at `close`), never in
@@ -24,6 +25,7 @@ from typing import Any
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batches_from_raw
+from proprio_logs.ingest.ros_types import SchemaError
 from proprio_logs.ingest.source import Channel, RawTuple, Source
 
 _READ_ERRORS = (OSError, ValueError, KeyError, AssertionError, UnicodeDecodeError, struct.error, EOFError, MemoryError)
@@ -46,13 +48,15 @@ def _describe(err: BaseException) -> str:
 
 def _open_anyreader(paths: list[Path], path: Path) -> Any:
     """rosbags' reader over ``paths`` (the files to read); errors name ``path`` (the input)."""
-    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
     from rosbags.typesys import Stores, get_typestore
 
+    from proprio_logs.ingest.bag.definitions import CheckedAnyReader
+
     try:
-        reader = AnyReader(paths, default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        reader = CheckedAnyReader(paths, default_typestore=get_typestore(Stores.ROS2_HUMBLE))
     except (AnyReaderError, Reader1Error, Reader2Error, OSError) as err:
         raise RecordingError(f"{path} is not a readable ROS bag ({_describe(err)}); is the file complete?") from err
     try:
@@ -67,6 +71,8 @@ def _open_anyreader(paths: list[Path], path: Path) -> Any:
         raise RecordingError(
             f"{path} is not a readable ROS bag ({_describe(err).removeprefix('AnyReaderError: ')}); is the file complete?"
         ) from err
+    except SchemaError as err:
+        raise RecordingError(f"{path} is corrupt or mislabelled: {err}.") from err
     except (*_READ_ERRORS, Reader1Error, Reader2Error) as err:
         raise RecordingError(f"{path} is not a readable ROS bag ({_describe(err)}); is the file complete?") from err
     return reader
