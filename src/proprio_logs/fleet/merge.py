@@ -10,6 +10,8 @@ jobs, and every part has its row (``ok`` or ``skipped``); nothing else:
   under another id (another root: it would count twice), the part is removed and the row dropped;
   so is the error row of a folder that could not be searched and holds this job's inputs now.
 - a part without a row (a killed job's): a row from the part's own metadata.
+- an input an interrupted job did not finish: its earlier row where it has one (its part, if
+  any, stays as it was), else a ``cancelled`` row, kept like an error row until it is run.
 
 A removed part is said (`Removed`, the CLI prints it on stderr) rather than kept as ``stale``,
 so that the README's query over ``recording=*/*.parquet`` needs no join with the summary to be
@@ -30,6 +32,8 @@ from proprio_logs.fleet.outdir import part_path, partition, partition_problem, p
 from proprio_logs.fleet.spec import JobResult, RecordingInput, Status
 
 Row = dict[str, Any]
+_WITH_PART = (Status.OK.value, Status.SKIPPED.value)
+"""The statuses of a row that has a part (``error`` and ``cancelled`` rows have none)."""
 
 
 @dataclass(frozen=True)
@@ -112,7 +116,7 @@ def merge(out: Path, results: Sequence[JobResult], before: dict[str, Row]) -> tu
         for r in results
         if r.status == Status.ERROR and remove_part(out, r.recording)
     ]
-    rows = [r.row() for r in results]
+    rows = [before[r.recording] if r.status == Status.CANCELLED and r.recording in before else r.row() for r in results]
     for rid, row in before.items():
         if rid in ids:
             continue
@@ -126,7 +130,7 @@ def merge(out: Path, results: Sequence[JobResult], before: dict[str, Row]) -> tu
             why = "its input is gone"
         elif real in searched and row.get("status") == Status.ERROR.value:
             why = "its folder was searched this time"
-        elif row.get("status") != Status.ERROR.value and not os.path.isfile(part_path(out, rid)):
+        elif row.get("status") in _WITH_PART and not os.path.isfile(part_path(out, rid)):
             why = "its part is gone"
         else:
             rows.append(row)

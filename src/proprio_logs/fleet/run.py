@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -14,9 +15,9 @@ from proprio_logs.errors import InputError, OutputError
 from proprio_logs.fleet.dataset import DEVIATIONS, part_path, summary_frame, write_summary
 from proprio_logs.fleet.ids import common_folder_ids, recording_ids
 from proprio_logs.fleet.merge import Removed, check_ids, earlier, merge
-from proprio_logs.fleet.outdir import dataset_folder, partition_problem
+from proprio_logs.fleet.outdir import dataset_folder, partition, partition_problem
 from proprio_logs.fleet.resume import fingerprint, reusable
-from proprio_logs.fleet.runner import OnResult, run_local, run_ray
+from proprio_logs.fleet.runner import OnResult, cancelled, run_local, run_ray
 from proprio_logs.fleet.spec import Command, JobResult, JobSpec, RecordingInput, Status
 
 
@@ -49,6 +50,11 @@ class FleetReport:
     @property
     def failed(self) -> list[JobResult]:
         return [r for r in self.results if r.status == Status.ERROR]
+
+    @property
+    def cancelled(self) -> list[JobResult]:
+        """The inputs the job did not finish: it was interrupted (the same job again runs them)."""
+        return [r for r in self.results if r.status == Status.CANCELLED]
 
 
 def prepare(paths: Sequence[Path], *, dataset: bool = True) -> list[RecordingInput]:
@@ -86,7 +92,9 @@ def run_fleet(
     ``workers``: local processes (default ``os.cpu_count()``); ``ray``: a Ray address, ``auto``
     or ``local`` instead. Raises `OutputError` (folder not ours, in use), `InputError` (two
     inputs, or an input and a kept recording, with one id) or `FleetError` (Ray) before any
-    work; a recording that fails is an ``error`` result, never an exception.
+    work; a recording that fails is an ``error`` result, never an exception. A `KeyboardInterrupt`
+    (Ctrl-C) while recordings run stops them (`runner`): those not finished are ``cancelled``
+    results, and the summary is still written, with the parts already complete.
     """
     recs = prepare(paths, dataset=spec.out is not None)
     if spec.out is None:
@@ -119,24 +127,48 @@ def _execute(
     partition is no folder of ``OUT/``, fails here; a reusable part is ``skipped``; the rest run."""
     done: dict[str, JobResult] = {}
     todo: list[RecordingInput] = []
-    for rec in recs:
-        problem = rec.problem or (partition_problem(spec.out, rec.id) if spec.out is not None else None)
-        r = JobResult(rec.id, str(rec.path), Status.ERROR, error=problem) if problem else None
-        if r is None and not force:
-            r = reusable(spec, rec)
-        if r is None:
-            todo.append(rec)
-            continue
-        done[rec.id] = r
-        if on_result:
-            on_result(r)
-    if todo:
-        if ray is not None:
-            ran = run_ray(spec, todo, address=ray, workers=workers, on_result=on_result)
-        else:
-            ran = run_local(spec, todo, workers=workers, on_result=on_result)
-        done.update((r.recording, r) for r in ran)
-    return [done[r.id] for r in recs]
+    try:
+        for rec in recs:
+            problem = rec.problem or (partition_problem(spec.out, rec.id) if spec.out is not None else None)
+            r = JobResult(rec.id, str(rec.path), Status.ERROR, error=problem) if problem else None
+            if r is None and not force:
+                r = reusable(spec, rec)
+            if r is None:
+                todo.append(rec)
+                continue
+            done[rec.id] = r
+            if on_result:
+                on_result(r)
+        if todo:
+            if ray is not None:
+                ran = run_ray(spec, todo, address=ray, workers=workers, on_result=on_result)
+            else:
+                ran = run_local(spec, todo, workers=workers, on_result=on_result)
+            done.update((r.recording, r) for r in ran)
+    except KeyboardInterrupt:  # before the runner took over: the rest are cancelled as well
+        pass
+    results = [done.get(r.id) or cancelled(r) for r in recs]
+    if spec.out is None:
+        return results
+    return [_after_cancel(spec, rec, r) if r.status == Status.CANCELLED else r for rec, r in zip(recs, results)]
+
+
+def _after_cancel(spec: JobSpec, rec: RecordingInput, r: JobResult) -> JobResult:
+    """A cancelled recording whose worker finished its part as the job stopped is ``ok`` (the
+    part's own metadata gives its figures); any temporary file a killed worker left in its
+    partition is removed."""
+    part = reusable(spec, rec)
+    if part is not None or spec.out is None:
+        return r if part is None else replace(part, status=Status.OK)
+    folder = partition(spec.out, rec.id)
+    if partition_problem(spec.out, rec.id) is None and folder.is_dir():
+        for name in os.listdir(folder):
+            if name.startswith(".") and name.endswith(".part"):  # `atomic_path`'s temporary names
+                with contextlib.suppress(OSError):
+                    os.unlink(folder / name)
+        with contextlib.suppress(OSError):
+            folder.rmdir()
+    return r
 
 
 def _report(

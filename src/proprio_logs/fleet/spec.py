@@ -20,6 +20,8 @@ class Status(str, Enum):
     OK = "ok"
     ERROR = "error"
     SKIPPED = "skipped"
+    CANCELLED = "cancelled"
+    """Not run: the job was interrupted (Ctrl-C, SIGTERM) first; the same job again runs it."""
 
 
 @dataclass(frozen=True)
