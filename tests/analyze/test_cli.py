@@ -38,7 +38,7 @@ def test_label_default_output_beside_input_and_summary(rec, shipped) -> None:
     assert r.exit_code == 0, r.output
     out = rec.with_name("grip.labels.parquet")
     df = pl.read_parquet(out)
-    assert df.columns[:3] == ["t_ns", "predicted", "confidence"]
+    assert df.columns[:4] == ["t_ns", "t_s", "predicted", "confidence"]
     assert [c for c in df.columns if c.startswith("p_")] == [f"p_{c}" for c in ("standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw")]
     assert set(df["predicted"]) <= {"standing", "forward", "backward", "left", "right", "rotate_cw", "rotate_ccw", "unknown"}
     assert set(df.filter(~pl.col("valid"))["predicted"]) <= {"unknown"}

@@ -1,6 +1,7 @@
 """Predictions and deviations as tables: Parquet (polars) or CSV, chosen by the file's extension.
 
-Columns of a predictions table: ``t_ns`` (int64 ns), ``predicted``, ``confidence``, one
+Columns of a predictions table (every column: docs/outputs.md): ``t_ns`` (int64 ns), ``t_s``
+(seconds from the recording's start, as the console tables count), ``predicted``, ``confidence``, one
 ``p_<class>`` per class (float32, null on invalid steps), ``commanded`` (null without
 annotations), ``valid``, ``edge`` (a centred model's step at the recording's edges, labelled from a padded
 window). The model name and class list go into the Parquet file metadata too.
@@ -58,15 +59,18 @@ def _write_parquet(df: pl.DataFrame, tmp: Path, metadata: dict[str, str]) -> Non
     pq.write_table(table, tmp)
 
 
-def write_predictions(pred: Predictions, path: Path, *, inputs: Iterable[Path] = (), force: bool = False) -> Path:
-    """Write per-step predictions to ``path`` (.parquet or .csv), never over an input.
+def write_predictions(
+    pred: Predictions, path: Path, *, inputs: Iterable[Path] = (), force: bool = False, t0_ns: int | None = None
+) -> Path:
+    """Write per-step predictions to ``path`` (.parquet or .csv), never over an input; ``t0_ns``:
+    the recording's start, which ``t_s`` counts from (`predictions_frame`).
 
     Raises `OutputError` for another extension, an existing file without ``force``, or an input.
     """
     path = Path(path)
     _suffix(path)
     check_output(path, inputs=inputs, force=force)
-    return write_table(predictions_frame(pred), path, metadata=predictions_metadata(pred))
+    return write_table(predictions_frame(pred, t0_ns), path, metadata=predictions_metadata(pred))
 
 
 def predictions_metadata(pred: Predictions) -> dict[str, str]:
@@ -74,10 +78,14 @@ def predictions_metadata(pred: Predictions) -> dict[str, str]:
     return {_META_KEY: json.dumps({"classes": list(pred.classes), "model": pred.model})}
 
 
-def predictions_frame(pred: Predictions) -> pl.DataFrame:
-    """`Predictions.to_polars` with null instead of NaN where a step has no probability."""
+def predictions_frame(pred: Predictions, t0_ns: int | None = None) -> pl.DataFrame:
+    """`Predictions.to_polars` with null instead of NaN where a step has no probability, and
+    ``t_s`` after ``t_ns``: seconds from ``t0_ns`` (the recording's start; None: the first step)."""
     df = pred.to_polars()
-    return df.with_columns(pl.col(pl.Float32, pl.Float64).fill_nan(None))
+    t0 = t0_ns if t0_ns is not None else (int(pred.t_ns[0]) if len(pred) else 0)
+    t_s = ((pl.col("t_ns") - t0).cast(pl.Float64) / 1e9).alias("t_s")
+    df = df.with_columns(pl.col(pl.Float32, pl.Float64).fill_nan(None))
+    return df.select("t_ns", t_s, pl.all().exclude("t_ns"))
 
 
 def read_predictions(path: Path) -> Predictions:
