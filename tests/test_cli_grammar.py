@@ -144,11 +144,10 @@ def _flag_cases(tmp: Path) -> list[tuple[list[str], str]]:
     """(command line, what its one error line starts with) for errors a user triggers through a flag."""
     missing, taken = tmp / "nope.onnx", tmp / "taken.csv"
     taken.write_text("")
-    rec = f"error: {SAMPLE}: "  # label and diff-control say which recording failed
-    return [
-        (["label", str(SAMPLE), "-m", str(missing), "-o", str(tmp / "l.parquet")], f"{rec}--model: Model file {missing} does not exist"),
-        (["label", str(SAMPLE), "-p", "nosuch", "-o", str(tmp / "l.parquet")], f"{rec}--profile: No profile named 'nosuch'"),
-        (["diff-control", str(SAMPLE), "-p", "nao"], f"{rec}--profile: Recording {SAMPLE} has no topic /imu/torso"),
+    return [  # the flag at fault, said once: not the recording as well (issue 25, item 10)
+        (["label", str(SAMPLE), "-m", str(missing), "-o", str(tmp / "l.parquet")], f"error: --model: Model file {missing} does not exist"),
+        (["label", str(SAMPLE), "-p", "nosuch", "-o", str(tmp / "l.parquet")], "error: --profile: No profile named 'nosuch'"),
+        (["diff-control", str(SAMPLE), "-p", "nao"], f"error: --profile: Recording {SAMPLE} has no topic /imu/torso"),
         (["label", str(SAMPLE), "-o", str(taken)], f"error: --output: Output {taken} exists; pass --force to replace it."),
         (["diff-control", str(SAMPLE), "--csv", str(taken)], f"error: --csv: Output {taken} exists"),
         (["diff-control", str(SAMPLE), "--json-file", str(taken)], f"error: --json-file: Output {taken} exists"),
@@ -172,19 +171,22 @@ def test_errors_through_flags_name_the_flag(tmp_path: Path) -> None:
 
 def test_label_json_error_documents_say_the_flag(tmp_path: Path) -> None:
     """A recording that fails in ``label --json`` (and ``--segments``) is {"recording", "error"}
-    with the error as its one line on stderr says it: the parameter at fault as its flag."""
+    with the error as its one line on stderr says it: the parameter at fault as its flag, the
+    recording not named again. A ``-m`` that is no file fails before any recording: {"error"}."""
     missing = tmp_path / "nope.onnx"
     for args, said in (
-        (["-m", str(missing), "-o", str(tmp_path / "l.parquet")], f"--model: Model file {missing} does not exist"),
         (["-p", "nosuch", "-o", str(tmp_path / "l.parquet")], "--profile: No profile named 'nosuch'"),
-        (["--segments", "-m", str(missing), "-o", str(tmp_path / "s.parquet")], "--model: label --segments needs a segment model"),
+        (["--segments", "-m", str(MODEL), "-o", str(tmp_path / "s.parquet")], "--model: label --segments needs a segment model"),
     ):
         r = runner.invoke(app, ["label", str(SAMPLE), *args, "--json"])
         assert r.exit_code == 2, (args, r.output)
         doc = json.loads(r.stdout)
         assert doc["recording"] == str(SAMPLE) and doc["error"].startswith(said), (args, doc)
         line = next(ln for ln in r.stderr.splitlines() if ln.startswith("error:"))
-        assert line == f"error: {SAMPLE}: {doc['error']}", (args, r.stderr)
+        assert line == f"error: {doc['error']}", (args, r.stderr)
+    r = runner.invoke(app, ["label", str(SAMPLE), "-m", str(missing), "-o", str(tmp_path / "l.parquet"), "--json"])
+    assert r.exit_code == 2 and json.loads(r.stdout) == {"error": " ".join(r.stderr.split())[len("error: "):]}
+    assert r.stderr.startswith(f"error: --model: Model file {missing} does not exist")
 
 
 def test_the_library_names_the_parameter_the_flag_maps(tmp_path: Path) -> None:

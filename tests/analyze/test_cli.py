@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
+from proprio_logs.cli._common import plural
 from proprio_logs.export.activity_channels import DEVIATION_TOPIC, PREDICTED_TOPIC, PROBABILITIES_TOPIC
 from proprio_logs.ingest import messages, read_labels
 
@@ -93,13 +94,13 @@ def test_label_many_files_one_bad_is_reported_and_skipped(rec, shipped, tmp_path
     assert not (tmp_path / "broken.labels.parquet").exists()
     lines = [ln for ln in r.output.splitlines() if "broken.mcap" in ln]
     assert len(lines) == 1 and lines[0].startswith("error:")
-    assert "1 of 3 recording(s) failed." in r.output
+    assert "1 of 3 recordings failed; the others were written." in r.output
 
 
 def test_bad_inputs_give_one_line_and_exit_2(rec, shipped, tmp_path) -> None:
     r = _run("label", tmp_path / "missing.mcap")
     assert r.exit_code == 2
-    assert r.output.strip().splitlines() == [f"error: {tmp_path / 'missing.mcap'}: Recording {tmp_path / 'missing.mcap'} does not exist; check the path."]
+    assert r.output.strip().splitlines() == [f"error: Recording {tmp_path / 'missing.mcap'} does not exist; check the path."]  # named once
     r = _run("label", rec, "-o", tmp_path / "x.txt")
     assert r.exit_code == 2 and "has extension '.txt'; expected .parquet, .csv, .mcap, .bag or a rosbag2 folder" in r.output
     assert len(r.output.strip().splitlines()) == 1
@@ -127,7 +128,7 @@ def test_diff_control_finds_the_interference(sims, shipped, tmp_path, floor) -> 
     assert csv["recording"].to_list() == [d["recording"] for d in devs]
     assert csv["start_s"].to_list() == pytest.approx([d["start_s"] for d in devs])
     assert csv["observed_sequence"].to_list() == [">".join(d["observed_sequence"]) for d in devs]
-    assert "deviation(s)" in r.output
+    assert f"{plural(len(devs), 'deviation')} (s from recording start)" in " ".join(r.output.split())
 
 
 def test_diff_control_clean_drops_contradicted_steps(sims, shipped, tmp_path) -> None:

@@ -82,7 +82,7 @@ def test_label_segments_errors_name_the_fix(arm_run, tmp_path) -> None:
         r = runner.invoke(app, ["label", str(rec), "--segments", "-m", str(step_model), "-o", str(tmp_path / "y.parquet")])
         assert r.exit_code == 2 and "label --segments needs a segment model" in r.output
     r = runner.invoke(app, ["label", str(rec), "--segments", "-m", str(model), "-o", str(tmp_path / "z.mcap")])
-    assert r.exit_code == 2 and "-o must end in .parquet or .csv" in r.output
+    assert r.exit_code == 2 and "has extension '.mcap'; expected .parquet, .csv or a folder" in r.output
     r = runner.invoke(app, ["label", str(rec), "--segments", "-m", str(model), "--online"])
     assert r.exit_code == 2 and "drop --online/--follow" in r.output
     assert not list(tmp_path.iterdir())  # no error left an output behind

@@ -50,7 +50,7 @@ def single_labels(fleet: Path, tmp: Path) -> tuple[pl.DataFrame, str]:
     r = _run("label", fleet / "robotB" / "bad.mcap", "-o", tmp / "single-bad.parquet")
     assert r.exit_code == 2
     line = next(ln for ln in r.output.splitlines() if ln.startswith("error:"))
-    return pl.concat(frames), line.split(": ", 2)[2]
+    return pl.concat(frames), line.removeprefix("error: ")  # it names the file once
 
 
 def same_rows(a: pl.DataFrame, b: pl.DataFrame) -> None:
@@ -137,9 +137,9 @@ def test_label_dataset_equals_single_file_outputs_errors_and_resume(fleet, tmp_p
     out = tmp_path / "OUT"
     r = _run("label", fleet, "-o", f"{out}/", "--workers", 2)
     assert r.exit_code == 2, r.output  # one input failed; the others are written
-    assert "4 recording(s): 3 ok, 0 skipped (unchanged), 1 failed" in r.output
+    assert "4 recordings: 3 ok, 0 skipped (unchanged), 1 failed" in r.output
     errors = [ln for ln in r.output.splitlines() if ln.startswith("error:")]
-    assert errors == [f"error: {fleet / 'robotB' / 'bad.mcap'}: {bad_message}"]
+    assert errors == [f"error: {bad_message}"] and bad_message.count(str(fleet / "robotB" / "bad.mcap")) == 1
     same_rows(dataset(out), expected)
     s = summary(out)
     assert {k: v["status"] for k, v in s.items()} == {**{g: "ok" for g in GOOD}, BAD_ID: "error"}
@@ -351,6 +351,6 @@ def test_a_failed_input_names_the_flag_as_single_file_label_does(tmp_path) -> No
     nao = ROOT / "models" / "nao.onnx"
     r = _run("label", SAMPLE, "-m", nao, "-o", tmp_path / "one.parquet")
     single = next(ln for ln in r.output.splitlines() if ln.startswith("error:"))
-    assert r.exit_code == 2 and f"error: {SAMPLE}: --profile: " in single
+    assert r.exit_code == 2 and single.startswith("error: --model: ") and single.count(str(SAMPLE)) == 1  # the profile is the model's
     r = _run("label", SAMPLE, "-m", nao, "-o", f"{tmp_path / 'OUT'}/", "--workers", 1)
     assert r.exit_code == 2 and [ln for ln in r.output.splitlines() if ln.startswith("error:")] == [single]

@@ -252,7 +252,7 @@ def test_diff_control_jobs_add_up_in_deviations_parquet(three, tmp_path) -> None
     r = cli("diff-control", three / "robot2", "-o", out, "--workers", 1, "--json")
     assert (
         r.returncode == 1
-        and f"1 deviation(s) in {out / 'deviations.parquet'} (3 with the kept recordings')" in r.stderr
+        and f"1 deviation in {out / 'deviations.parquet'} (3 with the kept recordings')" in r.stderr
     )
     assert [d["recording"] for d in json.loads(r.stdout)] == ["c.mcap"]  # --json: this job's
     devs = pl.read_parquet(out / "deviations.parquet")
@@ -314,11 +314,11 @@ def test_an_unreadable_folder_or_file_is_one_inputs_error_and_the_job_goes_on(sh
 
     r = job()
     assert r.returncode == 2 and "unexpected" not in r.stderr and "Traceback" not in r.stderr, r.stderr
-    assert "3 recording(s): 1 ok, 0 skipped (unchanged), 2 failed" in r.stderr
+    assert "3 recordings: 1 ok, 0 skipped (unchanged), 2 failed" in r.stderr
     assert _error_lines(r.stderr) == [
-        f"error: {fleet / 'robot2'}: Cannot read folder {fleet / 'robot2'} (Permission denied); its recordings were "
+        f"error: Cannot read folder {fleet / 'robot2'} (Permission denied); its recordings were "
         "not searched. Fix its permissions and run again.",
-        f"error: {fleet / 'robot3' / 'c.mcap'}: Recording {fleet / 'robot3' / 'c.mcap'} cannot be read (Permission "
+        f"error: Recording {fleet / 'robot3' / 'c.mcap'} cannot be read (Permission "
         "denied); check its permissions.",
     ]
     assert agrees(out) == {"robot1__a.mcap": "ok", "robot2": "error", "robot3__c.mcap": "error"}

@@ -63,10 +63,10 @@ def test_fuse_names_outputs_as_label_does(recordings, tmp_path) -> None:
 def test_fuse_errors_are_one_line(recordings, tmp_path) -> None:
     r = runner.invoke(app, ["fuse", *map(str, recordings), "-o", str(tmp_path / "x.parquet")])
     assert r.exit_code == 2
-    assert r.stderr.startswith("error: --output: With 2 recordings, the output must be an existing folder")
-    assert "Or pass --one-file" in r.stderr and "Traceback" not in r.output
+    assert r.stderr.startswith("error: --output: With 2 recordings the output is a folder, and ")  # not a folder x.parquet/
+    assert "or pass --one-file" in r.stderr and "Traceback" not in r.output and not (tmp_path / "x.parquet").exists()
     r = runner.invoke(app, ["fuse", str(recordings[0]), "-o", str(recordings[0]), "--force"])
-    assert r.exit_code == 2 and "is an input file; inputs are never overwritten" in r.output
+    assert r.exit_code == 2 and "has extension '.mcap'; expected .parquet" in r.output  # an input is never a fused frame
     r = runner.invoke(app, ["fuse", str(recordings[0]), "-o", str(tmp_path / "n.parquet"), "--profile", "nao"])
     assert r.exit_code == 2 and "has no topic /imu/torso" in r.output
 
@@ -84,4 +84,4 @@ def test_fuse_without_output_writes_beside_each_recording(recordings, tmp_path) 
     r = runner.invoke(app, ["fuse", *map(str, recs)])
     assert r.exit_code == 2 and "exists; pass --force to replace it." in r.output
     r = runner.invoke(app, ["fuse", *map(str, recs), "--one-file"])
-    assert r.exit_code == 2 and r.stderr.startswith("error: --output: --one-file writes one file")
+    assert r.exit_code == 2 and r.stderr.startswith("error: --one-file writes one file: name it with -o")

@@ -121,7 +121,7 @@ def test_nothing_recoverable_is_exit_2_with_one_line(tmp_path: Path, plain_bag: 
     for args in (["info", "--json", str(path)], ["label", str(path), "-o", str(tmp_path / "x.csv")]):
         r = runner.invoke(app, args)
         assert r.exit_code == 2
-        assert r.output.strip().splitlines() == [f"error: {path}: {expected}" if args[0] == "label" else f"error: {expected}"]
+        assert r.stderr.strip().splitlines() == [f"error: {expected}"]  # the file named once (issue 25, item 10)
 
 
 def test_unfinished_recording_with_index_pos_zero(tmp_path: Path, plain_bag: Path) -> None:

@@ -61,7 +61,7 @@ def test_index_time_mismatch_names_the_failed_check(tmp_path: Path, bag: Path) -
     with pytest.raises(RecordingError, match=f"^{re.escape(expected)}$"):
         list(messages(path))
     r = runner.invoke(app, ["label", str(path), "-o", str(tmp_path / "x.csv")])
-    assert r.exit_code == 2 and r.output.strip().splitlines() == [f"error: {path}: {expected}"]
+    assert r.exit_code == 2 and r.output.strip().splitlines() == [f"error: {expected}"]  # the file named once
 
 
 def test_unknown_connection_names_the_key(tmp_path: Path, bag: Path) -> None:

@@ -49,9 +49,11 @@ def short_dir() -> Iterator[Path]:
 def _one_line_exit_2(args: list[str], expected: str) -> None:
     r = runner.invoke(app, args)
     assert r.exit_code == 2, r.output
-    lines = r.output.strip().splitlines()
+    lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.output and "bug" not in r.output
     assert lines[0].endswith(expected), lines[0]
+    if "--json" in args:  # the same error as the JSON document (issue 25, item 11)
+        assert json.loads(r.stdout)["error"], r.stdout
 
 
 def _refused(path: Path, expected: str, label: str | None = None) -> None:
@@ -117,8 +119,9 @@ def test_yaml_that_is_no_metadata_names_the_fix(tmp_path: Path, readings) -> Non
     bag = write_readings(tmp_path / "r2", readings, "rosbag2")
     (bag / "metadata.yaml").write_text("just: [a, list\n")
     r = runner.invoke(app, ["info", "--json", str(bag)])
-    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1
-    assert "is not valid rosbag2 metadata (" in r.output and r.output.strip().endswith("without it.")
+    assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "is not valid rosbag2 metadata (" in r.stderr and r.stderr.strip().endswith("without it.")
+    assert json.loads(r.stdout)["error"].endswith("without it.")
 
 
 def test_a_folder_without_metadata_then_reads(tmp_path: Path, readings) -> None:

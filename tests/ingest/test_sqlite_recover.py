@@ -77,7 +77,7 @@ def test_nothing_readable_is_exit_2_with_one_line(tmp_path: Path, r2: Path) -> N
     for args in (["info", "--json", str(folder)], ["label", str(folder), "-o", str(tmp_path / "x.csv")]):
         r = runner.invoke(app, args)
         assert r.exit_code == 2, r.output
-        (line,) = r.output.strip().splitlines()
+        (line,) = r.stderr.strip().splitlines()  # with --json, stdout holds the same error as a document
         assert line.endswith("is truncated (it holds 3000 of the "
                              f"{(r2 / 'bag.db3').stat().st_size} bytes its SQLite header declares) and has no readable "
                              "messages and topics tables; nothing can be recovered from it.")

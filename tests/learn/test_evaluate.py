@@ -98,7 +98,7 @@ def test_cli_errors(parquet_frames, tmp_path):
     r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "nao", "-o", str(out)])
     assert r.exit_code == 2 and "was made with profile 'pepper', not 'nao'" in r.stderr
     r = runner.invoke(app, ["train", str(parquet_frames[0]), "--profile", "pepper", "-o", str(parquet_frames[0])])
-    assert r.exit_code == 2 and "is an input file" in r.stderr
+    assert r.exit_code == 2 and "has extension '.parquet'; expected .onnx" in r.stderr  # never over an input
 
 
 def test_ablation_groups(pepper):

@@ -69,4 +69,4 @@ def test_evaluate_compare_cli(model_files, frames, tmp_path):
     assert "Compared on the" in r.stdout and "labelled steps every model covers" in r.stdout
     r = runner.invoke(app, ["evaluate", str(model_files["tcn"]), str(rec), "--compare", str(model_files["lstm-ref"]),
                             "-o", str(tmp_path / "out/")])
-    assert r.exit_code == 2 and "--compare runs in this process" in r.stderr
+    assert r.exit_code == 2 and "--compare, --ablation and --truth run in this process" in r.stderr

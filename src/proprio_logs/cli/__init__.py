@@ -7,6 +7,7 @@ Each command group lives in its own module with a ``register(app)`` function; he
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 # The commands' matrix products are small (an hour of labels: 36k x 32 by 32 x 32), where
@@ -26,6 +27,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
 
 
@@ -50,6 +52,12 @@ for _module in (info, profile, simulate, fuse, train, evaluate, label, diff_cont
     _module.register(app)
 
 
+def _terminated(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point. SIGTERM (``kill``, a job scheduler) ends a command as Ctrl-C
+    does: work stops, what is written stays whole, exit status 130 (`_common.cli_errors`)."""
+    signal.signal(signal.SIGTERM, _terminated)
     app()

@@ -6,8 +6,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.analyze.kinds import kind_of
-from proprio_logs.cli._common import err, not_annotated, out, printable, safe_text, warn
+from proprio_logs.api import kind_of
+from proprio_logs.cli._common import not_annotated, note, out, plural, printable, safe_text, warn
 
 
 def _seconds(t_ns: int, t0_ns: int) -> str:
@@ -22,7 +22,8 @@ def _print_deviations(path: Path, devs: list, t0: int) -> None:
         out.print(f"{safe_text(path.name)}: no deviation between control and body", soft_wrap=True)
         return
     table = Table(
-        title=Text(f"{printable(path.name)}: {len(devs)} deviation(s) (s from recording start)"), title_justify="left"
+        title=Text(f"{printable(path.name)}: {plural(len(devs), 'deviation')} (s from recording start)"),
+        title_justify="left",
     )
     seq = any(d.observed_sequence not in ((), (d.observed,)) for d in devs)
     for col in ("start", "end", "dur", "commanded", "observed", "conf", "kind", *(("sequence",) if seq else ())):
@@ -44,7 +45,7 @@ def _print_deviations(path: Path, devs: list, t0: int) -> None:
 
 def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
     """Warnings on stderr, the table and health on stdout (not with --json); the recording's t0."""
-    from proprio_logs.fusion.labels import other_annotations
+    from proprio_logs.api import other_annotations
 
     lab = res.label
     for w in lab.warnings:  # as label says them: the file's (a corrupt chunk, a cut), fusion's, the model's
@@ -53,11 +54,7 @@ def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
     if p.commanded is None:
         warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")
     elif physical and res.physical is None:
-        err.print(
-            f"{safe_text(rec.name)}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped",
-            highlight=False,
-            soft_wrap=True,
-        )
+        note(f"{rec}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped")
     t0 = int(lab.recording.meta.start_ns or p.t_ns[0])
     if not as_json:
         _print_deviations(rec, res.deviations, t0)

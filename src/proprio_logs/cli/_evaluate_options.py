@@ -7,68 +7,85 @@ from typing import Annotated
 
 import typer
 
-ModelArg = Annotated[Path, typer.Argument(help="Model file (.onnx) written by 'proprio-logs train'.", dir_okay=False)]
+from proprio_logs.cli._complete import complete_profile
+from proprio_logs.cli._fleet import DATASET_HELP
+
+ModelArg = Annotated[
+    Path, typer.Argument(metavar="MODEL", help="Model file (.onnx) written by 'proprio-logs train'.", dir_okay=False)
+]
 EvalRecordingsArg = Annotated[
     list[Path] | None,
     typer.Argument(
-        help="Recordings (.mcap, .bag, rosbag2 dir), fused .parquet frames, folders searched for recordings, or globs.",
-        show_default=False,
+        metavar="REC", help="Recordings, fused .parquet frames, folders of them, or globs.", show_default=False
     ),
 ]
 EvalJsonOpt = Annotated[
-    bool,
-    typer.Option(
-        "--json",
-        help="Print the numbers as one JSON object on stdout (model, metadata, evaluation, ablation, compare).",
-    ),
+    bool, typer.Option("--json", help="Print one JSON document on stdout instead of the tables (see above).")
 ]
-PlotsOpt = Annotated[Path | None, typer.Option(help="Write confusion-matrix PNGs into this folder.")]
+PlotsOpt = Annotated[Path | None, typer.Option(metavar="DIR", help="Write confusion-matrix PNGs into this folder.")]
 PredictionsOpt = Annotated[
-    Path | None, typer.Option(help="Write each recording's predictions (.parquet) into this folder.")
+    Path | None, typer.Option(metavar="DIR", help="Write each recording's predictions into this folder.")
 ]
-AblationOpt = Annotated[
-    bool, typer.Option(help="Train per sensor group and IMU part on --train and compare (the method's study).")
-]
+AblationOpt = Annotated[bool, typer.Option("--ablation", help="Train per sensor group on --train (see above).")]
 TrainRecsOpt = Annotated[
-    list[Path] | None, typer.Option("--train", help="Training recordings for --ablation; repeatable.")
+    list[Path] | None, typer.Option("--train", metavar="REC", help="Training recordings for --ablation; repeatable.")
 ]
-SeedOpt = Annotated[int, typer.Option(help="Seed for --ablation training.")]
-EpochsOpt = Annotated[int | None, typer.Option(help="Epochs for --ablation training (default: the model kind's).")]
+SeedOpt = Annotated[int, typer.Option(metavar="N", help="Seed for --ablation training.")]
+EpochsOpt = Annotated[
+    int | None, typer.Option(metavar="N", help="Epochs for --ablation training (default: the kind's).")
+]
 EvalProfileOpt = Annotated[
     str | None,
     typer.Option(
         "--profile",
         "-p",
-        help="Profile name or .toml (default: the one the model carries); must be the one it was trained with.",
+        metavar="NAME|TOML",
+        help="Profile (default: the model's; must be the one it was trained with).",
+        autocompletion=complete_profile,
     ),
 ]
 EvalOutputOpt = Annotated[
     str | None,
-    typer.Option(
-        "-o",
-        "--output",
-        help="A folder for the dataset of predictions: OUT/recording=<id>/part-0.parquet + OUT/summary.parquet; "
-        "resumable.",
-    ),
+    typer.Option("-o", "--output", metavar="OUT/", help="A folder for the resumable dataset (see above)."),
 ]
 EvalForceOpt = Annotated[
     bool,
-    typer.Option("--force", help="Replace existing outputs (with -o: redo recordings whose part is unchanged)."),
+    typer.Option("--force", help="Replace existing outputs (with -o: redo every recording)."),
 ]
-EarlyOpt = Annotated[
-    bool,
-    typer.Option(
-        "--early",
-        help="Accuracy against readings since each segment began (segment models) or since the command changed "
-        "(per-step models); --plots writes its PNG.",
-    ),
-]
+EarlyOpt = Annotated[bool, typer.Option("--early", help="Accuracy against readings since the start (see above).")]
 CompareOpt = Annotated[
     list[Path] | None,
     typer.Option(
         "--compare",
-        help="Another model of the same profile (another kind, window or inputs) to score beside it, every model "
-        "on the steps all of them cover; repeatable (in this process: not with -o/--workers/--ray).",
+        metavar="M.onnx",
+        help="Another model to score beside it (repeatable; see above).",
         dir_okay=False,
     ),
 ]
+TruthOpt = Annotated[
+    str | None,
+    typer.Option("--truth", metavar="TOPIC", help="Score against this annotation topic (default: the profile's)."),
+]
+
+EVALUATE_HELP = f"""Score a model: accuracy, per-class accuracy, macro-F1 and confusion, with and
+without the steps near a transition; per recording and pooled.
+
+The model's predictions are scored against the profile's annotation topic (the
+commanded activity), or --truth TOPIC, another String topic of the same
+labels, such as a simulator's /ground_truth/activity. A recording that fails is
+reported, the others are scored (exit status 2).
+
+--compare scores other models of the same profile (another kind, window or
+inputs) beside it, every model on the steps all of them cover. --ablation
+trains per sensor group and IMU part on the --train recordings and compares
+(the method's study). --early gives the accuracy against the readings since
+each segment began (segment models) or since the command changed (per-step
+models). --compare and --ablation run in this process.
+
+-o OUT/ writes the predictions as a dataset, OUT/recording=<id>/part-0.parquet
+and OUT/summary.parquet.
+
+{DATASET_HELP}
+
+--json prints one object: model, metadata, evaluation, failed (a list of
+{{"recording", "error"}}), and ablation or compare where they ran."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.cli._common import not_annotated, out
+from proprio_logs.cli._common import not_annotated, out, plural
 from proprio_logs.cli._frames import pct
 
 
@@ -16,7 +16,7 @@ def print_report(
     steps (``compared``: `Evaluation` per model, this one first) last, where they ran."""
     out.print(
         f"[bold]{model.name}[/]: {md.kind}, profile {md.profile_name}, {'causal' if md.causal else 'centred'} window {md.window}, "
-        f"{len(ev.recordings)} recordings, coverage {pct(ev.coverage)}% of labelled steps"
+        f"{plural(len(ev.recordings), 'recording')}, coverage {pct(ev.coverage)}% of labelled steps"
     )
     if len(ev.recordings) > 1:
         out.print(_recordings_table(ev))
@@ -111,7 +111,10 @@ def _ablation_table(rows: list, kind: str, n_train: int, n_test: int) -> Any:
 
     common = rows[0].evaluation.common_steps if rows else None
     on = f", every input on the {common} labelled steps all cover" if common is not None else ""
-    t = Table(title=f"Ablation ({kind}, trained on {n_train} recordings, tested on {n_test}{on})", title_justify="left")
+    t = Table(
+        title=f"Ablation ({kind}, trained on {plural(n_train, 'recording')}, tested on {n_test}{on})",
+        title_justify="left",
+    )
     just: Any
     for col, just in (
         ("input", "left"),

@@ -9,15 +9,24 @@ from typing import Any
 from proprio_logs.cli._progress import progress_bar
 
 
-def load_frames(paths: list[Path], prof: Any, what: str, **kw: Any) -> list:
+def load_frames(paths: list[Path], prof: Any, what: str, *, failed: list[dict] | None = None, **kw: Any) -> list:
     """`proprio_logs.api.load_frames` file by file under a bar on stderr: messages read
-    per file, files done."""
+    per file, files done. With ``failed``, a recording that cannot be read is said on stderr,
+    added to it as ``{"recording", "error"}`` and left out; without, its error is raised."""
     from proprio_logs.api import load_frames as load
+    from proprio_logs.cli._common import error, error_line, error_text
+    from proprio_logs.errors import ProprioLogsError
 
     frames: list = []
     with progress_bar(len(paths), what) as track:
         for p in paths:
-            frames += load([p], prof, progress=track.reading(Path(p).name), **kw)
+            try:
+                frames += load([p], prof, progress=track.reading(Path(p).name), **kw)
+            except (ProprioLogsError, OSError) as e:
+                if failed is None:
+                    raise
+                error(error_line(e, p))
+                failed.append({"recording": str(p), "error": error_text(e)})
             track.advance(Path(p).name)
     return frames
 

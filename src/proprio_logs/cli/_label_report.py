@@ -18,7 +18,9 @@ def print_summary(res: Any, s: Any) -> None:
     from rich.text import Text
 
     total = sum(s.seconds.values()) or 1.0
-    table = Table(title=Text(f"{printable(res.recording.meta.path.name)}: predicted activity"), title_justify="left")
+    # The title as a line of its own: a table's title wraps at the (narrow) table's width.
+    out.print(Text(f"{printable(res.recording.meta.path.name)}: predicted activity"), soft_wrap=True)
+    table = Table()
     for col, just in (("activity", "left"), ("seconds", "right"), ("share", "right")):
         table.add_column(col, justify=just)  # type: ignore[arg-type]
     for name, sec in s.seconds.items():

@@ -14,18 +14,16 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import err, safe_text
-from proprio_logs.types import TimeSource
+from proprio_logs.api import TimeSource
+from proprio_logs.cli._common import notes, safe_text
+from proprio_logs.cli._complete import complete_profile
 
-JsonOpt = Annotated[
-    bool,
-    typer.Option("--json", help="Print one JSON document on stdout instead of the tables (messages stay on stderr)."),
-]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout instead of the tables.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Replace existing outputs.")]
 ModelOpt = Annotated[
     Path | None,
     typer.Option(
-        "--model", "-m", help="Model .onnx (default: the shipped model of the recording's profile).", dir_okay=False
+        "--model", "-m", metavar="M.onnx", help="Model file (default: the profile's shipped model).", dir_okay=False
     ),
 ]
 ProfileOpt = Annotated[
@@ -33,21 +31,30 @@ ProfileOpt = Annotated[
     typer.Option(
         "--profile",
         "-p",
-        help="Profile name or .toml (default: the one the model carries, or the matching shipped one); with --model, must be the one it was trained with.",
+        metavar="NAME|TOML",
+        help="Profile (default: the model's, or the matching shipped one).",
+        autocompletion=complete_profile,
+    ),
+]
+MatchedProfileOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--profile",
+        "-p",
+        metavar="NAME|TOML",
+        help="Profile (default: the matching shipped one).",
+        autocompletion=complete_profile,
     ),
 ]
 RecordingsArg = Annotated[
     list[Path] | None,
     typer.Argument(
-        help="Recordings (.mcap, .bag, rosbag2 folder), folders searched for them, or globs.", show_default=False
+        metavar="REC", help="Recordings (.mcap, .bag, rosbag2 folder), folders of them, or globs.", show_default=False
     ),
 ]
 TimeSourceOpt = Annotated[
     TimeSource | None,
-    typer.Option(
-        "--time-source",
-        help="Reading times from the header stamp (default, else log time), the log time or the publish time.",
-    ),
+    typer.Option("--time-source", help="Reading times: header stamp (default, else log time), log or publish."),
 ]
 
 
@@ -75,4 +82,4 @@ def one_or_many(docs: list[Any]) -> Any:
 
 def wrote(path: Path | str, detail: str = "") -> None:
     """``wrote PATH`` and ``detail`` (e.g. ``": 3 epochs"``) on stderr, as every command says it."""
-    err.print(f"wrote {safe_text(path)}{detail}", highlight=False, soft_wrap=True)
+    notes.print(f"wrote {safe_text(path)}{detail}", highlight=False, soft_wrap=True)

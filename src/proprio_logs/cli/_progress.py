@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 
-from proprio_logs.cli._common import err
+from proprio_logs.cli._common import notes
 
 if TYPE_CHECKING:
     from proprio_logs.ingest.recording import Progress as ReadProgress
@@ -98,7 +98,7 @@ class PlainProgress:
 
 def progress_display(console: Console, *columns: Any, transient: bool = True) -> Any:
     """Rich's live ``Progress`` on a terminal; `PlainProgress` lines otherwise."""
-    if not console.is_terminal:
+    if not console.is_terminal or console.quiet:
         return PlainProgress(console)
     from rich.progress import Progress
 
@@ -141,7 +141,7 @@ def progress_bar(n: int, what: str) -> Iterator[Tracker]:
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
     with progress_display(
-        err,
+        notes,
         TextColumn("[bold]{task.description}[/]"),
         BarColumn(),
         MofNCompleteColumn(),
@@ -151,3 +151,44 @@ def progress_bar(n: int, what: str) -> Iterator[Tracker]:
     ) as progress:
         task = progress.add_task(what, total=n, what="recordings") if n > 1 else None
         yield Tracker(progress, task)
+
+
+class FleetBar:
+    """One bar over a fleet job's recordings (done, failed, skipped, messages/s): rich's on a
+    terminal, plain lines elsewhere (`progress_display`; rich's live display would leave a blank
+    line on a pipe). ``update(result)`` is `run_fleet`'s ``on_result``."""
+
+    def __init__(self, total: int, what: str) -> None:
+        from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+
+        self._progress = progress_display(
+            notes,
+            TextColumn("[bold]{task.description}[/]"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[stats]}"),
+            TimeElapsedColumn(),
+        )
+        self._task = self._progress.add_task(what, total=total, stats="", what="recordings")
+        self.counts: dict[str, int] = {}
+        self.messages = 0
+        self._t0 = time.perf_counter()
+
+    def __enter__(self) -> FleetBar:
+        self._progress.__enter__()
+        self._t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._progress.__exit__(*exc)
+
+    def update(self, r: Any) -> None:
+        status = getattr(r.status, "value", r.status)
+        self.counts[status] = self.counts.get(status, 0) + 1
+        self.messages += r.messages
+        rate = self.messages / max(time.perf_counter() - self._t0, 1e-9)
+        c = self.counts
+        stats = (
+            f"done {c.get('ok', 0)} · failed {c.get('error', 0)} · skipped {c.get('skipped', 0)} · {rate:,.0f} msg/s"
+        )
+        self._progress.update(self._task, advance=1, stats=stats)

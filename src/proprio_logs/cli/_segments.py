@@ -9,16 +9,15 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, err, error_line, error_text, out, warn
+from proprio_logs.cli._common import EXIT_ERROR, error, error_line, error_text, out, plural, printable, warn
 from proprio_logs.cli._options import emit_json, one_or_many, wrote
+from proprio_logs.cli._outputs import check_suffix
 
 SegmentsOpt = Annotated[
     bool,
     typer.Option(
         "--segments",
-        help="Label each annotated segment as a whole with a segment model (-m, trained with train --kind lda-prefix or "
-        "another segment kind): its predicted and annotated class and after how many readings the decision held. "
-        "Writes <rec>.segments.parquet (or -o .parquet/.csv) instead of the per-step labels.",
+        help="Label each annotated segment as a whole, with a segment model (see above).",
     ),
 ]
 
@@ -26,8 +25,12 @@ SegmentsOpt = Annotated[
 def print_segments(report: Any) -> None:
     """One row per segment, then the accuracy over the segments annotated with a model class."""
     from rich.table import Table
+    from rich.text import Text
 
-    table = Table(title=f"{report.recording.name}: segments by {report.model_path.name}", title_justify="left")
+    out.print(
+        Text(f"{printable(report.recording.name)}: segments by {printable(report.model_path.name)}"), soft_wrap=True
+    )
+    table = Table()
     for col, just in (
         ("#", "right"),
         ("start s", "right"),
@@ -74,12 +77,15 @@ def label_segments_command(
     as_json: bool,
 ) -> None:
     """``label --segments`` over ``paths`` (one output each, as ``label``'s)."""
-    from proprio_logs._io import output_targets
-    from proprio_logs.analyze.segments import SEGMENTS_SUFFIX
-    from proprio_logs.api import label_segments_file
+    from proprio_logs.api import (
+        SEGMENTS_SUFFIX,
+        TABLE_SUFFIXES,
+        check_input,
+        label_segments_file,
+        output_targets,
+        write_table,
+    )
     from proprio_logs.errors import ProprioLogsError
-    from proprio_logs.export.tables import TABLE_SUFFIXES, write_table
-    from proprio_logs.ingest.formats import check_input
 
     if model is None:
         raise typer.BadParameter(
@@ -87,10 +93,8 @@ def label_segments_command(
             "--kind lda-prefix -o seg.onnx' (no segment model ships with proprio-logs)."
         )
     output = Path(out_arg) if out_arg else None
-    if output is not None and not output.is_dir() and output.suffix.lower() not in TABLE_SUFFIXES:
-        raise typer.BadParameter(
-            f"--segments writes a table: -o must end in .parquet or .csv (or be a folder), got {output}."
-        )
+    if output is not None and not output.is_dir():
+        check_suffix(output, (*TABLE_SUFFIXES, "a folder"), why="--segments writes a table")
     targets = output_targets(paths, output, SEGMENTS_SUFFIX, force=force)
     docs, failed = [], 0
     for rec, target in zip(paths, targets):
@@ -101,7 +105,7 @@ def label_segments_command(
                 warn(f"{rec}: {w}")
             meta = {"proprio_logs.segments": json.dumps({"model": str(model), "classes": list(report.classes)})}
             write_table(report.table(), target, metadata=meta)
-            wrote(target, f": {len(report.labels)} segments")
+            wrote(target, f": {plural(len(report.labels), 'segment')}")
             if not as_json:
                 print_segments(report)
             docs.append(
@@ -117,7 +121,7 @@ def label_segments_command(
             )
         except (ProprioLogsError, OSError) as e:
             failed += 1
-            err.print(f"[bold red]error:[/] {rec}: {error_line(e)}", highlight=False, soft_wrap=True)
+            error(error_line(e, rec))
             docs.append({"recording": str(rec), "error": error_text(e)})
     if as_json:
         emit_json(one_or_many(docs))

@@ -8,45 +8,59 @@ from typing import Annotated
 
 import typer
 
+from proprio_logs.cli._complete import complete_profile
+
 Recs = Annotated[
     list[Path] | None,
     typer.Argument(
-        help="Recordings (.mcap, .bag, rosbag2 dir), fused .parquet frames, folders searched for recordings, or globs.",
+        metavar="REC",
+        help="Recordings, fused .parquet frames, folders of them, or globs.",
         show_default=False,
     ),
 ]
-TrainProfileOpt = Annotated[str, typer.Option("--profile", "-p", help="Profile name or TOML path.")]
-ModelOutputOpt = Annotated[Path, typer.Option("-o", "--output", help="Model file to write (.onnx).", dir_okay=False)]
+TrainProfileOpt = Annotated[
+    str,
+    typer.Option("--profile", "-p", metavar="NAME|TOML", help="Profile to train for.", autocompletion=complete_profile),
+]
+ModelOutputOpt = Annotated[
+    Path, typer.Option("-o", "--output", metavar="M.onnx", help="Model file to write (.onnx).", dir_okay=False)
+]
 SensorsOpt = Annotated[
     str | None,
-    typer.Option(help="Comma-separated sensor groups (joint,imu,current, or IMU parts); default all."),
+    typer.Option(metavar="GROUPS", help="Sensor groups, e.g. joint,imu,current (default: all)."),
 ]
 TrimOpt = Annotated[
     float,
-    typer.Option(help="Exclude training steps within this many seconds of a label change (0: keep all)."),
+    typer.Option(metavar="SECONDS", help="Leave out steps this near a label change."),
 ]
 ValOpt = Annotated[
     list[Path] | None,
-    typer.Option("--val", help="Validation recordings, folders or globs (early stopping); repeatable."),
+    typer.Option("--val", metavar="REC", help="Validation recordings (repeatable; see above)."),
 ]
-SeedOpt = Annotated[int, typer.Option(help="Random seed (reproducible on one machine).")]
-EpochsOpt = Annotated[int | None, typer.Option(help="Epochs (default: the model kind's, 20 for lstm-ref, 30 for tcn).")]
+SeedOpt = Annotated[int, typer.Option(metavar="N", help="Random seed (reproducible on one machine).")]
+EpochsOpt = Annotated[int | None, typer.Option(metavar="N", help="Epochs (default: the kind's, see above).")]
 WindowOpt = Annotated[
     int | None,
-    typer.Option(
-        "--window",
-        help="Grid steps per input (odd for tcn/tcn-causal); default: --window-s at the profile's rate.",
-    ),
+    typer.Option("--window", metavar="STEPS", help="Grid steps per input (see above)."),
 ]
 WindowSOpt = Annotated[
     float | None,
-    typer.Option(
-        "--window-s",
-        help="Seconds per input, made the nearest odd number of grid steps (5 to 255); default: the kind's, "
-        "3.1 s for tcn and tcn-causal, 0.5 s for lstm-ref (31 and 5 steps at 10 Hz).",
-        show_default=False,
-    ),
+    typer.Option("--window-s", metavar="SECONDS", help="Seconds per input (see above).", show_default=False),
 ]
+
+TRAIN_OPTIONS_HELP = """--window-s is made the nearest odd number of grid steps (5 to 255); the
+default is the kind's: 3.1 s for tcn and tcn-causal, 0.5 s for lstm-ref (31
+and 5 steps at 10 Hz); --window gives the steps instead (odd for the TCNs).
+--epochs defaults to the kind's: 30 for the TCNs, 20 for lstm-ref.
+
+Without --val, --holdout of the recordings (at least one of 3 or more, drawn
+by --seed, so that every class two recordings have is in both parts) is held
+out for validation and early stopping, and a time block of that share of a
+recording where a class is in only one (of each, under 3 recordings); 0
+trains on all, every epoch. --class-weights auto weighs the loss by inverse
+class frequency (square root, at most 10x) when the largest class has over 4x
+the windows of the smallest. --threads 1 is fastest on a shared 2-core
+machine (tools/bench/bench_train.py)."""
 
 
 class ClassWeights(str, Enum):
@@ -61,29 +75,22 @@ ClassWeightsOpt = Annotated[
     ClassWeights,
     typer.Option(
         "--class-weights",
-        help="Weight the loss by inverse class frequency (square root, at most 10x): auto (when the largest class "
-        "has over 4x the windows of the smallest), on or off.",
+        help="Weigh the loss by class frequency (see above).",
     ),
 ]
 HoldoutOpt = Annotated[
     float,
-    typer.Option(
-        help="Without --val: this share of the recordings (at least one of 3 or more, drawn by --seed, so that every "
-        "class two recordings have is in both parts) is held out for validation and early stopping, and a time block "
-        "of this share of a recording where a class is in only one (of each, under 3 recordings); 0: train on all, "
-        "every epoch."
-    ),
+    typer.Option(metavar="SHARE", help="Share of recordings held out to validate (see above)."),
 ]
 PatienceOpt = Annotated[
     int,
     typer.Option(
-        help="Stop after this many epochs without a validation gain, keeping the best epoch (0: run every epoch).",
+        metavar="N",
+        help="Stop after this many epochs without a gain (0: never).",
         min=0,
     ),
 ]
 ThreadsOpt = Annotated[
     int,
-    typer.Option(
-        help="torch compute threads (1 is fastest on a shared 2-core machine: tools/bench/bench_train.py).", min=1
-    ),
+    typer.Option(metavar="N", help="torch compute threads.", min=1),
 ]

@@ -6,7 +6,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.cli._common import err, not_annotated
+from proprio_logs.cli._common import not_annotated, note, notes, plural
 from proprio_logs.cli._frames import pct
 from proprio_logs.cli._options import emit_json, wrote
 from proprio_logs.cli._progress import progress_display
@@ -17,7 +17,7 @@ def epoch_progress(total: int, label: str) -> tuple[Any, Any]:
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
     progress = progress_display(
-        err,
+        notes,
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
@@ -49,23 +49,23 @@ def report_trained(
     """On stderr what training chose (the validation split of ``holdout``, None with --val; class
     weights), timings, the per-class validation table and ``wrote``; the time not annotated on
     stdout, or the ``--json`` document."""
-    from proprio_logs.learn.data import other_annotations_of
+    from proprio_logs.api import other_annotations_of
 
     tr = res.metadata.training
-    for note in res.notes:
-        held = note.startswith("held out") and holdout is not None
-        err.print(note + (f" (--holdout {holdout:g}; --val to choose)" if held else ""), highlight=False)
-    err.print(f"trained: {res.report(planned_epochs)}, ONNX {onnx_s:.1f} s")
+    for said in res.notes:
+        held = said.startswith("held out") and holdout is not None
+        note(said + (f" (--holdout {holdout:g}; --val to choose)" if held else ""))
+    note(f"trained: {res.report(planned_epochs)}, ONNX {onnx_s:.1f} s")
     if res.val_per_class:
-        err.print(_per_class_table(res.val_per_class, res.best_epoch))
+        notes.print(_per_class_table(res.val_per_class, res.best_epoch))
     if not as_json:
         not_annotated(other_annotations_of(frames, classes), "not trained on")
     m = res.metadata
     wrote(
         output,
         f": {m.kind} ({'causal' if m.causal else 'centred'}, window {m.window}), "
-        f"{len(m.attributes)} attributes, {res.n_train} training windows from {len(tr['recordings'])} recordings, "
-        f"{len(res.history)} epochs in {res.seconds:.1f} s"
+        f"{plural(len(m.attributes), 'attribute')}, {plural(res.n_train, 'training window')} from "
+        f"{plural(len(tr['recordings']), 'recording')}, {plural(len(res.history), 'epoch')} in {res.seconds:.1f} s"
         + (
             f", best val macro-F1 {pct(m.metrics.get('val_macro_f1'))}%, val acc {pct(m.metrics.get('val_accuracy'))}%"
             if "val_macro_f1" in m.metrics

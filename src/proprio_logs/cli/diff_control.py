@@ -7,8 +7,10 @@ from pathlib import Path
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line, safe_text
+from proprio_logs.cli._common import EXIT_ERROR, QuietOpt, cli_errors, error, error_line, error_text, note, plural
+from proprio_logs.cli._datasets import diff_dataset
 from proprio_logs.cli._diff_options import (
+    DIFF_HELP,
     CheckPhysicalOpt,
     CleanOpt,
     CsvOpt,
@@ -17,7 +19,7 @@ from proprio_logs.cli._diff_options import (
     MinDurationOpt,
 )
 from proprio_logs.cli._diff_report import report
-from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, diff_dataset, no_dataset_options
+from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, check_model, no_dataset_options
 from proprio_logs.cli._options import (
     ForceOpt,
     JsonOpt,
@@ -50,19 +52,22 @@ def diff_control_command(
     from_list: FromListOpt = None,
     workers: WorkersOpt = None,
     ray: RayOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
-    """Find where the body disagreed with the commanded activity. Exit 0: none, 1: some, 2: errors.
-
-    --json prints every deviation as one JSON list on stdout (each with its recording);
-    --json-file and --csv write them to files."""
-    from proprio_logs._io import check_output, output_targets
-    from proprio_logs.api import diff_control_file
+    """Find where the body disagreed with the commanded activity (its help: `DIFF_HELP`)."""
+    from proprio_logs.api import (
+        check_input,
+        check_output,
+        deviation_records,
+        diff_control_file,
+        output_targets,
+        write_deviation_records,
+    )
     from proprio_logs.errors import OutputError, ProprioLogsError
-    from proprio_logs.export.tables import deviation_records, write_deviation_records
     from proprio_logs.fleet import expand_inputs
-    from proprio_logs.ingest.formats import check_input
 
     paths = expand_inputs(recordings or [], from_list=from_list)
+    check_model(model)
     ts = time_source.value if time_source else None
     if out_arg is not None:
         if clean is not None:
@@ -89,7 +94,7 @@ def diff_control_command(
     clean_targets = (
         output_targets(paths, clean, ".clean.parquet", force=force, param="clean") if clean is not None else None
     )
-    failed = 0
+    failed: list[dict] = []
     records: list[dict] = []
     announced: set[Path] = set()
     with progress_bar(len(paths), "checking") as track:
@@ -108,29 +113,30 @@ def diff_control_command(
                 lab = res.label
                 if lab.model_path not in announced:
                     how = "given" if model is not None else f"shipped default for profile {lab.profile.name!r}"
-                    err.print(f"model: {lab.model_path} ({how})", highlight=False, soft_wrap=True)
+                    note(f"model: {lab.model_path} ({how})")
                     announced.add(lab.model_path)
                 t0 = report(rec, res, physical, as_json)
                 records += deviation_records(res.deviations, recording=str(rec), t0_ns=t0)
                 if clean_targets is not None:
-                    from proprio_logs.fusion import write_frame
+                    from proprio_logs.api import write_frame
 
                     write_frame(res.cleaned, clean_targets[k])
                     dropped = int((~res.cleaned.valid).sum() - (~lab.frame.valid).sum())
                     wrote(clean_targets[k], f" ({dropped} steps dropped)")
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
-                failed += 1
-                err.print(f"[bold red]error:[/] {safe_text(rec)}: {error_line(e)}", highlight=False, soft_wrap=True)
+                failed.append({"recording": str(rec), "error": error_text(e)})
+                error(error_line(e, rec))
             track.advance(rec.name)
-    if as_json:
-        emit_json(records)
-    write_deviation_records(records, json_path=json_file, csv_path=csv_out)
+    if as_json:  # a recording that failed is an error object, never an empty list
+        emit_json(records + failed)
+    write_deviation_records(records + failed, json_path=json_file)
+    write_deviation_records(records, csv_path=csv_out)
     for target in (json_file, csv_out):
         if target is not None:
             wrote(target)
     if failed:
         if len(paths) > 1:
-            err.print(f"{failed} of {len(paths)} recording(s) failed.")
+            error(f"{len(failed)} of {plural(len(paths), 'recording')} failed; the others were checked.")
         raise typer.Exit(EXIT_ERROR)
     if records:
         raise typer.Exit(EXIT_DEVIATIONS)
@@ -138,4 +144,6 @@ def diff_control_command(
 
 def register(app: typer.Typer) -> None:
     """Add ``diff-control`` to ``app``."""
-    app.command("diff-control")(diff_control_command)
+    app.command("diff-control", help=DIFF_HELP, short_help="Where the body disagreed with the commanded activity.")(
+        diff_control_command
+    )

@@ -3,70 +3,63 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err, out, warn
-from proprio_logs.cli._options import ForceOpt, JsonOpt, TimeSourceOpt, emit_json, wrote
-from proprio_logs.limits import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
+from proprio_logs.api import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
+from proprio_logs.cli._common import (
+    EXIT_ERROR,
+    QuietOpt,
+    cli_errors,
+    error,
+    error_line,
+    error_text,
+    out,
+    plural,
+    printable,
+    warn,
+)
+from proprio_logs.cli._options import ForceOpt, JsonOpt, MatchedProfileOpt, TimeSourceOpt, emit_json, wrote
+from proprio_logs.cli._outputs import check_suffix, make_folder, wants_folder
+from proprio_logs.cli._progress import progress_bar
 
 
-def _profile_for(path: Path, profile: str | None):  # noqa: ANN202 (Profile, imported lazily)
-    from proprio_logs.api import recording_profile
-    from proprio_logs.profiles import load_profile
-
-    return load_profile(profile) if profile is not None else recording_profile(path)
-
-
-def _outputs(recordings: list[Path], output: Path | None, one_file: bool, force: bool) -> list[Path]:
-    """``--one-file``: ``output`` alone; else one output per recording by the naming rule
-    label, diff-control and view use (`proprio_logs._io.output_targets`, ``<rec>.parquet``,
-    beside each recording without ``output``)."""
-    from proprio_logs._io import check_output, output_targets
+def _outputs(recordings: list[Path], out_arg: str | None, one_file: bool, force: bool) -> list[Path]:
+    """``--one-file``: ``-o`` alone; a folder (`wants_folder`, made if missing): ``<rec>.parquet``
+    in it per recording; else ``-o`` one ``.parquet``, or ``<rec>.parquet`` beside each recording
+    (`proprio_logs._io.output_targets`, the naming label uses). Checked before any work."""
+    from proprio_logs.api import check_output, output_targets
     from proprio_logs.errors import OutputError
 
     if one_file:
-        if output is None:
+        if out_arg is None:
             raise OutputError("--one-file writes one file: name it with -o OUT.parquet.", param="output")
-        return [check_output(output, inputs=recordings, force=force)]
-    try:
-        return output_targets(recordings, output, ".parquet", force=force)
-    except OutputError as e:
-        if output is not None and len(recordings) > 1 and not output.is_dir():
-            raise OutputError(
-                f"{e} Or pass --one-file to write {output} with a 'recording' column.", param=e.param
-            ) from e
-        raise
+        return [check_output(check_suffix(out_arg, (".parquet",)), inputs=recordings, force=force)]
+    if wants_folder(out_arg, len(recordings), instead="pass --one-file to write one file with a 'recording' column"):
+        return output_targets(recordings, make_folder(str(out_arg)), ".parquet", force=force)
+    if out_arg is not None:
+        check_suffix(out_arg, (".parquet", "a folder (ending in '/')"), why="a fused frame is Parquet")
+    return output_targets(recordings, Path(out_arg) if out_arg else None, ".parquet", force=force)
 
 
 def fuse_command(
-    recordings: Annotated[list[Path], typer.Argument(help="Recordings (.mcap, .bag, rosbag2 folder).")],
+    recordings: Annotated[list[Path], typer.Argument(metavar="REC", help="Recordings (.mcap, .bag, rosbag2 folder).")],
     output: Annotated[
-        Path | None,
-        typer.Option(
-            "-o",
-            "--output",
-            help="Output .parquet, or a folder: <rec>.parquet in it per recording (as label names its outputs); "
-            "default: <rec>.parquet beside each recording.",
-        ),
+        str | None, typer.Option("-o", "--output", metavar="PATH", help="Output .parquet or folder (see above).")
     ] = None,
-    profile: Annotated[
-        str | None, typer.Option("--profile", "-p", help="Profile name or .toml (default: the matching shipped one).")
-    ] = None,
+    profile: MatchedProfileOpt = None,
     rate: Annotated[
         float | None,
         typer.Option(
-            "--rate",
-            help="Grid rate in Hz, at most 1000 (default: the profile's).",
-            min=MIN_RATE_HZ,
-            max=MAX_RATE_HZ,
+            "--rate", metavar="HZ", help="Grid rate (default: the profile's).", min=MIN_RATE_HZ, max=MAX_RATE_HZ
         ),
     ] = None,
     max_gap_factor: Annotated[
         float | None,
         typer.Option(
             "--max-gap-factor",
+            metavar="X",
             help="Gap limit in median sensor periods (default: the profile's).",
             min=0.001,
             max=MAX_GAP_FACTOR,
@@ -76,85 +69,104 @@ def fuse_command(
         float | None,
         typer.Option(
             "--trim",
-            help="Seconds around a label change marked near_transition (default: the profile's).",
+            metavar="SECONDS",
+            help="Near a label change: near_transition (default: the profile's).",
             min=0.0,
             max=MAX_SECONDS,
         ),
     ] = None,
-    one_file: Annotated[
-        bool, typer.Option("--one-file", help="Write all recordings into one file with a 'recording' column.")
-    ] = False,
+    one_file: Annotated[bool, typer.Option("--one-file", help="All recordings in one -o file (see above).")] = False,
     force: ForceOpt = False,
     time_source: TimeSourceOpt = None,
     as_json: JsonOpt = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Fuse recordings onto one equidistant grid: scaled attributes, valid flag, commanded label.
 
-    --json prints {"outputs": [...], "recordings": [{recording, output, rows, valid, span_s, lag_s, warnings}]}."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    Each recording gives <rec>.parquet beside it, or in the folder -o names (a path ending in
+    '/', an existing folder, or with several inputs; made if missing), or -o one .parquet file
+    (a fused frame is Parquet: its metadata travels with it; columns: docs/outputs.md).
+    --one-file -o OUT.parquet writes all recordings into one file with a 'recording' column. A
+    recording that fails is reported and the others are written (exit status 2). --json prints
+    {"outputs": [...], "recordings": [{recording, output, rows, valid, span_s, lag_s,
+    warnings}]}, a failed recording as {"recording", "error"}."""
     from rich.table import Table
 
-    from proprio_logs.fusion import fuse, write_frame, write_frames
-    from proprio_logs.ingest import open_recording
-    from proprio_logs.ingest.formats import check_input
+    from proprio_logs.api import load_profile, write_frames
+    from proprio_logs.errors import ProprioLogsError
 
-    for path in recordings:
-        check_input(path)
+    prof = load_profile(profile) if profile is not None else None  # a bad --profile: one error, before any work
     targets = _outputs(recordings, output, one_file, force)
-    frames, docs = [], []
+    frames, docs, failed = [], [], 0
     table = Table("recording", "rows", "valid", "span s", "lag s", "warnings")
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=err,
-        transient=True,
-        disable=len(recordings) < 2,
-    ) as progress:
-        task = progress.add_task("fusing", total=len(recordings))
+    with progress_bar(len(recordings), "fusing") as track:
         for k, path in enumerate(recordings):
-            progress.update(task, description=f"fusing {path.name}")
-            prof = _profile_for(path, profile)
-            rec = open_recording(path, prof, time_source=time_source)
-            frame = fuse(rec, prof, rate_hz=rate, max_gap_factor=max_gap_factor, trim_s=trim)
-            for w in (*rec.meta.warnings, *frame.warnings):
-                warn(f"{path.name}: {w}")
-            if not one_file:
-                write_frame(frame, targets[k])
+            target = targets[0 if one_file else k]
+            try:
+                frame, doc = _fuse_one(path, prof, target, track, time_source, rate, max_gap_factor, trim, one_file)
+            except (ProprioLogsError, OSError) as e:
+                failed += 1
+                error(error_line(e, path))
+                docs.append({"recording": str(path), "error": error_text(e)})
             else:
                 frames.append(frame)
-            n = len(frame)
-            span = (frame.t_ns[-1] - frame.t_ns[0]) / 1e9 if n else 0.0
-            table.add_row(
-                path.name,
-                str(n),
-                f"{100 * frame.valid.mean():.1f}%",
-                f"{span:.1f}",
-                "-" if frame.lag_s is None else f"{frame.lag_s:.3f}",
-                str(len(frame.warnings)),
-            )
-            docs.append(
-                {
-                    "recording": str(path),
-                    "output": str(targets[0 if one_file else k]),
-                    "rows": n,
-                    "valid": float(frame.valid.mean()) if n else 0.0,
-                    "span_s": float(span),
-                    "lag_s": frame.lag_s,
-                    "warnings": [*rec.meta.warnings, *frame.warnings],
-                }
-            )
-            progress.advance(task)
-    if one_file:
+                docs.append(doc)
+                table.add_row(*_row(path, doc))
+            track.advance(path.name)
+    written = list(dict.fromkeys(d["output"] for d in docs if "error" not in d))
+    if one_file and frames:
         write_frames(frames, targets[0])
-    wrote(", ".join(str(t) for t in targets))
+    if written:
+        wrote(", ".join(written))
     if as_json:
-        emit_json({"outputs": [str(t) for t in targets], "recordings": docs})
-    else:
+        emit_json({"outputs": written, "recordings": docs})
+    elif frames:
         out.print(table)
+    if failed:
+        if len(recordings) > 1:
+            error(f"{failed} of {plural(len(recordings), 'recording')} failed; the others were written.")
+        raise typer.Exit(EXIT_ERROR)
+
+
+def _fuse_one(
+    path: Path, prof: Any, target: Path, track: Any, time_source: Any, rate: Any, gap: Any, trim: Any, keep: bool
+) -> tuple[Any, dict]:
+    """Fuse one recording (written to ``target`` unless ``keep``: the one file takes it later)."""
+    from proprio_logs.api import check_input, fuse, open_recording, write_frame
+
+    check_input(path)
+    rec = open_recording(path, prof, time_source=time_source, progress=track.reading(path.name), extras=False)
+    frame = fuse(rec, rate_hz=rate, max_gap_factor=gap, trim_s=trim)
+    warnings = [*rec.meta.warnings, *frame.warnings]
+    for w in warnings:
+        warn(f"{path}: {w}")
+    if not keep:
+        write_frame(frame, target)
+    n = len(frame)
+    span = (frame.t_ns[-1] - frame.t_ns[0]) / 1e9 if n else 0.0
+    return frame, {
+        "recording": str(path),
+        "output": str(target),
+        "rows": n,
+        "valid": float(frame.valid.mean()) if n else 0.0,
+        "span_s": float(span),
+        "lag_s": frame.lag_s,
+        "warnings": warnings,
+    }
+
+
+def _row(path: Path, d: dict) -> tuple[str, ...]:
+    lag = "-" if d["lag_s"] is None else f"{d['lag_s']:.3f}"
+    return (
+        printable(path.name),
+        str(d["rows"]),
+        f"{100 * d['valid']:.1f}%",
+        f"{d['span_s']:.1f}",
+        lag,
+        str(len(d["warnings"])),
+    )
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
-    app.command("fuse")(cli_errors(fuse_command))
+    app.command("fuse", short_help="Recordings fused onto one time grid, as Parquet.")(cli_errors(fuse_command))

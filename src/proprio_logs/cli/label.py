@@ -9,9 +9,20 @@ from typing import Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, cli_errors, err, error_line, error_text, safe_text, warn
-from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, label_dataset, no_dataset_options, wants_dataset
-from proprio_logs.cli._label_options import FollowOpt, IdleOpt, LabelOutputOpt, OnlineOpt, PhysicalOpt
+from proprio_logs.cli._common import (
+    EXIT_ERROR,
+    QuietOpt,
+    cli_errors,
+    error,
+    error_line,
+    error_text,
+    note,
+    plural,
+    warn,
+)
+from proprio_logs.cli._datasets import label_dataset
+from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, check_model, no_dataset_options
+from proprio_logs.cli._label_options import LABEL_HELP, FollowOpt, IdleOpt, LabelOutputOpt, OnlineOpt, PhysicalOpt
 from proprio_logs.cli._label_report import print_body_check, print_summary
 from proprio_logs.cli._options import (
     ForceOpt,
@@ -24,17 +35,14 @@ from proprio_logs.cli._options import (
     one_or_many,
     wrote,
 )
+from proprio_logs.cli._outputs import wants_folder
 from proprio_logs.cli._progress import progress_bar
 from proprio_logs.cli._segments import SegmentsOpt, label_segments_command
 
 
 def _label_one(rec: Path, target: Path, options: dict, force: bool, track: Any, as_json: bool, announce: Any) -> dict:
     """Label, write and report one recording; its JSON document."""
-    from proprio_logs.analyze.label import summarize
-    from proprio_logs.api import label_file
-    from proprio_logs.export.labelled import write_labelled
-    from proprio_logs.export.tables import deviation_records
-    from proprio_logs.ingest.formats import check_input
+    from proprio_logs.api import check_input, deviation_records, label_file, summarize, write_labelled
 
     check_input(rec)
     lc = label_file(rec, progress=track.reading(rec.name), **options)
@@ -82,18 +90,15 @@ def label_command(
     idle: IdleOpt = None,
     segments: SegmentsOpt = False,
     as_json: JsonOpt = False,
+    quiet: QuietOpt = False,
 ) -> None:
-    """Label every grid step with the activity the body performed.
-
-    --json prints, per recording, the time per activity, agreement, body check and output as one
-    object (a list of them for several recordings; a failed one is {"recording", "error"}); with a
-    dataset -o OUT/, the summary rows; with --segments, the segments (class, annotation, stable from)."""
+    """Label every grid step with the activity the body performed (its help: `LABEL_HELP`)."""
+    from proprio_logs.api import Follow, check_label_targets
     from proprio_logs.errors import ProprioLogsError
-    from proprio_logs.export.labelled import check_label_targets
     from proprio_logs.fleet import expand_inputs
-    from proprio_logs.ingest.follow import Follow
 
     paths = expand_inputs(recordings or [], from_list=from_list)
+    check_model(model)
     ts = time_source.value if time_source else None
     if segments:
         no_dataset_options(workers, ray)
@@ -104,7 +109,7 @@ def label_command(
         return label_segments_command(
             paths, model=model, out_arg=out_arg, profile=profile, time_source=ts, force=force, as_json=as_json
         )
-    if wants_dataset(out_arg, len(paths)):
+    if wants_folder(out_arg, len(paths)):
         return label_dataset(
             paths,
             Path(str(out_arg)),
@@ -136,7 +141,7 @@ def label_command(
     def announce(res: Any) -> None:
         if res.model_path not in announced:
             how = "given" if model is not None else f"shipped default for profile {res.profile.name!r}"
-            err.print(f"model: {res.model_path} ({how})", highlight=False, soft_wrap=True)
+            note(f"model: {res.model_path} ({how})")
             announced.add(res.model_path)
 
     with progress_bar(len(paths), "labelling") as track:
@@ -145,17 +150,19 @@ def label_command(
                 docs.append(_label_one(rec, target, options, force, track, as_json, announce))
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
-                err.print(f"[bold red]error:[/] {safe_text(rec)}: {error_line(e)}", highlight=False, soft_wrap=True)
+                error(error_line(e, rec))
                 docs.append({"recording": str(rec), "error": error_text(e)})
             track.advance(rec.name)
     if as_json:
         emit_json(one_or_many(docs))
     if failed:
         if len(paths) > 1:
-            err.print(f"{failed} of {len(paths)} recording(s) failed.")
+            error(f"{failed} of {plural(len(paths), 'recording')} failed; the others were written.")
         raise typer.Exit(EXIT_ERROR)
 
 
 def register(app: typer.Typer) -> None:
     """Add ``label`` to ``app``."""
-    app.command("label")(label_command)
+    app.command("label", help=LABEL_HELP, short_help="Label every grid step with the activity the body performed.")(
+        label_command
+    )

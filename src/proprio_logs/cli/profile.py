@@ -7,12 +7,15 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err, out
+from proprio_logs.api import MAX_RATE_HZ, MIN_RATE_HZ
+from proprio_logs.cli._common import QuietOpt, cli_errors, note, out
 from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json
-from proprio_logs.limits import MAX_RATE_HZ, MIN_RATE_HZ
+from proprio_logs.cli._outputs import check_suffix
 
-profile_app = typer.Typer(help="Robot profiles: what a recording's topics and fields mean.", no_args_is_help=True)
+profile_app = typer.Typer(
+    help="Robot profiles: what a recording's topics and fields mean.", no_args_is_help=True, rich_markup_mode=None
+)
 
 OWN_OUTPUT = "written by `proprio-logs label` (a model's own output: a model must not learn from its predictions)"
 GROUND_TRUTH = "the simulator's ground truth (`proprio-logs simulate`), which a real robot does not record"
@@ -20,56 +23,58 @@ GROUND_TRUTH = "the simulator's ground truth (`proprio-logs simulate`), which a 
 
 def own_channels() -> dict[str, str]:
     """The toolkit's own output channels, never sensors: topic -> why."""
-    from proprio_logs.export.activity_channels import TOPICS
-    from proprio_logs.sim.simulate import TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC
+    from proprio_logs.api import ACTIVITY_TOPICS, TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC
 
-    return dict.fromkeys(TOPICS, OWN_OUTPUT) | dict.fromkeys((TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC), GROUND_TRUTH)
+    return dict.fromkeys(ACTIVITY_TOPICS, OWN_OUTPUT) | dict.fromkeys(
+        (TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC), GROUND_TRUTH
+    )
 
 
-@profile_app.command("init")
+@profile_app.command("init", short_help="Draft a profile for your robot from recordings.")
 @cli_errors
 def init_command(
     recordings: Annotated[
         list[Path] | None,
-        typer.Argument(
-            help="Recordings, folders or globs to draft from: classes, ranges and rates over all of them.",
-            show_default=False,
-        ),
+        typer.Argument(metavar="REC", help="Recordings, folders or globs to draft from.", show_default=False),
     ] = None,
     output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="Output .toml (default: <first recording's name>.toml here).")
+        Path | None,
+        typer.Option("-o", "--output", metavar="OUT.toml", help="Profile to write (default: <first name>.toml)."),
     ] = None,
     name: Annotated[
-        str | None, typer.Option("--name", help="Profile name (default: the first recording's name).")
+        str | None, typer.Option("--name", metavar="NAME", help="Profile name (default: the first recording's).")
     ] = None,
     annotation: Annotated[
         str | None,
-        typer.Option("--annotation", help="The std_msgs/String topic of activity labels (default: found by name)."),
+        typer.Option("--annotation", metavar="TOPIC", help="The String topic of activity labels (see above)."),
     ] = None,
     rate: Annotated[
         float | None,
         typer.Option(
-            "--rate", min=MIN_RATE_HZ, max=MAX_RATE_HZ, help="Grid rate in Hz (default: from the slowest sensor)."
+            "--rate", metavar="HZ", min=MIN_RATE_HZ, max=MAX_RATE_HZ, help="Grid rate (default: the slowest sensor's)."
         ),
     ] = None,
     from_list: FromListOpt = None,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Write a starting profile that trains unedited: a sensor of every topic with readings, the
     annotation's labels as classes, a grid rate from the data; per topic what it became and why.
 
+    Classes, ranges and rates are drawn over all the recordings given; the annotation topic is
+    found by its name unless --annotation names it. Every key: docs/profiles.md.
+
     --json prints {"output", "name", "rate_hz", "rate_rule", "classes", "sensors", "annotation",
     "topics": [{"topic", "type", "rate_hz", "what", "sensors"}], "notes"}."""
-    from proprio_logs._io import atomic_path, check_output
-    from proprio_logs.fleet.inputs import expand_inputs
-    from proprio_logs.ingest.profile_draft import draft
+    from proprio_logs.api import atomic_path, check_output, draft_profile
+    from proprio_logs.fleet import expand_inputs
 
     paths = expand_inputs(recordings or [], from_list=from_list)
     stem = (recordings[0] if recordings else paths[0]).name.split(".")[0] or "profile"
     dest = output if output is not None else Path(f"{stem}.toml")
-    check_output(dest, inputs=paths, force=force)
-    d = draft(paths, name=name or stem, annotation=annotation, rate_hz=rate, exclude=own_channels())
+    check_output(check_suffix(dest, (".toml",)), inputs=paths, force=force)
+    d = draft_profile(paths, name=name or stem, annotation=annotation, rate_hz=rate, exclude=own_channels())
     with atomic_path(dest) as tmp:
         tmp.write_text(d.text, encoding="utf-8")
     if as_json:
@@ -94,11 +99,9 @@ def init_command(
             out.print(c.line(), highlight=False, soft_wrap=True, markup=False)
         for line in (d.rate_rule, *d.notes):
             out.print(line, highlight=False, soft_wrap=True, markup=False)
-    err.print(
-        f"wrote {dest}: check its ranges (observed values) against the robot's limits.", highlight=False, soft_wrap=True
-    )
+    note(f"wrote {dest}: check its ranges (observed values) against the robot's limits.")
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``profile`` command group to app."""
-    app.add_typer(profile_app, name="profile")
+    app.add_typer(profile_app, name="profile", short_help="Robot profiles: draft one for your robot (profile init).")

@@ -10,11 +10,16 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err, warn
+from proprio_logs.api import MODEL_KINDS, SEGMENT_KINDS
+from proprio_logs.cli._common import QuietOpt, cli_errors, note, plural, warn
+from proprio_logs.cli._extras import need
 from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._frames import load_frames
+from proprio_logs.cli._help import table
 from proprio_logs.cli._options import ForceOpt, JsonOpt, wrote
+from proprio_logs.cli._outputs import check_suffix
 from proprio_logs.cli._train_options import (
+    TRAIN_OPTIONS_HELP,
     ClassWeights,
     ClassWeightsOpt,
     EpochsOpt,
@@ -33,9 +38,17 @@ from proprio_logs.cli._train_options import (
 )
 from proprio_logs.cli._train_report import epoch_progress, report_trained
 
+KINDS = {
+    **{
+        k: m.description for k, m in sorted(MODEL_KINDS.items(), key=lambda kv: (kv[0] != "tcn", kv[0] != "tcn-causal"))
+    },
+    **{k: f"(segment model) {d}" for k, d in SEGMENT_KINDS.items()},
+}
+"""Every kind train offers, with its description from the model-kind registry (`learn.metadata`)."""
+
 
 class Kind(str, Enum):
-    """The model kinds `proprio_logs.learn.metadata.MODEL_KINDS` names."""
+    """The kinds of `KINDS` (a test checks they are the same)."""
 
     tcn = "tcn"
     tcn_causal = "tcn-causal"
@@ -47,18 +60,31 @@ class Kind(str, Enum):
     lda_prefix = "lda-prefix"
 
 
+TRAIN_HELP = f"""Train an activity model on recordings (split by file) and write it as one
+.onnx file carrying the whole profile, so other commands need only -m (needs
+the 'train' extra).
+
+Recordings are files, fused .parquet frames, folders, quoted globs or
+--from-list, as for label and evaluate. Without --val, --holdout of the
+recordings validate, and training stops after --patience epochs without a
+validation gain, keeping the best epoch.
+
+{table("--kind (default tcn):", KINDS.items())}
+
+{TRAIN_OPTIONS_HELP}
+
+A segment model labels each annotated segment as a whole from its first n
+readings (label --segments, evaluate --early).
+
+--json prints the model written (kind, window, attributes, epochs, metrics,
+per-class validation, per-epoch history)."""
+
+
 def train_cmd(
     profile: TrainProfileOpt,
     output: ModelOutputOpt,
     recordings: Recs = None,
-    kind: Annotated[
-        Kind,
-        typer.Option(
-            "--kind",
-            "-k",
-            help="tcn (centred, offline labelling), tcn-causal (online) or lstm-ref (the reference method's).",
-        ),
-    ] = Kind.tcn,
+    kind: Annotated[Kind, typer.Option("--kind", "-k", metavar="KIND", help="The model kind (see above).")] = Kind.tcn,
     sensors: SensorsOpt = None,
     trim: TrimOpt = 0.0,
     val: ValOpt = None,
@@ -73,22 +99,18 @@ def train_cmd(
     from_list: FromListOpt = None,
     force: ForceOpt = False,
     as_json: JsonOpt = False,
+    quiet: QuietOpt = False,
 ) -> None:
-    """Train an activity model on recordings (split by file) and write it as one .onnx file.
-
-    Recordings are files, folders, quoted globs or --from-list, as for label and evaluate. --json prints
-    the model written (kind, window, attributes, epochs, metrics, per-class validation, per-epoch history)."""
-    from proprio_logs._io import check_output
+    """Train an activity model on recordings into one .onnx file (its help: `TRAIN_HELP`)."""
+    from proprio_logs.api import attributes_of, check_output, check_window, load_profile, model_kind, window_steps
     from proprio_logs.errors import ModelError
     from proprio_logs.fleet import expand_inputs
-    from proprio_logs.learn.data import attributes_of
-    from proprio_logs.learn.metadata import check_window, model_kind
-    from proprio_logs.learn.windows import window_steps
-    from proprio_logs.profiles import load_profile
 
+    need("torch", "train")  # before any input is read: training is torch's
+    check_suffix(output, (".onnx",))
     prof = load_profile(profile)
     recordings = expand_inputs(recordings or [], from_list=from_list)
-    from proprio_logs.learn.segments import is_segment_kind, save_segment_model, train_segments
+    from proprio_logs.api import is_segment_kind, save_segment_model, train_segments
 
     if is_segment_kind(kind.value):  # whole-segment models (learn.segments): first n readings -> motion
         check_output(output, inputs=list(recordings), force=force)
@@ -103,18 +125,19 @@ def train_cmd(
         save_segment_model(seg, output)
         wrote(
             output,
-            f": {kind.value} segment model, {len(seg.metadata.classes)} classes, {seg.n_train} segments, {seg.seconds:.1f} s",
+            f": {kind.value} segment model, {plural(len(seg.metadata.classes), 'class', 'classes')}, "
+            f"{plural(seg.n_train, 'segment')}, {seg.seconds:.1f} s",
         )
         return
     spec = model_kind(kind.value)
     if window is not None and window_s is not None:
         raise ModelError("--window and --window-s both give the window: pass one.", param="window_s")
     if window is None:
-        from proprio_logs.learn.train import default_window_s
+        from proprio_logs.api import default_window_s
 
-        window, note = window_steps(default_window_s(kind.value) if window_s is None else window_s, prof.rate_hz)
-        if note:
-            err.print(f"window: {note}", highlight=False)
+        window, said = window_steps(default_window_s(kind.value) if window_s is None else window_s, prof.rate_hz)
+        if said:
+            note(f"window: {said}")
     check_window(kind.value, window)
     val = expand_inputs(val) if val else []
     check_output(output, inputs=[*recordings, *val], force=force)
@@ -124,14 +147,13 @@ def train_cmd(
     for f in frames + val_frames:
         for w in f.warnings:
             warn(f"{Path(f.source).name}: {w}")
-    from proprio_logs.learn.artifact import save_model
-    from proprio_logs.learn.train import train
+    from proprio_logs.api import save_model, train
 
     progress, on_epoch = epoch_progress(epochs or spec.epochs, f"train {kind.value}")
     with progress:
         res = train(
             frames,
-            prof,
+            profile=prof,
             kind=kind.value,
             attributes=attrs,
             val_frames=val_frames,
@@ -162,4 +184,6 @@ def train_cmd(
 
 def register(app: typer.Typer) -> None:
     """Add ``train``."""
-    app.command("train")(cli_errors(train_cmd))
+    app.command("train", help=TRAIN_HELP, short_help="Train an activity model into one .onnx file.")(
+        cli_errors(train_cmd)
+    )

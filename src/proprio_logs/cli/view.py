@@ -8,21 +8,23 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import cli_errors, err, out, warn
-from proprio_logs.cli._options import ForceOpt, ModelOpt, ProfileOpt, emit_json, wrote
+from proprio_logs.cli._common import QuietOpt, cli_errors, note, out, warn
+from proprio_logs.cli._fleet import check_model
+from proprio_logs.cli._options import ForceOpt, JsonOpt, ModelOpt, ProfileOpt, emit_json, wrote
+from proprio_logs.cli._outputs import check_suffix
 from proprio_logs.cli._progress import progress_bar
 
 
 def default_rrd(recording: Path) -> Path:
     """``<rec>.rrd`` beside the input (a rosbag2 folder ``run/`` gives ``run.rrd``): `default_output`."""
-    from proprio_logs._io import default_output
+    from proprio_logs.api import default_output
 
     return default_output(recording, ".rrd")
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
-    app.command("view")(view)
+    app.command("view", short_help="A recording, its labels and deviations in the Rerun viewer.")(view)
 
 
 def _report(
@@ -44,43 +46,41 @@ def _report(
 
 @cli_errors
 def view(
-    recording: Annotated[Path, typer.Argument(help="Recording: .mcap, .bag, or a rosbag2 folder.")],
+    recording: Annotated[Path, typer.Argument(metavar="REC", help="Recording: .mcap, .bag, or a rosbag2 folder.")],
     model: ModelOpt = None,
     output: Annotated[
         Path | None,
-        typer.Option("--output", "-o", dir_okay=False, help="Write an .rrd file instead of opening a viewer."),
+        typer.Option(
+            "--output", "-o", metavar="OUT.rrd", dir_okay=False, help="Write an .rrd file instead of opening a viewer."
+        ),
     ] = None,
     save: Annotated[
         Path | None, typer.Option("--save", dir_okay=False, hidden=True, help="Deprecated: -o/--output.")
     ] = None,
-    web: Annotated[
-        bool, typer.Option("--web", help="Serve the web viewer on localhost and print its address.")
-    ] = False,
+    web: Annotated[bool, typer.Option("--web", help="Serve the web viewer here and print its address.")] = False,
     no_labels: Annotated[
         bool, typer.Option("--no-labels", help="Sensors and heatmap only: no model, no predictions.")
     ] = False,
     profile: ProfileOpt = None,
     force: ForceOpt = False,
-    web_port: Annotated[int, typer.Option("--web-port", help="HTTP port of the web viewer (with --web).")] = 9090,
+    web_port: Annotated[
+        int, typer.Option("--web-port", metavar="PORT", help="HTTP port of the web viewer (with --web).")
+    ] = 9090,
     grpc_port: Annotated[
-        int, typer.Option("--grpc-port", help="Port the web viewer reads the data from (with --web).")
+        int, typer.Option("--grpc-port", metavar="PORT", help="Port the web viewer reads from (with --web).")
     ] = 9876,
-    as_json: Annotated[
-        bool,
-        typer.Option(
-            "--json",
-            help="Print what was shown or written as one JSON object on stdout (recording, viewer, output, url, predictions, deviations).",
-        ),
-    ] = False,
+    as_json: JsonOpt = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Show a recording in Rerun: raw sensors, fused heatmap, commanded vs predicted activity, deviations.
 
-    Opens the native viewer when a display is available; -o/--output writes an .rrd; --web serves
-    the web viewer. Without a display and without an option it writes <recording>.rrd beside the input.
+    Opens the native viewer when a display is available; -o/--output writes an .rrd (the
+    extension must be .rrd); --web serves the web viewer. Without a display and without an
+    option it writes <recording>.rrd beside the input. --json prints what was shown or written
+    as one JSON object (recording, viewer, output, url, predictions, deviations).
     """
-    from proprio_logs._io import check_output
+    from proprio_logs.api import check_input, check_output
     from proprio_logs.errors import OutputError
-    from proprio_logs.ingest.formats import check_input
 
     if save is not None:
         warn("--save is deprecated; use -o/--output.")
@@ -90,10 +90,15 @@ def view(
             "Options -o/--output and --web exclude each other; write the .rrd, then open it with 'rerun FILE.rrd'."
         )
     check_input(recording)
+    check_model(model)
+    if output is not None:
+        check_suffix(output, (".rrd",), why="a Rerun recording")
     # Rerun's own log lines (coloured, several per failure) repeat what our one-line errors say;
     # RUST_LOG is read when rerun is imported, so it is set before.
     os.environ.setdefault("RUST_LOG", "off")
-    from proprio_logs.export import viewer as rrx
+    from proprio_logs.api import viewer
+
+    rrx = viewer()
 
     if web:
         rrx.check_ports(web_port=web_port, grpc_port=grpc_port)
@@ -116,17 +121,15 @@ def view(
             recording, model=model, profile=profile, labels=not no_labels, progress=track.reading(recording.name)
         )
     for w in shown.warnings:
-        warn(w)
+        warn(f"{recording}: {w}")
     parts = shown.layers()
     if target is not None:
         rrx.save_rrd(target, *parts, force=force)
         wrote(target)
         if output is None:
-            err.print(
+            note(
                 f"No display found (DISPLAY/WAYLAND_DISPLAY unset): open it with 'rerun {target}' on a machine "
-                f"with a display, or serve it here with 'proprio-logs view {recording} --web'.",
-                highlight=False,
-                soft_wrap=True,
+                f"with a display, or serve it here with 'proprio-logs view {recording} --web'."
             )
         return _report(as_json, recording, "file", parts, output=target)
     if web:
@@ -137,7 +140,7 @@ def view(
             _report(as_json, recording, "web", parts, url=url)
         else:
             out.print(f"Web viewer: {url}", highlight=False, soft_wrap=True)
-        err.print("Serving until Ctrl-C.")
+        note("Serving until Ctrl-C.")
         try:
             while True:
                 time.sleep(1.0)
@@ -154,5 +157,5 @@ def view(
         rrx.save_rrd(fallback, *parts, force=force)
         wrote(fallback)
         return _report(as_json, recording, "file", parts, output=fallback)
-    err.print(f"Opened {recording} in the Rerun viewer.", highlight=False, soft_wrap=True)
+    note(f"Opened {recording} in the Rerun viewer.")
     _report(as_json, recording, "native", parts)

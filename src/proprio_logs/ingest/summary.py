@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,18 @@ def label_durations(ann: Annotations, end_ns: int | None) -> dict[str, float]:
     for label, d in zip(ann.labels, (stop - t) / 1e9):
         out[label] = out.get(label, 0.0) + float(d)
     return out
+
+
+MAX_LABELS = 50
+"""Most distinct values of a text topic taken for activity labels without a profile saying which
+topic holds them (``profile init`` takes no more classes either); more is free text."""
+
+
+def _label_like(labels: Sequence[str]) -> bool:
+    """Values that read as activity labels: at most `MAX_LABELS` of them, each held a while (one
+    repeats, or there is a single message), not free text with a new value in every message."""
+    distinct = len(set(labels))
+    return 0 < distinct <= MAX_LABELS and (distinct < len(labels) or len(labels) == 1)
 
 
 def summarize(
@@ -62,18 +75,25 @@ def summarize(
     if prof is not None:
         warnings += _unfilled_imu_warnings(prof, details)
     annotations: dict[str, float] = {}
-    ann_topic, ann_field = None, "data"
+    ann_topic: str | None = None
     if prof is not None and prof.annotation is not None and prof.annotation.topic in topics:
-        ann_topic, ann_field = prof.annotation.topic, prof.annotation.field
-    elif prof is None or prof.annotation is None:  # no profile to say which: a String topic, as profile init picks
-        strings = sorted(t for t, ty in topics.items() if ty.split("/")[-1] == "String" and meta.topics[t].count)
-        ann_topic = next((t for t in strings if "command" in t or "activity" in t), strings[0] if strings else None)
-    if ann_topic is not None:
+        ann_topic = prof.annotation.topic
         try:
-            ann = read_labels(path, ann_topic, field=ann_field, time_source=ts)
+            ann = read_labels(path, ann_topic, field=prof.annotation.field, time_source=ts)
             annotations = label_durations(ann, meta.end_ns)
         except ProprioLogsError as err:
             warnings.append(f"Annotations on {ann_topic} could not be read: {err}")
+    elif prof is None or prof.annotation is None:  # no profile to say which: a String topic of labels
+        strings = sorted(t for t, ty in topics.items() if ty.split("/")[-1] == "String" and meta.topics[t].count)
+        named = [t for t in strings if "command" in t or "activity" in t]
+        for topic in [*named, *(t for t in strings if t not in named)]:
+            try:
+                ann = read_labels(path, topic, time_source=ts)
+            except ProprioLogsError:
+                continue
+            if _label_like(ann.labels):  # not /chatter's or a log's text, a new value in every message
+                ann_topic, annotations = topic, label_durations(ann, meta.end_ns)
+                break
     return {
         "path": str(path),
         "format": meta.format,

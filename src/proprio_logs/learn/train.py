@@ -72,14 +72,15 @@ class TrainResult:
         t = self.timings
         per = t.get("epochs", 0.0) / n if n else 0.0
         planned = f" of {epochs}" if epochs and epochs != n else ""
+        word = "epoch" if n == 1 and not planned else "epochs"
         why = ", stopped early: no validation gain" if self.stopped_early else ""
         val = f" (validation {t['validation']:.1f} s)" if t.get("validation") else ""
         return (
-            f"{n}{planned} epochs{why}, best epoch {self.best_epoch}, {per:.2f} s per epoch "
+            f"{n}{planned} {word}{why}, best epoch {self.best_epoch}, {per:.2f} s per epoch "
             f"({self.n_train / per:,.0f} windows/s); windows {t.get('windows', 0.0):.1f} s, "
             f"epochs {t.get('epochs', 0.0):.1f} s{val}, statistics {t.get('stats', 0.0):.1f} s"
             if per
-            else f"{n} epochs"
+            else f"{n} {word}"
         )
 
 

@@ -1,0 +1,73 @@
+"""Issue 25, item 14: plurals, ``-q``, ``--profile`` completion, ``evaluate --truth``, no blank
+stderr line after a dataset job, label's table title on one line (the ``t_s`` column:
+`test_labels_t_s`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from newcomer_cli import MODEL, SAMPLE, cli
+
+
+def test_one_is_singular(tmp_path: Path) -> None:
+    r = cli("evaluate", MODEL, SAMPLE, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert ", 1 recording, coverage" in r.stdout
+    r = cli("diff-control", SAMPLE, cwd=tmp_path, COLUMNS="200")
+    assert r.returncode == 1 and "pepper_interference.mcap: 1 deviation (s from recording start)" in r.stdout
+
+
+def test_quiet_keeps_errors_and_warnings_only(tmp_path: Path) -> None:
+    loud = cli("label", SAMPLE, "-o", "a.parquet", cwd=tmp_path)
+    quiet = cli("label", SAMPLE, "-o", "b.parquet", "-q", cwd=tmp_path)
+    assert loud.returncode == quiet.returncode == 0, quiet.stderr
+    assert "wrote a.parquet" in loud.stderr and "model: " in loud.stderr
+    assert [ln for ln in quiet.stderr.splitlines() if not ln.startswith("warning:")] == []
+    assert quiet.stdout == loud.stdout.replace("a.parquet", "b.parquet")  # the results stay
+    r = cli("label", "nope.mcap", "--quiet", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.startswith("error: Recording nope.mcap does not exist")
+    for command in ("info", "fuse", "view", "diff-control", "train", "evaluate", "simulate", "profile init"):
+        assert "-q, --quiet" in cli(*command.split(), "--help", cwd=tmp_path, COLUMNS="80").stdout, command
+
+
+def test_profile_names_complete(tmp_path: Path) -> None:
+    (tmp_path / "my_robot.toml").write_text("")
+    (tmp_path / "notes.txt").write_text("")
+    got = {}
+    for words in ("proprio-logs label --profile pe", "proprio-logs train -p ", "proprio-logs info --profile my"):
+        r = cli(
+            cwd=tmp_path,
+            _PROPRIO_LOGS_COMPLETE="complete_bash",
+            COMP_WORDS=words,
+            COMP_CWORD=str(len(words.split()) - (0 if words.endswith(" ") else 1)),
+        )
+        got[words] = r.stdout.split()
+    assert got["proprio-logs label --profile pe"] == ["pepper"]
+    assert {"nao", "pepper", "my_robot.toml"} <= set(got["proprio-logs train -p "]) and "notes.txt" not in got["proprio-logs train -p "]
+    assert got["proprio-logs info --profile my"] == ["my_robot.toml"]
+
+
+def test_evaluate_scores_against_another_annotation_topic(tmp_path: Path) -> None:
+    """The interference sample is commanded forward while dragged backward: against the
+    simulator's ground truth the backward steps exist, against the command they do not."""
+    command = json.loads(cli("evaluate", MODEL, SAMPLE, "--json", cwd=tmp_path).stdout)
+    truth = json.loads(cli("evaluate", MODEL, SAMPLE, "--truth", "/ground_truth/activity", "--json", cwd=tmp_path).stdout)
+    assert command["truth"] == "/activity/commanded" and truth["truth"] == "/ground_truth/activity"
+    n = {d["truth"]: d["evaluation"]["all"]["per_class_n"] for d in (command, truth)}
+    assert n["/activity/commanded"]["backward"] == 0 and n["/ground_truth/activity"]["backward"] > 0
+    r = cli("evaluate", MODEL, SAMPLE, "--truth", "/nope", cwd=tmp_path)
+    assert r.returncode == 2 and "error:" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_dataset_job_leaves_no_blank_line(tmp_path: Path) -> None:
+    r = cli("label", SAMPLE, "-o", "OUT/", "--workers", "1", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "" not in r.stderr.splitlines(), repr(r.stderr)
+    assert r.stderr.splitlines()[-1].startswith("labelled 1 recording: 1 ok")
+
+
+def test_label_title_is_one_line_at_80_columns(tmp_path: Path) -> None:
+    r = cli("label", SAMPLE, "-o", "l.parquet", cwd=tmp_path, COLUMNS="80")
+    assert r.returncode == 0, r.stderr
+    assert "pepper_interference.mcap: predicted activity" in r.stdout.splitlines()
