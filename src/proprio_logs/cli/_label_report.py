@@ -60,7 +60,7 @@ def print_body_check(path: Path, devs: list, t0: int) -> None:
     for d in devs:
         out.print(
             f"[bold red]body check:[/] {_seconds(d.start_ns, t0)}-{_seconds(d.end_ns, t0)} s: body "
-            f"[bold]{d.observed}[/], commanded {d.commanded} ({d.kind}, from wheel odometry against the IMU)",
+            f"[bold]{d.observed}[/], commanded {d.commanded} ({d.kind}, from the body model's residuals)",
             soft_wrap=True,
         )
     out.print(
