@@ -1,8 +1,9 @@
 """The stages' boundaries, read from the source: data flows one way, imports too.
 
 No module imports a later stage (lazy imports inside functions included), imports form no
-circle (type-checking-only ones aside), and the CLI's modules stay thin (each under 200 lines: commands parse and
-delegate; library work lives in the stages).
+circle (type-checking-only ones aside), only ingest opens a recording, the CLI and the fleet reach
+the stages through `proprio_logs.api` alone, and the CLI's modules stay thin (each under 200
+lines: commands parse and delegate; library work lives in the stages).
 """
 
 from __future__ import annotations
@@ -15,32 +16,36 @@ ORDER = ("errors", "limits", "profiles", "types", "_io", "_procs", "writers", "i
          "api", "fleet", "cli")
 
 
+def _imports(p: Path) -> list[tuple[str, bool]]:
+    """``(module or module.name, typing only)`` of every import in file ``p``: those inside
+    functions run later but run; those under ``if TYPE_CHECKING:`` never do."""
+    out: list[tuple[str, bool]] = []
+
+    def visit(node: ast.AST, typing_only: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            guarded = typing_only or (
+                isinstance(child, ast.If) and isinstance(child.test, ast.Name) and child.test.id == "TYPE_CHECKING"
+            )
+            if isinstance(child, ast.ImportFrom) and child.module and not child.level:
+                out.extend([(child.module, guarded), *((f"{child.module}.{a.name}", guarded) for a in child.names)])
+            elif isinstance(child, ast.Import):
+                out.extend((a.name, guarded) for a in child.names)
+            visit(child, guarded)
+
+    visit(ast.parse(p.read_text()), False)
+    return out
+
+
+def _module_name(p: Path) -> str:
+    return ".".join(("proprio_logs", *p.relative_to(SRC).with_suffix("").parts)).removesuffix(".__init__")
+
+
 def _modules() -> dict[str, tuple[set[str], set[str]]]:
-    """module -> (imports run when it is imported, all its imports) of proprio_logs modules.
-    Imports inside functions run later but run; those under ``if TYPE_CHECKING:`` never do."""
+    """module -> (imports run when it is imported, all its imports) of proprio_logs modules."""
     out = {}
     for p in SRC.rglob("*.py"):
-        mod = ".".join(("proprio_logs", *p.relative_to(SRC).with_suffix("").parts)).removesuffix(".__init__")
-        runtime: set[str] = set()
-        every: set[str] = set()
-
-        def visit(node: ast.AST, typing_only: bool, runtime: set[str] = runtime, every: set[str] = every) -> None:
-            for child in ast.iter_child_nodes(node):
-                guarded = typing_only or (
-                    isinstance(child, ast.If) and isinstance(child.test, ast.Name) and child.test.id == "TYPE_CHECKING"
-                )
-                names: list[str] = []
-                if isinstance(child, ast.ImportFrom) and child.module and child.module.startswith("proprio_logs"):
-                    names = [child.module, *(f"{child.module}.{a.name}" for a in child.names)]
-                elif isinstance(child, ast.Import):
-                    names = [a.name for a in child.names if a.name.startswith("proprio_logs")]
-                every.update(names)
-                if not guarded:
-                    runtime.update(names)
-                visit(child, guarded)
-
-        visit(ast.parse(p.read_text()), False)
-        out[mod] = (runtime, every)
+        own = [(n, t) for n, t in _imports(p) if n.startswith("proprio_logs")]
+        out[_module_name(p)] = ({n for n, t in own if not t}, {n for n, _ in own})
     return out
 
 
@@ -86,3 +91,56 @@ def test_imports_form_no_circle() -> None:
 def test_cli_modules_are_thin() -> None:
     long = {p.name: n for p in (SRC / "cli").glob("*.py") if (n := len(p.read_text().splitlines())) > 200}
     assert long == {}
+
+
+READERS = ("mcap.reader", "mcap.stream_reader", "rosbags.rosbag1.Reader", "rosbags.rosbag2.Reader", "rosbags.highlevel",
+           "sqlite3")
+"""What reads a recording file: only ingest imports these."""
+OPENERS = ("open_recording", "read_labels", "messages", "inspect", "inspect_clocks", "recording_profile", "open_source",
+           "read_source", "FORMATS", "FormatSpec", "register_format", "McapSource", "McapFile", "RosbagsSource",
+           "FollowSource", "CheckedAnyReader")
+"""ingest's doors that open and decode a recording, its format registry and its readers (`Source`
+classes): only ingest and the front door (api) call them."""
+
+
+def test_only_ingest_opens_a_recording() -> None:
+    opened = sorted(
+        (_module_name(p), n)
+        for p in SRC.rglob("*.py")
+        if _stage(_module_name(p)) != "ingest"
+        for n, _ in _imports(p)
+        if n in READERS or n.startswith(tuple(f"{r}." for r in READERS))
+        or (n.startswith("proprio_logs.ingest") and n.rsplit(".", 1)[-1] in OPENERS and _stage(_module_name(p)) != "api")
+    )
+    assert opened == []
+
+
+DOOR = {
+    "cli": ("proprio_logs.api", "proprio_logs.errors", "proprio_logs.fleet", "proprio_logs.cli"),
+    "fleet": ("proprio_logs.api", "proprio_logs.errors", "proprio_logs.fleet"),
+}
+"""What the CLI and the fleet may import of the package (typing-only imports aside): the front
+door, the errors, their own modules; the CLI also the fleet's door (`proprio_logs.fleet`, itself
+built on api), for the commands' many-recording jobs."""
+
+
+def test_the_cli_and_the_fleet_go_through_the_front_door() -> None:
+    def allowed(n: str, stage: str) -> bool:
+        if n in ("proprio_logs", "proprio_logs.__version__"):  # the package: its version, its lazy door to api
+            return True
+        if stage == "cli" and n.startswith("proprio_logs.fleet."):
+            return n.count(".") == 2 and n.rsplit(".", 1)[-1][0] != "_" and n.rsplit(".", 1)[-1] not in _fleet_modules()
+        return any(n == d or n.startswith(d + ".") for d in DOOR[stage])
+
+    wrong = sorted(
+        (_module_name(p), n)
+        for p in SRC.rglob("*.py")
+        if (stage := _stage(_module_name(p))) in DOOR
+        for n, typing_only in _imports(p)
+        if n.startswith("proprio_logs") and not typing_only and not allowed(n, stage)
+    )
+    assert wrong == []
+
+
+def _fleet_modules() -> set[str]:
+    return {p.stem for p in (SRC / "fleet").glob("*.py")}

@@ -256,9 +256,16 @@ def _profile(recording: Recording) -> Profile:
     return prof
 
 
-def fuse(recording: Recording, *, rate_hz: float | None = None) -> FusedFrame:
-    """The recording on one time grid (its profile's rate unless ``rate_hz``)."""
-    return fuse_stage(recording, _profile(recording), rate_hz=rate_hz)
+def fuse(
+    recording: Recording,
+    *,
+    rate_hz: float | None = None,
+    max_gap_factor: float | None = None,
+    trim_s: float | None = None,
+) -> FusedFrame:
+    """The recording on one time grid (its profile's rate, gap limit and transition trim unless
+    given)."""
+    return fuse_stage(recording, _profile(recording), rate_hz=rate_hz, max_gap_factor=max_gap_factor, trim_s=trim_s)
 
 
 def resolve_model(
