@@ -55,7 +55,7 @@ def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
         warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")
     elif physical and res.physical is None:
         note(f"{rec}: no wheeled base, wheel velocities or IMU orientation: physical cross-check skipped")
-    t0 = int(lab.recording.meta.start_ns or p.t_ns[0])
+    t0 = lab.t0_ns
     if not as_json:
         _print_deviations(rec, res.deviations, t0)
         if p.commanded is not None:

@@ -54,7 +54,7 @@ def _label_one(rec: Path, target: Path, options: dict, force: bool, track: Any, 
     write_labelled(res, rec, target, lc.deviations(), force=force)
     wrote(target)
     s = summarize(res.predictions, res.frame)
-    t0 = int(res.recording.meta.start_ns or res.predictions.t_ns[0])
+    t0 = res.t0_ns
     body = list(check.deviations) if check is not None and check.deviations else []
     if not as_json:
         print_summary(res, s)

@@ -23,7 +23,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.errors import RecordingError, UnsupportedFormatError
+from proprio_logs.errors import RecordingError, UnsupportedFormatError, one_line
 from proprio_logs.ingest.batch import RawBatch, batches_from_raw
 from proprio_logs.ingest.ros_types import SchemaError
 from proprio_logs.ingest.source import Channel, RawTuple, Source
@@ -40,7 +40,7 @@ def _describe(err: BaseException) -> str:
     text = str(err).strip()
     if text.startswith("Could not parse"):  # rosbags quotes the whole damaged definition
         return f"{type(err).__name__}: a message definition in it cannot be parsed"
-    text = " ".join(text.split()).rstrip(".")
+    text = one_line(text).rstrip(".")
     if len(text) > 300:
         text = text[:300] + " ..."
     return f"{type(err).__name__}: {text}" if text else type(err).__name__
