@@ -175,7 +175,8 @@ def explained(res: LabelResult, check: PhysicalCheck | None) -> LabelResult:
         inside |= (t >= d.start_ns) & (t < d.end_ns)
     step_s = float(np.median(np.diff(t))) / 1e9 if len(t) > 1 else 0.1
     k = 2 * int(round(EVENT_REACH_S / step_s)) + 1
-    near = np.convolve(inside.astype(float), np.ones(k), "same") > 0
+    lo = (k - 1) // 2  # "same" for any length: np.convolve's "same" is as long as the longer input
+    near = np.convolve(inside.astype(float), np.ones(k))[lo : lo + len(t)] > 0
     again = ood.without(near)
     old = ood.message()
     warnings = tuple(w for w in res.warnings if w != old) + ((again.message(),) if again.flagged else ())
