@@ -47,6 +47,6 @@ def write_labelled(
     from proprio_logs.export.tables import write_predictions
 
     if annotated_kind(target) is None:
-        write_predictions(res.predictions, target, inputs=[rec], force=force, t0_ns=res.recording.meta.start_ns)
+        write_predictions(res.predictions, target, inputs=[rec], force=force, t0_ns=res.t0_ns)
         return Path(target)
     return write_annotated(rec, target, res.predictions, deviations, force=force)

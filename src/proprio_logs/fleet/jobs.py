@@ -103,7 +103,7 @@ def _label(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) -
     return _finish(
         spec,
         rec,
-        api.predictions_frame(pred, res.recording.meta.start_ns),
+        api.predictions_frame(pred, res.t0_ns),
         figures,
         warnings,
         res.model_path,
