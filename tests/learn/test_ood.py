@@ -46,7 +46,9 @@ def _rotate_imu(frame, deg: float):
 
 
 def test_shipped_models_carry_statistics() -> None:
-    for f in sorted((ROOT / "models").glob("*.onnx")):
+    classifiers = [f for f in sorted((ROOT / "models").glob("*.onnx")) if not f.stem.endswith("-body")]
+    assert len(classifiers) >= 6  # the body models (analyze.physical) are no classifiers and carry none
+    for f in classifiers:
         m = load_model(f)
         assert m.stats is not None, f.name
         assert m.stats.attributes == m.metadata.attributes
