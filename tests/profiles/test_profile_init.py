@@ -182,14 +182,14 @@ def test_terrain_runs_a_run_label_is_a_class_and_wheels_are_a_wheel_sensor(terra
     assert prof.rate_hz == 5  # the wheels' 6.5 Hz, rounded down: no grid step between two wheel readings
     assert imu.resample == "mean" and wheel.resample == "interp"  # 100 Hz is 20x the grid: averaged per step
     assert imu.summary is not None and wheel.summary is None  # ... and summarised: what lies above 2.5 Hz
-    assert imu.summary.window_s == 0.2 and imu.summary.bands_hz[0] == 2.5 and imu.summary.bands_hz[-1] == 50.0
+    assert imu.summary.window_s == 1.6 and imu.summary.bands_hz[0] == 2.5 and imu.summary.bands_hz[-1] == 50.0
     assert len(imu.attributes) == len(imu.value_attributes) * (1 + 3 + 4)
     lines = _lines(doc)
     assert set(lines) == {"/activity/commanded", "/imu/data", "/wheel_states"}
     assert lines["/activity/commanded"].startswith("annotation: grass 24.0 s, gravel 24.0 s")
     assert "orientation (not estimated in every recording" in lines["/imu/data"]
     assert 'resample = "mean" (100 Hz >= 10x the 5 Hz grid' in lines["/imu/data"]
-    assert "summary over 0.2 s (100 Hz >= 5x the grid: rms, std, range and 4 band energies" in lines["/imu/data"]
+    assert "summary over 1.6 s (100 Hz >= 5x the grid: rms, std, range and 4 band energies" in lines["/imu/data"]
     assert "wheels: on a topic named *wheel*" in lines["/wheel_states"]
     assert doc["rate_rule"].startswith("rate_hz = 5: the slowest sensor, 'wheel', reads at 6.5 Hz")
     table = _ok(runner.invoke(app, ["profile", "init", str(terrain), "-o", str(toml), "--force"])).splitlines()

@@ -63,6 +63,15 @@ SUMMARY_FACTOR = 5
 rule: at 5x a step holds 5 readings, enough for a spread and a first band)."""
 SUMMARY_READINGS = 16
 """Fewest readings a drafted summary window spans (8 frequency bins)."""
+SUMMARY_STEPS = 8
+"""Fewest grid steps a drafted summary window spans: its frequency bins are then grid/8 apart, so
+the lowest band (from the grid's Nyquist) holds several and every band's power is a mean over
+enough bins to be steady. Over one step, a 100 Hz IMU's band energies on a 5 Hz grid came from
+20 readings each, so noisy that two runs of one terrain differed by chance as much as two
+terrains: on the run-wise cross-validation of two real terrain data sets (Husky IMU and wheels,
+3 seeds), 8 steps gave +2.4 and +2.2 points of accuracy (+2.8, +2.2 macro-F1) over one step, 16
+steps less than 8; people's waist IMU (50 Hz, 10 Hz grid) neither gained nor lost. The window
+ends at its step (``(t - W, t]``, as online), so its numbers lag by W/2: 0.4 s at 10 Hz."""
 SUMMARY_BANDS = 4
 """Most bands drafted per attribute (a 20-joint stream gets 20 x 7 summary columns at most)."""
 
@@ -218,11 +227,11 @@ def _read(paths: Sequence[Path], tables: Sequence[dict[str, Any]]) -> tuple[dict
 
 
 def summary_for(rate_hz: float, grid: float) -> dict[str, Any]:
-    """The drafted ``summary`` of a stream at ``rate_hz`` on a ``grid`` Hz grid: a window of one
-    grid step or `SUMMARY_READINGS` readings, whichever is longer; the three stats; up to
+    """The drafted ``summary`` of a stream at ``rate_hz`` on a ``grid`` Hz grid: a window of
+    `SUMMARY_STEPS` grid steps or `SUMMARY_READINGS` readings, whichever is longer; the three stats; up to
     `SUMMARY_BANDS` log-spaced bands from the grid's Nyquist to the stream's, as many as the
     window resolves (each at least one frequency bin wide), none where it resolves none."""
-    window = max(1.0 / grid, SUMMARY_READINGS / rate_hz)
+    window = max(SUMMARY_STEPS / grid, SUMMARY_READINGS / rate_hz)
     lo, hi = grid / 2, rate_hz / 2
     bins = int(hi * window) - int(math.ceil(lo * window))  # bins k / window in [lo, hi)
     out: dict[str, Any] = {"window_s": float(f"{window:.3g}"), "stats": ["rms", "std", "range"]}
