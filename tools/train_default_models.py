@@ -410,6 +410,9 @@ def real_data_section(rows: list[dict]) -> list[str]:
 def write_real_data(files: list[Path], path: Path) -> None:
     """Replace (or add, before the kept sections) the real-data section of the README at ``path``."""
     rows = [r for f in files for r in json.loads(Path(f).read_text())]
+    tuned = sorted({f"{r['dataset']} ({' '.join(r['train_args'])})" for r in rows if r.get("train_args")})
+    if tuned:
+        raise SystemExit(f"error: rows trained with other than the defaults: {', '.join(tuned)}; the README shows defaults")
     lines = path.read_text().splitlines() if path.exists() else []
     start = next((i for i, ln in enumerate(lines) if ln.startswith(REAL_DATA)), None)
     if start is not None:

@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import shlex
 import shutil
 import subprocess
 import sys
@@ -168,12 +169,11 @@ def frames_for(
 
 
 def train_eval(
-    profile: Path, train: list[Path], test: list[Path], kind: str, work: Path, epochs: int | None
+    profile: Path, train: list[Path], test: list[Path], kind: str, work: Path, extra: list[str]
 ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """``train`` (defaults, ``--epochs`` if given) then ``evaluate``: their JSON documents."""
+    """``train`` (defaults, but for the options ``extra``) then ``evaluate``: their JSON documents."""
     work.mkdir(parents=True, exist_ok=True)
     model = work / "model.onnx"
-    extra = ["--epochs", str(epochs)] if epochs else []
     tr = json.loads(
         run(
             [
@@ -253,23 +253,32 @@ def bench(name: str, args: argparse.Namespace, kind: str) -> dict[str, Any]:
         ]
     else:
         plan = [("test", splits["train"], splits["test"])]
+    if args.seeds != [0]:  # train's default seed is 0; other seeds say how much of a difference is chance
+        plan = [(f"seed{s}/{label}", tr_, te_) for s in args.seeds for label, tr_, te_ in plan]
     t0 = time.perf_counter()
     for label, train_runs, test_runs in plan:
         t1 = time.perf_counter()
+        seed = ["--seed", label[4 : label.index("/")]] if label.startswith("seed") else []
         tr, ev = train_eval(
             profile,
             [frames[r] for r in train_runs],
             [frames[r] for r in test_runs],
             kind,
             work / kind / label,
-            args.epochs,
+            (["--epochs", str(args.epochs)] if args.epochs else []) + seed + args.train_args,
         )
         classes = ev["classes"]
         cm = np.asarray(ev["all"]["confusion"], dtype=np.int64)
         unseen = [k for k, c in enumerate(classes) if c not in labels_of([frames[r] for r in train_runs])]
         cm[unseen] = 0  # a class no training run of this fold has cannot be learnt: not scored
         confusion = cm if confusion is None else confusion + cm
-        fold = {"fold": label, "runs": len(test_runs), **scores(cm), "training": training_summary(tr)}
+        fold = {
+            "fold": label,
+            "runs": len(test_runs),
+            **scores(cm),
+            "confusion": cm.tolist(),
+            "training": training_summary(tr),
+        }
         if unseen:
             fold["not_scored"] = [classes[k] for k in unseen]
         folds.append(fold)
@@ -281,11 +290,16 @@ def bench(name: str, args: argparse.Namespace, kind: str) -> dict[str, Any]:
     assert confusion is not None
     ds_ = DATASETS[name]
     pooled = scores(confusion)
+    per_seed = {}
+    for s in args.seeds if len(args.seeds) > 1 else []:
+        mine = [f for f in folds if f["fold"].startswith(f"seed{s}/")]
+        per_seed[str(s)] = scores(sum(np.asarray(f["confusion"]) for f in mine))
     return {
         "dataset": name,
         "kind": kind,
         "mode": "cv" if args.cv else "test",
         "epochs_option": args.epochs,
+        "train_args": args.train_args,
         "train_runs": len(splits["train"]),
         "test_runs": len(splits["test"]),
         "classes": classes,
@@ -293,6 +307,8 @@ def bench(name: str, args: argparse.Namespace, kind: str) -> dict[str, Any]:
         "per_class_f1": per_class_f1(confusion, classes),
         "confusion": confusion.tolist(),
         "folds": folds,
+        "seeds": args.seeds,
+        "per_seed": per_seed,
         "seconds": round(time.perf_counter() - t0, 1),
         "published": {"method": ds_.method, "accuracy": ds_.accuracy, "macro_f1": ds_.macro_f1, "split": ds_.split},
         "bar": ds_.bar,
@@ -342,13 +358,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--kinds", default="tcn,tcn-causal", help="comma-separated train --kind values")
     ap.add_argument("--cv", action="store_true", help="cross-validate over the folds of the training runs")
     ap.add_argument("--folds", help="with --cv: comma-separated fold numbers (default all)")
+    ap.add_argument("--seeds", default="0", help="comma-separated train --seed values, each run and pooled (default 0)")
     ap.add_argument("--epochs", type=int, help="train --epochs (default: the kind's, with early stopping)")
+    ap.add_argument(
+        "--train-args",
+        type=shlex.split,
+        default=[],
+        help="more train options, quoted (an experiment, not the defaults)",
+    )
     ap.add_argument("--raw", action="append", default=[], metavar="NAME=PATH", help="a data set's raw files")
     ap.add_argument("--json", type=Path, help="write the rows here too")
     args = ap.parse_args(argv)
     args.sets = [s for s in args.sets.split(",") if s]
     args.kinds = [k for k in args.kinds.split(",") if k]
     args.folds = [int(k) for k in args.folds.split(",")] if args.folds else None
+    args.seeds = [int(k) for k in args.seeds.split(",")]
     args.raws = {}
     for item in args.raw:
         key, _, path = item.partition("=")
