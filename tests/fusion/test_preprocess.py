@@ -48,6 +48,26 @@ def test_scaling_maps_ranges_to_unit_and_counts_clipped_values_by_attribute() ->
     assert Preprocessor(s, ("A", "B"), period_ns=1e8, max_gap_ns=3e8).warnings() == []
 
 
+def test_a_rare_reading_just_past_the_range_is_no_warning_but_a_far_one_is() -> None:
+    """A peak current under a drag is the range at work; 1 reading at 3x the range is a unit error."""
+    s = _profile([{"field": "angular_velocity", "name": "W"}]).sensor("joint")
+    t = np.arange(200, dtype=np.int64) * 10**8
+    raw = np.zeros((200, 2))
+    raw[:, 1] = 1.0
+    raw[50, 0] = 1.1  # j_A: 5% of its width beyond hi, once in 200 readings (0.5%)
+    a, b = (Preprocessor(s, ("A", "B"), period_ns=1e8, max_gap_ns=3e8) for _ in range(2))
+    _both(a, b, t, raw)
+    assert a.clipped.tolist() == [1, 0] and b.clipped.tolist() == [1, 0]
+    assert a.warnings(200) == [] and b.warnings(200) == []
+    raw[60, 1] = 7.0  # j_B: 2.5 widths beyond hi: reported though it is one reading
+    raw[70:73, 0] = -1.2  # j_A now 4 of 200 (2%): reported too
+    a, b = (Preprocessor(s, ("A", "B"), period_ns=1e8, max_gap_ns=3e8) for _ in range(2))
+    _both(a, b, t, raw)
+    for pre in (a, b):
+        (w,) = pre.warnings(200)
+        assert "j_A 4 of 200 readings, j_B 1 of 200 readings" in w
+
+
 def test_missing_stream_field_is_named() -> None:
     p = _profile([{"field": "angular_velocity", "name": "W"}])
     with pytest.raises(FusionError, match=r"Stream of sensor 'joint' lacks the field\(s\) \['B'\]"):

@@ -71,3 +71,22 @@ def test_label_title_is_one_line_at_80_columns(tmp_path: Path) -> None:
     r = cli("label", SAMPLE, "-o", "l.parquet", cwd=tmp_path, COLUMNS="80")
     assert r.returncode == 0, r.stderr
     assert "pepper_interference.mcap: predicted activity" in r.stdout.splitlines()
+
+
+def test_the_readmes_first_command_warns_of_nothing(tmp_path: Path) -> None:
+    """The shipped sample with the shipped model: a user's first run has no warning to puzzle over."""
+    sample = tmp_path / SAMPLE.name
+    sample.write_bytes(SAMPLE.read_bytes())
+    r = cli("label", sample.name, "--force", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "wrote pepper_interference.labels.parquet" in r.stderr
+    assert [ln for ln in r.stderr.splitlines() if ln.startswith("warning")] == []
+
+
+def test_a_warning_names_its_recording_once_the_same_way_in_every_command(tmp_path: Path) -> None:
+    (tmp_path / "t.mcap").write_bytes(SAMPLE.read_bytes()[:90_000])
+    for args in (("label", "-o", "l.parquet"), ("fuse", "-o", "f.parquet"), ("view", "-o", "v.rrd")):
+        r = cli(args[0], "t.mcap", *args[1:], cwd=tmp_path)
+        warnings = [ln for ln in r.stderr.splitlines() if ln.startswith("warning:")]
+        assert any(ln.startswith("warning: t.mcap is truncated") for ln in warnings), (args, r.stderr)
+        assert not any(ln.startswith("warning: t.mcap: t.mcap") for ln in warnings), (args, r.stderr)

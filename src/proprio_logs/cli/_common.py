@@ -170,3 +170,9 @@ def not_annotated(other_s: dict[str, float], what: str) -> None:
 
 def warn(message: str) -> None:
     err.print(f"[yellow]warning:[/] {safe_text(message)}", highlight=False, soft_wrap=True)
+
+
+def warn_for(recording: object, message: str) -> None:
+    """A warning about one recording, named once: messages that start with its name keep theirs."""
+    name = str(recording)
+    warn(message if message.startswith(name) else f"{name}: {message}")

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from proprio_logs.api import kind_of
-from proprio_logs.cli._common import not_annotated, note, out, plural, printable, safe_text, warn
+from proprio_logs.cli._common import not_annotated, note, out, plural, printable, safe_text, warn, warn_for
 
 
 def _seconds(t_ns: int, t0_ns: int) -> str:
@@ -49,7 +49,7 @@ def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
 
     lab = res.label
     for w in lab.warnings:  # as label says them: the file's (a corrupt chunk, a cut), fusion's, the model's
-        warn(f"{rec}: {w}")
+        warn_for(rec, w)
     p = lab.predictions
     if p.commanded is None:
         warn(f"{rec}: no commanded activity (annotation topic absent): nothing to compare with")

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, error, error_line, error_text, out, plural, printable, warn
+from proprio_logs.cli._common import EXIT_ERROR, error, error_line, error_text, out, plural, printable, warn_for
 from proprio_logs.cli._options import emit_json, one_or_many, wrote
 from proprio_logs.cli._outputs import check_suffix
 
@@ -102,7 +102,7 @@ def label_segments_command(
             check_input(rec)
             report = label_segments_file(rec, model, profile=profile, time_source=time_source)
             for w in report.warnings:
-                warn(f"{rec}: {w}")
+                warn_for(rec, w)
             meta = {"proprio_logs.segments": json.dumps({"model": str(model), "classes": list(report.classes)})}
             write_table(report.table(), target, metadata=meta)
             wrote(target, f": {plural(len(report.labels), 'segment')}")

@@ -18,7 +18,7 @@ from proprio_logs.cli._common import (
     out,
     plural,
     printable,
-    warn,
+    warn_for,
 )
 from proprio_logs.cli._options import ForceOpt, JsonOpt, MatchedProfileOpt, TimeSourceOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix, make_folder, wants_folder
@@ -139,7 +139,7 @@ def _fuse_one(
     frame = fuse(rec, rate_hz=rate, max_gap_factor=gap, trim_s=trim)
     warnings = [*rec.meta.warnings, *frame.warnings]
     for w in warnings:
-        warn(f"{path}: {w}")
+        warn_for(path, w)
     if not keep:
         write_frame(frame, target)
     n = len(frame)

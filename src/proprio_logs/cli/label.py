@@ -18,7 +18,7 @@ from proprio_logs.cli._common import (
     error_text,
     note,
     plural,
-    warn,
+    warn_for,
 )
 from proprio_logs.cli._datasets import label_dataset
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, check_model, no_dataset_options
@@ -50,7 +50,7 @@ def _label_one(rec: Path, target: Path, options: dict, force: bool, track: Any, 
     announce(res)
     warnings = [*res.warnings, *([lc.check_skipped] if lc.check_skipped else [])]
     for w in warnings:
-        warn(f"{rec}: {w}")
+        warn_for(rec, w)
     write_labelled(res, rec, target, lc.deviations(), force=force)
     wrote(target)
     s = summarize(res.predictions, res.frame)

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from proprio_logs.api import MODEL_KINDS, SEGMENT_KINDS
-from proprio_logs.cli._common import QuietOpt, cli_errors, note, plural, warn
+from proprio_logs.cli._common import QuietOpt, cli_errors, note, plural, warn_for
 from proprio_logs.cli._extras import need
 from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._frames import load_frames
@@ -146,7 +146,7 @@ def train_cmd(
     val_frames = load_frames(val, prof, "fusing validation") if val else []
     for f in frames + val_frames:
         for w in f.warnings:
-            warn(f"{Path(f.source).name}: {w}")
+            warn_for(Path(f.source).name, w)
     from proprio_logs.api import save_model, train
 
     progress, on_epoch = epoch_progress(epochs or spec.epochs, f"train {kind.value}")

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.cli._common import QuietOpt, cli_errors, note, out, warn
+from proprio_logs.cli._common import QuietOpt, cli_errors, note, out, warn, warn_for
 from proprio_logs.cli._fleet import check_model
 from proprio_logs.cli._options import ForceOpt, JsonOpt, ModelOpt, ProfileOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix
@@ -121,7 +121,7 @@ def view(
             recording, model=model, profile=profile, labels=not no_labels, progress=track.reading(recording.name)
         )
     for w in shown.warnings:
-        warn(f"{recording}: {w}")
+        warn_for(recording, w)
     parts = shown.layers()
     if target is not None:
         rrx.save_rrd(target, *parts, force=force)

@@ -8,7 +8,11 @@ sensor's raw columns, runs its kind's step (`PREPROCESSORS`, by the key the kind
 
 - ``values`` (JointState, fields): the raw values as they are.
 - a sensor with ``lo``/``hi`` (`Sensor.scaling`): ``(x - lo) / (hi - lo)``, clipped to
-  ``[0, 1]``; every clipped value is counted per attribute and reported in `warnings`.
+  ``[0, 1]``; clipped values are counted per attribute. `warnings` reports an attribute when
+  its clipped readings say the range is wrong for this robot: at least `CLIP_SHARE` of them, or
+  one beyond the range by more than `CLIP_EXCESS` of its width (a unit, offset or sign error). A
+  rare reading just past the range (a motor's peak current while a person drags the robot) is
+  the range doing its job and is not reported.
 - ``imu`` ``raw``: the vector as measured; the orientation quaternion (W, X, Y, Z) made
   sign-continuous (q and -q are one rotation: a reading is negated when its dot product with
   the previous finite reading is negative; the first is negated when its W is negative).
@@ -34,6 +38,8 @@ from proprio_logs.profiles.kinds import Registry, Sensor
 from proprio_logs.profiles.sensors import IMU_FIELDS, ImuOutput, ImuSensor
 
 FILTER_ORDER = 2
+CLIP_SHARE = 0.01
+CLIP_EXCESS = 0.25
 _AXES = ("x", "y", "z")
 _QUAT = ("w", "x", "y", "z")
 
@@ -265,6 +271,7 @@ class Preprocessor:
         self.attributes: tuple[str, ...] = sensor.value_attributes
         self.max_gap_ns = float(max_gap_ns)
         self.clipped = np.zeros(len(self.attributes), dtype=np.int64)
+        self.excess = np.zeros(len(self.attributes), dtype=np.float64)
         self._cols = _column_index(fields, sensor.raw_fields, sensor.name)
         self._lo: np.ndarray | None = None
         self._span: np.ndarray | None = None
@@ -287,6 +294,10 @@ class Preprocessor:
         x = np.subtract(raw, self._lo, out=raw)
         x /= self._span
         self.clipped += np.count_nonzero(x < 0.0, axis=0) + np.count_nonzero(x > 1.0, axis=0)
+        if len(x):
+            with np.errstate(invalid="ignore"):
+                beyond = np.fmax(np.nanmax(x, axis=0, initial=-np.inf) - 1.0, -np.nanmin(x, axis=0, initial=np.inf))
+            np.fmax(self.excess, beyond, out=self.excess)
         return np.clip(x, 0.0, 1.0, out=x)
 
     def step(self, t_ns: int, values: np.ndarray) -> np.ndarray:
@@ -301,16 +312,19 @@ class Preprocessor:
         outside = (x < 0.0) | (x > 1.0)
         if outside.any():
             self.clipped += outside
+            np.fmax(self.excess, np.fmax(x - 1.0, -x), out=self.excess)
             x = np.clip(x, 0.0, 1.0)
         return x
 
     # ---- report ------------------------------------------------------------------------------
     def warnings(self, n_readings: int | None = None) -> list[str]:
-        """Sentences about clipped values (attribute: count), empty when none were clipped."""
-        if not self.clipped.any():
+        """Sentences about clipped values (attribute: count) where they suggest a wrong range."""
+        share = self.clipped / n_readings if n_readings else np.zeros(len(self.clipped))
+        wrong = (self.clipped > 0) & ((share >= CLIP_SHARE) | (self.excess > CLIP_EXCESS) | (not n_readings))
+        if not wrong.any():
             return []
         of = f" of {n_readings}" if n_readings is not None else ""
-        parts = [f"{a} {int(c)}{of} readings" for a, c in zip(self.attributes, self.clipped) if c]
+        parts = [f"{a} {int(c)}{of} readings" for a, c, w in zip(self.attributes, self.clipped, wrong) if w]
         return [
             f"Sensor {self.sensor.name!r}: readings outside the profile's lo/hi range were clipped to [0, 1]: "
             f"{', '.join(parts)}. Check the profile's ranges for this robot (sign conventions differ between data sets)."
