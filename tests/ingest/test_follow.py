@@ -108,7 +108,9 @@ def test_follow_labels_the_recording_once_its_writer_closes_it(tmp_path: Path) -
     assert pl.read_parquet(out).equals(pl.read_parquet(ref))
 
 
-def test_ctrl_c_ends_following_and_writes_what_arrived(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("sig", "said"), [(signal.SIGINT, "Ctrl-C"), (signal.SIGTERM, "SIGTERM")])
+def test_ctrl_c_or_sigterm_ends_following_and_writes_what_arrived(tmp_path: Path, sig: int, said: str) -> None:
+    """A scheduler's SIGTERM stops a live labeller as Ctrl-C does: the labels of what arrived are written."""
     live, out = tmp_path / "live.mcap", tmp_path / "live.labels.parquet"
     whole = write_readings(tmp_path / "whole.mcap", make_readings(20.0), chunk_size=16_384)  # a logger's chunks
     data = whole.read_bytes()
@@ -117,9 +119,9 @@ def test_ctrl_c_ends_following_and_writes_what_arrived(tmp_path: Path) -> None:
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     time.sleep(8)  # started, read what is there, waiting for more
     assert p.poll() is None
-    p.send_signal(signal.SIGINT)
+    p.send_signal(sig)
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 0, stderr
-    assert "still being written when following ended (Ctrl-C)" in " ".join(stderr.split())
+    assert f"still being written when following ended ({said})" in " ".join(stderr.split())
     labels = pl.read_parquet(out)
     assert 0 < len(labels) and "agreement" in stdout

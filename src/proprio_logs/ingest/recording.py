@@ -148,7 +148,7 @@ def open_recording(
     ``fast_path=False`` decodes every message with the library decoder instead of copying fixed
     layouts by offset (for checking: the arrays are the same).
     ``follow`` reads an MCAP that is still being written, as it grows (`FollowSource`), until
-    its writer closes it, it has not grown for ``idle_s`` seconds, or Ctrl-C; ``profile`` must
+    its writer closes it, it has not grown for ``idle_s`` seconds, or Ctrl-C (or SIGTERM); ``profile`` must
     then be given (the topics are not known yet). What arrived by then is the recording.
     ``extra_sensors``: sensors beyond the profile's, decoded in the same pass into
     `Recording.extras` (the analyses' wheel streams); where the file cannot give them it is read
@@ -225,14 +225,22 @@ def _follow(
     prof = resolve_profile(profile, {}, path)
     src = FollowSource(path, idle_s=idle_s)
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.getsignal(signal.SIGINT) if main else None
+    signals = (signal.SIGINT, signal.SIGTERM)  # SIGTERM ends a command as Ctrl-C does (`cli.main`)
+    previous = {s: signal.getsignal(s) for s in signals} if main else {}
+
+    def restore() -> None:
+        for s, handler in previous.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+
+    stopped_by: list[str] = []
 
     def interrupt(signum: int, frame: Any) -> None:  # the first Ctrl-C ends following, a second aborts
+        stopped_by.append("SIGTERM" if signum == signal.SIGTERM else "Ctrl-C")
         src.stop.set()
-        signal.signal(signal.SIGINT, previous or signal.default_int_handler)
+        restore()
 
-    if main:
-        signal.signal(signal.SIGINT, interrupt)
+    for s in previous:
+        signal.signal(s, interrupt)
     try:
         rec = read_source(
             src,
@@ -245,11 +253,10 @@ def _follow(
         )
         stopped = src.stop.is_set()
     finally:
-        if main:
-            signal.signal(signal.SIGINT, previous or signal.default_int_handler)
+        restore()
         src.close()
     if not src.finished:
-        how = "Ctrl-C" if stopped else f"it had not grown for {idle_s:g} s"
+        how = (stopped_by or ["Ctrl-C"])[0] if stopped else f"it had not grown for {idle_s:g} s"
         rec.meta.warnings.append(
             f"{path} was still being written when following ended ({how}): what had arrived was read, the rest "
             f"is not in this result."
