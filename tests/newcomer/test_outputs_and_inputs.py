@@ -95,3 +95,17 @@ def test_warnings_name_the_recording_one_way_in_every_command(tmp_path: Path) ->
         assert r.returncode == 0, r.stderr
         said |= {ln.split(": ")[1] for ln in r.stderr.splitlines() if ln.startswith("warning:")}
     assert said <= {str(SAMPLE)}, said
+
+
+def test_evaluate_predictions_of_recordings_sharing_a_name_are_kept_apart(tmp_path: Path) -> None:
+    for day in ("day1", "day2"):
+        (tmp_path / day).mkdir()
+        (tmp_path / day / SAMPLE.name).write_bytes(SAMPLE.read_bytes())
+    for extra in ((), ("--compare", str(MODEL))):  # the dataset path and the in-process one
+        out = tmp_path / f"pred{len(extra)}"
+        r = cli("evaluate", MODEL, "day1", "day2", "--predictions", out.name, *extra, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        names = sorted(p.name for p in out.iterdir())
+        assert names == ["day1__pepper_interference.predictions.parquet", "day2__pepper_interference.predictions.parquet"]
+    r = cli("evaluate", MODEL, "day1", "--predictions", "one", cwd=tmp_path)
+    assert [p.name for p in (tmp_path / "one").iterdir()] == ["pepper_interference.predictions.parquet"]

@@ -104,7 +104,7 @@ def evaluate_many(
     ray: str | None,
     force: bool,
 ) -> tuple[Any, dict[str, Any], list[dict[str, Any]]]:
-    """``evaluate`` on many recordings: ``(Evaluation or None, {file stem: predictions table},
+    """``evaluate`` on many recordings: ``(Evaluation or None, {`predictions_names`: predictions table},
     the failed inputs as `failures` says them)``."""
     from proprio_logs.fleet import Command, JobSpec
 
@@ -116,8 +116,20 @@ def evaluate_many(
         force=force,
         what="evaluating",
     )
-    stems = {r.recording: Path(r.path).stem or "recording" for r in report.results}
+    names = predictions_names([r.path for r in report.results])
+    stems = {r.recording: names[str(r.path)] for r in report.results}
     tables = {stems[rid]: df.drop("recording") for rid, df in report.tables.items()}
     if out_dir is not None:
         note(report_line(report, "evaluated"))
     return report.evaluation, tables, failures(report)
+
+
+def predictions_names(paths: list[Any]) -> dict[str, str]:
+    """``evaluate --predictions``' file name per path: its stem, or where two recordings share a stem
+    (``day1/run.mcap``, ``day2/run.mcap``) their paths from the common folder (``day1__run``)."""
+    from proprio_logs.fleet import common_folder_ids
+
+    stems = [Path(p).stem or "recording" for p in paths]
+    clash = {s for s in stems if stems.count(s) > 1}
+    ids = common_folder_ids([Path(p) for p in paths]) if clash else []
+    return {str(p): (Path(ids[i]).stem if s in clash else s) for i, (p, s) in enumerate(zip(paths, stems))}

@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from proprio_logs.cli._common import EXIT_ERROR, QuietOpt, cli_errors, error, plural, warn
-from proprio_logs.cli._datasets import evaluate_many
+from proprio_logs.cli._datasets import evaluate_many, predictions_names
 from proprio_logs.cli._evaluate_options import (
     EVALUATE_HELP,
     AblationOpt,
@@ -87,9 +87,8 @@ def evaluate_cmd(
     if here:
         frames = unscored(load_frames(paths, truth_profile(prof, truth), "fusing", failed=failed), truth, failed)
         ev, preds = evaluate_frames(m, frames) if frames else (None, [])
-        tables = {
-            Path(f.source).stem or "recording": predictions_table(p, near_transition(f)) for f, p in zip(frames, preds)
-        }
+        names = predictions_names([f.source for f in frames])
+        tables = {names[str(f.source)]: predictions_table(p, near_transition(f)) for f, p in zip(frames, preds)}
     else:
         ev, tables, failed = evaluate_many(
             model, prof, paths, out_dir=Path(out_arg) if out_arg else None, workers=workers, ray=ray, force=force

@@ -10,7 +10,7 @@ summary keeps earlier jobs' recordings and agrees with its parts (`merge`). Fron
 `run_fleet`. Ray is imported only when a job runs on it (extra ``fleet``).
 """
 
-from proprio_logs.fleet.ids import recording_ids
+from proprio_logs.fleet.ids import common_folder_ids, recording_ids
 from proprio_logs.fleet.inputs import Found, expand_inputs, find_recordings, is_many
 from proprio_logs.fleet.merge import Removed
 from proprio_logs.fleet.progress import FleetProgress
@@ -28,6 +28,7 @@ __all__ = [
     "JobSpec",
     "Removed",
     "Status",
+    "common_folder_ids",
     "expand_inputs",
     "find_recordings",
     "is_many",
