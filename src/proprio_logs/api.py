@@ -35,7 +35,7 @@ from proprio_logs._io import (
     output_targets,
     read_marker,
 )
-from proprio_logs._procs import one_thread_each
+from proprio_logs._procs import one_thread_each, worker_pool
 from proprio_logs.analyze.control import CheckedLabels, DiffResult, label_checked
 from proprio_logs.analyze.control import diff_control as diff_stage
 from proprio_logs.analyze.kinds import kind_of
@@ -200,6 +200,7 @@ __all__ = [
     "train_segments",
     "viewer",
     "window_steps",
+    "worker_pool",
     "write_deviation_records",
     "write_frame",
     "write_frames",
@@ -489,13 +490,7 @@ def load_frames(
     """
     files = [Path(p) for p in paths]
     if workers > 1 and len(files) > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        with (
-            one_thread_each(),
-            ProcessPoolExecutor(min(workers, len(files)), mp_context=multiprocessing.get_context("spawn")) as pool,
-        ):
+        with worker_pool(min(workers, len(files))) as pool:
             futures = [pool.submit(load_frames, [p], profile, trim_s=trim_s) for p in files]
             frames = []
             for p, fut in zip(files, futures):

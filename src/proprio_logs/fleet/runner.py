@@ -23,7 +23,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from proprio_logs.api import one_thread_each
+from proprio_logs.api import worker_pool
 from proprio_logs.errors import ProprioLogsError, one_line
 from proprio_logs.fleet.jobs import run_job
 from proprio_logs.fleet.spec import JobResult, JobSpec, RecordingInput, Status
@@ -124,10 +124,8 @@ def run_local(
     spec: JobSpec, recs: Sequence[RecordingInput], *, workers: int | None = None, on_result: OnResult | None = None
 ) -> list[JobResult]:
     """``workers`` processes (default ``os.cpu_count()``); one worker or one recording runs here,
-    in this process. Processes are spawned (not forked) so they inherit no threads or sessions.
-    A `KeyboardInterrupt` stops the job: the recordings not finished are ``cancelled``."""
-    import multiprocessing
-
+    in this process, else in `worker_pool`'s spawned processes. A `KeyboardInterrupt` stops the
+    job: the recordings not finished are ``cancelled``."""
     n = min(workers or os.cpu_count() or 1, len(recs))
     if workers is not None and workers < 1:
         raise FleetError(f"workers must be at least 1, got {workers}.", param="workers")
@@ -143,15 +141,14 @@ def run_local(
             for rec in recs:
                 done(run_job(spec, rec))
         else:
-            _pool(spec, recs, n, multiprocessing.get_context("spawn"), done)
+            _pool(spec, recs, n, done)
     except KeyboardInterrupt:
         pass
     return [results.get(r.id) or cancelled(r) for r in recs]
 
 
-def _pool(spec: JobSpec, recs: Sequence[RecordingInput], n: int, ctx: Any, done: OnResult) -> None:
-    with one_thread_each():
-        pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_worker_init)
+def _pool(spec: JobSpec, recs: Sequence[RecordingInput], n: int, done: OnResult) -> None:
+    with worker_pool(n, initializer=_worker_init) as pool:
         try:
             with _no_sigint():
                 futures = {pool.submit(_work, spec, rec): rec for rec in recs}
@@ -164,7 +161,6 @@ def _pool(spec: JobSpec, recs: Sequence[RecordingInput], n: int, ctx: Any, done:
         except KeyboardInterrupt:
             _stop_workers(pool)
             raise
-        pool.shutdown(wait=True)
 
 
 def _ray_init(address: str, workers: int | None) -> bool:
