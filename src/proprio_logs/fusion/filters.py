@@ -1,25 +1,11 @@
 """Butterworth design, causal and zero-phase IIR filtering, and a running median, in numpy.
 
-Fusion and the physical check used scipy.signal (``butter``, ``lfilter``, ``lfilter_zi``,
-``sosfiltfilt``) and scipy.ndimage (``median_filter``); importing scipy.signal alone costs ~1 s,
-a third of labelling an hour of Pepper. These are the same operations, checked against scipy in
-tests/fusion/test_filters.py:
-
-- `butter` follows scipy's steps (analog prototype, pre-warped cutoff, bilinear transform,
-  polynomial from the zeros and poles): coefficients equal scipy's to a few ulps.
-- `lfilter` computes the direct-form-II-transposed recursion a block of `BLOCK` readings at a
-  time: inside a block the output is the block's inputs times the impulse response (a lower
-  triangular Toeplitz matrix) plus the block's initial state times the state's response, and only
-  the state is carried from block to block in Python. The same linear map as the recursion,
-  summed in another order, so not bit-equal to scipy (the streaming twin,
-  `fusion.preprocess.Preprocessor.step`, runs the recursion itself). Its rounding grows as poles
-  near the unit circle: measured against a long-double recursion, order 2 at a cutoff of 0.03 of
-  the rate is as exact as scipy (2e-14), at 0.005 within 2e-12 (scipy 2e-13), at 0.0015 5e-11.
-  So filters of order > 2 or with a pole beyond `MAX_POLE` (cutoff below ~0.004 of the rate) go
-  to scipy.signal.lfilter itself, paying its import only then.
-- `filtfilt` is scipy's ``sosfiltfilt`` for one section (odd extension, steady-state start,
-  forward then backward); `running_median` is ``median_filter(mode="nearest")`` (odd sizes: a
-  median is one of the values, so it is exact).
+The same operations as scipy.signal (``butter``, ``lfilter``, ``lfilter_zi``, ``sosfiltfilt``) and
+scipy.ndimage (``median_filter``), checked against them in tests/fusion/test_filters.py, because
+importing scipy.signal alone costs ~1 s, a third of labelling an hour of Pepper. `lfilter` runs
+the recursion a block of `BLOCK` readings at a time; a filter it would compute less exactly
+(order > 2, a pole beyond `MAX_POLE`) goes to scipy itself, paying its import only then.
+How each matches scipy, and the accuracy measured: docs/calibration.md ("fusion/filters.py").
 """
 
 from __future__ import annotations

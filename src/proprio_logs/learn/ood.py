@@ -1,32 +1,14 @@
 """Is a recording like the data a model was trained on? Training statistics and their score.
 
 A model file may carry `TrainingStats` (JSON under the ONNX metadata property
-``proprio_logs.training_stats``, beside the model's own ``proprio_logs`` property): per input
-attribute the mean, standard deviation and quantiles of the valid training rows (raw fused
-units, before the model's scaler), plus the window score's calibration.
-
-What is scored: the **input attributes**, one at a time, and a window-level score built from
-them, which catches values a training recording never took (an IMU mounted at another angle, a
-current sensor with another gain or offset, a joint calibrated elsewhere); and, for models that
-export them (TCNs, ``features_seq``), the network's **penultimate features** (`FeatureStats`),
-which also catch a new *combination* of familiar values (a body that does not lean when it drives).
-
-Per step t and attribute a, the excess is how far the value lies outside the training's
-[0.1 %, 99.9 %] quantiles, in units of the attribute's training spread (its 1 %..99 % width,
-at least `MIN_WIDTH_SD` training standard deviations and `MIN_WIDTH_REL` of its median's
-magnitude, so that a near-constant reading such as gravity along the vertical is not judged by
-the bias of the one robot that recorded the training data)::
-
-    e[t, a] = max(0, x - q99.9, q0.1 - x) / width_a
-
-A window's score is ``max_a mean_{t in window} e[t, a]`` (the model's window, placed as the model
-places it); a window is out of distribution above ``threshold``, a recording when more than
-``warn_share`` of its windows are. The feature score of a window is its Mahalanobis distance to
-the nearest class mean of the training windows' features (one covariance shared by the classes),
-averaged over `SMOOTH_STEPS` steps, out of distribution above `FEATURE_MARGIN` times the training
-recordings' 99.9 % quantile of it; a recording when more than `FEATURE_WARN_SHARE` of its steps
-are. A recording is flagged when either score flags it. Torch-free
-and onnxruntime-free (numpy only).
+``proprio_logs.training_stats``): per input attribute the quantiles of the valid training rows
+(raw fused units, before the model's scaler) and, for models that export them (TCNs), the
+network's penultimate features (`FeatureStats`). The attribute score catches values a training
+recording never took (an IMU mounted at another angle, a sensor with another gain or offset); the
+feature score also a new combination of familiar values (a body that does not lean when it
+drives). A recording is flagged when either flags more than its share of windows or steps.
+Torch-free and onnxruntime-free (numpy only). The scores, and how their thresholds were set:
+docs/calibration.md ("learn/ood.py").
 """
 
 from __future__ import annotations
