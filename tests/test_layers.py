@@ -144,3 +144,41 @@ def test_the_cli_and_the_fleet_go_through_the_front_door() -> None:
 
 def _fleet_modules() -> set[str]:
     return {p.stem for p in (SRC / "fleet").glob("*.py")}
+
+
+TESTS = Path(__file__).parent
+
+
+def _named(folder: Path, module: str) -> bool:
+    """Whether a test module in ``folder`` names ``module``: ``test_<module>.py`` or
+    ``test_<module>_<aspect>.py`` (a leading underscore dropped: ``_io`` -> ``test_io_force.py``)."""
+    name = module.lstrip("_")
+    return any(p.stem == f"test_{name}" or p.stem.startswith(f"test_{name}_") for p in folder.glob("test_*.py"))
+
+
+def _unnamed_modules() -> list[str]:
+    """src modules (``__init__`` aside) no test module names: ``pkg/mod.py`` is named in
+    ``tests/pkg/``, a top-level ``mod.py`` in ``tests/`` or in its own folder ``tests/<mod>/``."""
+    out = []
+    for p in sorted(SRC.rglob("*.py")):
+        rel = p.relative_to(SRC)
+        if p.stem == "__init__":
+            continue
+        folder = TESTS.joinpath(*rel.parts[:-1])
+        own = TESTS / p.stem.lstrip("_")
+        if not (_named(folder, p.stem) or (len(rel.parts) == 1 and own.is_dir() and any(own.glob("test_*.py")))):
+            out.append(str(rel))
+    return out
+
+
+def test_tests_mirror_the_packages() -> None:
+    """tests/ mirrors src/: every package of proprio_logs has its tests folder ``tests/<package>/``.
+    Subpackages without their folder and modules no test module names yet are printed as a note
+    (``pytest -rP tests/test_layers.py`` shows it), not failed, until the whole tree is mirrored."""
+    packages = sorted(p.parent.relative_to(SRC) for p in SRC.rglob("__init__.py") if p.parent != SRC)
+    assert [str(p) for p in packages if len(p.parts) == 1 and not (TESTS / p).is_dir()] == []
+    sub = [str(p) for p in packages if len(p.parts) > 1 and not (TESTS / p).is_dir()]
+    unnamed = _unnamed_modules()
+    if sub or unnamed:
+        print(f"tests/ does not mirror src/ yet: {len(sub)} subpackage(s) without their tests folder ({', '.join(sub)}); "
+              f"{len(unnamed)} module(s) no test module names:\n  " + "\n  ".join(unnamed))

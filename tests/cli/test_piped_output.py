@@ -14,7 +14,7 @@ from proprio_logs.cli import _common, _progress, app
 from proprio_logs.cli._common import PipeAwareConsole
 from proprio_logs.cli._progress import PlainProgress
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "sample_logs" / "pepper_interference.mcap"
 runner = CliRunner()
 

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from proprio_logs.cli import app
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 SAMPLE = ROOT / "sample_logs" / "pepper_interference.mcap"
 MODEL = ROOT / "models" / "pepper.onnx"
 runner = CliRunner()

@@ -14,7 +14,7 @@ import pytest
 from proprio_logs import open_recording
 from proprio_logs.profiles import parse_profile
 
-TOOLS = Path(__file__).resolve().parents[1] / "tools" / "datasets"
+TOOLS = Path(__file__).resolve().parents[2] / "tools" / "datasets"
 T0 = 1_600_000_000_000_000_000
 LABEL = {"topic": "/activity/commanded", "field": "data"}
 IMU = {

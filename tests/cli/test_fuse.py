@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import polars as pl
 import pytest
+from fusion.synth import pepper_like, script_annotations, write_mcap  # tests/fusion (tests/ is on sys.path)
 from typer.testing import CliRunner
 
 from proprio_logs.cli import app
 from proprio_logs.fusion import read_frame, read_frames
 from proprio_logs.profiles import load_profile
-
-from .synth import pepper_like, script_annotations, write_mcap
 
 runner = CliRunner()
 

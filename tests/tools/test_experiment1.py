@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("torch")
 
-TOOL = Path(__file__).resolve().parents[1] / "tools" / "experiment1.py"
+TOOL = Path(__file__).resolve().parents[2] / "tools" / "experiment1.py"
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ from proprio_logs.writers import RecordingWriter
 
 pytest.importorskip("torch")
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 BENCH = ROOT / "tools" / "bench" / "real_data.py"
 WRITER = ROOT / "tools" / "train_default_models.py"
 T0 = 1_600_000_000_000_000_000
