@@ -8,7 +8,8 @@ a randomised one, unit ``seed % 7 + 1``), fits the body model on the first set
 Recordings already simulated into ``--out`` are reused. For your own robot, ``--recordings`` and
 ``--calib-recordings`` name its clean recordings instead (labelled with the profile's shipped or
 matched classifier, as ``diff-control`` does), and ``-o`` the model file; ``diff-control --body``
-or ``<models>/<profile>-body.onnx`` uses it.
+or ``<models>/<profile>-body.onnx`` uses it. ``proprio-logs train --kind body`` runs the same fit
+and calibration (`api.train_body_model`) on the recordings it is given.
 
     .venv/bin/python tools/train_body_model.py [--fit N] [--fit-from SEED] [--calib N] [--calib-from SEED]
         [--out DIR] [-o models/pepper-body.onnx]
@@ -25,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-GROUPS = ("motion", "slip", "load", "force")
 
 
 def clean_recordings(seeds: list[int], out: Path) -> list[Path]:
@@ -71,9 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     if (args.recordings is None) != (args.calib_recordings is None):
         ap.error("--recordings and --calib-recordings go together (fit on some, calibrate on others)")
 
-    from proprio_logs.analyze.physical.detector import calibrate, peak_values
-    from proprio_logs.analyze.physical.fit import fit_body_model
-    from proprio_logs.analyze.physical.residuals import residuals
+    from proprio_logs.api import train_body_model
 
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -83,31 +81,19 @@ def main(argv: list[str] | None = None) -> int:
         fit_paths = clean_recordings(list(range(args.fit_from, args.fit_from + args.fit)), args.out)
         calib_paths = clean_recordings(list(range(args.calib_from, args.calib_from + args.calib)), args.out)
     fit = [signals_of(p) for p in fit_paths]
-    profile = fit[0][1]
-    model = fit_body_model(
-        [s for s, _ in fit], profile, training={"recordings": [p.name for p in fit_paths], "simulator": "proprio-logs sim"}
+    res = train_body_model(
+        [s for s, _ in fit],
+        [signals_of(p)[0] for p in calib_paths],
+        fit[0][1],
+        training={"recordings": [p.name for p in fit_paths], "simulator": "proprio-logs sim"},
+        calib_names=[p.name for p in calib_paths],
     )
-    params = model.params
-    peaks: dict[str, list[np.ndarray]] = {}
-    hours = 0.0
-    for p in calib_paths:
-        sig, _ = signals_of(p)
-        r = residuals(model, sig)
-        for g in GROUPS:
-            cols = r.group(g)
-            if len(cols):
-                peaks.setdefault(g, []).append(peak_values(r.z[:, cols], params.cusum_k))
-        hours += r.valid.sum() / sig.rate_hz / 3600
-    share = params.false_alarms_per_h / len(peaks)
-    cals = {g: calibrate(v, hours, share) for g, v in peaks.items()}
-    info = {g: c.as_dict() for g, c in cals.items()} | {"recordings": [p.name for p in calib_paths]}
-    model = model.with_thresholds({g: c.threshold for g, c in cals.items()}, info)
-    model.save(args.output)
-    print(f"wrote {args.output} from {hours:.2f} h of clean recordings, {time.perf_counter() - t0:.0f} s:")
-    for g, c in cals.items():
-        top = float(np.concatenate(peaks[g]).max())
+    res.model.save(args.output)
+    print(f"wrote {args.output} from {res.hours:.2f} h of clean recordings, {time.perf_counter() - t0:.0f} s:")
+    for g, c in res.calibrations.items():
+        top = float(np.concatenate(res.peaks[g]).max())
         print(
-            f"  {g}: threshold {c.threshold:.1f} for {share:.3g}/h (largest clean peak {top:.1f}; "
+            f"  {g}: threshold {c.threshold:.1f} for {res.share:.3g}/h (largest clean peak {top:.1f}; "
             f"tail fitted on {c.fit_range[0]:.1f}..{c.fit_range[1]:.1f}: rate = exp({c.a:.2f} - {c.b:.3f} h))"
         )
     return 0

@@ -41,6 +41,7 @@ from proprio_logs.analyze.control import diff_control as diff_stage
 from proprio_logs.analyze.kinds import kind_of
 from proprio_logs.analyze.label import LabelResult, label_recording, summarize
 from proprio_logs.analyze.physical import BodyModel, wheel_sensors
+from proprio_logs.analyze.physical.training import train_body_model  # registers the body model kind
 from proprio_logs.analyze.segments import SEGMENTS_SUFFIX, SegmentReport, segment_report
 from proprio_logs.errors import ModelError, ProfileError
 from proprio_logs.export.activity_channels import TOPICS as ACTIVITY_TOPICS
@@ -90,6 +91,7 @@ from proprio_logs.learn.evaluate import (
 from proprio_logs.learn.evaluate import evaluate as evaluate_frames
 from proprio_logs.learn.evaluate import evaluate as evaluate_stage
 from proprio_logs.learn.inference import OnnxModel, check_model_file, load_model, open_model
+from proprio_logs.learn.kinds import FitRequest, ModelKind, fit_hook, needs_torch, train_kinds
 from proprio_logs.learn.metadata import MODEL_KINDS, SEGMENT_KINDS, check_window, model_kind
 from proprio_logs.learn.segments import is_segment_kind, open_segment_model, save_segment_model, train_segments
 from proprio_logs.learn.train import TrainResult, default_window_s
@@ -110,6 +112,7 @@ __all__ = [
     "CheckedLabels",
     "Deviation",
     "DiffResult",
+    "FitRequest",
     "Follow",
     "FusedFrame",
     "LabelResult",
@@ -119,6 +122,7 @@ __all__ = [
     "MAX_SECONDS",
     "MIN_RATE_HZ",
     "MODEL_KINDS",
+    "ModelKind",
     "OnnxModel",
     "Predictions",
     "Profile",
@@ -157,6 +161,7 @@ __all__ = [
     "evaluate_frames",
     "evaluate_predictions",
     "evaluate_together",
+    "fit_hook",
     "frame_deviation_records",
     "fuse",
     "is_rosbag2",
@@ -172,6 +177,7 @@ __all__ = [
     "mark_ours",
     "model_kind",
     "near_transition",
+    "needs_torch",
     "one_thread_each",
     "open_model",
     "open_recording",
@@ -197,6 +203,8 @@ __all__ = [
     "split_bag_files",
     "summarize",
     "train",
+    "train_body_model",
+    "train_kinds",
     "train_segments",
     "viewer",
     "window_steps",

@@ -34,6 +34,15 @@ CheckPhysicalOpt = Annotated[
         help="Check wheel odometry against the IMU (wheeled robots).",
     ),
 ]
+BodyOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--body",
+        metavar="BODY.onnx",
+        help="Body model for the physical check (train --kind body; default: the profile's shipped one).",
+        dir_okay=False,
+    ),
+]
 DatasetOutputOpt = Annotated[
     str | None,
     typer.Option(

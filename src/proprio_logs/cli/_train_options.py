@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from enum import Enum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from proprio_logs.api import ModelKind
 from proprio_logs.cli._complete import complete_profile
 
 Recs = Annotated[
@@ -48,12 +50,7 @@ WindowSOpt = Annotated[
     typer.Option("--window-s", metavar="SECONDS", help="Seconds per input (see above).", show_default=False),
 ]
 
-TRAIN_OPTIONS_HELP = """--window-s is made the nearest odd number of grid steps (5 to 255); the
-default is the kind's: 3.1 s for tcn and tcn-causal, 0.5 s for lstm-ref (31
-and 5 steps at 10 Hz); --window gives the steps instead (odd for the TCNs).
---epochs defaults to the kind's: 30 for the TCNs, 20 for lstm-ref.
-
-Without --val, --holdout of the recordings (at least one of 3 or more, drawn
+TRAIN_OPTIONS_HELP = """Without --val, --holdout of the recordings (at least one of 3 or more, drawn
 by --seed, so that every class two recordings have is in both parts) is held
 out for validation and early stopping, and a time block of that share of a
 recording where a class is in only one (of each, under 3 recordings); 0
@@ -61,6 +58,27 @@ trains on all, every epoch. --class-weights auto weighs the loss by inverse
 class frequency (square root, at most 10x) when the largest class has over 4x
 the windows of the smallest. --threads 1 is fastest on a shared 2-core
 machine (tools/bench/bench_train.py)."""
+
+
+def _grouped(values: dict[str, str]) -> str:
+    """``"3.1 s for tcn and tcn-causal, 0.5 s for lstm-ref"`` from kind -> value, values in first-seen order."""
+    by: dict[str, list[str]] = {}
+    for kind, v in values.items():
+        by.setdefault(v, []).append(kind)
+    return ", ".join(
+        f"{v} for {' and '.join(ks) if len(ks) < 3 else ', '.join(ks[:-1]) + ' and ' + ks[-1]}" for v, ks in by.items()
+    )
+
+
+def train_options_help(kinds: Sequence[ModelKind]) -> str:
+    """The window, epochs and validation paragraphs of ``train --help``, the defaults from ``kinds``
+    (the per-step classifiers of the registry, in its order)."""
+    odd = [k.name for k in kinds if k.odd_window]
+    steps = " and ".join(dict.fromkeys(str(k.window) for k in kinds))
+    window = f"""--window-s is made the nearest odd number of grid steps (5 to 255); the
+default is the kind's: {_grouped({k.name: f"{k.window / 10:g} s" for k in kinds})} ({steps} steps at 10 Hz); --window gives the steps instead{f" (odd for {' and '.join(odd)})" if odd else ""}.
+--epochs defaults to the kind's: {_grouped({k.name: str(k.epochs) for k in kinds})}."""
+    return f"{window}\n\n{TRAIN_OPTIONS_HELP}"
 
 
 class ClassWeights(str, Enum):

@@ -11,6 +11,7 @@ from proprio_logs.cli._common import EXIT_ERROR, QuietOpt, cli_errors, error, er
 from proprio_logs.cli._datasets import diff_dataset
 from proprio_logs.cli._diff_options import (
     DIFF_HELP,
+    BodyOpt,
     CheckPhysicalOpt,
     CleanOpt,
     CsvOpt,
@@ -45,6 +46,7 @@ def diff_control_command(
     csv_out: CsvOpt = None,
     clean: CleanOpt = None,
     physical: CheckPhysicalOpt = True,
+    body: BodyOpt = None,
     profile: ProfileOpt = None,
     force: ForceOpt = False,
     time_source: TimeSourceOpt = None,
@@ -63,7 +65,7 @@ def diff_control_command(
         output_targets,
         write_deviation_records,
     )
-    from proprio_logs.errors import OutputError, ProprioLogsError
+    from proprio_logs.errors import ModelError, OutputError, ProprioLogsError
     from proprio_logs.fleet import expand_inputs
 
     paths = expand_inputs(recordings or [], from_list=from_list)
@@ -72,6 +74,8 @@ def diff_control_command(
     if out_arg is not None:
         if clean is not None:
             raise OutputError("--clean writes one fused frame per recording; run it without -o OUT/.")
+        if body is not None:
+            raise ModelError("--body checks recordings one by one; run it without -o OUT/.", param="body")
         return diff_dataset(
             paths,
             Path(out_arg),
@@ -106,6 +110,7 @@ def diff_control_command(
                     model=model,
                     min_duration_s=min_duration,
                     physical=physical,
+                    body=body,
                     profile=profile,
                     time_source=ts,
                     progress=track.reading(rec.name),

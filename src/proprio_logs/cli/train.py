@@ -6,20 +6,20 @@ from __future__ import annotations
 import time
 from enum import Enum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from proprio_logs.api import MODEL_KINDS, SEGMENT_KINDS
-from proprio_logs.cli._common import QuietOpt, cli_errors, note, plural, warn_for
+from proprio_logs.api import MODEL_KINDS, FitRequest, fit_hook, needs_torch, train_kinds
+from proprio_logs.cli._common import QuietOpt, cli_errors, note, warn_for
 from proprio_logs.cli._extras import need
 from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._frames import load_frames
 from proprio_logs.cli._help import table
-from proprio_logs.cli._options import ForceOpt, JsonOpt, wrote
+from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix
+from proprio_logs.cli._train_data import CliTrainData
 from proprio_logs.cli._train_options import (
-    TRAIN_OPTIONS_HELP,
     ClassWeights,
     ClassWeightsOpt,
     EpochsOpt,
@@ -35,29 +35,20 @@ from proprio_logs.cli._train_options import (
     ValOpt,
     WindowOpt,
     WindowSOpt,
+    train_options_help,
 )
 from proprio_logs.cli._train_report import epoch_progress, report_trained
 
-KINDS = {
-    **{
-        k: m.description for k, m in sorted(MODEL_KINDS.items(), key=lambda kv: (kv[0] != "tcn", kv[0] != "tcn-causal"))
-    },
-    **{k: f"(segment model) {d}" for k, d in SEGMENT_KINDS.items()},
-}
-"""Every kind train offers, with its description from the model-kind registry (`learn.metadata`)."""
+KINDS = dict(train_kinds())
+"""Every kind train offers, with its description, from the model-kind registry (`learn.kinds`)."""
 
+if TYPE_CHECKING:
 
-class Kind(str, Enum):
-    """The kinds of `KINDS` (a test checks they are the same)."""
+    class Kind(str, Enum):
+        """The kinds of `KINDS`."""
 
-    tcn = "tcn"
-    tcn_causal = "tcn-causal"
-    lstm_ref = "lstm-ref"
-    hausdorff_nn = "hausdorff-nn"
-    lstm_mixed = "lstm-mixed"
-    lstm_per_n = "lstm-per-n"
-    gru_prefix = "gru-prefix"
-    lda_prefix = "lda-prefix"
+else:
+    Kind = Enum("Kind", {k.replace("-", "_"): k for k in KINDS}, type=str)
 
 
 TRAIN_HELP = f"""Train an activity model on recordings (split by file) and write it as one
@@ -71,10 +62,11 @@ validation gain, keeping the best epoch.
 
 {table("--kind (default tcn):", KINDS.items())}
 
-{TRAIN_OPTIONS_HELP}
+{train_options_help([MODEL_KINDS[k] for k in KINDS if k in MODEL_KINDS and MODEL_KINDS[k].classifier])}
 
 A segment model labels each annotated segment as a whole from its first n
-readings (label --segments, evaluate --early).
+readings (label --segments, evaluate --early). A body model (wheeled bases)
+is what diff-control --body checks the base's motion with.
 
 --json prints the model written (kind, window, attributes, epochs, metrics,
 per-class validation, per-epoch history)."""
@@ -84,7 +76,9 @@ def train_cmd(
     profile: TrainProfileOpt,
     output: ModelOutputOpt,
     recordings: Recs = None,
-    kind: Annotated[Kind, typer.Option("--kind", "-k", metavar="KIND", help="The model kind (see above).")] = Kind.tcn,
+    kind: Annotated[Kind, typer.Option("--kind", "-k", metavar="KIND", help="The model kind (see above).")] = Kind(
+        "tcn"
+    ),
     sensors: SensorsOpt = None,
     trim: TrimOpt = 0.0,
     val: ValOpt = None,
@@ -106,28 +100,21 @@ def train_cmd(
     from proprio_logs.errors import ModelError
     from proprio_logs.fleet import expand_inputs
 
-    need("torch", "train")  # before any input is read: training is torch's
+    if needs_torch(kind.value):
+        need("torch", "train")  # before any input is read: training is torch's
     check_suffix(output, (".onnx",))
     prof = load_profile(profile)
     recordings = expand_inputs(recordings or [], from_list=from_list)
-    from proprio_logs.api import is_segment_kind, save_segment_model, train_segments
-
-    if is_segment_kind(kind.value):  # whole-segment models (learn.segments): first n readings -> motion
-        check_output(output, inputs=list(recordings), force=force)
-        seg = train_segments(
-            load_frames(recordings, prof, "fusing"),
-            prof,
-            kind=kind.value,
-            attributes=attributes_of(prof, sensors),
-            epochs=epochs,
-            seed=seed,
-        )
-        save_segment_model(seg, output)
-        wrote(
-            output,
-            f": {kind.value} segment model, {plural(len(seg.metadata.classes), 'class', 'classes')}, "
-            f"{plural(seg.n_train, 'segment')}, {seg.seconds:.1f} s",
-        )
+    val = expand_inputs(val) if val else []
+    hook = fit_hook(kind.value)
+    if hook is not None:  # a kind that trains in its own way (segment models, the body model)
+        check_output(output, inputs=[*recordings, *val], force=force)
+        request = FitRequest(kind.value, prof, recordings, val, attributes_of(prof, sensors), epochs, seed, holdout)
+        fitted = hook(request, CliTrainData(prof))
+        fitted.save(output)
+        wrote(output, f": {fitted.summary}")
+        if as_json:
+            emit_json({"path": str(output), "kind": kind.value, "summary": fitted.summary})
         return
     spec = model_kind(kind.value)
     if window is not None and window_s is not None:
@@ -139,7 +126,6 @@ def train_cmd(
         if said:
             note(f"window: {said}")
     check_window(kind.value, window)
-    val = expand_inputs(val) if val else []
     check_output(output, inputs=[*recordings, *val], force=force)
     attrs = attributes_of(prof, sensors)
     frames = load_frames(recordings, prof, "fusing", trim_s=trim if trim > 0 else None)

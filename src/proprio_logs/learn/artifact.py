@@ -1,8 +1,8 @@
 """Writing a trained model as one self-contained ``.onnx`` file (torch + onnx; training side).
 
 The graph takes raw fused windows ``x: float32[N, W, d]`` and returns ``proba: float32[N, C]``;
-the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata properties. A TCN
-also takes ``x: float32[N, R, d]`` with R >= W rows and returns ``proba_seq: float32[N, R - W + 1,
+the scaler is folded in, and `ModelMetadata` is stored as JSON in the metadata properties. A kind
+with a sequence export (`kinds.ModelKind.sequence`: the TCNs) also takes ``x: float32[N, R, d]`` with R >= W rows and returns ``proba_seq: float32[N, R - W + 1,
 C]``, every window's probabilities from one pass, and ``features_seq: float32[N, R - W + 1, F]``,
 every window's penultimate features (`features.WithFeatures`; inference uses both).
 """
@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from proprio_logs._io import atomic_path
+from proprio_logs.learn.kinds import MODEL_KINDS
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 
 INPUT = "x"
@@ -40,11 +41,12 @@ def to_onnx_bytes(
     import torch
 
     from proprio_logs.learn.features import WithFeatures
-    from proprio_logs.learn.models import Exported, Tcn
+    from proprio_logs.learn.models import Exported
 
     model.eval()
     outputs, out_axes = [OUTPUT], {OUTPUT: {0: "batch"}}
-    if input_axes is None and isinstance(model, Exported) and isinstance(model.net, Tcn):
+    kind = MODEL_KINDS[metadata.kind] if metadata.kind in MODEL_KINDS else None
+    if input_axes is None and kind is not None and kind.sequence and isinstance(model, Exported):
         model = WithFeatures(model).eval()
         input_axes = {0: "batch", 1: "rows"}
         outputs += [OUTPUT_SEQ, OUTPUT_FEATURES]

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from proprio_logs.errors import ModelError
+from proprio_logs.learn.kinds import MODEL_KINDS, SEGMENT_KINDS, ModelKind, check_window, file_kinds, model_kind
 from proprio_logs.limits import (
     MAX_ITEMS,
     MAX_NAME_CHARS,
@@ -28,77 +29,16 @@ from proprio_logs.limits import (
 METADATA_KEY = "proprio_logs"
 FORMAT_VERSION = 1
 
-
-@dataclass(frozen=True)
-class ModelKind:
-    """A trainable architecture: its input window (grid steps) and whether it sees the future."""
-
-    name: str
-    window: int
-    causal: bool
-    epochs: int
-    description: str
-    augment: tuple[float, float] = (0.0, 0.0)
-    """Training noise per value and per-window offset, in scaled units (see `train.train`)."""
-    cosine: bool = False
-    """Cosine learning-rate decay over the epochs (else Adam's constant rate, as in the method)."""
-
-
-MODEL_KINDS: dict[str, ModelKind] = {
-    k.name: k
-    for k in (
-        ModelKind(
-            "lstm-ref", 5, True, 20, "the reference method's network: LSTM(32)-BN-LSTM(32)-BN-Dense, 5 steps up to t"
-        ),
-        ModelKind(
-            "tcn",
-            31,
-            False,
-            30,
-            "dilated temporal convolutions over 31 steps centred at t (offline labelling)",
-            (0.1, 0.3),
-            True,
-        ),
-        ModelKind(
-            "tcn-causal", 31, True, 30, "the same network over the 31 steps up to t (online use)", (0.1, 0.3), True
-        ),
-    )
-}
-
-SEGMENT_KINDS: dict[str, str] = {
-    "hausdorff-nn": "the method's nearest neighbour to per-class centroids under the Hausdorff distance",
-    "lstm-mixed": "the method's mixed-length LSTM: one network, prefixes zero-padded in front",
-    "lstm-per-n": "the method's length-dependent LSTMs: one network per prefix length",
-    "gru-prefix": "a causal GRU over the prefix, trained at every step (this project's)",
-    "lda-prefix": "a shrinkage linear discriminant per prefix length on the time-aligned readings (this project's)",
-}
-"""The segment classifiers (`proprio_logs.learn.segments`, which trains them), kept here with
-`MODEL_KINDS` so that reading a model's metadata knows every kind there is."""
-
-
-def model_kind(name: str) -> ModelKind:
-    """The `ModelKind` called ``name``; `ModelError` listing the known kinds otherwise."""
-    try:
-        return MODEL_KINDS[name]
-    except KeyError:
-        raise ModelError(
-            f"kind {name!r} is no model kind; expected one of {', '.join(MODEL_KINDS)}.", param="kind"
-        ) from None
-
-
-def check_window(kind: str, window: int) -> None:
-    """`ModelError` for a window the ``kind`` cannot span (TCNs: odd, >= 3; the LSTM: >= 2; any:
-    at most `MAX_WINDOW`)."""
-    if window > MAX_WINDOW:
-        raise ModelError(f"window must be at most {MAX_WINDOW:,} steps, got {window:,}.", param="window")
-    if kind == "lstm-ref":
-        if window < 2:
-            raise ModelError(f"window must be at least 2 steps for lstm-ref, got {window}.", param="window")
-    elif window < 3 or window % 2 == 0:
-        raise ModelError(
-            f"window must be an odd number of steps >= 3 for {kind} (its convolutions span an odd number), got {window}.",
-            param="window",
-        )
+__all__ = [
+    "FORMAT_VERSION",
+    "METADATA_KEY",
+    "MODEL_KINDS",
+    "SEGMENT_KINDS",
+    "ModelKind",
+    "ModelMetadata",
+    "check_window",
+    "model_kind",
+]
 
 
 @dataclass(frozen=True)
@@ -193,8 +133,9 @@ def _check(d: Mapping[str, Any], source: str) -> None:
         return ModelError(f"{source}: model metadata {key!r} must be {expected}, got {short_repr(d.get(key))}.")
 
     kind = d["kind"]
-    if not isinstance(kind, str) or kind not in MODEL_KINDS and kind not in SEGMENT_KINDS:
-        raise bad("kind", f"one of {', '.join([*MODEL_KINDS, *SEGMENT_KINDS])}")
+    kinds = file_kinds()
+    if not isinstance(kind, str) or kind not in kinds:
+        raise bad("kind", f"one of {', '.join(kinds)}")
     for key in ("profile_name", "profile_hash"):
         if not isinstance(d[key], str) or not 0 < len(d[key]) <= MAX_NAME_CHARS:
             raise bad(key, f"a string of 1 to {MAX_NAME_CHARS} characters")
@@ -205,17 +146,17 @@ def _check(d: Mapping[str, Any], source: str) -> None:
             raise bad(key, f"a list of {least} to {MAX_ITEMS:,} distinct names of at most {MAX_NAME_CHARS} characters")
     if not isinstance(d["causal"], bool):
         raise bad("causal", "true or false")
-    causal = MODEL_KINDS[kind].causal if kind in MODEL_KINDS else True  # a segment model reads a prefix
+    step = MODEL_KINDS[kind] if kind in MODEL_KINDS else None  # else a segment model, which reads a prefix
+    causal = step.causal if step is not None else True
     if d["causal"] != causal:
         raise bad("causal", f"{str(causal).lower()} for a {kind} model")
     window = d["window"]
     if not isinstance(window, int) or isinstance(window, bool):
         raise bad("window", "a whole number of grid steps")
-    if kind in MODEL_KINDS:
-        try:
-            check_window(kind, window)
-        except ModelError as err:
-            raise bad("window", str(err).removeprefix("window must be ").split(", got")[0]) from None
+    if step is not None:
+        problem = step.window_problem(window)
+        if problem is not None:
+            raise bad("window", problem.removeprefix("window must be ").split(", got")[0])
     elif not 1 <= window <= MAX_WINDOW:
         raise bad("window", f"from 1 to {MAX_WINDOW:,} readings (the longest prefix)")
     if window * len(d["attributes"]) > MAX_WINDOW_VALUES:

@@ -6,11 +6,13 @@ scaler in front and the softmax behind, which is what goes into the ONNX file.
 
 from __future__ import annotations
 
+from typing import Protocol, runtime_checkable
+
 import numpy as np
 import torch
 from torch import nn
 
-from proprio_logs.learn.metadata import check_window, model_kind
+from proprio_logs.learn.kinds import check_window, model_kind
 
 
 class LstmRef(nn.Module):
@@ -131,8 +133,23 @@ class Tcn(nn.Module):
         h = self.body(x.transpose(1, 2))  # (N, C, W - receptive + 1)
         return self.fc(h[:, :, -1])
 
+    def steps(self, x: torch.Tensor) -> torch.Tensor:
+        """Penultimate features float32[N, R - W + 1, channels] of every window in R >= W rows."""
+        return self.body(x.transpose(1, 2)).transpose(1, 2)  # type: ignore[no-any-return]
+
     def penalty(self) -> torch.Tensor:
         return torch.zeros(())
+
+
+@runtime_checkable
+class SequenceNet(Protocol):
+    """What a kind with a sequence export (`kinds.ModelKind.sequence`) builds: ``steps`` gives the
+    penultimate features of every window in its input at once (unpadded, so step k sees exactly
+    rows k .. k + W - 1) and ``fc`` maps them to logits; `features.WithFeatures` exports both."""
+
+    fc: nn.Module
+
+    def steps(self, x: torch.Tensor) -> torch.Tensor: ...
 
 
 def tcn_dilations(window: int) -> tuple[int, ...]:
@@ -148,16 +165,25 @@ def tcn_dilations(window: int) -> tuple[int, ...]:
     return tuple(out)
 
 
+def build_lstm_ref(d: int, n_classes: int, window: int) -> LstmRef:
+    """``lstm-ref``'s builder (`kinds.ModelKind.build`): any window, the LSTM reads every step."""
+    return LstmRef(d, n_classes)
+
+
+def build_tcn(d: int, n_classes: int, window: int) -> Tcn:
+    """The TCNs' builder (`kinds.ModelKind.build`): dilations that span exactly ``window`` (odd)."""
+    net = Tcn(d, n_classes, dilations=tcn_dilations(window))
+    assert net.window == window
+    return net
+
+
 def build(kind: str, d: int, n_classes: int, window: int | None = None) -> nn.Module:
     """A freshly initialised network of ``kind`` over ``window`` steps (default: the kind's);
     seed torch first for reproducibility."""
     spec = model_kind(kind)
     window = spec.window if window is None else window
     check_window(kind, window)
-    if kind == "lstm-ref":
-        return LstmRef(d, n_classes)
-    net = Tcn(d, n_classes, dilations=tcn_dilations(window))
-    assert net.window == window
+    net: nn.Module = spec.network(d, n_classes, window)
     return net
 
 

@@ -1,18 +1,22 @@
 """The segment networks and their training loops (torch; see `segments` for what each kind is).
 
 Every module maps raw prefixes float32[B, n, d] to probabilities float32[B, C] and is exported
-with a dynamic batch and length axis.
+with a dynamic batch and length axis. Each kind's fitting (`kinds.SegmentKind.train`) is one of
+the ``fit_*`` functions at the end: `kinds.SegmentData` in, the module and its training notes out.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
+from proprio_logs.learn.kinds import SegmentData
 from proprio_logs.learn.models import LstmRef
+from proprio_logs.learn.segments import HAUSDORFF_TAU, LDA_FOLDS, LDA_SHRINKAGES, LDA_WINDOW
 
 
 class HausdorffCentroids(nn.Module):
@@ -402,8 +406,85 @@ def fit_gru(
     return net.eval()
 
 
-def to_onnx_bytes(model: nn.Module, metadata) -> bytes:
-    """Export with a dynamic batch and length axis, metadata JSON in the ``proprio_logs`` property."""
-    from proprio_logs.learn import artifact
+def _scaler(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and scale (std, 1 where constant) over every reading of the segments ``x`` [m, L, d]."""
+    rows = x.reshape(-1, x.shape[2]).astype(np.float64)
+    mean, std = rows.mean(axis=0), rows.std(axis=0)
+    return mean, np.where(std > 1e-8, std, 1.0)
 
-    return artifact.to_onnx_bytes(model, metadata, input_axes={0: "batch", 1: "readings"}, what="segment model")
+
+def fit_hausdorff(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
+    """``hausdorff-nn``: the element-wise mean of each class's segments as its centroid."""
+    x, y = data.x, data.y
+    cents = np.stack([x[y == k].mean(axis=0) for k in range(data.n_classes)])
+    return HausdorffCentroids(cents, HAUSDORFF_TAU), {}
+
+
+def fit_lda_prefix(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
+    """``lda-prefix``: one discriminant per n, its shrinkage chosen by cross-validation by recording."""
+    from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+
+    x, y, n, groups = data.x, data.y, data.n_classes, data.groups
+    with threadpool_limits(1, "blas"):  # one thread as torch's: faster on a busy 2-core machine, reproducible
+        acc = lda_cv_accuracy(x, y, n, groups, LDA_SHRINKAGES, folds=LDA_FOLDS)
+        shrink = choose_shrinkage(acc, LDA_SHRINKAGES, len(x), n, window=LDA_WINDOW)
+        model = PrefixLda(*fit_lda(x, y, n, shrinkage=shrink))
+    pick = [LDA_SHRINKAGES.index(float(v)) for v in shrink]
+    recordings = len(set(groups.tolist()))
+    return model, {
+        "lda": {
+            "shrinkage": [float(v) for v in shrink],
+            "cv_accuracy": [round(float(a[k]), 4) for a, k in zip(acc, pick)],
+            "grid": list(LDA_SHRINKAGES),
+            "window": LDA_WINDOW,
+            "folds": min(LDA_FOLDS, recordings) if recordings > 1 else LDA_FOLDS,
+            "folds_by": "recording" if recordings > 1 else "segment",
+        }
+    }
+
+
+def fit_lstm_mixed(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
+    """``lstm-mixed``: the method's LSTM on prefixes of every length, zero-padded in front."""
+    mean, scale = _scaler(data.x)
+    xs = ((data.x - mean) / scale).astype(np.float32)
+    net = fit_mixed(
+        xs,
+        data.y,
+        data.n_classes,
+        epochs=data.epochs,
+        batch_size=data.batch_size,
+        seed=data.seed,
+        history=data.history,
+        on_epoch=data.on_epoch,
+    )
+    return MixedLstm(net, mean, scale, data.x.shape[1]), {}
+
+
+def fit_lstm_per_n(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
+    """``lstm-per-n``: the method's LSTM once per prefix length in ``data.lengths``."""
+    mean, scale = _scaler(data.x)
+    xs = ((data.x - mean) / scale).astype(np.float32)
+    nets = [
+        fit_fixed(
+            xs[:, :n],
+            data.y,
+            data.n_classes,
+            epochs=data.epochs,
+            batch_size=data.batch_size,
+            seed=data.seed + n,
+            history=data.history,
+            on_epoch=data.on_epoch,
+        )
+        for n in data.lengths
+    ]
+    return PerLengthLstm(nets, data.lengths, mean, scale), {"lengths": list(data.lengths)}
+
+
+def fit_gru_prefix(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
+    """``gru-prefix``: the GRU trained with a loss at every step."""
+    mean, scale = _scaler(data.x)
+    xs = ((data.x - mean) / scale).astype(np.float32)
+    net = fit_gru(
+        xs, data.y, data.n_classes, epochs=data.epochs, seed=data.seed, history=data.history, on_epoch=data.on_epoch
+    )
+    return PrefixGru(net, mean, scale), {}

@@ -4,7 +4,8 @@ A *segment* is a run of one annotation (``commanded``) in a fused frame, other t
 profile's standing class; its readings from the segment's first grid step on, up to the first
 invalid step, form one sequence float[len, d]. A segment model maps the first ``n`` readings of
 segments, ``x: float32[B, n, d]`` (raw fused values, 1 <= n <= ``window``), to ``proba:
-float32[B, C]``; its classes are the annotations it was trained on. Kinds (`SEGMENT_KINDS`):
+float32[B, C]``; its classes are the annotations it was trained on. Kinds (`kinds.SEGMENT_KINDS`,
+each naming its fitting function in `segment_models`):
 
 - ``hausdorff-nn``: the method's nearest neighbour to per-class centroids (element-wise mean of
   the class's training sequences) under the Hausdorff distance between the query's n readings
@@ -31,6 +32,7 @@ centroids are the graph's constants), with `ModelMetadata` (``window`` = the lon
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -39,9 +41,13 @@ from typing import Any
 
 import numpy as np
 
+from proprio_logs._io import atomic_path
 from proprio_logs.errors import ModelError
-from proprio_logs.learn.metadata import SEGMENT_KINDS  # beside MODEL_KINDS: metadata checks a file's kind
+from proprio_logs.learn.artifact import to_onnx_bytes
+from proprio_logs.learn.kinds import SEGMENT_KINDS, FitRequest, Fitted, SegmentData, TrainData, resolve
+from proprio_logs.learn.metadata import ModelMetadata
 from proprio_logs.learn.windows import check_attributes
+from proprio_logs.profiles import profile_toml
 from proprio_logs.types import FusedFrame
 
 DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
@@ -56,7 +62,6 @@ LDA_WINDOW = 5
 one n's held-out predictions alone would choose by their noise (neighbouring n share most readings)."""
 LDA_FOLDS = 7
 """Folds of that cross-validation, by recording (leave-one-recording-out for up to 7 recordings)."""
-EPOCHS = {"hausdorff-nn": 0, "lstm-mixed": 20, "lstm-per-n": 20, "gru-prefix": 30, "lda-prefix": 0}
 
 
 def is_segment_kind(kind: str) -> bool:
@@ -145,12 +150,6 @@ class SegmentTrainResult:
     history: list[float] = field(default_factory=list)
 
 
-def _scaler(seqs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    rows = np.concatenate(seqs).astype(np.float64)
-    mean, std = rows.mean(axis=0), rows.std(axis=0)
-    return mean, np.where(std > 1e-8, std, 1.0)
-
-
 def default_attributes(profile) -> tuple[str, ...]:
     """The joint angles (the method's input), else every attribute of the profile."""
     groups = profile.attribute_groups()
@@ -173,13 +172,10 @@ def train_segments(
     """Train a segment model of ``kind`` on the segments of ``frames`` (full ``max_len`` ones only).
 
     ``lengths``: the prefix lengths of ``lstm-per-n`` (default `DEFAULT_LENGTHS` up to ``max_len``).
-    ``epochs``: per network (default `EPOCHS`). Reproducible for a seed on one machine.
+    ``epochs``: per network (default the kind's, `kinds.SegmentKind.epochs`). Reproducible for a
+    seed on one machine.
     """
     import torch
-
-    from proprio_logs.learn import segment_models as sm
-    from proprio_logs.learn.metadata import ModelMetadata
-    from proprio_logs.profiles import profile_toml
 
     if kind not in SEGMENT_KINDS:
         raise ModelError(
@@ -206,59 +202,15 @@ def train_segments(
     x = np.stack(seqs).astype(np.float32)
     y = np.array([classes.index(c) for c in labs], np.int64)
     lengths = tuple(sorted({int(n) for n in (lengths or DEFAULT_LENGTHS) if 1 <= int(n) <= max_len} | {max_len}))
-    epochs = EPOCHS[kind] if epochs is None else int(epochs)
+    spec = SEGMENT_KINDS[kind]
+    epochs = spec.epochs if epochs is None else int(epochs)
     torch.manual_seed(seed)
     torch.set_num_threads(1)
     torch.use_deterministic_algorithms(True)
     t0 = time.perf_counter()
     history: list[float] = []
-    extra: dict[str, Any] = {}
-    model: torch.nn.Module
-    if kind == "hausdorff-nn":
-        cents = np.stack([x[y == k].mean(axis=0) for k in range(len(classes))])
-        model = sm.HausdorffCentroids(cents, HAUSDORFF_TAU)
-    elif kind == "lda-prefix":
-        from threadpoolctl import threadpool_limits  # scikit-learn's dependency
-
-        with threadpool_limits(1, "blas"):  # one thread as torch's: faster on a busy 2-core machine, reproducible
-            acc = sm.lda_cv_accuracy(x, y, len(classes), np.array(groups), LDA_SHRINKAGES, folds=LDA_FOLDS)
-            shrink = sm.choose_shrinkage(acc, LDA_SHRINKAGES, len(x), len(classes), window=LDA_WINDOW)
-            model = sm.PrefixLda(*sm.fit_lda(x, y, len(classes), shrinkage=shrink))
-        pick = [LDA_SHRINKAGES.index(float(v)) for v in shrink]
-        extra["lda"] = {
-            "shrinkage": [float(v) for v in shrink],
-            "cv_accuracy": [round(float(a[k]), 4) for a, k in zip(acc, pick)],
-            "grid": list(LDA_SHRINKAGES),
-            "window": LDA_WINDOW,
-            "folds": min(LDA_FOLDS, len(set(groups))) if len(set(groups)) > 1 else LDA_FOLDS,
-            "folds_by": "recording" if len(set(groups)) > 1 else "segment",
-        }
-    else:
-        mean, scale = _scaler(seqs)
-        xs = ((x - mean) / scale).astype(np.float32)
-        if kind == "lstm-mixed":
-            net: Any = sm.fit_mixed(
-                xs, y, len(classes), epochs=epochs, batch_size=batch_size, seed=seed, history=history, on_epoch=on_epoch
-            )
-            model = sm.MixedLstm(net, mean, scale, max_len)
-        elif kind == "lstm-per-n":
-            nets = [
-                sm.fit_fixed(
-                    xs[:, :n],
-                    y,
-                    len(classes),
-                    epochs=epochs,
-                    batch_size=batch_size,
-                    seed=seed + n,
-                    history=history,
-                    on_epoch=on_epoch,
-                )
-                for n in lengths
-            ]
-            model = sm.PerLengthLstm(nets, lengths, mean, scale)
-        else:
-            net = sm.fit_gru(xs, y, len(classes), epochs=epochs, seed=seed, history=history, on_epoch=on_epoch)
-            model = sm.PrefixGru(net, mean, scale)
+    data = SegmentData(x, y, len(classes), np.array(groups), lengths, epochs, seed, batch_size, history, on_epoch)
+    model, extra = resolve(spec.train)(data)
     model.eval()
     seconds = time.perf_counter() - t0
     meta = ModelMetadata(
@@ -276,7 +228,7 @@ def train_segments(
             "seed": seed,
             "epochs": epochs,
             "n_segments": int(len(x)),
-            "lengths": list(lengths) if kind == "lstm-per-n" else None,
+            "lengths": None,
             "seconds": round(seconds, 2),
             "torch": torch.__version__,
             **extra,
@@ -286,14 +238,29 @@ def train_segments(
     return SegmentTrainResult(model, meta, seconds, int(len(x)), history)
 
 
+def fit_segments(request: FitRequest, data: TrainData) -> Fitted:
+    """Every segment kind's ``fit`` hook (`kinds.SegmentKind.fit`): `train_segments` on the
+    recordings fused, saved with `save_segment_model`."""
+    frames = data.frames(request.recordings, "fusing")
+    res = train_segments(
+        frames,
+        request.profile,
+        kind=request.kind,
+        attributes=request.attributes,
+        epochs=request.epochs,
+        seed=request.seed,
+    )
+    n = len(res.metadata.classes)
+    return Fitted(
+        lambda path: save_segment_model(res, path),
+        f"{request.kind} segment model, {n} class{'' if n == 1 else 'es'}, "
+        f"{res.n_train:,} segment{'' if res.n_train == 1 else 's'}, {res.seconds:.1f} s",
+    )
+
+
 def save_segment_model(res: SegmentTrainResult, path: Path | str) -> Path:
     """Write the segment model as one ``.onnx`` file (atomically), inputs ``x: float32[B, n, d]``."""
-    import os
-
-    from proprio_logs._io import atomic_path
-    from proprio_logs.learn.segment_models import to_onnx_bytes
-
-    blob = to_onnx_bytes(res.model, res.metadata)
+    blob = to_onnx_bytes(res.model, res.metadata, input_axes={0: "batch", 1: "readings"}, what="segment model")
     with atomic_path(Path(path)) as tmp:
         tmp.write_bytes(blob)
         umask = os.umask(0)

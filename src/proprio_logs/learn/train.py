@@ -21,7 +21,8 @@ import numpy as np
 from proprio_logs.errors import ModelError
 from proprio_logs.learn import data, windows
 from proprio_logs.learn.augment import Augmentation, group_index
-from proprio_logs.learn.metadata import ModelMetadata, model_kind
+from proprio_logs.learn.kinds import check_window, model_kind
+from proprio_logs.learn.metadata import ModelMetadata
 from proprio_logs.learn.ood import TrainingStats
 from proprio_logs.learn.windows import window_steps
 from proprio_logs.types import FusedFrame
@@ -84,12 +85,8 @@ class TrainResult:
         )
 
 
-BATCH_SIZE: dict[str, int] = {"lstm-ref": 100, "tcn": 100, "tcn-causal": 100}
-"""Default windows per batch for each kind (see models/README.md: measured with
-tools/bench/bench_train.py)."""
-
 METHOD_RATE_HZ = 10.0
-"""The reference method's grid: a kind's window in steps (`metadata.MODEL_KINDS`) is its default
+"""The reference method's grid: a kind's window in steps (`kinds.ModelKind.window`) is its default
 length in seconds at this rate (3.1 s for the TCNs, 0.5 s for lstm-ref), whatever the profile's."""
 
 CLASS_WEIGHT_RATIO = 4.0
@@ -197,7 +194,7 @@ def train(
     seed: int = 0,
     epochs: int | None = None,
     batch_size: int | None = None,
-    lr: float = 1e-3,
+    lr: float | None = None,
     exclude_near_transition: bool = False,
     trim_s: float | None = None,
     patience: int = 6,
@@ -218,7 +215,7 @@ def train(
     to 1), without ``val_frames``: that share of the recordings (at least one, when there are 3
     or more) is held out by ``seed`` as validation frames, stratified by class, and time blocks
     where a class is in too few recordings (`split.stratified_split`). ``class_weights_mode``:
-    `class_weights`. ``batch_size`` defaults to the kind's (`BATCH_SIZE`); ``threads`` are
+    `class_weights`. ``batch_size`` and ``lr`` default to the kind's (`kinds.ModelKind`); ``threads`` are
     torch's compute threads (1 is the fastest on a 2-core machine, and the reproducible one). ``augment`` = (noise, offset) in scaled units: Gaussian noise per value and a
     Gaussian constant per window and attribute, against sensor noise and the per-recording
     bias and drift a model would otherwise memorise (default: the kind's); or an
@@ -229,11 +226,15 @@ def train(
     import torch
     from torch import nn
 
-    from proprio_logs.learn.metadata import check_window
     from proprio_logs.learn.models import Exported, build, seed_dropout
     from proprio_logs.profiles import profile_toml
 
     spec = model_kind(kind)
+    if not spec.classifier:
+        raise ModelError(
+            f"kind {kind!r} trains in its own way, not on fused frames: run 'proprio-logs train --kind {kind}'.",
+            param="kind",
+        )
     notes: list[str] = []
     if window is not None and window_s is not None:
         raise ModelError("give the window in steps or in seconds, not both.", param="window_s")
@@ -256,7 +257,7 @@ def train(
     epochs = spec.epochs if epochs is None else epochs
     if epochs < 1:
         raise ModelError(f"epochs must be at least 1, got {epochs}.", param="epochs")
-    batch_size = BATCH_SIZE.get(kind, 100) if batch_size is None else int(batch_size)
+    batch_size = spec.batch_size if batch_size is None else int(batch_size)
     if batch_size < 2:
         raise ModelError(f"batch size must be at least 2 windows (BatchNorm), got {batch_size}.")
     if not 0.0 <= holdout < 1.0:
@@ -317,8 +318,14 @@ def train(
     net = build(kind, len(attributes), len(classes), window)
     seed_dropout(net, seed)
     timings = {"windows": time.perf_counter() - t_windows, "validation": 0.0}
-    opt = torch.optim.Adam(net.parameters(), lr=lr, eps=1e-7 if kind == "lstm-ref" else 1e-8)  # Keras Adam eps 1e-7
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if spec.cosine else None
+    settings = spec.optimiser
+    lr = settings.lr if lr is None else float(lr)
+    adam = torch.optim.AdamW if settings.weight_decay else torch.optim.Adam
+    opt = adam(net.parameters(), lr=lr, eps=settings.eps, weight_decay=settings.weight_decay)
+    sched = (
+        torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=epochs, eta_min=lr * 0.05) if settings.cosine else None
+    )
+    penalty = getattr(net, "penalty", None)  # a regulariser the network adds to each batch's loss
     ce = nn.CrossEntropyLoss(weight=None if weights is None else torch.from_numpy(weights.astype(np.float32)))
     history: list[EpochLog] = []
     best: tuple[float, float] | None = None
@@ -341,7 +348,9 @@ def train(
             if aug.active:
                 xb = aug.apply(xb, rng, groups)
             logits = net(xb)
-            loss = ce(logits, ys[b]) + net.penalty()  # type: ignore[operator]  # every kind has one (models.py)
+            loss = ce(logits, ys[b])
+            if penalty is not None:
+                loss = loss + penalty()
             opt.zero_grad()
             loss.backward()
             opt.step()
