@@ -20,7 +20,7 @@ from proprio_logs.errors import RecordingError
 from proprio_logs.ingest import inspect, messages
 from proprio_logs.writers import RecordingWriter
 
-from ._gen import T0, Readings, write_readings
+from .._gen import T0, Readings, write_readings
 
 runner = CliRunner()
 WARNING = re.compile(

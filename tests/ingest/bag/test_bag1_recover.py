@@ -23,7 +23,7 @@ from proprio_logs.errors import RecordingError
 from proprio_logs.ingest import inspect, messages, open_recording
 from proprio_logs.ingest.source import RawMessage
 
-from ._gen import Readings, write_readings
+from .._gen import Readings, write_readings
 
 runner = CliRunner()
 WARNING = re.compile(

@@ -9,7 +9,7 @@ import pytest
 
 from proprio_logs.ingest import inspect, messages, open_recording
 
-from ._gen import Readings, write_readings
+from .._gen import Readings, write_readings
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ def test_compressed_cut_recovers_a_prefix_and_decodes(
 
 
 def test_zstd_cut_inside_a_chunk_keeps_its_decompressible_prefix(tmp_path: Path) -> None:
-    from ._gen import make_readings
+    from .._gen import make_readings
 
     src = write_readings(tmp_path / "big.mcap", make_readings(30.0), chunk_size=1024 * 1024)
     size = src.stat().st_size

@@ -20,11 +20,11 @@ from proprio_logs.ingest.columnar.layout import derive
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.writers import FORMATS, RecordingWriter
 
-from ._gen import T0, ext_for, make_readings, write_readings
-from .test_conformance import expected_messages
-from .test_decoding import JS, joints, profile
+from .._gen import T0, ext_for, make_readings, write_readings
+from ..mcap.test_source_conformance import expected_messages
+from ..test_decoding import JS, joints, profile
 
-SAMPLES = sorted((Path(__file__).parents[2] / "sample_logs").glob("*.mcap"))
+SAMPLES = sorted((Path(__file__).parents[3] / "sample_logs").glob("*.mcap"))
 
 
 def same(path: Path, prof: object) -> object:
