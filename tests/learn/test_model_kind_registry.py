@@ -164,12 +164,12 @@ def test_train_kind_body_fits_a_body_model_that_diff_control_uses(tmp_path: Path
 
 @pytest.mark.slow
 def test_a_body_model_trained_on_simulated_clean_recordings_finds_a_drag(tmp_path: Path) -> None:
-    """Three clean 60 s scripts (one held out to calibrate), then a simulated drag on a grippy floor."""
+    """Three clean 2-minute scripts (one held out to calibrate), then a simulated drag on a grippy floor."""
     pytest.importorskip("mujoco")
     from proprio_logs.sim.params import Realism
 
     clean = [
-        api.simulate("pepper", "script", s, tmp_path / f"c{s}.mcap", duration_s=60.0, realism=Realism()).path
+        api.simulate("pepper", "script", s, tmp_path / f"c{s}.mcap", duration_s=120.0, realism=Realism()).path
         for s in (8901, 8902, 8903)
     ]
     out = tmp_path / "body.onnx"

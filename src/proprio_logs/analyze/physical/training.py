@@ -64,7 +64,14 @@ def train_body_model(
     if not peaks or hours <= 0:
         raise BodyFitError("no calibration recording has valid steps to set the body model's thresholds on.")
     share = params.false_alarms_per_h / len(peaks)
-    cals = {g: calibrate(v, hours, share) for g, v in peaks.items()}
+    try:
+        cals = {g: calibrate(v, hours, share) for g, v in peaks.items()}
+    except ValueError as err:  # too few clean CUSUM runs to read a tail from
+        raise BodyFitError(
+            f"cannot set the body model's thresholds on {hours * 60:.1f} min of calibration recordings ({err}); "
+            "give more or longer clean recordings with --val.",
+            param="val",
+        ) from err
     info = {g: c.as_dict() for g, c in cals.items()} | {"recordings": list(calib_names)}
     model = model.with_thresholds({g: c.threshold for g, c in cals.items()}, info)
     return BodyTraining(model, cals, peaks, hours, share)
