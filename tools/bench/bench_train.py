@@ -6,7 +6,7 @@ them out, and trains each kind twice on the same split:
 
 - before: the previous settings: batch 100, torch's own dropout masks, every planned epoch run
   (no early stop);
-- after: today's defaults: the kind's batch (`train.BATCH_SIZE`), numpy-drawn dropout masks
+- after: today's defaults: the kind's batch (`kinds.ModelKind.batch_size`), numpy-drawn dropout masks
   (`models.Dropout`), early stop after `patience` epochs without a validation gain.
 
 Per run: seconds reading+fusing, cutting windows, epochs (count, best, s/epoch), validation,
