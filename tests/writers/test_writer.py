@@ -70,6 +70,26 @@ def test_every_format_reads_back(tmp_path: Path, fmt: str) -> None:
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temp files left behind"
 
 
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_non_contiguous_arrays_are_written(tmp_path: Path, fmt: str) -> None:
+    """Column slices and transposed arrays (strided views, no buffer of their own) write as their values."""
+    values = np.arange(24.0).reshape(4, 6)
+    cols = values[:, ::2]  # rows of 3, every other column
+    turned = np.arange(12.0).reshape(3, 4).T  # rows of 3, strided
+    assert not cols[0].flags.c_contiguous and not turned[0].flags.c_contiguous and not cols.flags.c_contiguous
+    path = out_path(tmp_path, fmt)
+    with RecordingWriter(path, format=fmt) as w:
+        for i in range(4):
+            w.write("/joint_states", "sensor_msgs/msg/JointState", T0 + i, {
+                "name": ["a", "b", "c"], "position": cols[i], "velocity": turned[i]})
+        w.write("/matrix", "std_msgs/msg/Float64MultiArray", T0, {"data": cols})
+    msgs = read_back(path, fmt)
+    joints = [m[2] for m in msgs if m[0] == "/joint_states"]
+    assert [list(get(m, "position")) for m in joints] == cols.tolist()
+    assert [list(get(m, "velocity")) for m in joints] == turned.tolist()
+    assert [list(get(m[2], "data")) for m in msgs if m[0] == "/matrix"] == [cols.ravel().tolist()]
+
+
 def test_error_inside_block_leaves_nothing(tmp_path: Path) -> None:
     path = tmp_path / "x.mcap"
     with pytest.raises(RuntimeError), RecordingWriter(path) as w:
@@ -89,6 +109,20 @@ def test_refuses_an_input_and_unknown_fields(tmp_path: Path) -> None:
         w.write("/s", "std_msgs/msg/String", T0, {"value": "a"})
     with pytest.raises(OutputError, match="Unknown recording format 'csv'"):
         RecordingWriter(tmp_path / "z.mcap", format="csv")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap"]  # the refused writers staged nothing
+
+
+def test_abort_and_a_second_close_leave_what_was_there(tmp_path: Path) -> None:
+    path = tmp_path / "x.bag"
+    write_sample(path, "bag")
+    before = path.read_bytes()
+    w = RecordingWriter(path, format="bag")
+    w.write("/s", "std_msgs/msg/String", T0, {"data": "new"})
+    w.abort()
+    w.close()  # closed already: nothing more happens
+    assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.bag"]
+    with pytest.raises(OutputError, match="is closed"):
+        w.write("/s", "std_msgs/msg/String", T0, {"data": "late"})
 
 
 def test_custom_type_from_msg_text(tmp_path: Path) -> None:
