@@ -18,6 +18,7 @@ import numpy as np
 from proprio_logs.errors import ProfileError
 from proprio_logs.fusion import StreamingFuser, fuse
 from proprio_logs.fusion.frame import build_frame, nominal_periods
+from proprio_logs.fusion.labels import is_class, other_annotations
 from proprio_logs.profiles import Profile
 from proprio_logs.types import UNKNOWN, FusedFrame, Predictions, Recording
 
@@ -134,7 +135,7 @@ def _ood_warning(ood: OODScore | None) -> list[str]:
 
 
 def _label_online(
-    rec: Recording, prof: Profile, onnx, batch_frame: FusedFrame
+    rec: Recording, prof: Profile, onnx: OnnxModel, batch_frame: FusedFrame
 ) -> tuple[FusedFrame, Predictions, np.ndarray]:
     """Replay the recording reading by reading through StreamingFuser and the model's Stepper."""
     names = [s.name for s in prof.sensors]
@@ -231,8 +232,6 @@ def summarize(pred: Predictions, frame: FusedFrame | None = None) -> LabelSummar
     annotated = 0
     other: dict[str, float] = {}
     if pred.commanded is not None:
-        from proprio_logs.fusion.labels import is_class, other_annotations
-
         cmd = np.asarray(pred.commanded, dtype=object)
         has = pred.valid & is_class(pred.commanded, pred.classes)
         annotated = int(has.sum())

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import polars as pl
 
 from proprio_logs.learn.segment_label import SegmentLabel, label_segments
 from proprio_logs.learn.segments import SegmentModel
@@ -51,10 +52,8 @@ class SegmentReport:
     def records(self) -> list[dict]:
         return [s.record(self.t0_ns) for s in self.labels]
 
-    def table(self):
+    def table(self) -> pl.DataFrame:
         """The ``.segments`` table (polars), one row per segment, columns as `SegmentLabel.record`."""
-        import polars as pl
-
         return pl.DataFrame(self.records(), schema={c: getattr(pl, t) for c, t in TABLE_COLUMNS.items()})
 
     def summary(self) -> dict:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import polars as pl
@@ -58,7 +59,7 @@ def retrim(frame: FusedFrame, trim_s: float) -> FusedFrame:
     return dataclasses.replace(frame, df=frame.df.with_columns(pl.Series("near_transition", near)))
 
 
-def is_class(commanded, classes) -> np.ndarray:
+def is_class(commanded: Sequence[str | None] | np.ndarray, classes: Iterable[str]) -> np.ndarray:
     """bool[n]: the step's annotation is one of ``classes``.
 
     The one rule for every stage: an annotation that is no class (a label the profile does not
@@ -68,7 +69,9 @@ def is_class(commanded, classes) -> np.ndarray:
     return np.fromiter((c in allowed for c in commanded), dtype=bool, count=len(commanded))
 
 
-def other_annotations(commanded, classes, step_s: float) -> dict[str, float]:
+def other_annotations(
+    commanded: Iterable[str | None] | np.ndarray, classes: Iterable[str], step_s: float
+) -> dict[str, float]:
     """Seconds per annotation that is no class of ``classes`` (what `is_class` leaves out)."""
     allowed = set(classes)
     steps: dict[str, int] = {}

@@ -11,6 +11,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from proprio_logs.errors import ModelError
+from proprio_logs.fusion.labels import other_annotations
+from proprio_logs.profiles import Profile
 from proprio_logs.types import FusedFrame
 
 
@@ -28,7 +30,7 @@ def near_transition(frame: FusedFrame) -> np.ndarray:
     return frame.df["near_transition"].fill_null(False).to_numpy().astype(bool)
 
 
-def attributes_of(profile, sensors: str | None) -> tuple[str, ...] | None:
+def attributes_of(profile: Profile, sensors: str | None) -> tuple[str, ...] | None:
     """The profile's attributes of the comma-separated sensor groups ``sensors`` (sensor names or
     IMU parts, `Profile.attribute_groups`), in the profile's order; None (all) without any."""
     if not sensors:
@@ -48,8 +50,6 @@ def attributes_of(profile, sensors: str | None) -> tuple[str, ...] | None:
 def other_annotations_of(frames: Sequence[FusedFrame], classes: Sequence[str]) -> dict[str, float]:
     """Seconds per annotation that is no class, summed over ``frames``, longest first: what
     training leaves out (`proprio_logs.fusion.labels.other_annotations`)."""
-    from proprio_logs.fusion.labels import other_annotations
-
     total: dict[str, float] = {}
     for f in frames:
         if "commanded" in f.df.columns:

@@ -14,7 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from proprio_logs.errors import ModelError
+from proprio_logs._io import atomic_path
+from proprio_logs.errors import ModelError, ProprioLogsError
+from proprio_logs.learn.data import labels
+from proprio_logs.learn.inference import OnnxModel, _metadata, _session
+from proprio_logs.learn.segments import SegmentModel, is_segment_metadata, segment_sequences, steps_since_change
 from proprio_logs.types import FusedFrame
 
 DEFAULT_STEPS = 70  # readings shown for per-step models (7 s at 10 Hz)
@@ -49,11 +53,9 @@ class EarlyCurve:
         return self.readings[k] if k < len(self.readings) else None
 
 
-def early_segments(model, frames: Sequence[FusedFrame], *, max_n: int | None = None) -> EarlyCurve:
+def early_segments(model: SegmentModel, frames: Sequence[FusedFrame], *, max_n: int | None = None) -> EarlyCurve:
     """`EarlyCurve` of a `segments.SegmentModel` over the segments of ``frames`` whose label is one
     of its classes (n = 1 .. ``max_n``, default the model's longest prefix)."""
-    from proprio_logs.learn.segments import segment_sequences
-
     m = model.metadata
     max_n = int(max_n or m.window)
     if not 1 <= max_n <= m.window:
@@ -80,12 +82,9 @@ def early_segments(model, frames: Sequence[FusedFrame], *, max_n: int | None = N
     return EarlyCurve(model.name, m.kind, True, list(range(1, max_n + 1)), acc, cnt, list(m.classes))
 
 
-def early_steps(model, frames: Sequence[FusedFrame], *, max_n: int = DEFAULT_STEPS) -> EarlyCurve:
+def early_steps(model: OnnxModel, frames: Sequence[FusedFrame], *, max_n: int = DEFAULT_STEPS) -> EarlyCurve:
     """`EarlyCurve` of a per-step `inference.OnnxModel`: accuracy of the steps that are the n-th since
     the command changed (n = 1 .. ``max_n``), over steps the model labels and whose command is a class."""
-    from proprio_logs.learn.data import labels
-    from proprio_logs.learn.segments import steps_since_change
-
     m = model.metadata
     ok_all, hit_all, k_all = [], [], []
     for f in frames:
@@ -108,9 +107,6 @@ def early_steps(model, frames: Sequence[FusedFrame], *, max_n: int = DEFAULT_STE
 def is_segment_model_file(path: Path) -> bool:
     """Whether ``path`` is a segment model (`segments`) rather than a per-step one (a missing
     file is neither: the per-step loader says so)."""
-    from proprio_logs.learn.inference import _metadata, _session
-    from proprio_logs.learn.segments import is_segment_metadata
-
     return path.is_file() and is_segment_metadata(_metadata(_session(str(path), str(path)), str(path)))
 
 
@@ -118,9 +114,6 @@ def plot_early(
     curves: Sequence[EarlyCurve], path: Path, *, title: str = "", reference: dict[str, str] | None = None
 ) -> Path:
     """A PNG of accuracy (%) against readings, one line per curve; needs matplotlib (extra ``plots``)."""
-    from proprio_logs._io import atomic_path
-    from proprio_logs.errors import ProprioLogsError
-
     try:
         import matplotlib
 

@@ -14,9 +14,16 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+import polars as pl
 
-from proprio_logs.errors import ModelError
+from proprio_logs._io import atomic_path
+from proprio_logs.errors import ModelError, ProprioLogsError
 from proprio_logs.fusion.labels import other_annotations
+from proprio_logs.learn.artifact import to_onnx_bytes
+from proprio_logs.learn.data import near_transition
+from proprio_logs.learn.inference import OnnxModel, model_from_bytes
+from proprio_logs.learn.train import train
+from proprio_logs.profiles import Profile
 from proprio_logs.types import FusedFrame, Predictions
 
 # Per-timestep accuracy (%) on the method's 3 test recordings (METHOD.md, "Published figures").
@@ -178,10 +185,8 @@ def evaluate_predictions(
     )
 
 
-def evaluate(model, frames: Sequence[FusedFrame]) -> tuple[Evaluation, list[Predictions]]:
+def evaluate(model: OnnxModel, frames: Sequence[FusedFrame]) -> tuple[Evaluation, list[Predictions]]:
     """Predict every frame with ``model`` (`OnnxModel`) and score against ``commanded``."""
-    from proprio_logs.learn.data import near_transition
-
     preds = [model.predict(f) for f in frames]
     ev = evaluate_predictions(
         preds, [near_transition(f) for f in frames], names=[Path(f.source).name for f in frames], model=model.name
@@ -203,11 +208,9 @@ def common_steps(preds_per_model: Sequence[Sequence[Predictions]]) -> list[np.nd
     return [np.logical_and.reduce([p.valid for p in preds]) for preds in per_rec]
 
 
-def evaluate_together(models: Sequence, frames: Sequence[FusedFrame]) -> list[Evaluation]:
+def evaluate_together(models: Sequence[OnnxModel], frames: Sequence[FusedFrame]) -> list[Evaluation]:
     """`evaluate` for each of ``models`` (`OnnxModel`), all scored on the steps every one of them
     covers (`common_steps`; their number is each evaluation's ``common_steps``)."""
-    from proprio_logs.learn.data import near_transition
-
     preds = [[m.predict(f) for f in frames] for m in models]
     among = common_steps(preds)
     near = [near_transition(f) for f in frames]
@@ -215,10 +218,8 @@ def evaluate_together(models: Sequence, frames: Sequence[FusedFrame]) -> list[Ev
     return [evaluate_predictions(p, near, names=names, model=m.name, among=among) for m, p in zip(models, preds)]
 
 
-def predictions_table(pred: Predictions, near: np.ndarray):
+def predictions_table(pred: Predictions, near: np.ndarray) -> pl.DataFrame:
     """`Predictions.to_polars()` plus the ``near_transition`` column used for ``core`` scores."""
-    import polars as pl
-
     return pred.to_polars().with_columns(pl.Series("near_transition", np.asarray(near, bool)))
 
 
@@ -244,7 +245,7 @@ ABLATION_GROUPS = (
 )
 
 
-def ablation_groups(profile) -> dict[str, tuple[str, ...]]:
+def ablation_groups(profile: Profile) -> dict[str, tuple[str, ...]]:
     """Attribute sets per ablation group, from ``profile.attribute_groups()`` (absent groups skipped)."""
     g = profile.attribute_groups()
     out: dict[str, tuple[str, ...]] = {"combined": tuple(profile.attributes)}
@@ -260,7 +261,7 @@ def ablation_groups(profile) -> dict[str, tuple[str, ...]]:
 def ablation(
     train_frames: Sequence[FusedFrame],
     test_frames: Sequence[FusedFrame],
-    profile,
+    profile: Profile,
     *,
     kind: str,
     seed: int = 0,
@@ -275,10 +276,6 @@ def ablation(
     group is scored on the steps all of them cover (`evaluate_together`): a group whose sensors
     have no gap where another's do is not scored on more steps.
     """
-    from proprio_logs.learn.artifact import to_onnx_bytes
-    from proprio_logs.learn.inference import model_from_bytes
-    from proprio_logs.learn.train import train
-
     trained = []
     for name, attrs in ablation_groups(profile).items():
         if groups is not None and name not in groups:
@@ -298,9 +295,6 @@ def ablation(
 
 def plot_confusion(scores: Scores, classes: Sequence[str], path: Path, *, title: str = "") -> Path:
     """Write a confusion-matrix PNG (row-normalised colours, counts printed); needs matplotlib."""
-    from proprio_logs._io import atomic_path
-    from proprio_logs.errors import ProprioLogsError
-
     try:
         import matplotlib
 

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from proprio_logs.errors import ModelError
+from proprio_logs.types import FusedFrame
 
 
 def hausdorff(a: np.ndarray, b: np.ndarray) -> float:
@@ -87,7 +88,7 @@ class HausdorffNN:
 
 
 def segments(
-    frame, attributes: tuple[str, ...], *, min_steps: int = 3, trim_steps: int = 0
+    frame: FusedFrame, attributes: tuple[str, ...], *, min_steps: int = 3, trim_steps: int = 0
 ) -> tuple[list[np.ndarray], list[str]]:
     """Runs of constant ``commanded`` in a frame as sequences float[n_i, d] (valid rows only).
 

@@ -9,13 +9,14 @@ a classifier must actually learn.
 from __future__ import annotations
 
 import numpy as np
+import polars as pl
 
-from proprio_logs.profiles import BASE_TWIST
+from proprio_logs.profiles import BASE_TWIST, Profile
 from proprio_logs.types import FusedFrame
 
 
 def synthetic_frame(
-    profile,
+    profile: Profile,
     *,
     seed: int,
     n_steps: int = 1200,
@@ -25,8 +26,6 @@ def synthetic_frame(
     trim_s: float | None = None,
 ) -> FusedFrame:
     """A `FusedFrame` of ``profile`` (10 Hz): a random activity script, lagged body, noisy sensors."""
-    import polars as pl
-
     rng = np.random.default_rng(seed)
     rate = float(profile.rate_hz)
     dt = 1.0 / rate
