@@ -38,7 +38,7 @@ from proprio_logs.ingest.message_fields import first_messages, imu_filled
 from proprio_logs.ingest.recording import DECODABLE, inspect, open_recording
 from proprio_logs.profiles.loader import parse_profile
 from proprio_logs.profiles.model import BASE_TWIST
-from proprio_logs.profiles.render import toml_value
+from proprio_logs.profiles.render import render_document, table_lines
 from proprio_logs.types import RecordingMeta
 
 __all__ = [
@@ -439,47 +439,41 @@ def _profile_dict(
 
 
 def to_toml(d: dict[str, Any], source: Path | Sequence[Path], *, comments: Sequence[str] = ()) -> str:
-    """The profile ``d`` as commented TOML; ``comments`` (sentences) go before its keys."""
+    """The profile ``d`` as commented TOML (`render_document`): what it was drafted from and how,
+    ``comments`` (sentences) before its keys, and a note before its sensors on each choice that
+    needs one (a ``[twist]`` to fill in, ``resample = "mean"``, ``summary``)."""
     paths = [source] if isinstance(source, Path) else list(source)
     given = " ".join(str(p) for p in paths[:3]) + (f" (and {len(paths) - 3} more)" if len(paths) > 3 else "")
-    lines = [
-        f"# Starting profile drafted by `proprio-logs profile init {given}`; every key: docs/profiles.md.",
-        f"# Ranges (lo/hi) are the values observed in {'those recordings' if len(paths) > 1 else 'that recording'} "
+    header = [
+        f"Starting profile drafted by `proprio-logs profile init {given}`; every key: docs/profiles.md.",
+        f"Ranges (lo/hi) are the values observed in {'those recordings' if len(paths) > 1 else 'that recording'} "
         f"widened by {100 * MARGIN:.0f}% each side.",
-        "# Published joint limits can clip real readings (data sets differ in sign conventions):",
-        "# fusion warns with the count of clipped readings per joint if a range is too narrow.",
+        "Published joint limits can clip real readings (data sets differ in sign conventions):",
+        "fusion warns with the count of clipped readings per joint if a range is too narrow.",
+        *comments,
     ]
-    lines += ["# " + " ".join(c.split()) for c in comments]  # one line each, whatever a topic or joint is named
-    for k, v in d.items():
-        if k not in ("sensors", "annotation"):
-            lines.append(f"{k} = {toml_value(v)}")
-    if "annotation" in d:
-        lines += ["", "[annotation]"] + [f"{k} = {toml_value(v)}" for k, v in d["annotation"].items()]
+    notes: list[list[str]] = []
     own = [c for c in d["classes"] if c not in BASE_TWIST]
     if own:
-        lines += [
-            "",
-            "# For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
-            "# each class commands; classes named like the standard ones (forward, left, rotate_ccw...) need none.",
-            "# [twist]",
-        ] + [f"# {c} = [0.0, 0.0, 0.0]" for c in own]
+        notes.append(
+            [
+                "For the physical cross-check (wheeled bases): the unit base twist [vx, vy, wz] (ROS axes)",
+                "each class commands; classes named like the standard ones (forward, left, rotate_ccw...) need none.",
+                *table_lines("[twist]", {c: [0.0, 0.0, 0.0] for c in own}),
+            ]
+        )
     if any(s.get("resample") == "mean" for s in d["sensors"]):
-        lines += [
-            "",
-            f'# resample = "mean": a stream at >= {MEAN_FACTOR}x the grid rate is averaged over each grid step',
-            "# (noise averaged, vibration not aliased) instead of interpolated at the grid times.",
-        ]
+        notes.append(
+            [
+                f'resample = "mean": a stream at >= {MEAN_FACTOR}x the grid rate is averaged over each grid step',
+                "(noise averaged, vibration not aliased) instead of interpolated at the grid times.",
+            ]
+        )
     if any("summary" in s for s in d["sensors"]):
-        lines += [
-            "",
-            f"# summary: a stream at >= {SUMMARY_FACTOR}x the grid rate also gets, per step and value, the rms, std,",
-            "# range and log band energies (grid Nyquist to the stream's) of its readings in the window.",
-        ]
-    for s in d["sensors"]:
-        lines += ["", "[[sensors]]"]
-        for k, v in s.items():
-            if k == "outputs":
-                lines.append("outputs = [\n" + "".join(f"    {toml_value(o)},\n" for o in v) + "]")
-            else:
-                lines.append(f"{k} = {toml_value(v)}")
-    return "\n".join(lines) + "\n"
+        notes.append(
+            [
+                f"summary: a stream at >= {SUMMARY_FACTOR}x the grid rate also gets, per step and value, the rms, std,",
+                "range and log band energies (grid Nyquist to the stream's) of its readings in the window.",
+            ]
+        )
+    return render_document(d, comments=header, notes=notes)
