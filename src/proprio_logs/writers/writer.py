@@ -27,17 +27,19 @@ from proprio_logs.errors import OutputError
 from proprio_logs.writers.encoders import MessageEncoder, ProtobufTypes
 from proprio_logs.writers.types import MessageTypes, ros1_name, typestore
 
-FORMATS = ("mcap-ros2", "mcap-ros1", "mcap-json", "mcap-protobuf", "bag", "rosbag2", "rosbag2-mcap")
-
-_ENCODINGS = {
+_ENCODINGS: dict[str, str | None] = {
     "mcap-ros2": "cdr",
-    "mcap-json": "json",
     "mcap-ros1": "ros1",
+    "mcap-json": "json",
+    "mcap-protobuf": None,
     "bag": "ros1",
     "rosbag2": "cdr",
     "rosbag2-mcap": "cdr",
 }
-"""The message encoding of each format's bytes (protobuf builds messages, not bytes)."""
+"""Each format the writer writes, with the message encoding of its bytes (protobuf builds
+messages, not bytes)."""
+
+FORMATS = tuple(_ENCODINGS)
 
 
 class _Dropped(Exception):
@@ -92,7 +94,7 @@ class RecordingWriter:
         for name, text in (types or {}).items():
             ts.register(get_types_from_msg(text, name))
         self._types = MessageTypes(ts)
-        encoding = _ENCODINGS.get(format)
+        encoding = _ENCODINGS[format]
         self._encoder = None if encoding is None else MessageEncoder(encoding, types=self._types, nan_as_null=False)
         self._proto = ProtobufTypes(self._types) if format == "mcap-protobuf" else None
         self._channels: dict[str, tuple[str, Any]] = {}
