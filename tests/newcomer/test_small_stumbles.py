@@ -90,3 +90,18 @@ def test_a_warning_names_its_recording_once_the_same_way_in_every_command(tmp_pa
         warnings = [ln for ln in r.stderr.splitlines() if ln.startswith("warning:")]
         assert any(ln.startswith("warning: t.mcap is truncated") for ln in warnings), (args, r.stderr)
         assert not any(ln.startswith("warning: t.mcap: t.mcap") for ln in warnings), (args, r.stderr)
+
+
+def test_a_wheeled_robot_without_a_body_model_is_told_how_to_fit_one(tmp_path: Path) -> None:
+    """The classifier-only path says so (issue 23 point 6), and its advice is a command that exists."""
+    models = tmp_path / "models"
+    models.mkdir()
+    (models / MODEL.name).write_bytes(MODEL.read_bytes())  # the classifier, no pepper-body.onnx beside it
+    r = cli("diff-control", SAMPLE, cwd=tmp_path, PROPRIO_LOGS_MODELS=str(models), COLUMNS="200")
+    assert r.returncode in (0, 1), r.stderr
+    said = " ".join(r.stderr.split())
+    assert "no body model for profile 'pepper': the physical cross-check is skipped" in said
+    assert "proprio-logs train --kind body" in said
+    with_body = cli("diff-control", SAMPLE, cwd=tmp_path, COLUMNS="200")
+    assert with_body.returncode == 1 and "no body model" not in with_body.stderr + with_body.stdout
+    assert "interference" in with_body.stdout  # the body model's check found the drag

@@ -224,7 +224,8 @@ def body_model(profile: Profile, body: Path | BodyModel | None = None) -> BodyMo
 
 NO_BODY_MODEL = (
     "no body model for profile {name!r}: the physical cross-check is skipped, deviations are the classifier's "
-    "alone (fit one on clean recordings: tools/train_body_model.py --recordings)"
+    "alone (fit one on clean recordings: proprio-logs train --kind body CLEAN... --profile P -o body.onnx, then "
+    "diff-control --body body.onnx)"
 )
 """The warning of a wheeled robot without a body model (the classifier-only path says so)."""
 
