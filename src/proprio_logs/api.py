@@ -40,7 +40,7 @@ from proprio_logs.analyze.control import CheckedLabels, DiffResult, label_checke
 from proprio_logs.analyze.control import diff_control as diff_stage
 from proprio_logs.analyze.kinds import kind_of
 from proprio_logs.analyze.label import LabelResult, label_recording, summarize
-from proprio_logs.analyze.physical import BodyModel, wheel_sensors
+from proprio_logs.analyze.physical import BodyModel, load_body_model, wheel_sensors
 from proprio_logs.analyze.physical.training import train_body_model  # registers the body model kind
 from proprio_logs.analyze.segments import SEGMENTS_SUFFIX, SegmentReport, segment_report
 from proprio_logs.errors import ModelError, ProfileError
@@ -169,6 +169,7 @@ __all__ = [
     "kind_of",
     "label",
     "label_file",
+    "load_body_model",
     "label_segments_file",
     "load_frames",
     "load_model",

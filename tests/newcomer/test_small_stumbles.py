@@ -7,7 +7,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from newcomer_cli import MODEL, SAMPLE, cli
+import polars as pl
+from newcomer_cli import MODEL, SAMPLE, cli, one_error
 
 
 def test_one_is_singular(tmp_path: Path) -> None:
@@ -105,3 +106,15 @@ def test_a_wheeled_robot_without_a_body_model_is_told_how_to_fit_one(tmp_path: P
     with_body = cli("diff-control", SAMPLE, cwd=tmp_path, COLUMNS="200")
     assert with_body.returncode == 1 and "no body model" not in with_body.stderr + with_body.stdout
     assert "interference" in with_body.stdout  # the body model's check found the drag
+
+
+def test_diff_control_body_works_for_a_dataset_too(tmp_path: Path) -> None:
+    body = MODEL.parent / "pepper-body.onnx"
+    r = cli("diff-control", SAMPLE, "--body", body, "-o", "OUT", cwd=tmp_path)
+    assert r.returncode == 1, r.stderr  # a deviation
+    devs = pl.read_parquet(tmp_path / "OUT" / "deviations.parquet")
+    assert "interference" in devs["kind"].to_list()
+    for bad, says in ((tmp_path / "nope.onnx", "cannot read the body model"), (MODEL, "not a body model")):
+        r = cli("diff-control", SAMPLE, "--body", bad, "-o", "OUT2", cwd=tmp_path)
+        one_error(r, "--body", says)
+        assert not (tmp_path / "OUT2").exists()

@@ -62,20 +62,21 @@ def diff_control_command(
         check_output,
         deviation_records,
         diff_control_file,
+        load_body_model,
         output_targets,
         write_deviation_records,
     )
-    from proprio_logs.errors import ModelError, OutputError, ProprioLogsError
+    from proprio_logs.errors import OutputError, ProprioLogsError
     from proprio_logs.fleet import expand_inputs
 
     paths = expand_inputs(recordings or [], from_list=from_list)
     check_model(model)
+    if body is not None:
+        load_body_model(body)  # a file that is no body model: one line before any work
     ts = time_source.value if time_source else None
     if out_arg is not None:
         if clean is not None:
             raise OutputError("--clean writes one fused frame per recording; run it without -o OUT/.")
-        if body is not None:
-            raise ModelError("--body checks recordings one by one; run it without -o OUT/.", param="body")
         return diff_dataset(
             paths,
             Path(out_arg),
@@ -86,6 +87,7 @@ def diff_control_command(
             profile=profile,
             min_duration_s=min_duration,
             physical=physical,
+            body=body,
             time_source=ts,
             workers=workers,
             ray=ray,

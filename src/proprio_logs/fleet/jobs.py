@@ -122,6 +122,7 @@ def _diff(spec: JobSpec, rec: RecordingInput, onnx: Any, prof: Any, sha: str) ->
         physical=spec.physical,
         profile=prof,
         time_source=spec.time_source,
+        body=spec.body,
     )
     lab = res.label
     df = api.deviations_frame(res.deviations, recording=rec.id, t0_ns=lab.t0_ns).with_columns(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -24,6 +25,11 @@ class Status(str, Enum):
     """Not run: the job was interrupted (Ctrl-C, SIGTERM) first; the same job again runs it."""
 
 
+def _sha256(path: Path) -> str:
+    """A body model by its bytes: parts checked with another model are not reused."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 @dataclass(frozen=True)
 class JobSpec:
     """The options every recording of one job shares.
@@ -31,6 +37,7 @@ class JobSpec:
     ``model``: a model file, or None for the shipped default of each recording's profile.
     ``profile``: a name, a TOML path or a `Profile` (None: the model's, or the matching shipped one).
     ``out``: the dataset folder, None when the driver keeps the results in memory (evaluate).
+    ``body``: a body model file for diff-control's check instead of the profile's shipped one.
     """
 
     command: Command
@@ -41,6 +48,7 @@ class JobSpec:
     physical: bool = True
     min_duration_s: float = 0.5
     out: Path | None = None
+    body: Path | None = None
 
     def options(self) -> dict[str, Any]:
         """The options that change a part's content: a part made with others is not reused."""
@@ -52,6 +60,7 @@ class JobSpec:
             "time_source": self.time_source,
             "physical": self.physical,
             "min_duration_s": self.min_duration_s,
+            "body": None if self.body is None else _sha256(self.body),
         }
 
 
