@@ -118,3 +118,10 @@ def test_diff_control_body_works_for_a_dataset_too(tmp_path: Path) -> None:
         r = cli("diff-control", SAMPLE, "--body", bad, "-o", "OUT2", cwd=tmp_path)
         one_error(r, "--body", says)
         assert not (tmp_path / "OUT2").exists()
+
+
+def test_train_refuses_a_window_for_a_kind_without_one(tmp_path: Path) -> None:
+    for kind in ("body", "lda-prefix"):
+        r = cli("train", SAMPLE, "--kind", kind, "--profile", "pepper", "--window-s", "2", "-o", "m.onnx", cwd=tmp_path)
+        one_error(r, "--window-s", f"--kind {kind} reads no window")
+        assert not (tmp_path / "m.onnx").exists()

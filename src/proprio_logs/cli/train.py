@@ -108,6 +108,11 @@ def train_cmd(
     val = expand_inputs(val) if val else []
     hook = fit_hook(kind.value)
     if hook is not None:  # a kind that trains in its own way (segment models, the body model)
+        if window is not None or window_s is not None:
+            raise ModelError(
+                f"--kind {kind.value} reads no window of steps; drop --window/--window-s.",
+                param="window" if window is not None else "window_s",
+            )
         check_output(output, inputs=[*recordings, *val], force=force)
         request = FitRequest(kind.value, prof, recordings, val, attributes_of(prof, sensors), epochs, seed, holdout)
         fitted = hook(request, CliTrainData(prof))
