@@ -38,7 +38,7 @@ from proprio_logs._io import (
 from proprio_logs._procs import one_thread_each, worker_pool
 from proprio_logs.analyze.control import CheckedLabels, DiffResult, label_checked
 from proprio_logs.analyze.control import diff_control as diff_stage
-from proprio_logs.analyze.kinds import kind_of
+from proprio_logs.analyze.kinds import DEVIATION_KINDS, kind_of
 from proprio_logs.analyze.label import LabelResult, label_recording, summarize
 from proprio_logs.analyze.physical import BodyModel, load_body_model, wheel_sensors
 from proprio_logs.analyze.physical.training import train_body_model  # registers the body model kind
@@ -121,6 +121,7 @@ __all__ = [
     "MAX_RATE_HZ",
     "MAX_SECONDS",
     "MIN_RATE_HZ",
+    "DEVIATION_KINDS",
     "MODEL_KINDS",
     "ModelKind",
     "OnnxModel",

@@ -125,3 +125,10 @@ def test_train_refuses_a_window_for_a_kind_without_one(tmp_path: Path) -> None:
         r = cli("train", SAMPLE, "--kind", kind, "--profile", "pepper", "--window-s", "2", "-o", "m.onnx", cwd=tmp_path)
         one_error(r, "--window-s", f"--kind {kind} reads no window")
         assert not (tmp_path / "m.onnx").exists()
+
+
+def test_diff_control_help_names_every_registered_deviation_kind(tmp_path: Path) -> None:
+    from proprio_logs.api import DEVIATION_KINDS
+
+    said = " ".join(cli("diff-control", "--help", cwd=tmp_path, COLUMNS="80").stdout.split())
+    assert DEVIATION_KINDS and all(k in said for k in DEVIATION_KINDS), said

@@ -15,17 +15,17 @@ from proprio_logs.analyze.control import (
     label_checked,
 )
 from proprio_logs.analyze.deviations import (
-    KINDS,
     deviation_mask,
     drop_deviations,
     find_deviations,
     merge_deviations,
 )
+from proprio_logs.analyze.kinds import DEVIATION_KINDS
 from proprio_logs.analyze.label import LabelResult, LabelSummary, label_recording, summarize
 from proprio_logs.analyze.physical import physical_deviations
 
 __all__ = [
-    "KINDS",
+    "DEVIATION_KINDS",
     "CheckedLabels",
     "ClassifierHealth",
     "DiffResult",

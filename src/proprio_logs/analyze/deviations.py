@@ -23,15 +23,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from proprio_logs.analyze.kinds import DEVIATION_KINDS, DISAGREEMENT, IGNORED, INTERFERENCE, STALLED
+from proprio_logs.analyze.kinds import DISAGREEMENT, IGNORED, INTERFERENCE, STALLED
 from proprio_logs.fusion.labels import is_class
 from proprio_logs.types import UNKNOWN, Deviation, Predictions
 
 if TYPE_CHECKING:
     from proprio_logs.types import FusedFrame
-
-KINDS = tuple(DEVIATION_KINDS)
-"""The registered deviation kinds' names (`proprio_logs.analyze.kinds`)."""
 
 DEFAULT_LAG_S = 0.5
 """Guard after an annotation change: the start lag (50-200 ms) plus the stop of the previous move."""

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from proprio_logs.api import DEVIATION_KINDS
 from proprio_logs.cli._fleet import DATASET_HELP
 
 MinDurationOpt = Annotated[
@@ -56,8 +57,7 @@ DatasetOutputOpt = Annotated[
 DIFF_HELP = f"""Find where the body disagreed with the commanded activity.
 
 Deviations of at least --min-duration where commanded and observed disagree,
-with their kind (interference, ignored-command, stalled, disagreement); exit
-status 0: none, 1: some, 2: an error.
+with their kind ({", ".join(DEVIATION_KINDS)}); exit status 0: none, 1: some, 2: an error.
 
 --json prints every deviation as one JSON list on stdout (each with its
 recording; a recording that failed is {{"recording", "error"}}); --json-file
