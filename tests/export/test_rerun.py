@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -232,3 +233,14 @@ def test_never_overwrites(tmp_path: Path) -> None:
         save_rrd(tmp_path / "in.mcap", rec, frame, force=True)
     save_rrd(out, rec, frame, force=True)
     assert out.read_bytes() != b"keep"
+
+
+def test_the_viewer_counts_from_the_origin_the_reports_count_from(tmp_path: Path) -> None:
+    """One origin (`RecordingMeta.origin_ns`, as labels' ``t_s`` and deviations' ``start_s``): the
+    recording's start; a recording without one (made by hand) counts from its first grid step."""
+    rec, frame = make_recording(tmp_path / "run.mcap"), make_frame()
+    assert rrx.time_origin(rec, frame) == rec.meta.origin_ns(frame.t_ns) == T0
+    later = replace(frame, df=frame.df.slice(10))
+    no_start = replace(rec, meta=replace(rec.meta, start_ns=None))
+    assert rrx.time_origin(no_start, later) == no_start.meta.origin_ns(later.t_ns) == int(later.t_ns[0]) > T0
+    assert rrx.time_origin(None, later) == int(later.t_ns[0])

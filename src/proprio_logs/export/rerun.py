@@ -94,17 +94,13 @@ def _rgba(colors: Sequence[int]) -> np.ndarray:
 
 
 def time_origin(recording: Recording | None, frame: FusedFrame | None = None) -> int:
-    """The recording's start in ns: the earliest of its meta start, first reading and first grid step."""
-    cands: list[int] = []
-    if recording is not None:
-        if recording.meta.start_ns is not None:
-            cands.append(int(recording.meta.start_ns))
-        cands += [int(s.t_ns[0]) for s in recording.streams.values() if len(s)]
-        if len(recording.annotations):
-            cands.append(int(recording.annotations.t_ns[0]))
-    if frame is not None and len(frame):
-        cands.append(int(frame.t_ns[0]))
-    return min(cands) if cands else 0
+    """The viewer's time origin in ns, the one every report counts seconds from
+    (`RecordingMeta.origin_ns`: the recording's start, else the first grid step); without a
+    recording, the first grid step (0 without either)."""
+    t = frame.t_ns if frame is not None else np.zeros(0, dtype=np.int64)
+    if recording is None:
+        return int(t[0]) if len(t) else 0
+    return recording.meta.origin_ns(t)
 
 
 def time_end(recording: Recording | None, frame: FusedFrame | None, t0: int) -> int:
