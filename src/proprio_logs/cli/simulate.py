@@ -30,6 +30,9 @@ class Scenario(str, Enum):
     slick_interference = "slick-interference"
     push = "push"
     arm_motions = "arm-motions"
+    arm_push = "arm-push"
+    arm_block = "arm-block"
+    arm_payload = "arm-payload"
 
 
 class Floor(str, Enum):

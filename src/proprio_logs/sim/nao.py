@@ -119,6 +119,15 @@ def run_nao(plan: Plan, p: NaoParams, realism: Realism, rng: np.random.Generator
     t_steps = np.arange(n_steps) * TIMESTEP
     cmd = command_profile(plan, t_steps, speed=p.speed, yaw_rate=p.yaw_rate, accel=p.accel, yaw_accel=p.yaw_accel)
     jt, torso, path_twist, stance = gait_targets(t_steps, cmd, p, realism, rng)
+    if plan.arms:
+        from proprio_logs.sim.arm_motions import arm_targets
+
+        jt = np.clip(arm_targets(names, t_steps, plan.arms, jt), joint_sensor().lo, joint_sensor().hi)
+    arm_loads = None
+    if plan.arm_events:
+        from proprio_logs.sim.arm_events import ArmLoads
+
+        arm_loads = ArmLoads(model, plan.arm_events, TIMESTEP)
     ctrl = np.zeros((n_steps, model.nu))
     ctrl[:, act] = jt
     ctrl[:, tact] = torso
@@ -140,6 +149,8 @@ def run_nao(plan: Plan, p: NaoParams, realism: Realism, rng: np.random.Generator
         data.ctrl[:] = ctrl[i]
         xfrc[fl, 2] = force[i, 0]
         xfrc[fr, 2] = force[i, 1]
+        if arm_loads is not None:
+            arm_loads.apply(i, data)
         step(model, data)
         if i % LOG_EVERY == 0:
             j = i // LOG_EVERY
@@ -162,4 +173,5 @@ def run_nao(plan: Plan, p: NaoParams, realism: Realism, rng: np.random.Generator
         twist=path_twist[sel],
         yaw=torso[sel, 3],
         cmd=cmd[sel],
+        target=jt[sel],
     )

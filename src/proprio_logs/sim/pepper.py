@@ -45,6 +45,7 @@ class TrueState:
         twist: float64[n, 3] true base twist (vx, vy world frame m/s; wz rad/s).
         yaw: float64[n] base heading, rad.
         cmd: float64[n, 3] commanded body twist.
+        target: float64[n, J'] the servo targets of the profile's joints (the joint command).
     """
 
     t: np.ndarray
@@ -58,6 +59,7 @@ class TrueState:
     twist: np.ndarray
     yaw: np.ndarray
     cmd: np.ndarray
+    target: np.ndarray | None = None
 
 
 def posture_targets(
@@ -121,6 +123,12 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
     ctrl = np.concatenate([targets, wheel_cmd], axis=1)
     ctrl_order = np.argsort(act)  # ctrl columns are in actuator-id order
     ctrl = np.ascontiguousarray(ctrl[:, ctrl_order])
+
+    arm_loads = None
+    if plan.arm_events:
+        from proprio_logs.sim.arm_events import ArmLoads
+
+        arm_loads = ArmLoads(model, plan.arm_events, TIMESTEP)
 
     # Start in the rest posture, at rest.
     data.qpos[qadr[: len(names)]] = targets[0]
@@ -190,6 +198,8 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
             xfrc[base_body, 5] = ramp * max(-40.0, min(40.0, -300.0 * (yaw - yaw0) - 60.0 * wz))
         elif i == d1:
             xfrc[base_body, :] = 0.0
+        if arm_loads is not None:
+            arm_loads.apply(i, data)
         step(model, data)
         if i % LOG_EVERY == 0:
             j = i // LOG_EVERY
@@ -212,4 +222,5 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
         twist=log_v[:, 0:3].copy(),
         yaw=log_q[:, 2].copy(),
         cmd=cmd[::LOG_EVERY][:n_log],
+        target=targets[::LOG_EVERY][:n_log],
     )

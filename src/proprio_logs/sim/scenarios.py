@@ -17,7 +17,19 @@ from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST
 
 JERK_S = 0.25  # s, width of the S-curve smoothing of commanded speed
-SCENARIOS = ("script", "interference", "skipped-command", "collision", "slick-interference", "push", "arm-motions")
+ARM_SCENARIOS = ("arm-push", "arm-block", "arm-payload")
+"""The base stands, the arms move through one round of `arm_motions.MOTIONS`, and three times a
+load (`arm_events`) acts on a moving arm."""
+SCENARIOS = (
+    "script",
+    "interference",
+    "skipped-command",
+    "collision",
+    "slick-interference",
+    "push",
+    "arm-motions",
+    *ARM_SCENARIOS,
+)
 WHEELED_ONLY = ("interference", "collision", "slick-interference", "push")
 """Scenarios that need the wheeled base's physics (Pepper)."""
 
@@ -74,7 +86,9 @@ class Plan:
     obstacle_x: float | None = None
     events: tuple[tuple[float, str], ...] = field(default=())
     arms: tuple = ()
-    """`arm_motions.ArmMove` per arm motion (scenario ``arm-motions``); none otherwise."""
+    """`arm_motions.ArmMove` per arm motion (scenarios ``arm-motions`` and `ARM_SCENARIOS`); none otherwise."""
+    arm_events: tuple = ()
+    """`arm_events.ArmEvent` per load on an arm (`ARM_SCENARIOS`): the ground truth of the joint check."""
 
 
 def trapezoid_duration(extent: float, vmax: float, accel: float) -> float:
@@ -132,18 +146,21 @@ def build_plan(
 
     drag = None
     obstacle = None
-    if scenario == "arm-motions":  # the method's experiment 1: the base stands, the arms move
+    if scenario == "arm-motions" or scenario in ARM_SCENARIOS:  # the base stands, the arms move
+        from proprio_logs.sim.arm_events import build_arm_events
         from proprio_logs.sim.arm_motions import MOTION_S, REST_S, build_arm_moves
 
         add_stand(REST_S)
-        arms, _ = build_arm_moves(rng, start_s=t)
+        arms, _ = build_arm_moves(rng, start_s=t, rounds=1 if scenario in ARM_SCENARIOS else 5)
+        loads = build_arm_events(robot, scenario[4:], arms, rng) if scenario in ARM_SCENARIOS else ()
+        events += [(e.t_s, e.describe()) for e in loads] + [(e.end_s, "the load ends") for e in loads]
         for m in arms:
             cmds.append(Command(m.t_s, m.motion, MOTION_S, m.latency_s, True))
             cmds.append(Command(m.t_s + MOTION_S, "standing", REST_S, 0.0, True))
         t = arms[-1].t_s + MOTION_S + REST_S
         for c in cmds:
             events.append((c.t_s, f"annotation {c.activity!r}"))
-        return Plan(tuple(cmds), t, None, None, tuple(sorted(events)), arms=arms)
+        return Plan(tuple(cmds), t, None, None, tuple(sorted(events)), arms=arms, arm_events=loads)
     if scenario in ("script", "skipped-command"):
         add_stand(stand)
         moves = [(a, e * scale if not a.startswith("rotate") else e) for _ in range(reps) for a, e in SCRIPT]

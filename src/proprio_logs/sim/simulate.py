@@ -51,6 +51,8 @@ IMU_GRADE = {"pepper": 1.0, "nao": 3.0}  # Nao's torso IMU is the noisier part
 IMU_TOPIC = {"pepper": ("/imu/base", "base_link"), "nao": ("/imu/torso", "torso")}
 T0_NS = 1_767_225_600_000_000_000  # 2026-01-01T00:00:00Z: recordings start here + seed hours
 COMMAND_TOPIC = "/activity/commanded"
+JOINT_COMMAND_TOPIC = "/joint_commands"
+"""The joints' servo targets (``sensor_msgs/JointState`` positions), in arm scenarios."""
 TRUTH_ACTIVITY_TOPIC = "/ground_truth/activity"
 TRUTH_TWIST_TOPIC = "/ground_truth/twist"
 TRUTH_RATE_HZ = 10.0
@@ -138,10 +140,6 @@ def _instance(
     if robot == "nao" and scenario in WHEELED_ONLY:
         raise ScenarioError(
             f"Scenario {scenario!r} needs the wheeled base's physics; it exists for robot 'pepper' only."
-        )
-    if robot == "nao" and scenario == "arm-motions":
-        raise ScenarioError(
-            "Scenario 'arm-motions' exists for robot 'pepper' only (Nao's arm motions are not modelled)."
         )
     if scenario == "slick-interference":
         floor = "slick"
@@ -319,6 +317,12 @@ def simulate(
     )
     topic, frame = IMU_TOPIC[robot]
     msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
+
+    if plan.arms and state.target is not None:  # the arms' servo targets: the joint command
+        tt = reading_times(rs[3], end, r_joint, realism)
+        msgs += joint_state_messages(
+            JOINT_COMMAND_TOPIC, t0, tt, joint_s.names, rs[3], position=sample(state.t, state.target, tt)
+        )
 
     # Commands and ground truth.
     msgs += [string_message(COMMAND_TOPIC, t0, c.t_s, c.activity) for c in plan.commands]
