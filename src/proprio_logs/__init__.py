@@ -11,6 +11,7 @@ The front door (`proprio_logs.api`): ``open_recording``, ``fuse``, ``label``, ``
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 from proprio_logs.errors import ProprioLogsError
@@ -37,8 +38,6 @@ __all__ = ["ProprioLogsError", "__version__", *_API, *_TYPES]
 
 
 def __getattr__(name: str) -> Any:
-    import importlib
-
     if name in _API:
         return getattr(importlib.import_module("proprio_logs.api"), name)
     if name in _TYPES:

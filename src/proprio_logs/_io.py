@@ -25,6 +25,7 @@ import stat
 import tempfile
 import uuid
 from collections.abc import Iterable, Iterator
+from importlib import metadata
 from pathlib import Path
 
 from proprio_logs.errors import OutputError
@@ -154,8 +155,6 @@ def mark_ours(folder: Path, kind: str, *, fixed: bool = True, **about: str) -> N
     is complete as it is, and its present entries are listed (anything added later is someone
     else's and stops ``--force``); False for a folder that grows (a dataset), where the marker
     lists nothing."""
-    from importlib import metadata
-
     folder = Path(folder)
     try:
         version = metadata.version(_TOOL)

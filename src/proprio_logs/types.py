@@ -11,10 +11,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import polars as pl
 
 if TYPE_CHECKING:
-    import polars as pl
-
     from proprio_logs.profiles.model import Profile
 
 
@@ -263,8 +262,6 @@ class Predictions:
 
     def to_polars(self) -> pl.DataFrame:
         """``t_ns, predicted, confidence, p_<class>..., commanded, valid`` (and ``edge``, ``ood`` when known)."""
-        import polars as pl
-
         data: dict[str, object] = {
             "t_ns": self.t_ns.astype(np.int64),
             "predicted": self.predicted.astype(str),
