@@ -22,10 +22,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
+from mcap.exceptions import EndOfFile, McapError
+from mcap.records import Channel as McapChannel
+from mcap.records import Chunk, Footer, Message, MessageIndex, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
+
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batch_of
 from proprio_logs.ingest.mcap.chunks import CHUNK, MAX_CHUNK_BYTES, BadChunk, chunk_too_big, cut_chunk, record_warning
-from proprio_logs.ingest.mcap.source import MAGIC, decoder_for
+from proprio_logs.ingest.mcap.source import MAGIC, decoder_factories, decoder_for
 from proprio_logs.ingest.source import Channel, RawTuple, Source
 
 POLL_S = 0.2
@@ -100,10 +105,6 @@ class FollowSource(Source):
         self._thread.start()
 
     def _read(self) -> None:
-        from mcap.exceptions import EndOfFile, McapError
-        from mcap.records import Chunk, Footer, MessageIndex
-        from mcap.stream_reader import StreamReader, breakup_chunk
-
         reader = StreamReader(self._file, skip_magic=False, emit_chunks=True)  # type: ignore[arg-type]
         good_end = len(MAGIC)
         bad: tuple[int, Any, BaseException] | None = None  # a skipped chunk whose message indexes may follow
@@ -153,9 +154,6 @@ class FollowSource(Source):
         return list(self._channels.values())
 
     def _take(self, rec: Any, topics: set[str] | None, pending: dict[int, list[Any]]) -> None:
-        from mcap.records import Channel as McapChannel
-        from mcap.records import Message, Schema
-
         if isinstance(rec, Schema):
             self._schemas[rec.id] = rec
         elif isinstance(rec, McapChannel):
@@ -211,8 +209,6 @@ class FollowSource(Source):
         dec = self._decoders.get(cid)
         if dec is None:
             if self._factories is None:
-                from proprio_logs.ingest.mcap.source import decoder_factories
-
                 self._factories = decoder_factories()
             mc = self._mcap_channels[cid]
             dec = decoder_for(mc, self._schemas.get(mc.schema_id), self._factories, channel, self.path)

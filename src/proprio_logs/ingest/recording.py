@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -11,6 +13,7 @@ import numpy as np
 
 from proprio_logs.errors import ProfileError, ProprioLogsError, TopicError
 from proprio_logs.ingest.columnar import ChannelReader, MessageDecoder
+from proprio_logs.ingest.follow import FollowSource
 from proprio_logs.ingest.formats import open_source
 from proprio_logs.ingest.source import Channel, Source
 from proprio_logs.ingest.streams import Collector, LabelCollector, StampCollector, collector_for, sort_dedupe
@@ -213,11 +216,6 @@ def _follow(
     fast_path: bool,
     idle_s: float | None,
 ) -> Recording:
-    import signal
-    import threading
-
-    from proprio_logs.ingest.follow import FollowSource
-
     if profile is None:
         raise ProfileError(
             f"Following {path} needs a profile (its topics are not all written yet); pass --profile or --model."

@@ -10,9 +10,10 @@ import numpy as np
 
 from proprio_logs.errors import ProprioLogsError
 from proprio_logs.ingest.formats import open_source
+from proprio_logs.ingest.message_fields import first_messages, imu_filled
 from proprio_logs.ingest.recording import _time_source, inspect_clocks, read_labels
 from proprio_logs.profiles.loader import load_profile, match_profile
-from proprio_logs.profiles.model import Profile
+from proprio_logs.profiles.model import ImuSensor, Profile
 from proprio_logs.types import Annotations, TimeSource
 
 
@@ -130,8 +131,6 @@ def _topic_types_of(path: Path) -> dict[str, str]:
 def _details(path: Path, meta: Any) -> dict[str, dict[str, Any]]:
     """Per JointState topic its ``joints`` (names of the first message), per Imu topic the
     ``imu_fields`` it fills (see `message_fields.imu_filled`); one message decoded per topic."""
-    from proprio_logs.ingest.message_fields import first_messages, imu_filled
-
     kinds = {t: i.type.split("/")[-1] for t, i in meta.topics.items() if i.count > 0}
     wanted = {t for t, k in kinds.items() if k in ("JointState", "Imu")}
     if not wanted:
@@ -150,8 +149,6 @@ def _details(path: Path, meta: Any) -> dict[str, dict[str, Any]]:
 
 
 def _unfilled_imu_warnings(prof: Profile, details: dict[str, dict[str, Any]]) -> list[str]:
-    from proprio_logs.profiles.model import ImuSensor
-
     out = []
     for s in prof.sensors:
         filled = details.get(s.topic, {}).get("imu_fields")

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
+import lz4.frame
+
 from proprio_logs.errors import RecordingError
 
 MAGIC = b"#ROSBAG V2.0\n"
@@ -214,8 +216,6 @@ def _decompressor(compression: str) -> Any:
     if compression == "bz2":
         return bz2.BZ2Decompressor()
     if compression == "lz4":
-        import lz4.frame
-
         return lz4.frame.LZ4FrameDecompressor()
     raise ValueError(f"compression {compression!r} is none of none, bz2, lz4")
 

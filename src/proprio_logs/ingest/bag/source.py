@@ -23,7 +23,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import zstandard
+
 from proprio_logs.errors import RecordingError, UnsupportedFormatError, one_line
+from proprio_logs.ingest.bag import bag1_recover, sqlite_recover
 from proprio_logs.ingest.batch import RawBatch, batches_from_raw
 from proprio_logs.ingest.ros_types import SchemaError
 from proprio_logs.ingest.source import Channel, RawTuple, Source
@@ -136,8 +139,6 @@ class RosbagsSource(Source):
 
     def _open_bag(self, path: Path) -> Any:
         """The bag, or where its index is missing or unreadable, its re-indexed copy."""
-        from proprio_logs.ingest.bag import bag1_recover
-
         reason = bag1_recover.index_problem(path)
         if reason is None:
             named = path
@@ -161,8 +162,6 @@ class RosbagsSource(Source):
 
     def _open_rosbag2(self, path: Path, files: list[Path] | None) -> Any:
         """The folder or ``.db3`` files; a ``.db3`` shorter than its header says, its readable rows."""
-        from proprio_logs.ingest.bag import sqlite_recover
-
         if files is None and path.is_dir():
             return _open_anyreader([path], path)
         read = []
@@ -236,9 +235,6 @@ class RosbagsSource(Source):
         return batches_from_raw(self.raw(topics, ordered=False))
 
     def _storage_iter(self, storage: Any, conns: list[Any], compressed: bool) -> Iterator[RawTuple]:
-        if compressed:
-            import zstandard
-
         for conn, t, data in storage.messages(conns):
             self._reading = Path(str(getattr(storage, "path", ""))).name
             raw = zstandard.decompress(data) if compressed else data

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import apsw
+
 from proprio_logs.errors import RecordingError
 
 MAGIC = b"SQLite format 3\x00"
@@ -82,8 +84,6 @@ class _WholePages:
     """
 
     def __init__(self, path: Path, page: int) -> None:
-        import apsw
-
         limit = path.stat().st_size // page * page
 
         class File(apsw.VFSFile):  # type: ignore[misc]
@@ -120,8 +120,6 @@ MAX_JUMPS = 256
 
 def _first_readable(src: _WholePages, table: str, after: int) -> int | None:
     """The smallest rowid at or above ``after`` whose row can be reached, past an unreadable stretch."""
-    import apsw
-
     probe = f'SELECT rowid FROM "{table}" WHERE rowid >= ? ORDER BY rowid LIMIT 1'
 
     def at(x: int) -> int | None | bool:
@@ -160,8 +158,6 @@ def _rows(src: _WholePages, table: str) -> Iterator[list[tuple]]:
     A row out of order (a page that reads as a leaf but holds no real cells) ends a readable
     stretch as an error does.
     """
-    import apsw
-
     query = f'SELECT rowid, * FROM "{table}" WHERE rowid > ? ORDER BY rowid LIMIT ?'
     last, batch = -_MAX_ROWID - 1, BATCH
     jumps = 0
@@ -202,8 +198,6 @@ def salvage(path: Path, folder: Path, reason: str) -> Salvaged:
 
     Raises `RecordingError` when its tables cannot be read, or no message can.
     """
-    import apsw
-
     out = folder / (path.stem + ".db3")
     src = _WholePages(path, _page_size(path))
     dst = sqlite3.connect(out)

@@ -21,7 +21,13 @@ import zlib
 from collections.abc import Iterator
 from typing import Any, BinaryIO
 
+import lz4.frame
 import numpy as np
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Message, Schema
 
 from proprio_logs.errors import one_line
 
@@ -52,12 +58,8 @@ def decompress(chunk: Any) -> bytes:
         raise BadChunk(chunk_too_big(chunk.uncompressed_size))
     try:
         if chunk.compression == "zstd":
-            import zstandard
-
             data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
         elif chunk.compression == "lz4":
-            import lz4.frame
-
             data = lz4.frame.decompress(chunk.data)
         elif chunk.compression == "":
             data = chunk.data
@@ -187,11 +189,6 @@ def cut_chunk(body: bytes, piece: int = 16384) -> tuple[list[Any], int]:
 
     A stream that fails to decompress before its cut is damaged: nothing of it is kept.
     """
-    from mcap.data_stream import ReadDataStream
-    from mcap.exceptions import McapError
-    from mcap.opcode import Opcode
-    from mcap.records import Channel, Message, Schema
-
     hdr = ReadDataStream(io.BytesIO(body))
     try:
         hdr.read8(), hdr.read8(), hdr.read8(), hdr.read4()
@@ -201,12 +198,8 @@ def cut_chunk(body: bytes, piece: int = 16384) -> tuple[list[Any], int]:
         return [], 0
     begin = hdr.count
     if compression == "zstd":
-        import zstandard
-
         dec: Any = zstandard.ZstdDecompressor().decompressobj()
     elif compression == "lz4":
-        import lz4.frame
-
         dec = lz4.frame.LZ4FrameDecompressor()
     elif compression:
         return [], 0
@@ -244,10 +237,6 @@ def chunk_batches(
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """``(channel id, log ns, publish ns, chunk bytes, data starts, data sizes)`` per chunk and
     wanted channel, chunks in the summary's order, messages in record order."""
-    from mcap.data_stream import ReadDataStream
-    from mcap.exceptions import McapError
-    from mcap.records import Chunk
-
     for ci in summary.chunk_indexes:
         mio = ci.message_index_offsets
         if mio and not wanted & mio.keys():

@@ -12,6 +12,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel
+from mcap.stream_reader import StreamReader
+
 RECORD_LIMIT = 1 << 31
 """Largest record a copy reads (mcap's default refuses attachments a robot may write)."""
 
@@ -20,8 +25,6 @@ RECORD_LIMIT = 1 << 31
 def mcap_records(path: Path) -> Iterator[Iterator[Any]]:
     """The records of the MCAP file ``path`` in file order (mcap's record types); the reader's
     errors (`mcap.exceptions.McapError`, ``ValueError``, ``EOFError``) come from iterating."""
-    from mcap.stream_reader import StreamReader
-
     with open(path, "rb") as f:
         yield iter(StreamReader(f, record_size_limit=RECORD_LIMIT).records)
 
@@ -29,10 +32,6 @@ def mcap_records(path: Path) -> Iterator[Iterator[Any]]:
 def channel_encodings(path: Path, *, exclude: Collection[str] = ()) -> set[str]:
     """Message encodings of the channels of MCAP ``path`` but those on ``exclude`` topics: from
     its summary, else from a pass over its records."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-    from mcap.records import Channel
-
     with open(path, "rb") as f:
         try:
             summary = make_reader(f).get_summary()

@@ -29,6 +29,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import make_reader
+from mcap.records import Channel as McapChannel
+from mcap.records import Chunk, DataEnd, Footer, Message, MessageIndex, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError, one_line
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
@@ -50,8 +56,6 @@ _READ_ERRORS = (EOFError, struct.error, ValueError, KeyError, UnicodeDecodeError
 
 
 def _mcap_errors() -> tuple[type[BaseException], ...]:
-    from mcap.exceptions import McapError
-
     return (McapError, *_READ_ERRORS)
 
 
@@ -70,9 +74,6 @@ class _Scan:
 
     def take(self, records: Iterable[Any]) -> Iterator[Any]:
         """Note the schemas and channels among ``records``, count and yield their messages."""
-        from mcap.records import Channel as McapChannel
-        from mcap.records import Message, Schema
-
         for r in records:
             if isinstance(r, Schema):
                 self.schemas[r.id] = r
@@ -106,8 +107,6 @@ class McapFile:
 
     # ------------------------------------------------------------------ structure
     def _read_summary(self) -> bool:
-        from mcap.reader import make_reader
-
         self._fh.seek(0)
         try:
             summary = make_reader(self._fh).get_summary()
@@ -162,8 +161,6 @@ class McapFile:
     def scan(self, topics: set[str] | None = None) -> _Scan:
         """One sequential pass: schemas, channels, the messages of ``topics`` (None: all) in file
         order, the count of all messages and where the file was cut. Structure is cached."""
-        from mcap.records import Message
-
         scan = _Scan(size=self.size)
         for rec in self._records(scan):
             if isinstance(rec, Message):
@@ -176,9 +173,6 @@ class McapFile:
         """Schema, Channel and Message records in file order (chunks opened), filling ``scan``'s
         schemas, channels, count and cut; a cut tail is recovered, a damaged chunk skipped with a
         warning. Memory: one chunk."""
-        from mcap.records import Chunk, DataEnd, Footer, MessageIndex
-        from mcap.stream_reader import StreamReader, breakup_chunk
-
         self._fh.seek(0)
         reader = StreamReader(self._fh, emit_chunks=True, record_size_limit=self.size)
         good_end = 8
@@ -238,8 +232,6 @@ class McapFile:
 
     def _recover_tail(self, scan: _Scan, good_end: int, err: BaseException) -> Iterator[Any]:
         """The record starting at ``good_end`` failed: truncation (recover) or corruption (raise)."""
-        from mcap.opcode import Opcode
-
         self._fh.seek(good_end)
         head = self._fh.read(9)
         if good_end == 8 and len(head) == 9 and head[0] != Opcode.HEADER:
@@ -297,8 +289,6 @@ class McapFile:
         matching message before it yields the first, its ordered one a few chunks.
         """
         if self._summary_ok:
-            from mcap.reader import make_reader
-
             self._fh.seek(0)
             reader = make_reader(self._fh, validate_crcs=True)
             try:
