@@ -6,6 +6,7 @@ import functools
 import json
 import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
 import typer
@@ -28,6 +29,8 @@ __all__ = [
     "cli_errors",
     "err",
     "error",
+    "exit_if_failed",
+    "failure",
     "error_line",
     "error_text",
     "not_annotated",
@@ -94,6 +97,22 @@ QuietOpt = Annotated[
 def error(text: str) -> None:
     """``error: TEXT`` on stderr (``text`` is rich markup: escape what it quotes)."""
     err.print(f"[bold red]error:[/] {text}", highlight=False, soft_wrap=True)
+
+
+def failure(e: BaseException, recording: Path | str) -> dict[str, str]:
+    """One of several recordings failed: its error line on stderr now (the others go on), and
+    the JSON object that stands for it, ``{"recording", "error"}``."""
+    error(error_line(e, recording))
+    return {"recording": str(recording), "error": error_text(e)}
+
+
+def exit_if_failed(failed: int, total: int, others: str) -> None:
+    """Exit 2 where any of ``total`` recordings failed; of several, a last line says how many and
+    what became of the rest (``others``: "were written")."""
+    if failed:
+        if total > 1:
+            error(f"{failed} of {plural(total, 'recording')} failed; the others {others}.")
+        raise typer.Exit(EXIT_ERROR)
 
 
 def note(text: str) -> None:

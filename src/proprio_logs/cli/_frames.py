@@ -14,7 +14,7 @@ def load_frames(paths: list[Path], prof: Any, what: str, *, failed: list[dict] |
     per file, files done. With ``failed``, a recording that cannot be read is said on stderr,
     added to it as ``{"recording", "error"}`` and left out; without, its error is raised."""
     from proprio_logs.api import load_frames as load
-    from proprio_logs.cli._common import error, error_line, error_text
+    from proprio_logs.cli._common import failure
     from proprio_logs.errors import ProprioLogsError
 
     frames: list = []
@@ -25,8 +25,7 @@ def load_frames(paths: list[Path], prof: Any, what: str, *, failed: list[dict] |
             except (ProprioLogsError, OSError) as e:
                 if failed is None:
                     raise
-                error(error_line(e, p))
-                failed.append({"recording": str(p), "error": error_text(e)})
+                failed.append(failure(e, p))
             track.advance(Path(p).name)
     return frames
 

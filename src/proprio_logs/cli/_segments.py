@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, error, error_line, error_text, out, plural, printable, warn_for
+from proprio_logs.cli._common import EXIT_ERROR, failure, out, plural, printable, warn_for
 from proprio_logs.cli._options import emit_json, one_or_many, wrote
 from proprio_logs.cli._outputs import check_suffix
 
@@ -121,8 +121,7 @@ def label_segments_command(
             )
         except (ProprioLogsError, OSError) as e:
             failed += 1
-            error(error_line(e, rec))
-            docs.append({"recording": str(rec), "error": error_text(e)})
+            docs.append(failure(e, rec))
     if as_json:
         emit_json(one_or_many(docs))
     if failed:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from proprio_logs.cli._common import EXIT_ERROR, QuietOpt, cli_errors, error, error_line, error_text, note, plural
+from proprio_logs.cli._common import QuietOpt, cli_errors, exit_if_failed, failure, note
 from proprio_logs.cli._datasets import diff_dataset
 from proprio_logs.cli._diff_options import (
     DIFF_HELP,
@@ -131,8 +131,7 @@ def diff_control_command(
                     dropped = int((~res.cleaned.valid).sum() - (~lab.frame.valid).sum())
                     wrote(clean_targets[k], f" ({dropped} steps dropped)")
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
-                failed.append({"recording": str(rec), "error": error_text(e)})
-                error(error_line(e, rec))
+                failed.append(failure(e, rec))
             track.advance(rec.name)
     if as_json:  # a recording that failed is an error object, never an empty list
         emit_json(records + failed)
@@ -141,10 +140,7 @@ def diff_control_command(
     for target in (json_file, csv_out):
         if target is not None:
             wrote(target)
-    if failed:
-        if len(paths) > 1:
-            error(f"{len(failed)} of {plural(len(paths), 'recording')} failed; the others were checked.")
-        raise typer.Exit(EXIT_ERROR)
+    exit_if_failed(len(failed), len(paths), "were checked")
     if records:
         raise typer.Exit(EXIT_DEVIATIONS)
 

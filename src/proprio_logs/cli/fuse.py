@@ -8,18 +8,7 @@ from typing import Annotated, Any
 import typer
 
 from proprio_logs.api import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
-from proprio_logs.cli._common import (
-    EXIT_ERROR,
-    QuietOpt,
-    cli_errors,
-    error,
-    error_line,
-    error_text,
-    out,
-    plural,
-    printable,
-    warn_for,
-)
+from proprio_logs.cli._common import QuietOpt, cli_errors, exit_if_failed, failure, out, printable, warn_for
 from proprio_logs.cli._options import ForceOpt, JsonOpt, MatchedProfileOpt, TimeSourceOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix, make_folder, wants_folder
 from proprio_logs.cli._progress import progress_bar
@@ -106,8 +95,7 @@ def fuse_command(
                 frame, doc = _fuse_one(path, prof, target, track, time_source, rate, max_gap_factor, trim, one_file)
             except (ProprioLogsError, OSError) as e:
                 failed += 1
-                error(error_line(e, path))
-                docs.append({"recording": str(path), "error": error_text(e)})
+                docs.append(failure(e, path))
             else:
                 frames.append(frame)
                 docs.append(doc)
@@ -122,10 +110,7 @@ def fuse_command(
         emit_json({"outputs": written, "recordings": docs})
     elif frames:
         out.print(table)
-    if failed:
-        if len(recordings) > 1:
-            error(f"{failed} of {plural(len(recordings), 'recording')} failed; the others were written.")
-        raise typer.Exit(EXIT_ERROR)
+    exit_if_failed(failed, len(recordings), "were written")
 
 
 def _fuse_one(

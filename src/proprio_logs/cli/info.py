@@ -9,12 +9,10 @@ import typer
 
 from proprio_logs.api import TimeSource
 from proprio_logs.cli._common import (
-    EXIT_ERROR,
     QuietOpt,
     cli_errors,
-    error,
-    error_line,
-    error_text,
+    exit_if_failed,
+    failure,
     out,
     plural,
     printable,
@@ -54,18 +52,14 @@ def info_command(
             s = recording_summary(path, profile, time_source=time_source.value if time_source else None)
         except (ProprioLogsError, OSError) as e:  # the others are still shown
             failed += 1
-            error(error_line(e, path))
-            docs.append({"recording": str(path), "error": error_text(e)})
+            docs.append(failure(e, path))
             continue
         docs.append(s)  # its warnings are in it
         if not as_json:
             _print(s)
     if as_json:
         emit_json(one_or_many(docs))
-    if failed:
-        if len(recordings) > 1:
-            error(f"{failed} of {plural(len(recordings), 'recording')} failed; the others are shown.")
-        raise typer.Exit(EXIT_ERROR)
+    exit_if_failed(failed, len(recordings), "are shown")
 
 
 MAX_LABELS = 20

@@ -9,17 +9,7 @@ from typing import Any
 
 import typer
 
-from proprio_logs.cli._common import (
-    EXIT_ERROR,
-    QuietOpt,
-    cli_errors,
-    error,
-    error_line,
-    error_text,
-    note,
-    plural,
-    warn_for,
-)
+from proprio_logs.cli._common import QuietOpt, cli_errors, exit_if_failed, failure, note, warn_for
 from proprio_logs.cli._datasets import label_dataset
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, check_model, no_dataset_options
 from proprio_logs.cli._label_options import LABEL_HELP, FollowOpt, IdleOpt, LabelOutputOpt, OnlineOpt, PhysicalOpt
@@ -150,15 +140,11 @@ def label_command(
                 docs.append(_label_one(rec, target, options, force, track, as_json, announce))
             except (ProprioLogsError, OSError) as e:  # OSError: unreadable file (permissions, device)
                 failed += 1
-                error(error_line(e, rec))
-                docs.append({"recording": str(rec), "error": error_text(e)})
+                docs.append(failure(e, rec))
             track.advance(rec.name)
     if as_json:
         emit_json(one_or_many(docs))
-    if failed:
-        if len(paths) > 1:
-            error(f"{failed} of {plural(len(paths), 'recording')} failed; the others were written.")
-        raise typer.Exit(EXIT_ERROR)
+    exit_if_failed(failed, len(paths), "were written")
 
 
 def register(app: typer.Typer) -> None:
