@@ -24,11 +24,14 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from proprio_logs.types import UNKNOWN, Deviation, Predictions
-from proprio_logs.writers import MessageEncoder
+
+if TYPE_CHECKING:
+    from proprio_logs.writers import MessageEncoder  # imports rosbags: see `activity_channels`
 
 PREDICTED_TOPIC = "/activity/predicted"
 PROBABILITIES_TOPIC = "/activity/probabilities"
@@ -142,6 +145,8 @@ def activity_channels(
 
     ``deviations`` None: no deviation channel (nothing was compared, e.g. no commanded activity).
     """
+    from proprio_logs.writers import MessageEncoder  # rosbags' typestores: not at start-up (api imports TOPICS)
+
     enc = MessageEncoder(encoding)
     t = np.asarray(pred.t_ns, dtype=np.int64).tolist()
     classes = ",".join(pred.classes)

@@ -19,6 +19,8 @@ from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from mcap.writer import Writer
+
 from proprio_logs._io import check_output, is_rosbag2, staged_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import TOPICS, EncodedChannel, activity_channels
@@ -61,8 +63,6 @@ class _McapSink:
     """Writes the copy as MCAP: profile and schemas of the input's ROS version."""
 
     def __init__(self, path: Path, ros1: bool, default: Any) -> None:
-        from mcap.writer import Writer
-
         self._file = open(path, "wb")  # noqa: SIM115 (closed in close())
         self._writer = Writer(self._file)
         self._writer.start(profile="ros1" if ros1 else "ros2", library="proprio-logs")

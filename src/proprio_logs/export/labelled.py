@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 from proprio_logs._io import output_targets
 from proprio_logs.errors import OutputError
+from proprio_logs.export.annotated import annotated_kind, check_annotated, write_annotated
+from proprio_logs.export.tables import TABLE_SUFFIXES, write_predictions
 
 if TYPE_CHECKING:
     from proprio_logs.analyze.label import LabelResult
@@ -20,9 +22,6 @@ def check_label_targets(recordings: list[Path], output: Path | None, *, force: b
     """One checked output per recording (`proprio_logs._io.output_targets`, default
     ``<rec>.labels.parquet``), each a table suffix or a copy the input's format allows; before
     any work, so a bad ``output`` costs nothing."""
-    from proprio_logs.export.annotated import annotated_kind, check_annotated
-    from proprio_logs.export.tables import TABLE_SUFFIXES
-
     if output is not None and not output.is_dir() and annotated_kind(output) is None:
         if output.suffix.lower() not in TABLE_SUFFIXES:
             raise OutputError(
@@ -43,9 +42,6 @@ def write_labelled(
     """``res`` as a table, or as a labelled copy of ``rec`` carrying ``deviations`` (those
     ``diff-control`` would report, `proprio_logs.analyze.control.CheckedLabels.deviations`; None
     without a commanded activity)."""
-    from proprio_logs.export.annotated import annotated_kind, write_annotated
-    from proprio_logs.export.tables import write_predictions
-
     if annotated_kind(target) is None:
         write_predictions(res.predictions, target, inputs=[rec], force=force, t0_ns=res.t0_ns)
         return Path(target)

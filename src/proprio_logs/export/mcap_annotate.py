@@ -16,6 +16,10 @@ import heapq
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
+from mcap.exceptions import McapError
+from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
+from mcap.writer import Writer
+
 from proprio_logs._io import atomic_path, check_output
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.activity_channels import PREDICTED_TOPIC, TOPICS, EncodedChannel, activity_channels
@@ -57,10 +61,6 @@ def copy_with_predictions(
             ``src`` is no .mcap file.
         RecordingError: ``src`` is not an MCAP file or cannot be read.
     """
-    from mcap.exceptions import McapError
-    from mcap.records import Attachment, Channel, Header, Message, Metadata, Schema
-    from mcap.writer import Writer
-
     src, dst = Path(src), Path(dst)
     check_output(dst, inputs=[src], force=force)
     if src.is_dir() or src.suffix.lower() != ".mcap":

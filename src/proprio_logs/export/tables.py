@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import polars as pl
+import pyarrow.parquet as pq
 
 from proprio_logs._io import atomic_path, check_output
 from proprio_logs.errors import OutputError, RecordingError
@@ -51,8 +52,6 @@ def write_table(df: pl.DataFrame, path: Path, *, metadata: dict[str, str] | None
 
 
 def _write_parquet(df: pl.DataFrame, tmp: Path, metadata: dict[str, str]) -> None:
-    import pyarrow.parquet as pq
-
     table = df.to_arrow()
     if metadata:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
@@ -102,8 +101,6 @@ def read_predictions(path: Path) -> Predictions:
     classes = tuple(c[2:] for c in df.columns if c.startswith("p_"))
     model = ""
     if suffix == ".parquet":
-        import pyarrow.parquet as pq
-
         raw = (pq.read_schema(path).metadata or {}).get(_META_KEY.encode())
         if raw:
             meta = json.loads(raw)

@@ -7,10 +7,14 @@ back).
 from __future__ import annotations
 
 import errno
+import os
 import shutil
 import socket
+import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
+from urllib.parse import quote
 
 import rerun as rr
 
@@ -64,9 +68,6 @@ def _rrd_error(path: Path, tmp: Path, err: RuntimeError) -> OutputError:
 
 def has_display() -> bool:
     """Whether a native viewer window can open here (macOS/Windows, or an X11/Wayland display)."""
-    import os
-    import sys
-
     if sys.platform in ("darwin", "win32"):
         return True
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
@@ -84,10 +85,6 @@ def spawn_viewer(
 
     A viewer already listening on ``port`` is reused. Raises `ViewerError` if none comes up.
     """
-    import os
-    import shutil
-    import sys
-
     if shutil.which("rerun") is None:  # running from a venv that is not on PATH: use its viewer
         os.environ["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
     rec = new_stream()
@@ -109,9 +106,6 @@ def spawn_viewer(
 
 
 def _listening(port: int, timeout_s: float = 2.0) -> bool:
-    import socket
-    import time
-
     deadline = time.monotonic() + timeout_s
     while True:
         try:
@@ -135,8 +129,6 @@ def serve_web(
     """Serve the recording to the web viewer on localhost; returns the stream (keep it alive:
     the servers stop with it and with this process) and the address to open in a browser.
     `ResourceError` naming the port (``web_port``, ``grpc_port``) that cannot be listened on."""
-    from urllib.parse import quote
-
     check_ports(web_port=web_port, grpc_port=grpc_port)
     rec = new_stream()
     try:
