@@ -22,6 +22,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+import polars as pl
 
 from proprio_logs.analyze.kinds import DISAGREEMENT, IGNORED, INTERFERENCE, STALLED
 from proprio_logs.fusion.labels import is_class
@@ -215,8 +216,6 @@ def drop_deviations(frame: FusedFrame, deviations: list[Deviation]) -> FusedFram
     ``commanded = None`` (their annotation is what the sensors contradict). Other columns are kept,
     so the grid stays equidistant.
     """
-    import polars as pl
-
     mask = deviation_mask(frame.t_ns, deviations)
     if not mask.any():
         return frame
