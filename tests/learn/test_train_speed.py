@@ -109,7 +109,7 @@ def test_cli_holds_out_stops_early_and_reports(tmp_path, pepper):
         paths.append(str(p))
     out = tmp_path / "m.onnx"
     r = CliRunner().invoke(app, ["train", *paths, "--profile", "pepper", "--kind", "lstm-ref", "--epochs", "3",
-                                 "--patience", "1", "--json", "-o", str(out)])
+                                 "--patience", "1", "--holdout", "0.15", "--json", "-o", str(out)])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
     # round(0.15 * 4) is 1, but stratification holds out one more: a class two recordings have needs one of them

@@ -50,13 +50,15 @@ WindowSOpt = Annotated[
     typer.Option("--window-s", metavar="SECONDS", help="Seconds per input (see above).", show_default=False),
 ]
 
-TRAIN_OPTIONS_HELP = """Without --val, --holdout of the recordings (at least one of 3 or more, drawn
-by --seed, so that every class two recordings have is in both parts) is held
-out for validation and early stopping, and a time block of that share of a
-recording where a class is in only one (of each, under 3 recordings); 0
-trains on all, every epoch. --class-weights auto weighs the loss by inverse
-class frequency (square root, at most 10x) when the largest class has over 4x
-the windows of the smallest. --threads 1 is fastest on a shared 2-core
+TRAIN_OPTIONS_HELP = """By default the classifiers train on every recording, every epoch (on real
+terrain runs, holding 15% of the runs out to stop early stopped at epochs 1-2
+and lost 12 points). --holdout SHARE of the recordings (at least one of 3 or
+more, drawn by --seed, so that every class two recordings have is in both
+parts) is held out for validation and early stopping, and a time block of that
+share of a recording where a class is in only one (of each, under 3
+recordings); a body model calibrates on 0.15 of them unless told.
+--class-weights auto weighs the loss by inverse class frequency (square root,
+at most 10x) when the largest class has over 4x the windows of the smallest. --threads 1 is fastest on a shared 2-core
 machine (tools/bench/bench_train.py)."""
 
 
@@ -97,9 +99,15 @@ ClassWeightsOpt = Annotated[
     ),
 ]
 HoldoutOpt = Annotated[
-    float,
-    typer.Option(metavar="SHARE", help="Share of recordings held out to validate (see above)."),
+    float | None,
+    typer.Option(
+        metavar="SHARE",
+        help="Share of recordings held out to validate (see above; default none, 0.15 for a body model).",
+        show_default=False,
+    ),
 ]
+BODY_HOLDOUT = 0.15
+"""A body model's default share of recordings that calibrate its thresholds (it needs some)."""
 PatienceOpt = Annotated[
     int,
     typer.Option(

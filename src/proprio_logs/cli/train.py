@@ -20,6 +20,7 @@ from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix
 from proprio_logs.cli._train_data import CliTrainData
 from proprio_logs.cli._train_options import (
+    BODY_HOLDOUT,
     ClassWeights,
     ClassWeightsOpt,
     EpochsOpt,
@@ -56,9 +57,10 @@ TRAIN_HELP = f"""Train an activity model on recordings (split by file) and write
 the 'train' extra).
 
 Recordings are files, fused .parquet frames, folders, quoted globs or
---from-list, as for label and evaluate. Without --val, --holdout of the
-recordings validate, and training stops after --patience epochs without a
-validation gain, keeping the best epoch.
+--from-list, as for label and evaluate. By default every recording trains,
+every epoch, and the last epoch is kept; with --val, or --holdout of the
+recordings, they validate, and training stops after --patience epochs without
+a validation gain, keeping the best epoch.
 
 {table("--kind (default tcn):", KINDS.items())}
 
@@ -86,7 +88,7 @@ def train_cmd(
     epochs: EpochsOpt = None,
     window: WindowOpt = None,
     window_s: WindowSOpt = None,
-    holdout: HoldoutOpt = 0.15,
+    holdout: HoldoutOpt = None,
     patience: PatienceOpt = 6,
     class_weights: ClassWeightsOpt = ClassWeights.auto,
     threads: ThreadsOpt = 1,
@@ -114,7 +116,8 @@ def train_cmd(
                 param="window" if window is not None else "window_s",
             )
         check_output(output, inputs=[*recordings, *val], force=force)
-        request = FitRequest(kind.value, prof, recordings, val, attributes_of(prof, sensors), epochs, seed, holdout)
+        held = BODY_HOLDOUT if holdout is None else holdout
+        request = FitRequest(kind.value, prof, recordings, val, attributes_of(prof, sensors), epochs, seed, held)
         fitted = hook(request, CliTrainData(prof))
         fitted.save(output)
         wrote(output, f": {fitted.summary}")
@@ -154,7 +157,7 @@ def train_cmd(
             trim_s=trim if trim > 0 else None,
             on_epoch=on_epoch,
             window=window,
-            holdout=0.0 if val else holdout,
+            holdout=0.0 if val or holdout is None else holdout,
             patience=patience,
             threads=threads,
             class_weights_mode=class_weights.value,
@@ -168,7 +171,7 @@ def train_cmd(
         prof.classes,
         planned_epochs=epochs or spec.epochs,
         onnx_s=time.perf_counter() - t_save,
-        holdout=None if val else holdout,
+        holdout=None if val or holdout is None else holdout,
         as_json=as_json,
     )
 
