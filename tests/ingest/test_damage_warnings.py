@@ -26,6 +26,7 @@ from typer.testing import CliRunner
 
 from proprio_logs.cli import app
 from proprio_logs.ingest import inspect, messages, open_recording
+from proprio_logs.ingest.follow import Follow
 from proprio_logs.ingest.summary import summarize
 
 from ._gen import Readings, write_readings
@@ -342,3 +343,17 @@ def test_diff_control_on_a_cut_file_shows_no_nan_confidence(tmp_path: Path) -> N
     with out.capture() as shown:
         _print_deviations(cut, [blind], t0)
     assert re.search(r"│ forward\s+│ backward │\s+n/a │ interference │", shown.get()), shown.get()
+
+
+def test_following_a_file_with_a_corrupt_chunk_skips_it_as_a_plain_read_does(tmp_path: Path, chunked: Path) -> None:
+    """``--follow`` reads records in file order, as a file without summary is read: the damaged
+    chunk is skipped with the warning and message count a plain read gives, the rest is read."""
+    with chunked.open("rb") as f:
+        ci = make_reader(f).get_summary().chunk_indexes[2]
+    bad = _flipped(chunked, tmp_path / "bad.mcap", _chunk_data_at(chunked.read_bytes(), ci.chunk_start_offset) + 100)
+    plain = open_recording(bad, "pepper")
+    followed = open_recording(bad, "pepper", follow=Follow(idle_s=1.0))
+    (w,) = [x for x in plain.meta.warnings if SKIPPED.match(x)]
+    assert [x for x in followed.meta.warnings if SKIPPED.match(x)] == [w]
+    for name, s in plain.streams.items():
+        np.testing.assert_array_equal(followed.streams[name].t_ns, s.t_ns)

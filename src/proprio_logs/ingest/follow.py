@@ -24,12 +24,12 @@ from typing import Any, BinaryIO
 
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel as McapChannel
-from mcap.records import Chunk, Footer, Message, MessageIndex, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.records import Footer, Message, Schema
+from mcap.stream_reader import StreamReader
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError
 from proprio_logs.ingest.batch import RawBatch, batch_of
-from proprio_logs.ingest.mcap.chunks import CHUNK, MAX_CHUNK_BYTES, BadChunk, chunk_too_big, cut_chunk, record_warning
+from proprio_logs.ingest.mcap.chunks import CHUNK, ChunkSkipper, cut_chunk
 from proprio_logs.ingest.mcap.source import MAGIC, decoder_factories, decoder_for
 from proprio_logs.ingest.source import Channel, RawTuple, Source
 
@@ -107,29 +107,12 @@ class FollowSource(Source):
     def _read(self) -> None:
         reader = StreamReader(self._file, skip_magic=False, emit_chunks=True)  # type: ignore[arg-type]
         good_end = len(MAGIC)
-        bad: tuple[int, Any, BaseException] | None = None  # a skipped chunk whose message indexes may follow
-        lost: int | None = None
+        chunks = ChunkSkipper(self.path, self.warnings)
         try:
             for rec in reader.records:
                 start, good_end = good_end, reader._stream.count  # noqa: SLF001 (absolute offset after the record)
-                if bad is not None and isinstance(rec, MessageIndex):
-                    lost = (lost or 0) + len(rec.records)
-                    continue
-                if bad is not None:
-                    self.warnings.append(record_warning(self.path, *bad, lost))
-                    bad, lost = None, None
-                if isinstance(rec, Chunk):
-                    try:
-                        if rec.uncompressed_size > MAX_CHUNK_BYTES:
-                            raise BadChunk(chunk_too_big(rec.uncompressed_size))
-                        inner = breakup_chunk(rec, validate_crc=True)
-                    except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own types)
-                        bad = (start, rec, err)
-                        continue
-                    for r in inner:
-                        self._queue.put(r)
-                    continue
-                self._queue.put(rec)
+                for r in chunks.open(rec, start):
+                    self._queue.put(r)
                 if isinstance(rec, Footer):
                     self.finished = True
         except (EndOfFile, struct.error, McapError, ValueError, OSError) as err:
@@ -138,8 +121,7 @@ class FollowSource(Source):
             else:  # following stopped inside a record: a chunk's complete messages are kept
                 self._cut(good_end)
         finally:
-            if bad is not None:
-                self.warnings.append(record_warning(self.path, *bad, lost))
+            chunks.close()
             self._queue.put(_END)
 
     def _cut(self, at: int) -> None:

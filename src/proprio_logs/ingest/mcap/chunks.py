@@ -19,6 +19,7 @@ import io
 import struct
 import zlib
 from collections.abc import Iterator
+from dataclasses import replace
 from typing import Any, BinaryIO
 
 import lz4.frame
@@ -27,7 +28,8 @@ import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Message, Schema
+from mcap.records import Channel, Chunk, Message, MessageIndex, Schema
+from mcap.stream_reader import breakup_chunk
 
 from proprio_logs.errors import one_line
 
@@ -174,11 +176,41 @@ def held(count: int | None) -> str:
     return f"its {count} message{'' if count == 1 else 's'}"
 
 
-def record_warning(path: object, offset: int, chunk: Any, err: BaseException, count: int | None) -> str:
-    """`chunk_warning` for a `mcap.records.Chunk` read in file order (``count``: its message
-    indexes' entries, None where none followed it)."""
-    why = err if str(err) else type(err).__name__
-    return chunk_warning(path, offset, chunk.message_start_time, chunk.message_end_time, why, held(count))
+class ChunkSkipper:
+    """The one rule for a damaged chunk met in file order (a sequential read, a followed file):
+    it is skipped, the MessageIndex records after it count the messages it held (None where
+    none follow), and its `chunk_warning` goes to ``warnings`` once they end (or at `close`)."""
+
+    def __init__(self, path: object, warnings: list[str]) -> None:
+        self.path, self.warnings = path, warnings
+        self._bad: tuple[int, Any, BaseException] | None = None
+        self._lost: int | None = None
+
+    def open(self, rec: Any, offset: int) -> list[Any]:
+        """The records ``rec`` (a record starting at byte ``offset``) stands for: a chunk's,
+        decompressed and checked as an indexed read checks them (`decompress`, so both say the
+        same of a damaged chunk); none for a damaged chunk and its message indexes; any other
+        record itself."""
+        if self._bad is not None:
+            if isinstance(rec, MessageIndex):
+                self._lost = (self._lost or 0) + len(rec.records)
+                return []
+            self.close()
+        if not isinstance(rec, Chunk):
+            return [rec]
+        try:
+            return breakup_chunk(replace(rec, compression="", data=decompress(rec)))
+        except Exception as err:  # noqa: BLE001 (a record running past the chunk's end raises mcap's or struct's)
+            self._bad = (offset, rec, err)
+            return []
+
+    def close(self) -> None:
+        """Say the skipped chunk still waiting for its warning, if any."""
+        if self._bad is not None:
+            offset, chunk, err = self._bad
+            times = chunk.message_start_time, chunk.message_end_time
+            self.warnings.append(chunk_warning(self.path, offset, *times, err, held(self._lost)))
+            self._bad, self._lost = None, None
 
 
 def cut_chunk(body: bytes, piece: int = 16384) -> tuple[list[Any], int]:

@@ -33,20 +33,12 @@ from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import Channel as McapChannel
-from mcap.records import Chunk, DataEnd, Footer, Message, MessageIndex, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.records import DataEnd, Footer, Message, Schema
+from mcap.stream_reader import StreamReader
 
 from proprio_logs.errors import RecordingError, UnsupportedFormatError, one_line
 from proprio_logs.ingest.batch import BAG_BATCH, RawBatch, batch_of
-from proprio_logs.ingest.mcap.chunks import (
-    MAX_CHUNK_BYTES,
-    BadChunk,
-    chunk_batches,
-    chunk_too_big,
-    cut_chunk,
-    index_log_times,
-    record_warning,
-)
+from proprio_logs.ingest.mcap.chunks import ChunkSkipper, chunk_batches, cut_chunk, index_log_times
 from proprio_logs.ingest.source import Channel, RawTuple, Source
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -179,8 +171,7 @@ class McapFile:
         records = reader.records
         footer_seen = summary = False
         skipped: list[str] = []
-        bad: tuple[int, Any, BaseException] | None = None  # a skipped chunk whose message indexes may follow
-        lost: int | None = None
+        chunks = ChunkSkipper(self.path, skipped)
         while True:
             try:
                 rec = next(records)
@@ -200,29 +191,13 @@ class McapFile:
                     )
                 break
             start, good_end = good_end, reader._stream.count  # noqa: SLF001 (absolute offset after the record)
-            if bad is not None and isinstance(rec, MessageIndex):
-                lost = (lost or 0) + len(rec.records)  # the skipped chunk's index: how many it held
-                continue
-            if bad is not None:
-                skipped.append(record_warning(self.path, *bad, lost))
-                bad, lost = None, None
-            if isinstance(rec, Chunk):
-                try:
-                    if rec.uncompressed_size > MAX_CHUNK_BYTES:
-                        raise BadChunk(chunk_too_big(rec.uncompressed_size))
-                    chunk_records = breakup_chunk(rec, validate_crc=True)
-                except Exception as err:  # noqa: BLE001 (zstandard and lz4 raise their own types)
-                    bad = (start, rec, err)
-                    continue
-            else:
-                chunk_records = [rec]
+            opened = chunks.open(rec, start)
             if not summary:  # the summary repeats the data section's schemas and channels (or damages them)
-                yield from scan.take(chunk_records)
+                yield from scan.take(opened)
             summary = summary or isinstance(rec, DataEnd)
             if isinstance(rec, Footer):
                 footer_seen = True
-        if bad is not None:
-            skipped.append(record_warning(self.path, *bad, lost))
+        chunks.close()
         if self._scan is None:
             self._scan = _Scan(scan.schemas, scan.channels, [], scan.count, scan.truncated_at, scan.size, scan.reach)
             self.warnings += skipped
