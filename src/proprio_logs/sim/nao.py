@@ -16,7 +16,7 @@ import numpy as np
 
 from proprio_logs.sim.nao_model import REST, TIMESTEP, TORQUE_LIMIT, TORSO_JOINTS, joint_sensor, nao_mjcf
 from proprio_logs.sim.params import NaoParams, Realism
-from proprio_logs.sim.pepper import LOG_EVERY, TrueState
+from proprio_logs.sim.pepper import StateLog, TrueState
 from proprio_logs.sim.scenarios import Plan, command_profile
 
 __all__ = ["TORQUE_LIMIT", "gait_targets", "run_nao"]
@@ -138,11 +138,7 @@ def run_nao(plan: Plan, p: NaoParams, realism: Realism, rng: np.random.Generator
     data.qpos[qadr] = jt[0]
     data.qpos[tq_adr] = torso[0]
     mujoco.mj_forward(model, data)
-    n_log = n_steps // LOG_EVERY
-    log_q = np.empty((n_log, model.nq))
-    log_v = np.empty((n_log, model.nv))
-    log_f = np.empty((n_log, model.nu))
-    log_s = np.empty((n_log, model.nsensordata))
+    log = StateLog(model, n_steps, TIMESTEP)
     xfrc, fl, fr = data.xfrc_applied, feet[0], feet[1]
     step = mujoco.mj_step
     for i in range(n_steps):
@@ -152,26 +148,6 @@ def run_nao(plan: Plan, p: NaoParams, realism: Realism, rng: np.random.Generator
         if arm_loads is not None:
             arm_loads.apply(i, data)
         step(model, data)
-        if i % LOG_EVERY == 0:
-            j = i // LOG_EVERY
-            if j < n_log:
-                log_q[j] = data.qpos
-                log_v[j] = data.qvel
-                log_f[j] = data.actuator_force
-                log_s[j] = data.sensordata
-    t_log = (np.arange(n_log) * LOG_EVERY + 1) * TIMESTEP
-    sel = np.arange(n_log) * LOG_EVERY
-    return TrueState(
-        t=t_log,
-        joints={j: k for k, j in enumerate(names)},
-        q=log_q[:, qadr],
-        qd=log_v[:, vadr],
-        tau=log_f[:, act],
-        acc=log_s[:, 0:3],
-        gyro=log_s[:, 3:6],
-        quat=log_s[:, 6:10],
-        twist=path_twist[sel],
-        yaw=torso[sel, 3],
-        cmd=cmd[sel],
-        target=jt[sel],
-    )
+        log.take(i, data)
+    sel = log.steps
+    return log.truth(names, qadr, vadr, act, twist=path_twist[sel], yaw=torso[sel, 3], cmd=cmd[sel], target=jt[sel])

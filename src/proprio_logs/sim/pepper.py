@@ -10,7 +10,9 @@ limits, inertia, the pitch/roll compliance, the IMU, the bumper contact) is MuJo
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.signal import butter, lfilter
@@ -60,6 +62,60 @@ class TrueState:
     yaw: np.ndarray
     cmd: np.ndarray
     target: np.ndarray | None = None
+
+
+class StateLog:
+    """Both robots' record of a run: the MuJoCo state (positions, velocities, actuator forces,
+    sensor data) every `LOG_EVERY` physics steps, made into a `TrueState` at the end. Both
+    models list the IMU site's accelerometer, gyro and orientation as their sensors, in order."""
+
+    def __init__(self, model: Any, n_steps: int, timestep: float) -> None:
+        self.n, self.timestep = n_steps // LOG_EVERY, timestep
+        self.q = np.empty((self.n, model.nq))
+        self.v = np.empty((self.n, model.nv))
+        self.f = np.empty((self.n, model.nu))
+        self.s = np.empty((self.n, model.nsensordata))
+        self.steps = np.arange(self.n) * LOG_EVERY
+        """The physics step of each logged row (index per-step arrays with it)."""
+
+    def take(self, i: int, data: Any) -> None:
+        """Log physics step ``i``'s state where it is one of every `LOG_EVERY`."""
+        if i % LOG_EVERY == 0:
+            j = i // LOG_EVERY
+            if j < self.n:
+                self.q[j] = data.qpos
+                self.v[j] = data.qvel
+                self.f[j] = data.actuator_force
+                self.s[j] = data.sensordata
+
+    def truth(
+        self,
+        names: Sequence[str],
+        qadr: np.ndarray,
+        vadr: np.ndarray,
+        act: np.ndarray,
+        *,
+        twist: np.ndarray,
+        yaw: np.ndarray,
+        cmd: np.ndarray,
+        target: np.ndarray,
+    ) -> TrueState:
+        """The `TrueState` of joints ``names`` (their qpos, dof and actuator addresses); the
+        base's ``twist`` and ``yaw``, ``cmd`` and ``target`` per logged row."""
+        return TrueState(
+            t=(self.steps + 1) * self.timestep,
+            joints={j: k for k, j in enumerate(names)},
+            q=self.q[:, qadr],
+            qd=self.v[:, vadr],
+            tau=self.f[:, act],
+            acc=self.s[:, 0:3],
+            gyro=self.s[:, 3:6],
+            quat=self.s[:, 6:10],
+            twist=twist,
+            yaw=yaw,
+            cmd=cmd,
+            target=target,
+        )
 
 
 def posture_targets(
@@ -155,11 +211,7 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
     d0 = int(drag.t_s / TIMESTEP) if drag else n_steps
     d1 = int((drag.t_s + drag.duration_s) / TIMESTEP) if drag else n_steps
 
-    n_log = n_steps // LOG_EVERY
-    log_q = np.empty((n_log, model.nq))
-    log_v = np.empty((n_log, model.nv))
-    log_f = np.empty((n_log, model.nu))
-    log_s = np.empty((n_log, model.nsensordata))
+    log = StateLog(model, n_steps, TIMESTEP)
     qpos, qvel, qfrc, xfrc = data.qpos, data.qvel, data.qfrc_applied, data.xfrc_applied
     step = mujoco.mj_step
     yaw0 = 0.0
@@ -201,26 +253,15 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
         if arm_loads is not None:
             arm_loads.apply(i, data)
         step(model, data)
-        if i % LOG_EVERY == 0:
-            j = i // LOG_EVERY
-            if j < n_log:
-                log_q[j] = qpos
-                log_v[j] = qvel
-                log_f[j] = data.actuator_force
-                log_s[j] = data.sensordata
+        log.take(i, data)
 
-    t_log = (np.arange(n_log) * LOG_EVERY + 1) * TIMESTEP
-    return TrueState(
-        t=t_log,
-        joints={j: k for k, j in enumerate(all_j)},
-        q=log_q[:, qadr],
-        qd=log_v[:, vadr],
-        tau=log_f[:, act],
-        acc=log_s[:, 0:3],
-        gyro=log_s[:, 3:6],
-        quat=log_s[:, 6:10],
-        twist=log_v[:, 0:3].copy(),
-        yaw=log_q[:, 2].copy(),
-        cmd=cmd[::LOG_EVERY][:n_log],
-        target=targets[::LOG_EVERY][:n_log],
+    return log.truth(
+        all_j,
+        qadr,
+        vadr,
+        act,
+        twist=log.v[:, 0:3].copy(),
+        yaw=log.q[:, 2].copy(),
+        cmd=cmd[log.steps],
+        target=targets[log.steps],
     )
