@@ -18,7 +18,7 @@ import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path, PosixPath
 
-from proprio_logs.api import is_rosbag2
+from proprio_logs.api import is_rosbag2, split_bag_files
 from proprio_logs.errors import InputError
 
 RECORDING_SUFFIXES = (".mcap", ".bag")
@@ -54,8 +54,6 @@ def is_rosbag2_folder(path: Path) -> bool:
     without one, its files are named as one bag split over several
     (`proprio_logs.ingest.bag.rosbag2.split_bag_files`). Raises `OSError` for a folder that cannot
     be listed."""
-    from proprio_logs.api import split_bag_files
-
     if not os.path.isdir(path):
         return False
     return is_rosbag2(path) or split_bag_files(path) is not None

@@ -25,6 +25,9 @@ import stat
 from collections.abc import Iterator
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.parquet as pq
+
 from proprio_logs.api import MARKER, is_rosbag2, mark_ours, read_marker
 from proprio_logs.errors import OutputError
 
@@ -38,9 +41,6 @@ DEVIATIONS = "deviations.parquet"
 
 def read_part_meta(path: Path) -> dict | None:
     """What made an existing part (its footer's ``META_KEY``); None for a missing or unreadable part."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     try:
         raw = (pq.read_schema(path).metadata or {}).get(META_KEY.encode())
         return json.loads(raw) if raw else None
@@ -49,9 +49,6 @@ def read_part_meta(path: Path) -> dict | None:
 
 
 def _summary_is_ours(path: Path) -> bool:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     try:
         return {"recording", "path", "status", "error"} <= set(pq.read_schema(path).names)
     except (OSError, ValueError, pa.ArrowException):

@@ -6,6 +6,8 @@ import time
 from types import TracebackType
 from typing import Any
 
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
 from proprio_logs.fleet.spec import JobResult, Status
 
 
@@ -13,8 +15,6 @@ class FleetProgress:
     """``with FleetProgress(console, total, "labelling") as bar: ... bar.update(result)``."""
 
     def __init__(self, console: Any, total: int, what: str) -> None:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
         self._progress = Progress(
             TextColumn("[bold]{task.description}[/]"),
             BarColumn(),

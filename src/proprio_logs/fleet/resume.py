@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from proprio_logs.api import default_model_path
 from proprio_logs.fleet.cache import file_sha256
 from proprio_logs.fleet.dataset import part_path, read_part_meta
 from proprio_logs.fleet.spec import JobResult, JobSpec, RecordingInput, Status
@@ -34,8 +35,6 @@ def fingerprint(path: Path) -> tuple[int, int]:
 
 def _expected_model(spec: JobSpec, profile: str) -> Path | None:
     """The model a rerun would use for a recording of ``profile``: ``spec.model`` or the shipped default."""
-    from proprio_logs.api import default_model_path
-
     if spec.model is not None:
         return Path(spec.model)
     return default_model_path(profile, "causal" if spec.online else "default")

@@ -11,6 +11,7 @@ from typing import Any
 
 import polars as pl
 
+from proprio_logs.api import deviations_frame, evaluate_predictions, predictions_from_frame, write_table
 from proprio_logs.errors import InputError, OutputError
 from proprio_logs.fleet.dataset import DEVIATIONS, part_path, summary_frame, write_summary
 from proprio_logs.fleet.ids import common_folder_ids, recording_ids
@@ -199,8 +200,6 @@ def _tables(spec: JobSpec, results: list[JobResult]) -> dict[str, pl.DataFrame]:
 def _with_deviations(report: FleetReport, rows: list[dict[str, Any]] | None) -> FleetReport:
     """This job's deviations; with a dataset, ``OUT/deviations.parquet`` of every recording the
     summary ``rows`` give a part (this job's and kept ones, read back from their parts)."""
-    from proprio_logs.api import deviations_frame, write_table
-
     empty = deviations_frame([]).with_columns(pl.lit(None, pl.Utf8).alias("path"))
     devs = pl.concat([empty, *report.tables.values()], how="diagonal_relaxed")
     if report.spec.out is None or rows is None:
@@ -218,8 +217,6 @@ def _with_deviations(report: FleetReport, rows: list[dict[str, Any]] | None) -> 
 
 def _with_evaluation(report: FleetReport) -> FleetReport:
     """Per recording and pooled scores (`evaluate_predictions`) over the recordings that have predictions."""
-    from proprio_logs.api import evaluate_predictions, predictions_from_frame
-
     if not report.tables:
         return report
     name = Path(report.spec.model).name if report.spec.model else ""

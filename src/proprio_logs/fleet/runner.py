@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -57,8 +58,6 @@ def _worker_init() -> None:
     worker whose driver died (killed, crashed) exits instead of waiting forever for work (a
     spawned worker holds its queue's write end too, so it never sees EOF). A part it was writing
     is left as a temporary file only, never as a partial part."""
-    import threading
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
     parent = os.getppid()
