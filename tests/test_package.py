@@ -58,7 +58,7 @@ def test_unexpected_errors_are_one_line_not_a_traceback(monkeypatch, tmp_path):
     def boom(*a, **k):
         raise ZeroDivisionError("division by zero")
 
-    monkeypatch.setattr("proprio_logs.api.recording_summary", boom)
+    monkeypatch.setattr(info_cli, "recording_summary", boom)
     monkeypatch.delenv("PROPRIO_LOGS_DEBUG", raising=False)
     rec = tmp_path / "r.mcap"
     rec.write_bytes(b"")

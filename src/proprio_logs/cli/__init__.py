@@ -19,6 +19,7 @@ if "numpy" not in sys.modules and sys.argv[1:2] != ["train"]:
 
 import typer  # noqa: E402
 
+from proprio_logs import __version__
 from proprio_logs.cli import diff_control, evaluate, fuse, info, label, profile, simulate, train, view  # noqa: E402
 
 app = typer.Typer(
@@ -33,8 +34,6 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
-        from proprio_logs import __version__
-
         typer.echo(f"proprio-logs {__version__}")
         raise typer.Exit()
 

@@ -11,6 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from typer._click.core import ParameterSource
+from typer._click.globals import get_current_context
+
 from proprio_logs.cli._text import safe_text
 from proprio_logs.errors import ProprioLogsError, one_line
 
@@ -23,8 +26,6 @@ ADVICE = {
 
 
 def _context() -> Any:
-    from typer._click.globals import get_current_context  # typer carries its own click
-
     return get_current_context(silent=True)
 
 
@@ -48,8 +49,6 @@ def _name(ctx: Any, param: str) -> str | None:
 
 def left_out(ctx: Any, param: str) -> bool:
     """The user gave no value for ``param`` and it has none of its own (None)."""
-    from typer._click.core import ParameterSource
-
     p = _param(ctx, param)
     if p is None:
         return True

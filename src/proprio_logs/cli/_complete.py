@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import os
 
+from proprio_logs.api import available_profiles
+
 
 def complete_profile(incomplete: str) -> list[str]:
     """``--profile`` completes to the shipped profiles' names and to the ``.toml`` files (and
     folders, to descend into) of the path typed so far."""
-    from proprio_logs.api import available_profiles
-
     names = [n for n in available_profiles() if n.startswith(incomplete)]
     folder, stem = os.path.split(incomplete)
     try:

@@ -8,9 +8,12 @@ from typing import Any
 
 import typer
 
+from proprio_logs.api import check_output, frame_deviation_records, write_deviation_records
 from proprio_logs.cli._common import EXIT_ERROR, error_text, note, plural
 from proprio_logs.cli._fleet import report_line, run
 from proprio_logs.cli._options import emit_json, wrote
+from proprio_logs.errors import ProprioLogsError
+from proprio_logs.fleet import Command, JobSpec, common_folder_ids
 
 
 def label_dataset(
@@ -24,8 +27,6 @@ def label_dataset(
     **options: Any,
 ) -> None:
     """``label`` over many recordings into ``out_dir`` (``--json``: the summary rows); exits 2 if any failed."""
-    from proprio_logs.fleet import Command, JobSpec
-
     report = run(
         JobSpec(Command.LABEL, out=out_dir, **options), paths, workers=workers, ray=ray, force=force, what="labelling"
     )
@@ -51,9 +52,6 @@ def diff_dataset(
     """``diff-control`` over many recordings: ``OUT/deviations.parquet`` with a ``recording``
     column (and ``--json``/``--json-file``/``--csv``, `write_deviation_records`' columns and a
     ``path``); exits 2 if any failed, else 1 if any deviation, else 0."""
-    from proprio_logs.api import check_output, frame_deviation_records, write_deviation_records
-    from proprio_logs.fleet import Command, JobSpec
-
     for target, name in ((json_file, "json_file"), (csv_out, "csv_out")):
         if target is not None:
             check_output(target, inputs=paths, force=force, param=name)
@@ -86,8 +84,6 @@ def diff_dataset(
 
 def failures(report: Any) -> list[dict[str, Any]]:
     """The job's failed inputs as ``--json`` says them: ``{"recording", "path", "error"}``."""
-    from proprio_logs.errors import ProprioLogsError
-
     return [
         {"recording": r.recording, "path": r.path, "error": error_text(ProprioLogsError(r.error, param=r.error_param))}
         for r in report.failed
@@ -106,8 +102,6 @@ def evaluate_many(
 ) -> tuple[Any, dict[str, Any], list[dict[str, Any]]]:
     """``evaluate`` on many recordings: ``(Evaluation or None, {`predictions_names`: predictions table},
     the failed inputs as `failures` says them)``."""
-    from proprio_logs.fleet import Command, JobSpec
-
     report = run(
         JobSpec(Command.EVALUATE, model=model, profile=profile, out=out_dir),
         paths,
@@ -127,8 +121,6 @@ def evaluate_many(
 def predictions_names(paths: list[Any]) -> dict[str, str]:
     """``evaluate --predictions``' file name per path: its stem, or where two recordings share a stem
     (``day1/run.mcap``, ``day2/run.mcap``) their paths from the common folder (``day1__run``)."""
-    from proprio_logs.fleet import common_folder_ids
-
     stems = [Path(p).stem or "recording" for p in paths]
     clash = {s for s in stems if stems.count(s) > 1}
     ids = common_folder_ids([Path(p) for p in paths]) if clash else []

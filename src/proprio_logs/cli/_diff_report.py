@@ -6,7 +6,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from proprio_logs.api import kind_of
+from rich.table import Table
+from rich.text import Text
+
+from proprio_logs.api import kind_of, other_annotations
 from proprio_logs.cli._common import not_annotated, note, out, plural, printable, safe_text, warn, warn_for
 
 
@@ -15,9 +18,6 @@ def _seconds(t_ns: int, t0_ns: int) -> str:
 
 
 def _print_deviations(path: Path, devs: list, t0: int) -> None:
-    from rich.table import Table
-    from rich.text import Text
-
     if not devs:
         out.print(f"{safe_text(path.name)}: no deviation between control and body", soft_wrap=True)
         return
@@ -45,8 +45,6 @@ def _print_deviations(path: Path, devs: list, t0: int) -> None:
 
 def report(rec: Path, res: Any, physical: bool, as_json: bool) -> int:
     """Warnings on stderr, the table and health on stdout (not with --json); the recording's t0."""
-    from proprio_logs.api import other_annotations
-
     lab = res.label
     for w in lab.warnings:  # as label says them: the file's (a corrupt chunk, a cut), fusion's, the model's
         warn_for(rec, w)

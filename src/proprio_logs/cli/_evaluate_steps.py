@@ -7,6 +7,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+
+from proprio_logs.api import AnnotationSpec, ablation, early_table, evaluate_early, plot_confusion, plot_early
 from proprio_logs.cli._common import error, notes, out
 from proprio_logs.cli._frames import load_frames, pct
 from proprio_logs.cli._options import emit_json, wrote
@@ -14,8 +17,6 @@ from proprio_logs.cli._progress import progress_display
 
 
 def early_curve(model: Path, paths: list[Path], profile: str | None, plots: Path | None, as_json: bool) -> None:
-    from proprio_logs.api import early_table, evaluate_early, plot_early
-
     curve = evaluate_early(model, paths, profile=profile)
     if plots is not None:
         plots.mkdir(parents=True, exist_ok=True)
@@ -28,8 +29,6 @@ def early_curve(model: Path, paths: list[Path], profile: str | None, plots: Path
 
 def truth_profile(prof: Any, topic: str | None) -> Any:
     """The profile whose annotations are scored against: its own, or one reading ``topic``."""
-    from proprio_logs.api import AnnotationSpec
-
     return prof if topic is None else replace(prof, annotation=AnnotationSpec(topic=topic))
 
 
@@ -49,8 +48,6 @@ def unscored(frames: list, truth: str | None, failed: list[dict]) -> list:
 
 
 def plots_of(model: Path, ev: Any, plots: Path) -> None:
-    from proprio_logs.api import plot_confusion
-
     for name, scores, what in (
         ("confusion", ev.all, "all steps"),
         ("confusion-core", ev.core, "without near-transition steps"),
@@ -60,10 +57,6 @@ def plots_of(model: Path, ev: Any, plots: Path) -> None:
 
 
 def ablation_rows(m: Any, prof: Any, frames: list, train_recs: list[Path], seed: int, epochs: int | None) -> list:
-    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
-
-    from proprio_logs.api import ablation
-
     train_frames = load_frames(train_recs, prof, "fusing training")
     with progress_display(notes, TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn()) as progress:
         task = progress.add_task("ablation", total=None)

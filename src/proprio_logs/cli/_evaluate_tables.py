@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from rich.table import Table
+
 from proprio_logs.cli._common import not_annotated, out, plural
 from proprio_logs.cli._frames import pct
 
@@ -44,8 +46,6 @@ def absent_line(ev: Any) -> str | None:
 
 
 def _scores_table(ev: Any, title: str) -> Any:
-    from rich.table import Table
-
     t = Table(title=title, title_justify="left")
     t.add_column("class")
     t.add_column("steps", justify="right")
@@ -81,8 +81,6 @@ def _scores_table(ev: Any, title: str) -> Any:
 
 
 def _confusion_table(scores: Any, classes: Any, title: str) -> Any:
-    from rich.table import Table
-
     short = {c: c.replace("rotate_", "rot_") for c in classes}
     t = Table(title=title, title_justify="left")
     t.add_column("commanded ↓ predicted →", no_wrap=True)
@@ -96,8 +94,6 @@ def _confusion_table(scores: Any, classes: Any, title: str) -> Any:
 
 def _recordings_table(ev: Any) -> Any:
     """Per-recording accuracy under the pooled figures."""
-    from rich.table import Table
-
     t = Table(title="Per recording", title_justify="left")
     for col in ("recording", "steps", "acc % (all)", "acc % (core)"):
         t.add_column(col, justify="left" if col == "recording" else "right")
@@ -107,8 +103,6 @@ def _recordings_table(ev: Any) -> Any:
 
 
 def _ablation_table(rows: list, kind: str, n_train: int, n_test: int) -> Any:
-    from rich.table import Table
-
     common = rows[0].evaluation.common_steps if rows else None
     on = f", every input on the {common} labelled steps all cover" if common is not None else ""
     t = Table(
@@ -142,8 +136,6 @@ def _ablation_table(rows: list, kind: str, n_train: int, n_test: int) -> Any:
 
 def _compare_table(evs: list) -> Any:
     """The models side by side on the steps every one of them covers."""
-    from rich.table import Table
-
     n = evs[0].common_steps
     t = Table(title=f"Compared on the {n} labelled steps every model covers", title_justify="left")
     for col in ("model", "own coverage %", "acc % (all)", "acc % (core)", "macro-F1 % (all)"):

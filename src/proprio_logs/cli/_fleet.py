@@ -10,9 +10,12 @@ from typing import Annotated, Any
 
 import typer
 
+from proprio_logs.api import check_model_file
 from proprio_logs.cli._common import EXIT_INTERRUPTED, err, error, error_line, note, plural
 from proprio_logs.cli._extras import need
 from proprio_logs.cli._progress import FleetBar
+from proprio_logs.errors import OutputError, ProprioLogsError
+from proprio_logs.fleet import Status, run_fleet
 
 DATASET_HELP = """Dataset jobs (-o OUT/) run on --workers N local processes or, with --ray,
 as Ray tasks: ADDRESS (a cluster), 'auto' (RAY_ADDRESS or a running local
@@ -52,25 +55,18 @@ RayOpt = Annotated[
 def no_dataset_options(workers: int | None, ray: str | None) -> None:
     """``--workers``/``--ray`` are for dataset jobs; without ``-o OUT/`` they would be ignored."""
     if workers is not None or ray is not None:
-        from proprio_logs.errors import OutputError
-
         raise OutputError("--workers and --ray run a dataset job: pass -o OUT/ (a folder) for the dataset.")
 
 
 def check_model(model: Path | None) -> None:
     """A ``-m`` file that is missing or no file is one error before any work, not one per recording."""
     if model is not None:
-        from proprio_logs.api import check_model_file
-
         check_model_file(model)
 
 
 def run(spec: Any, paths: list[Path], *, workers: int | None, ray: str | None, force: bool, what: str) -> Any:
     """`run_fleet` under one progress bar on stderr; then each failure and each recording the
     job removed from the dataset as one line; an interrupted job ends here (`interrupted`)."""
-    from proprio_logs.errors import ProprioLogsError
-    from proprio_logs.fleet import run_fleet
-
     if ray is not None:
         need("ray", "--ray", param="ray")
     with FleetBar(len(paths), what) as bar:
@@ -91,8 +87,6 @@ def run(spec: Any, paths: list[Path], *, workers: int | None, ray: str | None, f
 
 def interrupted(report: Any) -> None:
     """One line for a job Ctrl-C (or SIGTERM) stopped, then exit status 130."""
-    from proprio_logs.fleet import Status
-
     n, finished = len(report.results), len(report.results) - len(report.cancelled)
     how = f"{report.count(Status.OK)} done, {report.count(Status.SKIPPED)} unchanged, {len(report.failed)} failed"
     where = f"; {Path(report.spec.out) / 'summary.parquet'} lists the rest as cancelled" if report.spec.out else ""
@@ -106,8 +100,6 @@ def interrupted(report: Any) -> None:
 
 
 def report_line(report: Any, done: str) -> str:
-    from proprio_logs.fleet import Status
-
     n, ok, skipped, failed = (
         len(report.results),
         report.count(Status.OK),

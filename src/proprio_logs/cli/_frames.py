@@ -6,17 +6,16 @@ import math
 from pathlib import Path
 from typing import Any
 
+from proprio_logs.api import load_frames as load
+from proprio_logs.cli._common import failure
 from proprio_logs.cli._progress import progress_bar
+from proprio_logs.errors import ProprioLogsError
 
 
 def load_frames(paths: list[Path], prof: Any, what: str, *, failed: list[dict] | None = None, **kw: Any) -> list:
     """`proprio_logs.api.load_frames` file by file under a bar on stderr: messages read
     per file, files done. With ``failed``, a recording that cannot be read is said on stderr,
     added to it as ``{"recording", "error"}`` and left out; without, its error is raised."""
-    from proprio_logs.api import load_frames as load
-    from proprio_logs.cli._common import failure
-    from proprio_logs.errors import ProprioLogsError
-
     frames: list = []
     with progress_bar(len(paths), what) as track:
         for p in paths:

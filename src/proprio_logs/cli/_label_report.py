@@ -5,6 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from rich.table import Table
+from rich.text import Text
+
 from proprio_logs.cli._common import not_annotated, out, printable, safe_text
 
 
@@ -14,9 +17,6 @@ def _seconds(t_ns: int, t0_ns: int) -> str:
 
 def print_summary(res: Any, s: Any) -> None:
     """The table of time per predicted activity, then why steps are unknown and the agreement."""
-    from rich.table import Table
-    from rich.text import Text
-
     total = sum(s.seconds.values()) or 1.0
     # The title as a line of its own: a table's title wraps at the (narrow) table's width.
     out.print(Text(f"{printable(res.recording.meta.path.name)}: predicted activity"), soft_wrap=True)

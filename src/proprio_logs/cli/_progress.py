@@ -9,6 +9,8 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from proprio_logs.cli._common import notes
 
@@ -82,8 +84,6 @@ class PlainProgress:
             self._line(t, now)
 
     def _line(self, t: dict[str, Any], now: float) -> None:
-        from rich.markup import escape
-
         done, total = t["completed"], t["total"]
         of = f"{done:,.0f} of {total:,.0f}" if total else f"{done:,.0f}"
         pct = f" ({100 * done / total:.0f}%)" if total else ""
@@ -100,8 +100,6 @@ def progress_display(console: Console, *columns: Any, transient: bool = True) ->
     """Rich's live ``Progress`` on a terminal; `PlainProgress` lines otherwise."""
     if not console.is_terminal or console.quiet:
         return PlainProgress(console)
-    from rich.progress import Progress
-
     return Progress(*columns, console=console, transient=transient)
 
 
@@ -138,8 +136,6 @@ class Tracker:
 def progress_bar(n: int, what: str) -> Iterator[Tracker]:
     """Progress on stderr: messages decoded per file, files done of ``n``. A rich bar (gone when
     done) on a terminal; occasional plain lines otherwise (`PlainProgress`)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
-
     with progress_display(
         notes,
         TextColumn("[bold]{task.description}[/]"),
@@ -159,8 +155,6 @@ class FleetBar:
     line on a pipe). ``update(result)`` is `run_fleet`'s ``on_result``."""
 
     def __init__(self, total: int, what: str) -> None:
-        from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
-
         self._progress = progress_display(
             notes,
             TextColumn("[bold]{task.description}[/]"),

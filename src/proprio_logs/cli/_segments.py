@@ -8,10 +8,21 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.table import Table
+from rich.text import Text
 
+from proprio_logs.api import (
+    SEGMENTS_SUFFIX,
+    TABLE_SUFFIXES,
+    check_input,
+    label_segments_file,
+    output_targets,
+    write_table,
+)
 from proprio_logs.cli._common import EXIT_ERROR, failure, out, plural, printable, warn_for
 from proprio_logs.cli._options import emit_json, one_or_many, wrote
 from proprio_logs.cli._outputs import check_suffix
+from proprio_logs.errors import ProprioLogsError
 
 SegmentsOpt = Annotated[
     bool,
@@ -24,9 +35,6 @@ SegmentsOpt = Annotated[
 
 def print_segments(report: Any) -> None:
     """One row per segment, then the accuracy over the segments annotated with a model class."""
-    from rich.table import Table
-    from rich.text import Text
-
     out.print(
         Text(f"{printable(report.recording.name)}: segments by {printable(report.model_path.name)}"), soft_wrap=True
     )
@@ -77,16 +85,6 @@ def label_segments_command(
     as_json: bool,
 ) -> None:
     """``label --segments`` over ``paths`` (one output each, as ``label``'s)."""
-    from proprio_logs.api import (
-        SEGMENTS_SUFFIX,
-        TABLE_SUFFIXES,
-        check_input,
-        label_segments_file,
-        output_targets,
-        write_table,
-    )
-    from proprio_logs.errors import ProprioLogsError
-
     if model is None:
         raise typer.BadParameter(
             "--segments needs -m, a segment model: train one with 'proprio-logs train REC... --profile P "

@@ -6,6 +6,10 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from proprio_logs.api import other_annotations_of
 from proprio_logs.cli._common import not_annotated, note, notes, plural
 from proprio_logs.cli._frames import pct
 from proprio_logs.cli._options import emit_json, wrote
@@ -14,8 +18,6 @@ from proprio_logs.cli._progress import progress_display
 
 def epoch_progress(total: int, label: str) -> tuple[Any, Any]:
     """A progress bar on stderr and the per-epoch callback that advances it."""
-    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
-
     progress = progress_display(
         notes,
         TextColumn("[bold]{task.description}"),
@@ -49,8 +51,6 @@ def report_trained(
     """On stderr what training chose (the validation split of ``holdout``, None with --val; class
     weights), timings, the per-class validation table and ``wrote``; the time not annotated on
     stdout, or the ``--json`` document."""
-    from proprio_logs.api import other_annotations_of
-
     tr = res.metadata.training
     for said in res.notes:
         held = said.startswith("held out") and holdout is not None
@@ -99,8 +99,6 @@ def report_trained(
 
 def _per_class_table(per_class: dict[str, dict[str, Any]], epoch: int) -> Any:
     """Validation precision, recall and F1 per class of the kept epoch (windows: ``support``)."""
-    from rich.table import Table
-
     t = Table(title=f"Validation per class (epoch {epoch})", title_justify="left")
     for col in ("class", "windows", "precision %", "recall %", "F1 %"):
         t.add_column(col, justify="left" if col == "class" else "right")

@@ -7,6 +7,16 @@ from pathlib import Path
 
 import typer
 
+from proprio_logs.api import (
+    check_input,
+    check_output,
+    deviation_records,
+    diff_control_file,
+    load_body_model,
+    output_targets,
+    write_deviation_records,
+    write_frame,
+)
 from proprio_logs.cli._common import QuietOpt, cli_errors, exit_if_failed, failure, note
 from proprio_logs.cli._datasets import diff_dataset
 from proprio_logs.cli._diff_options import (
@@ -32,6 +42,8 @@ from proprio_logs.cli._options import (
     wrote,
 )
 from proprio_logs.cli._progress import progress_bar
+from proprio_logs.errors import OutputError, ProprioLogsError
+from proprio_logs.fleet import expand_inputs
 
 EXIT_DEVIATIONS = 1
 
@@ -57,18 +69,6 @@ def diff_control_command(
     quiet: QuietOpt = False,
 ) -> None:
     """Find where the body disagreed with the commanded activity (its help: `DIFF_HELP`)."""
-    from proprio_logs.api import (
-        check_input,
-        check_output,
-        deviation_records,
-        diff_control_file,
-        load_body_model,
-        output_targets,
-        write_deviation_records,
-    )
-    from proprio_logs.errors import OutputError, ProprioLogsError
-    from proprio_logs.fleet import expand_inputs
-
     paths = expand_inputs(recordings or [], from_list=from_list)
     check_model(model)
     if body is not None:
@@ -125,8 +125,6 @@ def diff_control_command(
                 t0 = report(rec, res, physical, as_json)
                 records += deviation_records(res.deviations, recording=str(rec), t0_ns=t0)
                 if clean_targets is not None:
-                    from proprio_logs.api import write_frame
-
                     write_frame(res.cleaned, clean_targets[k])
                     dropped = int((~res.cleaned.valid).sum() - (~lab.frame.valid).sum())
                     wrote(clean_targets[k], f" ({dropped} steps dropped)")

@@ -8,6 +8,14 @@ from pathlib import Path
 
 import typer
 
+from proprio_logs.api import (
+    atomic_path,
+    evaluate_frames,
+    evaluate_together,
+    near_transition,
+    open_model,
+    predictions_table,
+)
 from proprio_logs.cli._common import EXIT_ERROR, QuietOpt, cli_errors, error, plural, warn
 from proprio_logs.cli._datasets import evaluate_many, predictions_names
 from proprio_logs.cli._evaluate_options import (
@@ -34,6 +42,8 @@ from proprio_logs.cli._extras import need
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt
 from proprio_logs.cli._frames import load_frames
 from proprio_logs.cli._options import emit_json, wrote
+from proprio_logs.errors import ModelError
+from proprio_logs.fleet import expand_inputs
 
 
 def evaluate_cmd(
@@ -58,10 +68,6 @@ def evaluate_cmd(
     quiet: QuietOpt = False,
 ) -> None:
     """Score a model against the recordings' annotations (its help: `EVALUATE_HELP`)."""
-    from proprio_logs.api import evaluate_frames, evaluate_together, near_transition, open_model, predictions_table
-    from proprio_logs.errors import ModelError
-    from proprio_logs.fleet import expand_inputs
-
     if plots is not None:
         need("matplotlib", "--plots", param="plots")
     if ablation:
@@ -103,8 +109,6 @@ def evaluate_cmd(
             emit_json({"model": str(model), "evaluation": None, "failed": failed})
         raise typer.Exit(EXIT_ERROR)
     if predictions is not None:
-        from proprio_logs.api import atomic_path
-
         for stem, table in tables.items():
             with atomic_path(predictions / f"{stem}.predictions.parquet") as tmp:
                 table.write_parquet(tmp)

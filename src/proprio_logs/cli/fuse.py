@@ -6,21 +6,33 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.table import Table
 
-from proprio_logs.api import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
+from proprio_logs.api import (
+    MAX_GAP_FACTOR,
+    MAX_RATE_HZ,
+    MAX_SECONDS,
+    MIN_RATE_HZ,
+    check_input,
+    check_output,
+    fuse,
+    load_profile,
+    open_recording,
+    output_targets,
+    write_frame,
+    write_frames,
+)
 from proprio_logs.cli._common import QuietOpt, cli_errors, exit_if_failed, failure, out, printable, warn_for
 from proprio_logs.cli._options import ForceOpt, JsonOpt, MatchedProfileOpt, TimeSourceOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix, make_folder, wants_folder
 from proprio_logs.cli._progress import progress_bar
+from proprio_logs.errors import OutputError, ProprioLogsError
 
 
 def _outputs(recordings: list[Path], out_arg: str | None, one_file: bool, force: bool) -> list[Path]:
     """``--one-file``: ``-o`` alone; a folder (`wants_folder`, made if missing): ``<rec>.parquet``
     in it per recording; else ``-o`` one ``.parquet``, or ``<rec>.parquet`` beside each recording
     (`proprio_logs._io.output_targets`, the naming label uses). Checked before any work."""
-    from proprio_logs.api import check_output, output_targets
-    from proprio_logs.errors import OutputError
-
     if one_file:
         if out_arg is None:
             raise OutputError("--one-file writes one file: name it with -o OUT.parquet.", param="output")
@@ -79,11 +91,6 @@ def fuse_command(
     recording that fails is reported and the others are written (exit status 2). --json prints
     {"outputs": [...], "recordings": [{recording, output, rows, valid, span_s, lag_s,
     warnings}]}, a failed recording as {"recording", "error"}."""
-    from rich.table import Table
-
-    from proprio_logs.api import load_profile, write_frames
-    from proprio_logs.errors import ProprioLogsError
-
     prof = load_profile(profile) if profile is not None else None  # a bad --profile: one error, before any work
     targets = _outputs(recordings, output, one_file, force)
     frames, docs, failed = [], [], 0
@@ -117,8 +124,6 @@ def _fuse_one(
     path: Path, prof: Any, target: Path, track: Any, time_source: Any, rate: Any, gap: Any, trim: Any, keep: bool
 ) -> tuple[Any, dict]:
     """Fuse one recording (written to ``target`` unless ``keep``: the one file takes it later)."""
-    from proprio_logs.api import check_input, fuse, open_recording, write_frame
-
     check_input(path)
     rec = open_recording(path, prof, time_source=time_source, progress=track.reading(path.name), extras=False)
     frame = fuse(rec, rate_hz=rate, max_gap_factor=gap, trim_s=trim)

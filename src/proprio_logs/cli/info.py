@@ -6,8 +6,10 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.table import Table
+from rich.text import Text
 
-from proprio_logs.api import TimeSource
+from proprio_logs.api import TimeSource, recording_summary
 from proprio_logs.cli._common import (
     QuietOpt,
     cli_errors,
@@ -20,6 +22,7 @@ from proprio_logs.cli._common import (
     warn,
 )
 from proprio_logs.cli._options import JsonOpt, MatchedProfileOpt, emit_json, one_or_many
+from proprio_logs.errors import ProprioLogsError
 
 
 @cli_errors
@@ -43,9 +46,6 @@ def info_command(
     counted. Names from the recording are shown as they are, their markup and terminal control
     sequences escaped (`safe_text`). --json prints the summary object of the recording (a list
     of them for several; a recording that failed is {"recording", "error"})."""
-    from proprio_logs.api import recording_summary
-    from proprio_logs.errors import ProprioLogsError
-
     docs, failed = [], 0
     for path in recordings:
         try:
@@ -67,9 +67,6 @@ MAX_LABELS = 20
 
 
 def _print(s: dict) -> None:
-    from rich.table import Table
-    from rich.text import Text
-
     out.print(
         f"[bold]{safe_text(s['path'])}[/]  format: {s['format']}, duration: {s['duration_s']:.3f} s, "
         f"profile: {s['profile'] or 'none'}, times: {s['time_source']}",

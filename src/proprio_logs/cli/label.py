@@ -9,6 +9,15 @@ from typing import Any
 
 import typer
 
+from proprio_logs.api import (
+    Follow,
+    check_input,
+    check_label_targets,
+    deviation_records,
+    label_file,
+    summarize,
+    write_labelled,
+)
 from proprio_logs.cli._common import QuietOpt, cli_errors, exit_if_failed, failure, note, warn_for
 from proprio_logs.cli._datasets import label_dataset
 from proprio_logs.cli._fleet import FromListOpt, RayOpt, WorkersOpt, check_model, no_dataset_options
@@ -28,12 +37,12 @@ from proprio_logs.cli._options import (
 from proprio_logs.cli._outputs import wants_folder
 from proprio_logs.cli._progress import progress_bar
 from proprio_logs.cli._segments import SegmentsOpt, label_segments_command
+from proprio_logs.errors import ProprioLogsError
+from proprio_logs.fleet import expand_inputs
 
 
 def _label_one(rec: Path, target: Path, options: dict, force: bool, track: Any, as_json: bool, announce: Any) -> dict:
     """Label, write and report one recording; its JSON document."""
-    from proprio_logs.api import check_input, deviation_records, label_file, summarize, write_labelled
-
     check_input(rec)
     lc = label_file(rec, progress=track.reading(rec.name), **options)
     res, check = lc.label, lc.check
@@ -83,10 +92,6 @@ def label_command(
     quiet: QuietOpt = False,
 ) -> None:
     """Label every grid step with the activity the body performed (its help: `LABEL_HELP`)."""
-    from proprio_logs.api import Follow, check_label_targets
-    from proprio_logs.errors import ProprioLogsError
-    from proprio_logs.fleet import expand_inputs
-
     paths = expand_inputs(recordings or [], from_list=from_list)
     check_model(model)
     ts = time_source.value if time_source else None

@@ -7,11 +7,21 @@ from typing import Annotated
 
 import typer
 
-from proprio_logs.api import MAX_RATE_HZ, MIN_RATE_HZ
+from proprio_logs.api import (
+    ACTIVITY_TOPICS,
+    MAX_RATE_HZ,
+    MIN_RATE_HZ,
+    TRUTH_ACTIVITY_TOPIC,
+    TRUTH_TWIST_TOPIC,
+    atomic_path,
+    check_output,
+    draft_profile,
+)
 from proprio_logs.cli._common import QuietOpt, cli_errors, note, out
 from proprio_logs.cli._fleet import FromListOpt
 from proprio_logs.cli._options import ForceOpt, JsonOpt, emit_json
 from proprio_logs.cli._outputs import check_suffix
+from proprio_logs.fleet import expand_inputs
 
 profile_app = typer.Typer(
     help="Robot profiles: what a recording's topics and fields mean.", no_args_is_help=True, rich_markup_mode=None
@@ -23,8 +33,6 @@ GROUND_TRUTH = "the simulator's ground truth (`proprio-logs simulate`), which a 
 
 def own_channels() -> dict[str, str]:
     """The toolkit's own output channels, never sensors: topic -> why."""
-    from proprio_logs.api import ACTIVITY_TOPICS, TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC
-
     return dict.fromkeys(ACTIVITY_TOPICS, OWN_OUTPUT) | dict.fromkeys(
         (TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC), GROUND_TRUTH
     )
@@ -67,9 +75,6 @@ def init_command(
 
     --json prints {"output", "name", "rate_hz", "rate_rule", "classes", "sensors", "annotation",
     "topics": [{"topic", "type", "rate_hz", "what", "sensors"}], "notes"}."""
-    from proprio_logs.api import atomic_path, check_output, draft_profile
-    from proprio_logs.fleet import expand_inputs
-
     paths = expand_inputs(recordings or [], from_list=from_list)
     stem = (recordings[0] if recordings else paths[0]).name.split(".")[0] or "profile"
     dest = output if output is not None else Path(f"{stem}.toml")

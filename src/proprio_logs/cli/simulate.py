@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import asdict
 from enum import Enum
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
+from proprio_logs.api import Realism, check_output, simulate
 from proprio_logs.cli._common import QuietOpt, cli_errors, note, notes, out
 from proprio_logs.cli._extras import need
 from proprio_logs.cli._help import words
@@ -74,8 +77,6 @@ def _simulating(what: str) -> Iterator[None]:
         note(what)
         yield
         return
-    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
-
     with Progress(
         SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(), console=notes, transient=True
     ) as p:
@@ -124,8 +125,6 @@ def simulate_cmd(
     quiet: QuietOpt = False,
 ) -> None:
     """Simulate a recording in MuJoCo (its help: `SIMULATE_HELP`)."""
-    from proprio_logs.api import Realism, check_output, simulate
-
     need("mujoco", "simulate")
     fmt = (format or _by_suffix(output)).value
     check_output(output, force=force, folder=fmt.startswith("rosbag2"))
@@ -146,8 +145,6 @@ def simulate_cmd(
         f" ({res.robot}, {res.scenario}, seed {res.seed}, floor {res.floor}): "
         f"{res.duration_s:.1f} s simulated in {res.wall_s:.1f} s",
     )
-    from dataclasses import asdict
-
     domain = asdict(res.domain) if randomise else None
     if as_json:
         return emit_json(

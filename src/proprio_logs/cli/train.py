@@ -10,7 +10,22 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from proprio_logs.api import MODEL_KINDS, FitRequest, fit_hook, needs_torch, train_kinds
+from proprio_logs.api import (
+    MODEL_KINDS,
+    FitRequest,
+    attributes_of,
+    check_output,
+    check_window,
+    default_window_s,
+    fit_hook,
+    load_profile,
+    model_kind,
+    needs_torch,
+    save_model,
+    train,
+    train_kinds,
+    window_steps,
+)
 from proprio_logs.cli._common import QuietOpt, cli_errors, note, warn_for
 from proprio_logs.cli._extras import need
 from proprio_logs.cli._fleet import FromListOpt
@@ -39,6 +54,8 @@ from proprio_logs.cli._train_options import (
     train_options_help,
 )
 from proprio_logs.cli._train_report import epoch_progress, report_trained
+from proprio_logs.errors import ModelError
+from proprio_logs.fleet import expand_inputs
 
 KINDS = dict(train_kinds())
 """Every kind train offers, with its description, from the model-kind registry (`learn.kinds`)."""
@@ -98,10 +115,6 @@ def train_cmd(
     quiet: QuietOpt = False,
 ) -> None:
     """Train an activity model on recordings into one .onnx file (its help: `TRAIN_HELP`)."""
-    from proprio_logs.api import attributes_of, check_output, check_window, load_profile, model_kind, window_steps
-    from proprio_logs.errors import ModelError
-    from proprio_logs.fleet import expand_inputs
-
     if needs_torch(kind.value):
         need("torch", "train")  # before any input is read: training is torch's
     check_suffix(output, (".onnx",))
@@ -128,8 +141,6 @@ def train_cmd(
     if window is not None and window_s is not None:
         raise ModelError("--window and --window-s both give the window: pass one.", param="window_s")
     if window is None:
-        from proprio_logs.api import default_window_s
-
         window, said = window_steps(default_window_s(kind.value) if window_s is None else window_s, prof.rate_hz)
         if said:
             note(f"window: {said}")
@@ -141,8 +152,6 @@ def train_cmd(
     for f in frames + val_frames:
         for w in f.warnings:
             warn_for(Path(f.source).name, w)
-    from proprio_logs.api import save_model, train
-
     progress, on_epoch = epoch_progress(epochs or spec.epochs, f"train {kind.value}")
     with progress:
         res = train(

@@ -3,22 +3,23 @@
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from proprio_logs.api import check_input, check_output, default_output, load_view, viewer
 from proprio_logs.cli._common import QuietOpt, cli_errors, note, out, warn, warn_for
 from proprio_logs.cli._fleet import check_model
 from proprio_logs.cli._options import ForceOpt, JsonOpt, ModelOpt, ProfileOpt, emit_json, wrote
 from proprio_logs.cli._outputs import check_suffix
 from proprio_logs.cli._progress import progress_bar
+from proprio_logs.errors import OutputError
 
 
 def default_rrd(recording: Path) -> Path:
     """``<rec>.rrd`` beside the input (a rosbag2 folder ``run/`` gives ``run.rrd``): `default_output`."""
-    from proprio_logs.api import default_output
-
     return default_output(recording, ".rrd")
 
 
@@ -79,9 +80,6 @@ def view(
     option it writes <recording>.rrd beside the input. --json prints what was shown or written
     as one JSON object (recording, viewer, output, url, predictions, deviations).
     """
-    from proprio_logs.api import check_input, check_output
-    from proprio_logs.errors import OutputError
-
     if save is not None:
         warn("--save is deprecated; use -o/--output.")
         output = output or save
@@ -96,8 +94,6 @@ def view(
     # Rerun's own log lines (coloured, several per failure) repeat what our one-line errors say;
     # RUST_LOG is read when rerun is imported, so it is set before.
     os.environ.setdefault("RUST_LOG", "off")
-    from proprio_logs.api import viewer
-
     rrx = viewer()
 
     if web:
@@ -113,8 +109,6 @@ def view(
             )
     if target is not None:
         check_output(target, inputs=[recording], force=force)
-
-    from proprio_logs.api import load_view
 
     with progress_bar(1, "viewing") as track:
         shown = load_view(
@@ -133,8 +127,6 @@ def view(
             )
         return _report(as_json, recording, "file", parts, output=target)
     if web:
-        import time
-
         stream, url = rrx.serve_web(*parts, web_port=web_port, grpc_port=grpc_port)
         if as_json:
             _report(as_json, recording, "web", parts, url=url)
