@@ -25,6 +25,7 @@ from proprio_logs.limits import (
     short_repr,
     text_problem,
 )
+from proprio_logs.profiles import Profile, profile_toml
 
 METADATA_KEY = "proprio_logs"
 FORMAT_VERSION = 1
@@ -64,6 +65,36 @@ class ModelMetadata:
     metrics: dict[str, Any] = field(default_factory=dict)
     profile_toml: str = ""
     format_version: int = FORMAT_VERSION
+
+    @classmethod
+    def trained(
+        cls,
+        kind: str,
+        profile: Profile,
+        rate_hz: float,
+        *,
+        attributes: tuple[str, ...],
+        classes: tuple[str, ...],
+        window: int,
+        causal: bool,
+        training: dict[str, Any],
+        metrics: dict[str, Any] | None = None,
+    ) -> ModelMetadata:
+        """A model just trained with ``profile`` on frames at ``rate_hz``: the one place a model
+        names its profile (name and hash) and carries it whole (``profile_toml``)."""
+        return cls(
+            kind=kind,
+            profile_name=profile.name,
+            profile_hash=profile.hash,
+            attributes=attributes,
+            classes=classes,
+            rate_hz=float(rate_hz),
+            window=window,
+            causal=causal,
+            training=training,
+            metrics={} if metrics is None else metrics,
+            profile_toml=profile_toml(profile),
+        )
 
     @property
     def mode(self) -> str:

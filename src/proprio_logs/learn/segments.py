@@ -47,7 +47,6 @@ from proprio_logs.learn.artifact import to_onnx_bytes
 from proprio_logs.learn.kinds import SEGMENT_KINDS, FitRequest, Fitted, SegmentData, TrainData, resolve
 from proprio_logs.learn.metadata import ModelMetadata
 from proprio_logs.learn.windows import check_attributes
-from proprio_logs.profiles import profile_toml
 from proprio_logs.types import FusedFrame
 
 DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
@@ -213,13 +212,12 @@ def train_segments(
     model, extra = resolve(spec.train)(data)
     model.eval()
     seconds = time.perf_counter() - t0
-    meta = ModelMetadata(
-        kind=kind,
-        profile_name=profile.name,
-        profile_hash=profile.hash,
+    meta = ModelMetadata.trained(
+        kind,
+        profile,
+        frames[0].rate_hz,
         attributes=attributes,
         classes=classes,
-        rate_hz=float(frames[0].rate_hz),
         window=max_len,
         causal=True,
         training={
@@ -233,7 +231,6 @@ def train_segments(
             "torch": torch.__version__,
             **extra,
         },
-        profile_toml=profile_toml(profile),
     )
     return SegmentTrainResult(model, meta, seconds, int(len(x)), history)
 

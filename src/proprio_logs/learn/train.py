@@ -227,7 +227,6 @@ def train(
     from torch import nn
 
     from proprio_logs.learn.models import Exported, build, seed_dropout
-    from proprio_logs.profiles import profile_toml
 
     spec = model_kind(kind)
     if not spec.classifier:
@@ -399,13 +398,12 @@ def train(
         metrics["val_macro_f1"] = best[0]
         val_per_class = per_class_report(yv, best_pred, classes)
         metrics["val_per_class"] = val_per_class
-    meta = ModelMetadata(
-        kind=kind,
-        profile_name=profile.name,
-        profile_hash=profile.hash,
+    meta = ModelMetadata.trained(
+        kind,
+        profile,
+        frames[0].rate_hz,
         attributes=attributes,
         classes=classes,
-        rate_hz=float(frames[0].rate_hz),
         window=window,
         causal=spec.causal,
         training={
@@ -431,7 +429,6 @@ def train(
             "torch": torch.__version__,
         },
         metrics=metrics,
-        profile_toml=profile_toml(profile),
     )
     from proprio_logs.learn.ood import sensor_map
 
