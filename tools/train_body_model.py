@@ -14,6 +14,13 @@ and calibration (`api.train_body_model`) on the recordings it is given.
     .venv/bin/python tools/train_body_model.py [--fit N] [--fit-from SEED] [--calib N] [--calib-from SEED]
         [--out DIR] [-o models/pepper-body.onnx]
     .venv/bin/python tools/train_body_model.py --recordings A.mcap B.mcap --calib-recordings C.mcap -o my-body.onnx
+
+``--arms ROBOT`` fits the arm model instead (``models/<robot>-arms.onnx``: joint currents and
+positions from the joint command, `analyze.physical.joints`) on clean ``arm-motions`` recordings
+of 450 s (fit from 9361, calibration from 9461, today's body and a randomised one each), or on
+``--recordings``/``--calib-recordings`` of your robot (read with ``--profile``).
+
+    .venv/bin/python tools/train_body_model.py --arms pepper [--fit 4] [--calib 6]
 """
 
 from __future__ import annotations
@@ -38,7 +45,13 @@ def clean_recordings(seeds: list[int], out: Path) -> list[Path]:
         for rnd in (False, True):
             p = out / f"script-{seed}{'-rnd' if rnd else ''}.mcap"
             if not p.exists():
-                simulate("pepper", "script", seed, p, realism=Realism(randomise=True, unit=seed % 7 + 1) if rnd else Realism())
+                simulate(
+                    "pepper",
+                    "script",
+                    seed,
+                    p,
+                    realism=Realism(randomise=True, unit=seed % 7 + 1) if rnd else Realism(),
+                )
             paths.append(p)
     return paths
 
@@ -55,21 +68,107 @@ def signals_of(path: Path):
     return sig, res.profile
 
 
+ARM_FIT_FROM, ARM_CALIB_FROM, ARM_CLEAN_S = 9361, 9461, 450.0
+
+
+def arm_recordings(robot: str, seeds: list[int], out: Path) -> list[Path]:
+    """Simulated clean ``arm-motions`` recordings of ``seeds``, today's body and randomised."""
+    from proprio_logs.sim.params import Realism
+    from proprio_logs.sim.simulate import simulate
+
+    paths = []
+    for seed in seeds:
+        for rnd in (False, True):
+            p = out / f"{robot}-arm-motions-{seed}{'-rnd' if rnd else ''}.mcap"
+            if not p.exists():
+                realism = Realism(randomise=True, unit=seed % 7 + 1) if rnd else Realism()
+                simulate(robot, "arm-motions", seed, p, realism=realism, duration_s=ARM_CLEAN_S)
+            paths.append(p)
+    return paths
+
+
+def arm_signals(path: Path, profile):
+    """`JointSignals` of a recording, its joint command read beside the profile's sensors."""
+    from proprio_logs.analyze.physical.joint_model import joint_command_sensors, joint_signals
+    from proprio_logs.ingest import open_recording
+
+    sig = joint_signals(open_recording(path, profile, extra_sensors=joint_command_sensors(profile)), profile)
+    if sig is None:
+        raise SystemExit(f"{path}: no arm joints with positions (or velocities) and currents to fit on")
+    return sig
+
+
+def train_arms(args: argparse.Namespace) -> int:
+    from proprio_logs.analyze.physical.joints import fit_arm_model
+    from proprio_logs.profiles import load_profile
+
+    profile = load_profile(args.profile or args.arms)
+    t0 = time.perf_counter()
+    if args.recordings is not None:
+        fit_paths, calib_paths = list(args.recordings), list(args.calib_recordings)
+    else:
+        out = args.out / "arms"
+        out.mkdir(parents=True, exist_ok=True)
+        fit_paths = arm_recordings(args.arms, list(range(ARM_FIT_FROM, ARM_FIT_FROM + args.fit)), out)
+        calib_paths = arm_recordings(args.arms, list(range(ARM_CALIB_FROM, ARM_CALIB_FROM + args.calib)), out)
+    model = fit_arm_model(
+        [arm_signals(p, profile) for p in fit_paths],
+        [arm_signals(p, profile) for p in calib_paths],
+        profile,
+        training={"recordings": [p.name for p in fit_paths], "calibration": [p.name for p in calib_paths]},
+    )
+    output = args.output if args.output != DEFAULT_OUTPUT else ROOT / "models" / f"{args.arms}-arms.onnx"
+    model.save(output)
+    print(
+        f"wrote {output} ({len(model.names)} arm joints, command: {model.metadata.command}), "
+        f"{time.perf_counter() - t0:.0f} s; thresholds {model.metadata.thresholds}"
+    )
+    for g, c in model.metadata.calibration.items():
+        print(f"  {g}: {c}")
+    return 0
+
+
+DEFAULT_OUTPUT = ROOT / "models" / "pepper-body.onnx"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fit", type=int, default=6, help="seeds to fit on (each: today's body and a randomised one)")
     ap.add_argument("--fit-from", type=int, default=9301)
     ap.add_argument("--calib", type=int, default=6, help="seeds to calibrate the threshold on")
     ap.add_argument("--calib-from", type=int, default=9401)
-    ap.add_argument("--recordings", type=Path, nargs="+", default=None,
-                    help="your robot's clean recordings to fit on (instead of simulated ones)")
-    ap.add_argument("--calib-recordings", type=Path, nargs="+", default=None,
-                    help="other clean recordings of it to calibrate the threshold on (with --recordings)")
+    ap.add_argument(
+        "--recordings",
+        type=Path,
+        nargs="+",
+        default=None,
+        help="your robot's clean recordings to fit on (instead of simulated ones)",
+    )
+    ap.add_argument(
+        "--calib-recordings",
+        type=Path,
+        nargs="+",
+        default=None,
+        help="other clean recordings of it to calibrate the threshold on (with --recordings)",
+    )
     ap.add_argument("--out", type=Path, default=Path("/tmp/body_model_train"))
-    ap.add_argument("-o", "--output", type=Path, default=ROOT / "models" / "pepper-body.onnx")
+    ap.add_argument("-o", "--output", type=Path, default=DEFAULT_OUTPUT)
+    ap.add_argument(
+        "--arms",
+        default=None,
+        metavar="ROBOT",
+        help="fit the arm model of ROBOT's profile (pepper, nao) instead of the wheeled base's",
+    )
+    ap.add_argument(
+        "--profile", default=None, help="with --arms and --recordings: the recordings' profile (name or file)"
+    )
     args = ap.parse_args(argv)
     if (args.recordings is None) != (args.calib_recordings is None):
         ap.error("--recordings and --calib-recordings go together (fit on some, calibrate on others)")
+    if args.arms:
+        if args.fit == 6 and args.calib == 6:
+            args.fit, args.calib = 4, 6
+        return train_arms(args)
 
     from proprio_logs.api import train_body_model
 

@@ -46,7 +46,7 @@ def _rotate_imu(frame, deg: float):
 
 
 def test_shipped_models_carry_statistics() -> None:
-    classifiers = [f for f in sorted((ROOT / "models").glob("*.onnx")) if not f.stem.endswith("-body")]
+    classifiers = [f for f in sorted((ROOT / "models").glob("*.onnx")) if not f.stem.endswith(("-body", "-arms"))]
     assert len(classifiers) >= 6  # the body models (analyze.physical) are no classifiers and carry none
     for f in classifiers:
         m = load_model(f)

@@ -64,3 +64,24 @@ DISAGREEMENT = register(
         "cyan",
     )
 )
+ARM_PUSHED = register(
+    DeviationKind(
+        "pushed",
+        "an arm moved otherwise than commanded and its currents with it (an external force)",
+        0xFF6D00FF,
+        "red",
+    )
+)
+ARM_BLOCKED = register(
+    DeviationKind(
+        "blocked", "an arm commanded to move stopped, its joints' currents loaded (an obstacle)", 0xAA00FFFF, "magenta"
+    )
+)
+ARM_PAYLOAD = register(
+    DeviationKind(
+        "payload",
+        "an arm's currents carry a load its unchanged motion does not explain (a weight)",
+        0x00C853FF,
+        "green",
+    )
+)

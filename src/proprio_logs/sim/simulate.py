@@ -319,9 +319,8 @@ def simulate(
     msgs += imu_messages(topic, t0, ti, q, g, a, rs[5], frame)
 
     if plan.arms and state.target is not None:  # the arms' servo targets: the joint command
-        tt = reading_times(rs[3], end, r_joint, realism)
-        msgs += joint_state_messages(
-            JOINT_COMMAND_TOPIC, t0, tt, joint_s.names, rs[3], position=sample(state.t, state.target, tt)
+        msgs += joint_state_messages(  # stamped as the joint states: the controller's cycle
+            JOINT_COMMAND_TOPIC, t0, tj, joint_s.names, rs[3], position=sample(state.t, state.target, tj)
         )
 
     # Commands and ground truth.

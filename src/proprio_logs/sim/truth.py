@@ -30,3 +30,13 @@ def actual_activity(
     out = names[k, (sign > 0).astype(int)]
     out[norm.max(axis=1) < threshold] = "standing"
     return out
+
+
+ARM_KIND = {"push": "pushed", "block": "blocked", "payload": "payload"}
+"""The deviation kind (`analyze.kinds`) each simulated arm load (`sim.arm_events`) is."""
+
+
+def arm_truth(plan: object) -> list[tuple[float, float, str, str]]:
+    """``(start_s, end_s, deviation kind, arm)`` of each load on an arm of a plan (`Plan.arm_events`):
+    from the force's start to its end, seconds from the recording's start."""
+    return [(e.t_s, e.end_s, ARM_KIND[e.kind], e.arm) for e in getattr(plan, "arm_events", ())]

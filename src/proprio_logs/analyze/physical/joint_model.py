@@ -1,0 +1,400 @@
+"""A body model of a robot's arms, learned from its own clean recordings, as one linear ONNX graph.
+
+Per arm joint and grid step it predicts:
+
+* ``current_j``: the joint's current from the arm's own state (the sines and cosines of its
+  joints' positions: gravity; the joint's velocity, acceleration and friction ``tanh``): what
+  moving the arm costs without anything touching it. Never from the servo's tracking error (that
+  would explain every external force away);
+* ``position_j`` (where the recording has a joint command, `JOINT_COMMAND`): the joint's
+  position from its target's recent history (the servo's lag) and the arm's pose targets (its
+  sag under gravity).
+
+An arm is the joints sharing an ``L``/``R`` prefix (Pepper, Nao), else every arm joint (a UR
+arm). The per-joint rows of the linear model form one block-diagonal ``MatMul`` (no torch at
+label time, least squares on numpy to fit it); the detector's thresholds travel in the metadata.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import re
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proprio_logs._io import atomic_path
+from proprio_logs.analyze.physical.wheels import on_grid
+from proprio_logs.errors import ModelError
+from proprio_logs.limits import SHIPPED_NAME, text_problem
+from proprio_logs.profiles import JointStateSensor, Profile
+from proprio_logs.types import Recording
+
+JOINT_KEY = "proprio_logs_joints"
+"""ONNX metadata property holding `JointMetadata` as JSON."""
+JOINT_FORMAT = 1
+JOINT_COMMAND = "joint_command"
+"""Stream name of the joint command read beside the profile's sensors (`joint_command_sensors`)."""
+JOINT_COMMAND_TOPIC = "/joint_commands"
+"""Where the joint command is: a ``sensor_msgs/JointState`` of position targets (the simulator's)."""
+ARM_WORDS = re.compile(r"shoulder|elbow|wrist", re.IGNORECASE)
+LAGS = (1, 2, 3, 5)
+"""Grid steps of the target's history the position model reads (the servo's lag: 0.1-0.5 s at 10 Hz)."""
+FRICTION_RADS = 0.1
+"""Joint speed (rad/s) over which the friction feature ``tanh(v / FRICTION_RADS)`` saturates."""
+RIDGE = 1e-4
+
+
+def arm_joints(profile: Profile) -> tuple[str, ...]:
+    """The profile's arm joints with a current sensor: names with shoulder, elbow or wrist."""
+    effort = {n for s in profile.sensors if isinstance(s, JointStateSensor) and s.field == "effort" for n in s.names}
+    state = [s for s in profile.sensors if isinstance(s, JointStateSensor) and s.field in ("position", "velocity")]
+    names = state[0].names if state else ()
+    return tuple(n for n in names if n in effort and ARM_WORDS.search(n) and "wheel" not in n.lower())
+
+
+def arm_of(name: str) -> str:
+    """``L``/``R`` of a prefixed joint name (``LShoulderPitch``), else ``arm``."""
+    return name[0] if len(name) > 1 and name[0] in "LR" and name[1].isupper() else "arm"
+
+
+def joint_command_sensors(profile: Profile) -> tuple[JointStateSensor, ...]:
+    """The sensor that decodes the joint command (`JOINT_COMMAND_TOPIC`) into `Recording.extras`,
+    beside the profile's own sensors; empty for a profile without arm joints."""
+    joints = arm_joints(profile)
+    if not joints:
+        return ()
+    unit = ((-10.0,) * len(joints), (10.0,) * len(joints))
+    return (JointStateSensor(JOINT_COMMAND, JOINT_COMMAND_TOPIC, "position", joints, "cmd_", *unit),)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class JointSignals:
+    """float64 arrays on the grid ``t_ns`` (n steps, J arm joints `names`); NaN where absent."""
+
+    t_ns: np.ndarray
+    names: tuple[str, ...]
+    position: np.ndarray
+    """[n, J] rad (integrated from the velocities where the recording has no positions)."""
+    velocity: np.ndarray
+    current: np.ndarray
+    target: np.ndarray | None
+    """[n, J] the joint command's positions; None without a command."""
+
+    @property
+    def rate_hz(self) -> float:
+        return 1e9 / float(np.median(np.diff(self.t_ns))) if len(self.t_ns) > 1 else 10.0
+
+    @property
+    def valid(self) -> np.ndarray:
+        ok = np.isfinite(self.position).all(1) & np.isfinite(self.current).all(1)
+        if self.target is not None:
+            ok &= np.isfinite(self.target).all(1)
+        return ok
+
+
+def _stream(recording: Recording, profile: Profile, fields: tuple[str, ...], names: tuple[str, ...]) -> Any:
+    for s in profile.sensors:
+        if isinstance(s, JointStateSensor) and s.field in fields:
+            st = recording.streams.get(s.name)
+            if st is not None and len(st) >= 10 and all(n in st.fields for n in names):
+                return s.field, st
+    return None, None
+
+
+def grid_of(recording: Recording, profile: Profile) -> np.ndarray:
+    """int64 grid at the profile's rate over the span of its current sensor's readings."""
+    _, st = _stream(recording, profile, ("effort",), ())
+    if st is None:
+        return np.zeros(0, dtype=np.int64)
+    step = int(round(1e9 / profile.rate_hz))
+    return np.arange(int(st.t_ns[0]) + step, int(st.t_ns[-1]), step, dtype=np.int64)
+
+
+def joint_signals(recording: Recording, profile: Profile, t_ns: np.ndarray | None = None) -> JointSignals | None:
+    """The `JointSignals` of a recording on grid ``t_ns`` (default `grid_of`); None without arm
+    joints with positions or velocities and currents."""
+    names = arm_joints(profile)
+    if not names:
+        return None
+    t = grid_of(recording, profile) if t_ns is None else np.asarray(t_ns, dtype=np.int64)
+    fld, st = _stream(recording, profile, ("position", "velocity"), names)
+    _, cur = _stream(recording, profile, ("effort",), names)
+    if st is None or cur is None or len(t) < 20:
+        return None
+    v = np.stack([st.column(n) for n in names], 1)
+    x = on_grid(t, st.t_ns, v)
+    dt = 1.0 / (1e9 / float(np.median(np.diff(t))))
+    if fld == "position":
+        pos, vel = x, np.gradient(x, dt, axis=0)
+    else:  # a joint state of velocities only: the pose relative to the recording's start
+        vel = x
+        pos = np.cumsum(np.nan_to_num(x), axis=0) * dt
+    c = on_grid(t, cur.t_ns, np.stack([cur.column(n) for n in names], 1))
+    target = None
+    cmd = recording.extras.get(JOINT_COMMAND)
+    if cmd is not None and len(cmd) >= 10 and all(n in cmd.fields for n in names):
+        target = on_grid(t, cmd.t_ns, np.stack([cmd.column(n) for n in names], 1))
+    return JointSignals(t, names, pos, vel, c, target)
+
+
+def _lagged(x: np.ndarray, k: int) -> np.ndarray:
+    out = np.empty_like(x)
+    out[k:] = x[:-k] if k else x
+    out[:k] = x[:1]
+    return out
+
+
+def _blocks(sig: JointSignals, with_target: bool) -> list[np.ndarray]:
+    """Per joint, its feature rows float64[n, F_j] (current features, then position features)."""
+    rate = sig.rate_hz
+    q = np.nan_to_num(sig.position)
+    v = np.nan_to_num(sig.velocity)
+    a = np.gradient(v, axis=0) * rate if len(v) > 1 else np.zeros_like(v)
+    tgt = np.nan_to_num(sig.target) if with_target and sig.target is not None else None
+    arms = [arm_of(n) for n in sig.names]
+    held = _held_sign(np.gradient(tgt, axis=0) * rate if tgt is not None and len(tgt) > 1 else v)
+    out = []
+    for j, arm in enumerate(arms):
+        g = [k for k, b in enumerate(arms) if b == arm]
+        cols = [_pose(q[:, g]), v[:, j : j + 1], a[:, j : j + 1], np.tanh(v[:, j : j + 1] / FRICTION_RADS)]
+        cols.append(held[:, j : j + 1])
+        if with_target:
+            tj = tgt[:, j] if tgt is not None else np.zeros(len(q))
+            tg = tgt[:, g] if tgt is not None else np.zeros((len(q), len(g)))
+            dt = np.gradient(tj) * rate if len(tj) > 1 else np.zeros_like(tj)
+            cols += [tj[:, None], *(_lagged(tj, k)[:, None] for k in LAGS), dt[:, None], _pose(tg), held[:, j : j + 1]]
+        out.append(np.column_stack([*cols, np.ones(len(q))]))
+    return out
+
+
+def _pose(q: np.ndarray) -> np.ndarray:
+    """float64[n, 2g + 2g(2g+1)/2]: the sines and cosines of an arm's joints and their pairwise
+    products (gravity's torque on a joint of a serial arm is a sum of such products)."""
+    b = np.column_stack([np.sin(q), np.cos(q)])
+    i, k = np.triu_indices(b.shape[1])
+    return np.column_stack([b, b[:, i] * b[:, k]])
+
+
+def _pose_width(group: int) -> int:
+    m = 2 * group
+    return m + m * (m + 1) // 2
+
+
+def _held_sign(dv: np.ndarray) -> np.ndarray:
+    """float64[n, J]: per joint the sign of its last clear motion (over `FRICTION_RADS`), held
+    while it stands: which way its friction holds it."""
+    s = np.where(np.abs(dv) > FRICTION_RADS, np.sign(dv), 0.0)
+    n, j = s.shape
+    idx = np.where(s != 0, np.arange(n)[:, None], 0)
+    last = np.maximum.accumulate(idx, axis=0)
+    return s[last, np.arange(j)[None, :]]
+
+
+def n_current_features(group: int) -> int:
+    return _pose_width(group) + 4
+
+
+def n_position_features(group: int) -> int:
+    return 3 + len(LAGS) + _pose_width(group)
+
+
+def features(sig: JointSignals, with_target: bool) -> np.ndarray:
+    return np.column_stack(_blocks(sig, with_target))
+
+
+@dataclass(frozen=True)
+class JointMetadata:
+    """What an arm model file says about itself (JSON under `JOINT_KEY`)."""
+
+    profile_name: str
+    profile_hash: str
+    names: list[str]
+    command: bool
+    """Whether it predicts positions from a joint command (`JOINT_COMMAND`)."""
+    params: dict[str, Any] = field(default_factory=dict)
+    thresholds: dict[str, float] = field(default_factory=dict)
+    """CUSUM threshold per channel group (``current``, ``position``; noise floors)."""
+    calibration: dict[str, Any] = field(default_factory=dict)
+    training: dict[str, Any] = field(default_factory=dict)
+    format_version: int = JOINT_FORMAT
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str, source: str) -> JointMetadata:
+        problem = text_problem(text, "json")
+        if problem is not None:
+            raise ModelError(f"{source}: metadata property {JOINT_KEY!r} {problem}.")
+        try:
+            d = json.loads(text)
+        except ValueError as err:
+            raise ModelError(f"{source}: metadata property {JOINT_KEY!r} is not JSON.") from err
+        if not isinstance(d, dict) or d.get("format_version") != JOINT_FORMAT:
+            raise ModelError(f"{source}: not an arm model of format {JOINT_FORMAT} (retrain it with this version).")
+        names, h = d.get("names"), d.get("thresholds")
+        if not isinstance(names, list) or not 0 < len(names) <= 64 or not all(isinstance(n, str) for n in names):
+            raise ModelError(f"{source}: arm model 'names' must be a list of 1 to 64 joint names.")
+        if not isinstance(h, dict) or not all(isinstance(v, (int, float)) and 0 < v < 1e6 for v in h.values()):
+            raise ModelError(f"{source}: arm model 'thresholds' must be positive numbers per channel group.")
+        if not isinstance(d.get("command"), bool) or not isinstance(d.get("profile_name"), str):
+            raise ModelError(f"{source}: arm model 'command' or 'profile_name' is missing.")
+        return cls(
+            d["profile_name"],
+            str(d.get("profile_hash", "")),
+            names,
+            d["command"],
+            d.get("params") or {},
+            {str(k): float(v) for k, v in h.items()},
+            d.get("calibration") or {},
+            d.get("training") or {},
+        )
+
+
+@dataclass(frozen=True)
+class JointModel:
+    """Block-diagonal weights float64[F, O] (``O``: per joint its current, then per joint its
+    position where `JointMetadata.command`) and the metadata; ``session``: the ONNX graph."""
+
+    weights: np.ndarray
+    metadata: JointMetadata
+    session: Any = None
+    source: str = "arm model"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.metadata.names)
+
+    def predict(self, sig: JointSignals) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(current [n, J], position [n, J] or None)`` expected on the grid of ``sig``."""
+        x = features(sig, self.metadata.command)
+        if self.session is not None:
+            y = self.session.run(None, {"x": x.astype(np.float32)})[0].astype(np.float64)
+        else:
+            y = x @ self.weights
+        j = len(self.names)
+        return y[:, :j], (y[:, j:] if self.metadata.command else None)
+
+    def with_thresholds(self, thresholds: dict[str, float], calibration: dict[str, Any]) -> JointModel:
+        return JointModel(self.weights, replace(self.metadata, thresholds=thresholds, calibration=calibration))
+
+    def save(self, path: Path) -> Path:
+        """One ONNX file: ``y = x @ W`` (float32), the metadata as JSON."""
+        import onnx
+        from onnx import TensorProto, helper, numpy_helper
+
+        n_in, n_out = self.weights.shape
+        graph = helper.make_graph(
+            [helper.make_node("MatMul", ["x", "W"], ["y"])],
+            "arm_model",
+            [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["steps", n_in])],
+            [helper.make_tensor_value_info("y", TensorProto.FLOAT, ["steps", n_out])],
+            [numpy_helper.from_array(self.weights.astype(np.float32), "W")],
+        )
+        model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], producer_name="proprio-logs")
+        model.doc_string = "proprio-logs arm model: expected joint currents (and positions) per grid step"
+        helper.set_model_props(model, {JOINT_KEY: self.metadata.to_json()})
+        onnx.checker.check_model(model)
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(model.SerializeToString())
+        return path
+
+
+def load_joint_model(path: Path | str) -> JointModel:
+    """Open an arm model file; `ModelError` for a file that is none (one line, no traceback)."""
+    import onnxruntime as ort
+
+    path = Path(path)
+    name = path.name
+    try:
+        blob = path.read_bytes()
+    except OSError as err:
+        raise ModelError(f"{name}: cannot read the arm model ({err.strerror}).", param="body") from err
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    opts.inter_op_num_threads = 1
+    try:
+        session = ort.InferenceSession(blob, opts, providers=["CPUExecutionProvider"])
+    except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
+        raise ModelError(f"{name}: not an ONNX model ({str(err).splitlines()[0][:120]}).", param="body") from err
+    props = session.get_modelmeta().custom_metadata_map
+    if JOINT_KEY not in props:
+        raise ModelError(f"{name}: not an arm model (no {JOINT_KEY!r} metadata).", param="body")
+    md = JointMetadata.from_json(props[JOINT_KEY], name)
+    n_in = session.get_inputs()[0].shape[-1]
+    probe = np.eye(int(n_in), dtype=np.float32)
+    w = session.run(None, {"x": probe})[0].astype(np.float64)
+    return JointModel(w, md, session, name)
+
+
+def _ridge(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    scale = np.sqrt(np.mean(x**2, axis=0)) + 1e-12
+    xs = x / scale
+    a = xs.T @ xs + RIDGE * len(x) * np.eye(x.shape[1])
+    return np.linalg.solve(a, xs.T @ y) / scale
+
+
+def _stacked(xs: list[np.ndarray], ys: list[np.ndarray], sigs: list[JointSignals]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of every recording's valid steps, each recording centred (its sensors' own offsets)."""
+    xo, yo = [], []
+    for x, y, s in zip(xs, ys, sigs):
+        xo.append(x[s.valid] - x[s.valid].mean(0))
+        yo.append(y[s.valid] - y[s.valid].mean())
+    return np.concatenate(xo), np.concatenate(yo)
+
+
+def fit_joint_model(signals: list[JointSignals], profile: Profile, *, training: dict | None = None) -> JointModel:
+    """A `JointModel` from clean recordings' `JointSignals` (least squares per joint, each
+    recording centred: its sensors' offsets are its own); thresholds unset (`joints.calibrate`)."""
+    from proprio_logs.analyze.physical.fit import BodyFitError
+
+    sigs = [s for s in signals if s.valid.sum() >= 10]
+    if sum(int(s.valid.sum()) for s in sigs) < 50:
+        raise BodyFitError(
+            "the recordings have fewer than 50 valid steps of arm joints and currents to fit an arm model on."
+        )
+    names = sigs[0].names
+    command = all(s.target is not None for s in sigs)
+    blocks = [_blocks(s, command) for s in sigs]
+    sizes = [b.shape[1] for b in blocks[0]]
+    j_n = len(names)
+    w = np.zeros((sum(sizes), j_n * (2 if command else 1)))
+    off = np.concatenate([[0], np.cumsum(sizes)])
+    arms = [arm_of(n) for n in names]
+    for j in range(j_n):
+        g = sum(1 for b in arms if b == arms[j])
+        nc = n_current_features(g)
+
+        x, y = _stacked([b[j][:, :nc] for b in blocks], [s.current[:, j] for s in sigs], sigs)
+        w[off[j] : off[j] + nc, j] = _ridge(x, y)
+        if command:
+            x, y = _stacked([b[j][:, nc:-1] for b in blocks], [s.position[:, j] for s in sigs], sigs)
+            w[off[j] + nc : off[j + 1] - 1, j_n + j] = _ridge(x, y)
+    md = JointMetadata(profile.name, profile.hash, list(names), command, {}, {}, {}, training or {})
+    return JointModel(w, md)
+
+
+def default_joint_path(profile_name: str) -> Path | None:
+    """The shipped arm model of a profile (``<models>/<profile>-arms.onnx``), None without one."""
+    from proprio_logs.learn.defaults import models_dir
+
+    if SHIPPED_NAME.fullmatch(profile_name) is None or ".." in profile_name:
+        return None
+    folder = models_dir()
+    p = folder / f"{profile_name}-arms.onnx"
+    return p if p.is_file() and p.resolve().parent == folder.resolve() else None
+
+
+@functools.lru_cache(maxsize=8)
+def _cached(path: str, mtime_ns: int) -> JointModel:
+    return load_joint_model(path)
+
+
+def joint_model_for(profile_name: str) -> JointModel | None:
+    """The shipped arm model of a profile, opened once per file version; None without one."""
+    p = default_joint_path(profile_name)
+    return None if p is None else _cached(str(p), p.stat().st_mtime_ns)

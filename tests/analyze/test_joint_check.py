@@ -1,0 +1,99 @@
+"""The arms' physical check (`analyze.physical.joints`) on simulated Pepper and Nao recordings.
+
+Real recordings of the simulator (`proprio_logs.sim`), read by the real reader with the joint
+command beside the profile's sensors; the shipped arm models (`models/<robot>-arms.onnx`, fitted
+on seeds 9361-9364 and calibrated on 9461-9466) where a test needs a calibrated threshold.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from proprio_logs.analyze.kinds import ARM_BLOCKED, ARM_PAYLOAD, ARM_PUSHED, kind_of  # noqa: E402
+from proprio_logs.analyze.physical.joint_model import (  # noqa: E402
+    arm_joints,
+    arm_of,
+    default_joint_path,
+    fit_joint_model,
+    joint_command_sensors,
+    joint_signals,
+    load_joint_model,
+)
+from proprio_logs.analyze.physical.joints import fit_noise, joint_check, joint_residuals  # noqa: E402
+from proprio_logs.ingest import open_recording  # noqa: E402
+from proprio_logs.profiles import load_profile  # noqa: E402
+from proprio_logs.sim import simulate  # noqa: E402
+from proprio_logs.sim.simulate import T0_NS, plan_scenario  # noqa: E402
+
+EXPECTED = {"arm-push": ARM_PUSHED, "arm-block": ARM_BLOCKED, "arm-payload": ARM_PAYLOAD}
+
+
+def _signals(path: Path, robot: str):
+    prof = load_profile(robot)
+    return joint_signals(open_recording(path, prof, extra_sensors=joint_command_sensors(prof)), prof)
+
+
+def test_arm_joints_and_kinds_are_registered() -> None:
+    assert arm_joints(load_profile("pepper")) == tuple(
+        f"{s}{j}" for s in "LR" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll", "WristYaw")
+    )
+    assert arm_of("LElbowRoll") == "L" and arm_of("elbow_joint") == "arm"
+    for k in (ARM_PUSHED, ARM_BLOCKED, ARM_PAYLOAD):
+        assert kind_of(k).name == k and kind_of(k).rgba
+
+
+def test_fitted_model_predicts_clean_currents_and_survives_onnx(tmp_path) -> None:
+    """Fitted on one clean recording of 100 s, the model explains most of another's shoulder
+    currents (gravity's joints; the others barely load in 100 s) and joint positions, and its
+    ONNX file predicts what the weights do."""
+    a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    simulate("pepper", "arm-motions", 7331, a, duration_s=100.0)
+    simulate("pepper", "arm-motions", 7332, b, duration_s=100.0)
+    fit, other = _signals(a, "pepper"), _signals(b, "pepper")
+    assert fit.target is not None
+    model = fit_noise(fit_joint_model([fit], load_profile("pepper")), [fit])
+    cur, pos = model.predict(other)
+    ok = other.valid
+    explained = []
+    for y, x in ((other.current, cur), (other.position, pos)):
+        res = (y - x)[ok] - np.median((y - x)[ok], axis=0)
+        explained.append(1 - res.var(0) / y[ok].var(0))
+    shoulders = [other.names.index(f"{s}ShoulderPitch") for s in "LR"]  # gravity's joints
+    assert (explained[0][shoulders] > 0.8).all(), explained[0]
+    assert np.median(explained[1]) > 0.95, explained[1]
+    loaded = load_joint_model(model.with_thresholds({"current": 9.0, "position": 9.0}, {}).save(tmp_path / "m.onnx"))
+    cur2, pos2 = loaded.predict(other)
+    assert np.allclose(cur2, cur, atol=1e-3 * np.abs(cur).max()) and np.allclose(pos2, pos, atol=1e-3)
+    r = joint_residuals(loaded, other)
+    assert r.channels[0] == "current.LShoulderPitch" and r.z.shape == (len(other.t_ns), 20)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["arm-push", "arm-block", "arm-payload"])
+def test_shipped_pepper_model_finds_the_loads(tmp_path, scenario: str) -> None:
+    """Every load of a development seed's recording is reported, on its arm, within 0.3 s of its
+    start; nothing else is. (Kind: at least 2 of 3; pushes and payloads differ only by the
+    force's direction, `joints.lift_cosine`.)"""
+    path = default_joint_path("pepper")
+    if path is None:
+        pytest.skip("no shipped pepper arm model (tools/train_body_model.py --arms pepper)")
+    model = load_joint_model(path)
+    seed = 7405
+    rec = tmp_path / f"{scenario}.mcap"
+    simulate("pepper", scenario, seed, rec)
+    devs = joint_check(model, _signals(rec, "pepper"))
+    _, plan = plan_scenario("pepper", scenario, seed)
+    t0 = T0_NS + seed * 3_600_000_000_000
+    right = 0
+    for e in plan.arm_events:
+        s = t0 + int(e.t_s * 1e9)
+        match = [d for d in devs if abs(d.start_ns - s) <= 300_000_000]
+        assert match and match[0].observed == e.arm, (e, devs)
+        right += match[0].kind == EXPECTED[scenario]
+    assert right >= 2
+    assert len(devs) == len(plan.arm_events)
