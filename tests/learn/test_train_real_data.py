@@ -137,7 +137,7 @@ def test_window_in_seconds():
 
 
 def test_train_window_s_and_inputs_as_label_takes_them(tmp_path, pepper):
-    """A folder of recordings, a --from-list file and --window-s; the per-class validation table."""
+    """A folder of recordings, a --from-list file and --window-s; with --holdout, the per-class validation table."""
     rec = tmp_path / "recs"
     rec.mkdir()
     for name in ("pepper_script.mcap", "pepper_skipped_command.mcap"):
@@ -147,7 +147,7 @@ def test_train_window_s_and_inputs_as_label_takes_them(tmp_path, pepper):
     shutil.copy(ROOT / "sample_logs" / "pepper_interference.mcap", tmp_path / "sample.mcap")
     out = tmp_path / "m.onnx"
     r = runner.invoke(app, ["train", str(rec), "--from-list", str(lst), "-p", "pepper", "-k", "tcn", "--window-s", "1.5",
-                            "--epochs", "1", "--json", "-o", str(out)])
+                            "--epochs", "1", "--holdout", "0.15", "--json", "-o", str(out)])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
     assert doc["recordings"] == 3 and doc["window"] == 15
@@ -162,8 +162,8 @@ def test_train_window_s_and_inputs_as_label_takes_them(tmp_path, pepper):
 def test_fused_frames_still_train_and_a_single_one_validates_on_a_block(tmp_path, pepper):
     p = tmp_path / "one.parquet"
     write_frame(synthetic_frame(pepper, seed=5, n_steps=900, source="one.mcap"), p)
-    r = runner.invoke(app, ["train", str(p), "-p", "pepper", "-k", "lstm-ref", "--epochs", "1", "--json",
-                            "-o", str(tmp_path / "m.onnx")])
+    r = runner.invoke(app, ["train", str(p), "-p", "pepper", "-k", "lstm-ref", "--epochs", "1", "--holdout", "0.15",
+                            "--json", "-o", str(tmp_path / "m.onnx")])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
     assert doc["val_recordings"] == [] and [b["recording"] for b in doc["val_blocks"]] == ["one.mcap"]
