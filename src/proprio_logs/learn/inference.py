@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from proprio_logs.errors import ModelError
+from proprio_logs.errors import ModelError, one_line
 from proprio_logs.learn import windows
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
 from proprio_logs.learn.windows import check_attributes, first_few
@@ -42,7 +42,7 @@ def _session(source: str | bytes, name: str):
         return ort.InferenceSession(source, sess_options=opts, providers=["CPUExecutionProvider"])
     except Exception as err:  # onnxruntime raises its own untyped errors
         raise ModelError(
-            f"{name} is not a readable ONNX model ({type(err).__name__}: {str(err).splitlines()[0]}).", param="model"
+            f"{name} is not a readable ONNX model ({type(err).__name__}: {one_line(err)[:200]}).", param="model"
         ) from err
 
 
@@ -328,7 +328,7 @@ def check_graph(session, meta: ModelMetadata, name: str) -> None:
     try:
         ran = session.run(None, {inputs[0].name: np.zeros((1, w, d), np.float32)}, quiet)
     except Exception as err:  # noqa: BLE001 (onnxruntime raises its own untyped errors)
-        said = str(err).splitlines()[0].split("Status Message: ")[-1][:160]
+        said = one_line(err).split("Status Message: ")[-1][:160]
         raise fail(f"does not run on one window ({type(err).__name__}: {said})") from err
     got = dict(zip([o.name for o in outputs], ran))
     if got["proba"].shape != (1, c):

@@ -30,7 +30,7 @@ import numpy as np
 from proprio_logs._io import atomic_path
 from proprio_logs.analyze.physical.params import CheckParameters
 from proprio_logs.analyze.physical.signals import BaseSignals
-from proprio_logs.errors import ModelError
+from proprio_logs.errors import ModelError, one_line
 from proprio_logs.limits import MAX_NAME_CHARS, SHIPPED_NAME, short_repr, text_problem
 
 BODY_KEY = "proprio_logs_body"
@@ -276,7 +276,7 @@ def load_body_model(path: Path | str) -> BodyModel:
     try:
         session = ort.InferenceSession(blob, opts, providers=["CPUExecutionProvider"])
     except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
-        raise ModelError(f"{name}: not an ONNX model ({str(err).splitlines()[0][:120]}).", param="body") from err
+        raise ModelError(f"{name}: not an ONNX model ({one_line(err)[:120]}).", param="body") from err
     props = session.get_modelmeta().custom_metadata_map
     if BODY_KEY not in props:
         raise ModelError(f"{name}: not a body model (no {BODY_KEY!r} metadata; classifiers go to -m).", param="body")
