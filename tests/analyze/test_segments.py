@@ -86,3 +86,13 @@ def test_label_segments_errors_name_the_fix(arm_run, tmp_path) -> None:
     r = runner.invoke(app, ["label", str(rec), "--segments", "-m", str(model), "--online"])
     assert r.exit_code == 2 and "drop --online/--follow" in r.output
     assert not list(tmp_path.iterdir())  # no error left an output behind
+
+
+def test_label_segments_of_several_carries_on_past_a_bad_one_and_counts(arm_run, tmp_path) -> None:
+    rec, model = arm_run
+    good = tmp_path / "good.mcap"
+    good.write_bytes(rec.read_bytes())
+    r = runner.invoke(app, ["label", str(good), str(tmp_path / "nope.mcap"), "--segments", "-m", str(model)])
+    assert r.exit_code == 2, r.output
+    assert (tmp_path / "good.segments.parquet").is_file()
+    assert "1 of 2 recordings failed; the others were labelled." in " ".join(r.stderr.split())

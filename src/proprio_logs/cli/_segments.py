@@ -19,7 +19,7 @@ from proprio_logs.api import (
     output_targets,
     write_table,
 )
-from proprio_logs.cli._common import EXIT_ERROR, failure, out, plural, printable, warn_for
+from proprio_logs.cli._common import exit_if_failed, failure, out, plural, printable, warn_for
 from proprio_logs.cli._options import emit_json, one_or_many, wrote
 from proprio_logs.cli._outputs import check_suffix
 from proprio_logs.errors import ProprioLogsError
@@ -122,5 +122,4 @@ def label_segments_command(
             docs.append(failure(e, rec))
     if as_json:
         emit_json(one_or_many(docs))
-    if failed:
-        raise typer.Exit(EXIT_ERROR)
+    exit_if_failed(failed, len(paths), "were labelled")
