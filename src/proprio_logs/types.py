@@ -136,7 +136,9 @@ class RecordingMeta:
     def origin_ns(self, t_ns: np.ndarray) -> int:
         """The origin of "seconds from the start" for times ``t_ns`` of this recording (grid steps):
         ``start_ns``, else the first of them (0 without any). The one rule every report counts by."""
-        return int(self.start_ns or (t_ns[0] if len(t_ns) else 0))
+        if self.start_ns is not None:  # 0 too: a simulator's clock starts there
+            return int(self.start_ns)
+        return int(t_ns[0]) if len(t_ns) else 0
 
 
 @dataclass(frozen=True)
