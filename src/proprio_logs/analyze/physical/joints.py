@@ -283,17 +283,19 @@ def calibrate_joint_model(
     rs = [joint_residuals(model, s) for s in clean]
     hours = sum(float(s.valid.sum()) / s.rate_hz for s in clean) / 3600.0
     channels = rs[0].channels
+    share = rate_per_h / len(channels)
     thresholds, info = {}, {}
     for i, c in enumerate(channels):
         sets = [peak_values(r.z[:, [i]], CUSUM_K) for r in rs]
         top = float(np.concatenate(sets).max(initial=0.0))
         try:
-            cal = calibrate(sets, hours, rate_per_h / len(channels))
-            h, how = max(cal.threshold, top), cal.as_dict()
-        except ValueError:  # too few clean runs to fit a tail: the largest one, at least 1 floor
-            h, how = max(top, 1.0), {"hours": round(hours, 3)}
-        thresholds[c] = h
-        info[c] = {**how, "largest_clean_peak": round(top, 2)}
+            cal = calibrate(sets, hours, share)
+        except ValueError:  # too few clean runs of its own: its group's tail (every joint's peaks
+            group = [j for j, o in enumerate(channels) if o.split(".")[0] == c.split(".")[0]]
+            pooled = [peak_values(r.z[:, [j]], CUSUM_K) for r in rs for j in group]  # as many hours each)
+            cal = calibrate(pooled, hours * len(group), share)
+        thresholds[c] = max(cal.threshold, top)
+        info[c] = {**cal.as_dict(), "largest_clean_peak": round(top, 2)}
     return model.with_thresholds(thresholds, info)
 
 
