@@ -13,12 +13,17 @@ import io
 import os
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from proprio_logs._io import atomic_path
 from proprio_logs.learn.kinds import MODEL_KINDS
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
+from proprio_logs.learn.ood import STATS_KEY, TrainingStats
+
+if TYPE_CHECKING:
+    from torch import nn
 
 INPUT = "x"
 OUTPUT = "proba"
@@ -28,7 +33,12 @@ OPSET = 17
 
 
 def to_onnx_bytes(
-    model, metadata: ModelMetadata, stats=None, *, input_axes: dict[int, str] | None = None, what: str = "model"
+    model: nn.Module,
+    metadata: ModelMetadata,
+    stats: TrainingStats | None = None,
+    *,
+    input_axes: dict[int, str] | None = None,
+    what: str = "model",
 ) -> bytes:
     """Export ``model`` (`models.Exported`, eval mode) with batch 1 and a dynamic batch axis (or
     ``input_axes``: a segment model's readings axis too); ``stats`` (`ood.TrainingStats`) go
@@ -71,8 +81,6 @@ def to_onnx_bytes(
     entry.key = METADATA_KEY
     entry.value = metadata.to_json()
     if stats is not None:
-        from proprio_logs.learn.ood import STATS_KEY
-
         extra = proto.metadata_props.add()
         extra.key = STATS_KEY
         extra.value = stats.to_json()
@@ -82,7 +90,7 @@ def to_onnx_bytes(
     return proto.SerializeToString()
 
 
-def save_model(model, metadata: ModelMetadata, path: Path, stats=None) -> Path:
+def save_model(model: nn.Module, metadata: ModelMetadata, path: Path, stats: TrainingStats | None = None) -> Path:
     """Write the ``.onnx`` file atomically (temp beside ``path``, then rename)."""
     blob = to_onnx_bytes(model, metadata, stats)
     with atomic_path(Path(path)) as tmp:
@@ -93,7 +101,7 @@ def save_model(model, metadata: ModelMetadata, path: Path, stats=None) -> Path:
     return Path(path)
 
 
-def torch_proba(model, x: np.ndarray) -> np.ndarray:
+def torch_proba(model: nn.Module, x: np.ndarray) -> np.ndarray:
     """float32[N, C] probabilities from the torch model (for the torch-vs-onnxruntime check)."""
     import torch
 

@@ -7,19 +7,24 @@ from __future__ import annotations
 
 import os
 import weakref
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from proprio_logs.errors import ModelError, one_line
+from proprio_logs.errors import ModelError, ProfileError, one_line
 from proprio_logs.learn import windows
 from proprio_logs.learn.metadata import METADATA_KEY, ModelMetadata
-from proprio_logs.learn.windows import check_attributes, first_few
+from proprio_logs.learn.ood import OODScore, TrainingStats
+from proprio_logs.learn.windows import check_attributes, cut_windows, edge_rows, first_few, valid_rows
 from proprio_logs.limits import file_problem, short_repr, text_problem
+from proprio_logs.profiles import available_profiles, load_profile, loads_profile
 from proprio_logs.types import FusedFrame, Predictions
 
 if TYPE_CHECKING:
+    import onnxruntime as ort
+
     from proprio_logs.profiles import Profile
 
 BATCH = 1024
@@ -27,7 +32,7 @@ SEQ_ROWS = 8192
 """Window starts per pass of a sequence model (`predict`): its activations stay a few MB."""
 
 
-def _session(source: str | bytes, name: str):
+def _session(source: str | bytes, name: str) -> ort.InferenceSession:
     # onnxruntime >= 1.29 starts Microsoft's telemetry on Linux: it uploads, and writes $TMPDIR/.ses
     # through any symlink there (issue 26). Its opt-out only counts when set before the import.
     os.environ.setdefault("ORT_DISABLE_TELEMETRY", "1")
@@ -55,7 +60,7 @@ class OnnxModel:
 
     def __init__(
         self,
-        session,
+        session: ort.InferenceSession,
         metadata: ModelMetadata,
         path: Path | None = None,
         warnings: tuple[str, ...] = (),
@@ -71,8 +76,6 @@ class OnnxModel:
         self._sequence = "proba_seq" in outputs
         self._features = "features_seq" in outputs
         self._memo: tuple[weakref.ref[FusedFrame], np.ndarray] | None = None  # the last frame's features
-        from proprio_logs.learn.ood import TrainingStats
-
         self.stats = TrainingStats.from_props(session.get_modelmeta().custom_metadata_map, source=self.name)
         """`TrainingStats` the model carries (None for models without them): see `ood`."""
 
@@ -140,8 +143,6 @@ class OnnxModel:
         """
         self.check_frame(frame)
         m = self.metadata
-        from proprio_logs.learn.windows import cut_windows, edge_rows, valid_rows
-
         x, starts, off = windows.window_rows(frame, m.attributes, m.window, m.mode)
         proba = np.full((len(frame), len(m.classes)), np.nan, dtype=np.float32)
         valid = np.zeros(len(frame), dtype=bool)
@@ -189,7 +190,7 @@ class OnnxModel:
             return np.full((len(frame), 0), np.nan, np.float32)
         return _per_step(self._sequence_pass(x, ["features_seq"])[0], starts, off, len(frame))
 
-    def ood(self, frame: FusedFrame):  # -> OODScore | None
+    def ood(self, frame: FusedFrame) -> OODScore | None:
         """How unlike the training data ``frame`` is (`learn.ood.TrainingStats.score`, with the
         penultimate features' score when the model has both); None without training statistics."""
         if self.stats is None:
@@ -198,8 +199,6 @@ class OnnxModel:
         feats = self.features(frame) if self.stats.penultimate is not None else None
         if feats is None or feats.shape[1] == 0:
             return score
-        from dataclasses import replace
-
         return replace(score, features=self.stats.penultimate.score(feats))  # type: ignore[union-attr]
 
     def stepper(self) -> Stepper:
@@ -264,7 +263,7 @@ def check_model_file(
         )
 
 
-def _metadata(session, name: str) -> ModelMetadata:
+def _metadata(session: ort.InferenceSession, name: str) -> ModelMetadata:
     """The model's `ModelMetadata`, every metadata property bounded before it is parsed
     (`limits.text_problem`) and the graph checked against it (`check_graph`); `ModelError`
     (``param`` ``model``) otherwise."""
@@ -288,7 +287,7 @@ def _metadata(session, name: str) -> ModelMetadata:
     return meta
 
 
-def check_graph(session, meta: ModelMetadata, name: str) -> None:
+def check_graph(session: ort.InferenceSession, meta: ModelMetadata, name: str) -> None:
     """`ModelError` (``param`` ``model``) where the graph does not take and give what ``meta``
     says: one input ``[N, window, attributes]``, ``proba`` ``[N, classes]`` first, and for a TCN
     one window's ``proba_seq`` and ``features_seq`` of one step. The declared shapes are compared
@@ -345,9 +344,6 @@ def check_graph(session, meta: ModelMetadata, name: str) -> None:
 def model_profile(meta: ModelMetadata, name: str) -> Profile | None:
     """The profile a model was trained with: the TOML it embeds or, for models trained before
     profiles travelled with them, the shipped profile of its name when the hash matches; else None."""
-    from proprio_logs.errors import ProfileError
-    from proprio_logs.profiles import available_profiles, load_profile, loads_profile
-
     if meta.profile_toml:
         try:
             prof = loads_profile(meta.profile_toml, source=f"{name} (embedded profile {meta.profile_name!r})")
@@ -424,8 +420,6 @@ def open_model(path: Path | str, profile: Profile | str | Path | None = None) ->
     """`load_model` for the commands: ``profile`` may be a name or TOML path (loaded here), and
     the result always has a profile (`ModelError` naming the fix when the model carries none).
     Its errors name ``param`` ``model`` where the file is no readable model, else ``profile``."""
-    from proprio_logs.profiles import load_profile
-
     prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
     m = load_model(path, prof)
     if m.profile is None:

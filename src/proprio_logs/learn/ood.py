@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.errors import ModelError
+from proprio_logs.learn.windows import window_rows
 from proprio_logs.types import FusedFrame
 
 STATS_KEY = "proprio_logs.training_stats"
@@ -333,8 +334,6 @@ class TrainingStats:
 
     def score(self, frame: FusedFrame) -> OODScore:
         """Window scores of ``frame`` (which must hold the attributes) and the recording's verdict."""
-        from proprio_logs.learn.windows import window_rows
-
         missing = [a for a in self.attributes if a not in frame.df.columns]
         if missing:
             raise ModelError(f"Training statistics need attributes the frame lacks: {', '.join(missing[:5])}.")

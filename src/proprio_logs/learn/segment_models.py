@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 from torch import nn
 
 from proprio_logs.learn.kinds import SegmentData
@@ -277,7 +278,7 @@ def choose_shrinkage(
     return out
 
 
-def _batches(m: int, batch_size: int, gen: torch.Generator):
+def _batches(m: int, batch_size: int, gen: torch.Generator) -> Iterator[torch.Tensor]:
     perm = torch.randperm(m, generator=gen)
     for i in range(0, m, batch_size):
         b = perm[i : i + batch_size]
@@ -311,7 +312,13 @@ def fit_fixed(
 
 
 def _lstm_epoch(
-    net: LstmRef, opt, ce, X: torch.Tensor, Y: torch.Tensor, batch_size: int, gen: torch.Generator
+    net: LstmRef,
+    opt: torch.optim.Optimizer,
+    ce: nn.Module,
+    X: torch.Tensor,
+    Y: torch.Tensor,
+    batch_size: int,
+    gen: torch.Generator,
 ) -> float:
     """One pass over ``X`` in shuffled batches (cross-entropy plus the net's bias penalty); the mean loss."""
     net.train()
@@ -422,8 +429,6 @@ def fit_hausdorff(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
 
 def fit_lda_prefix(data: SegmentData) -> tuple[nn.Module, dict[str, Any]]:
     """``lda-prefix``: one discriminant per n, its shrinkage chosen by cross-validation by recording."""
-    from threadpoolctl import threadpool_limits  # scikit-learn's dependency
-
     x, y, n, groups = data.x, data.y, data.n_classes, data.groups
     with threadpool_limits(1, "blas"):  # one thread as torch's: faster on a busy 2-core machine, reproducible
         acc = lda_cv_accuracy(x, y, n, groups, LDA_SHRINKAGES, folds=LDA_FOLDS)

@@ -37,17 +37,22 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from proprio_logs._io import atomic_path
 from proprio_logs.errors import ModelError
 from proprio_logs.learn.artifact import to_onnx_bytes
+from proprio_logs.learn.inference import _metadata, _session, check_model_file, model_profile
 from proprio_logs.learn.kinds import SEGMENT_KINDS, FitRequest, Fitted, SegmentData, TrainData, resolve
 from proprio_logs.learn.metadata import ModelMetadata
 from proprio_logs.learn.windows import check_attributes
+from proprio_logs.profiles import Profile
 from proprio_logs.types import FusedFrame
+
+if TYPE_CHECKING:
+    import onnxruntime as ort
 
 DEFAULT_LENGTH = 70  # readings: the method's 7 s at 10 Hz
 DEFAULT_LENGTHS = (1, 2, 3, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70)
@@ -149,7 +154,7 @@ class SegmentTrainResult:
     history: list[float] = field(default_factory=list)
 
 
-def default_attributes(profile) -> tuple[str, ...]:
+def default_attributes(profile: Profile) -> tuple[str, ...]:
     """The joint angles (the method's input), else every attribute of the profile."""
     groups = profile.attribute_groups()
     return tuple(groups["joint"]) if "joint" in groups else tuple(profile.attributes)
@@ -157,7 +162,7 @@ def default_attributes(profile) -> tuple[str, ...]:
 
 def train_segments(
     frames: Sequence[FusedFrame],
-    profile,
+    profile: Profile,
     *,
     kind: str,
     attributes: tuple[str, ...] | None = None,
@@ -269,7 +274,13 @@ def save_segment_model(res: SegmentTrainResult, path: Path | str) -> Path:
 class SegmentModel:
     """A segment model file opened with onnxruntime: `predict_prefix(sequences, n)`."""
 
-    def __init__(self, session, metadata, path: Path | None = None, profile=None) -> None:
+    def __init__(
+        self,
+        session: ort.InferenceSession,
+        metadata: ModelMetadata,
+        path: Path | None = None,
+        profile: Profile | None = None,
+    ) -> None:
         self._session = session
         self.metadata = metadata
         self.path = path
@@ -299,14 +310,12 @@ class SegmentModel:
         )
 
 
-def is_segment_metadata(meta) -> bool:
+def is_segment_metadata(meta: ModelMetadata) -> bool:
     return bool(meta.training.get("segment")) and meta.kind in SEGMENT_KINDS
 
 
 def open_segment_model(path: Path | str) -> SegmentModel:
     """Open a segment model file (`ModelError` if it is a per-step model or no proprio-logs model)."""
-    from proprio_logs.learn.inference import _metadata, _session, check_model_file, model_profile
-
     path = Path(path)
     check_model_file(path, "train one with 'proprio-logs train --kind hausdorff-nn' or another segment kind")
     session = _session(str(path), str(path))

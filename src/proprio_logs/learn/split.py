@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
+from proprio_logs.learn.data import labels
 from proprio_logs.types import FusedFrame
 
 
@@ -70,8 +71,6 @@ class Split:
 
 def class_counts(frames: Sequence[FusedFrame], classes: Sequence[str]) -> np.ndarray:
     """int64[recordings, classes]: valid, labelled steps of each class in each frame."""
-    from proprio_logs.learn.data import labels
-
     out = np.zeros((len(frames), len(classes)), np.int64)
     for r, f in enumerate(frames):
         y = labels(f, classes)[f.valid.astype(bool)]
@@ -83,8 +82,6 @@ def stratified_split(frames: Sequence[FusedFrame], classes: Sequence[str], *, ho
     """Validation for ``holdout`` (a share in (0, 1)): ``round(holdout * n)`` whole recordings (at
     least one of three or more), more where a class needs one, drawn by ``seed``; time blocks for
     the rest (module docstring). Deterministic for a seed."""
-    from proprio_logs.learn.data import labels
-
     frames = list(frames)
     n = len(frames)
     counts = class_counts(frames, classes)

@@ -13,8 +13,9 @@ from __future__ import annotations
 import copy
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,9 +24,15 @@ from proprio_logs.learn import data, windows
 from proprio_logs.learn.augment import Augmentation, group_index
 from proprio_logs.learn.kinds import check_window, model_kind
 from proprio_logs.learn.metadata import ModelMetadata
-from proprio_logs.learn.ood import TrainingStats
+from proprio_logs.learn.ood import FeatureStats, TrainingStats, sensor_map, windowless
+from proprio_logs.learn.split import stratified_split
+from proprio_logs.learn.windows import fit_scaler as standard_scaler
 from proprio_logs.learn.windows import window_steps
+from proprio_logs.profiles import Profile
 from proprio_logs.types import FusedFrame
+
+if TYPE_CHECKING:
+    from torch import nn
 
 
 @dataclass(frozen=True)
@@ -46,12 +53,12 @@ class EpochLog:
 class TrainResult:
     """The trained network with the scaler folded in (``model``: `models.Exported`, eval mode)."""
 
-    model: object
+    model: nn.Module
     metadata: ModelMetadata
     history: list[EpochLog] = field(default_factory=list)
     seconds: float = 0.0
     n_train: int = 0
-    stats: object = None
+    stats: TrainingStats | None = None
     """`ood.TrainingStats` of the training rows, for `artifact.save_model` (None: not computed)."""
     best_epoch: int = 0
     """The epoch whose weights the model has (the last one without validation)."""
@@ -178,15 +185,13 @@ def dataset(
 
 def fit_scaler(frames: Sequence[FusedFrame], attributes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """StandardScaler mean and scale (float64[d]) over the valid rows of the training frames."""
-    from proprio_logs.learn.windows import fit_scaler as standard_scaler
-
     sc = standard_scaler(frames, attributes)
     return sc.mean_, sc.scale_
 
 
 def train(
     frames: Sequence[FusedFrame],
-    profile,
+    profile: Profile,
     *,
     kind: str = "tcn",
     attributes: tuple[str, ...] | None = None,
@@ -265,8 +270,6 @@ def train(
     val_blocks: list[dict] = []
     val_names = [_name(f) for f in val_frames]
     if holdout > 0 and not val_frames and frames:
-        from proprio_logs.learn.split import stratified_split
-
         split = stratified_split(frames, classes, holdout=holdout, seed=seed)
         frames, val_frames, val_names = split.train, split.val, split.val_recordings
         val_blocks = [asdict(b) for b in split.blocks]
@@ -430,8 +433,6 @@ def train(
         },
         metrics=metrics,
     )
-    from proprio_logs.learn.ood import sensor_map
-
     t_stats = time.perf_counter()
     stats = TrainingStats.fit(frames, attributes, window=window, mode=_mode(spec.causal), sensors=sensor_map(profile))
     stats, windowless = _with_features(stats, net, frames, classes, mean, scale)
@@ -458,17 +459,19 @@ def train(
 
 
 def _with_features(
-    stats: TrainingStats, net, frames: Sequence[FusedFrame], classes: tuple[str, ...], mean, scale
+    stats: TrainingStats,
+    net: nn.Module,
+    frames: Sequence[FusedFrame],
+    classes: tuple[str, ...],
+    mean: np.ndarray,
+    scale: np.ndarray,
 ) -> tuple[TrainingStats, list[str]]:
     """``stats`` with the statistics of the network's penultimate features over the training
     recordings (`ood.FeatureStats`), for a network that has them (`features.penultimate`), and
     the names of the recordings left out of them for holding no whole window (`ood.windowless`)."""
-    from dataclasses import replace
-
     import torch
 
     from proprio_logs.learn.features import penultimate
-    from proprio_logs.learn.ood import FeatureStats, windowless
 
     seqs = []
     for f in frames:
