@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from proprio_logs.sim.arm_events import ArmLoads
+from proprio_logs.sim.arm_motions import arm_targets
 from proprio_logs.sim.nao_model import REST, TIMESTEP, TORQUE_LIMIT, TORSO_JOINTS, joint_sensor, nao_mjcf
 from proprio_logs.sim.params import NaoParams, Realism
 from proprio_logs.sim.pepper import StateLog, TrueState
@@ -120,13 +122,9 @@ def run_nao(plan: Plan, p: NaoParams, realism: Realism, rng: np.random.Generator
     cmd = command_profile(plan, t_steps, speed=p.speed, yaw_rate=p.yaw_rate, accel=p.accel, yaw_accel=p.yaw_accel)
     jt, torso, path_twist, stance = gait_targets(t_steps, cmd, p, realism, rng)
     if plan.arms:
-        from proprio_logs.sim.arm_motions import arm_targets
-
         jt = np.clip(arm_targets(names, t_steps, plan.arms, jt), joint_sensor().lo, joint_sensor().hi)
     arm_loads = None
     if plan.arm_events:
-        from proprio_logs.sim.arm_events import ArmLoads
-
         arm_loads = ArmLoads(model, plan.arm_events, TIMESTEP)
     ctrl = np.zeros((n_steps, model.nu))
     ctrl[:, act] = jt

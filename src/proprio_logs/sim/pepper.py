@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 from scipy.signal import butter, lfilter
 
+from proprio_logs.sim.arm_events import ArmLoads
+from proprio_logs.sim.arm_motions import arm_targets
 from proprio_logs.sim.params import PepperParams, Realism
 from proprio_logs.sim.pepper_model import (
     REST,
@@ -168,8 +170,6 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
     cmd = command_profile(plan, t_steps, speed=p.speed, yaw_rate=p.yaw_rate, accel=p.accel, yaw_accel=p.yaw_accel)
     targets = posture_targets(names, t_steps, cmd, p, realism, rng)
     if plan.arms:
-        from proprio_logs.sim.arm_motions import arm_targets
-
         lo, hi = np.array(joint_sensor().lo), np.array(joint_sensor().hi)
         targets = np.clip(arm_targets(names, t_steps, plan.arms, targets), lo, hi)
     th = np.array(WHEEL_ANGLES)
@@ -182,8 +182,6 @@ def run_pepper(plan: Plan, p: PepperParams, realism: Realism, rng: np.random.Gen
 
     arm_loads = None
     if plan.arm_events:
-        from proprio_logs.sim.arm_events import ArmLoads
-
         arm_loads = ArmLoads(model, plan.arm_events, TIMESTEP)
 
     # Start in the rest posture, at rest.

@@ -15,6 +15,8 @@ import numpy as np
 
 from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import BASE_TWIST
+from proprio_logs.sim.arm_events import build_arm_events
+from proprio_logs.sim.arm_motions import MOTION_S, REST_S, build_arm_moves
 
 JERK_S = 0.25  # s, width of the S-curve smoothing of commanded speed
 ARM_SCENARIOS = ("arm-push", "arm-block", "arm-payload")
@@ -147,9 +149,6 @@ def build_plan(
     drag = None
     obstacle = None
     if scenario == "arm-motions" or scenario in ARM_SCENARIOS:  # the base stands, the arms move
-        from proprio_logs.sim.arm_events import build_arm_events
-        from proprio_logs.sim.arm_motions import MOTION_S, REST_S, build_arm_moves
-
         add_stand(REST_S)
         arms, _ = build_arm_moves(rng, start_s=t, rounds=1 if scenario in ARM_SCENARIOS else 5)
         loads = build_arm_events(robot, scenario[4:], arms, rng) if scenario in ARM_SCENARIOS else ()

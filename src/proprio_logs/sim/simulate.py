@@ -27,11 +27,13 @@ from proprio_logs.sim.params import (
     draw_pepper,
     unit_biases,
 )
+from proprio_logs.sim.pepper_model import SERVO, WHEEL_TORQUE_LIMIT, WHEELS, servo_kind
 from proprio_logs.sim.scenarios import SCENARIOS, WHEELED_ONLY, Plan, ScenarioError, build_plan
 from proprio_logs.sim.streams import (
     ENCODER_STEP,
     HAND_STEP,
     Outgoing,
+    _quat_mul,
     currents,
     imu_imperfections,
     imu_messages,
@@ -200,8 +202,6 @@ def _rotation(v: tuple[float, float, float]) -> np.ndarray:
 def _mounted(raw: np.ndarray, d: Domain) -> np.ndarray:
     """IMU samples [quat wxyz, gyro, acc] as read by an IMU mounted rotated by ``d.imu_rotation``:
     vectors in the sensor frame (R^T v), orientation of the sensor frame (q * q_mount)."""
-    from proprio_logs.sim.streams import _quat_mul
-
     if not any(d.imu_rotation):
         return raw
     r = _rotation(d.imu_rotation)
@@ -248,7 +248,6 @@ def simulate(
     joint_s, current_s = _sensor(robot, "joint"), _sensor(robot, "current")
     if robot == "pepper":
         from proprio_logs.sim.pepper import run_pepper
-        from proprio_logs.sim.pepper_model import SERVO, WHEEL_TORQUE_LIMIT, WHEELS, servo_kind
 
         limit = {j: SERVO[servo_kind(j)][2] for j in joint_s.names} | {w: WHEEL_TORQUE_LIMIT for w in WHEELS}
         joint_names = joint_s.names + WHEELS
