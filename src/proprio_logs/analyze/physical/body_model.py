@@ -31,6 +31,7 @@ from proprio_logs._io import atomic_path
 from proprio_logs.analyze.physical.params import CheckParameters
 from proprio_logs.analyze.physical.signals import BaseSignals
 from proprio_logs.errors import ModelError, one_line
+from proprio_logs.learn.defaults import models_dir
 from proprio_logs.limits import MAX_NAME_CHARS, SHIPPED_NAME, short_repr, text_problem
 
 BODY_KEY = "proprio_logs_body"
@@ -297,8 +298,6 @@ def load_body_model(path: Path | str) -> BodyModel:
 
 def default_body_path(profile_name: str) -> Path | None:
     """The shipped body model of a profile (``<models>/<profile>-body.onnx``), None without one."""
-    from proprio_logs.learn.defaults import models_dir
-
     if SHIPPED_NAME.fullmatch(profile_name) is None or ".." in profile_name:
         return None  # a profile's name is input: never a path out of the models folder
     folder = models_dir()

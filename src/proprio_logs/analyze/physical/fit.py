@@ -10,6 +10,8 @@ centres each recording.
 
 from __future__ import annotations
 
+from dataclasses import asdict, replace
+
 import numpy as np
 
 from proprio_logs.analyze.physical.body_model import (
@@ -20,7 +22,7 @@ from proprio_logs.analyze.physical.body_model import (
     output_names,
 )
 from proprio_logs.analyze.physical.params import CheckParameters
-from proprio_logs.analyze.physical.residuals import noise_features, speed_gain, trimmed_square
+from proprio_logs.analyze.physical.residuals import noise_features, residuals, speed_gain, trimmed_square
 from proprio_logs.analyze.physical.signals import BaseSignals
 from proprio_logs.errors import ProprioLogsError
 from proprio_logs.profiles import Profile
@@ -47,10 +49,6 @@ def fit_body_model(
 ) -> BodyModel:
     """A `BodyModel` of ``profile``'s base from clean recordings' `BaseSignals` (thresholds unset:
     `detector.calibrate` sets them on other clean recordings)."""
-    from dataclasses import asdict, replace
-
-    from proprio_logs.analyze.physical.residuals import residuals
-
     params = params or CheckParameters()
     sigs = [s for s in signals if s.valid.sum() >= 50]
     if not sigs:

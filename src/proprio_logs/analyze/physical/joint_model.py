@@ -27,8 +27,10 @@ from typing import Any
 import numpy as np
 
 from proprio_logs._io import atomic_path
+from proprio_logs.analyze.physical.fit import BodyFitError
 from proprio_logs.analyze.physical.wheels import on_grid
 from proprio_logs.errors import ModelError
+from proprio_logs.learn.defaults import models_dir
 from proprio_logs.limits import SHIPPED_NAME, text_problem
 from proprio_logs.profiles import JointStateSensor, Profile
 from proprio_logs.types import Recording
@@ -350,8 +352,6 @@ def _stacked(xs: list[np.ndarray], ys: list[np.ndarray], sigs: list[JointSignals
 def fit_joint_model(signals: list[JointSignals], profile: Profile, *, training: dict | None = None) -> JointModel:
     """A `JointModel` from clean recordings' `JointSignals` (least squares per joint, each
     recording centred: its sensors' offsets are its own); thresholds unset (`joints.calibrate`)."""
-    from proprio_logs.analyze.physical.fit import BodyFitError
-
     sigs = [s for s in signals if s.valid.sum() >= 10]
     if sum(int(s.valid.sum()) for s in sigs) < 50:
         raise BodyFitError(
@@ -380,8 +380,6 @@ def fit_joint_model(signals: list[JointSignals], profile: Profile, *, training: 
 
 def default_joint_path(profile_name: str) -> Path | None:
     """The shipped arm model of a profile (``<models>/<profile>-arms.onnx``), None without one."""
-    from proprio_logs.learn.defaults import models_dir
-
     if SHIPPED_NAME.fullmatch(profile_name) is None or ".." in profile_name:
         return None
     folder = models_dir()

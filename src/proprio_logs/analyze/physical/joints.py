@@ -142,8 +142,6 @@ def joint_residuals(model: JointModel, sig: JointSignals) -> JointResiduals:
 def fit_noise(model: JointModel, sigs: list[JointSignals]) -> JointModel:
     """``model`` with per-channel noise rows (``params["noise"]``: least squares of the squared
     residuals, each recording in its own MAD units, on `noise_features`; coefficients >= 0)."""
-    from dataclasses import replace
-
     rows: list[list[np.ndarray]] = []
     sq: list[list[np.ndarray]] = []
     for s in sigs:

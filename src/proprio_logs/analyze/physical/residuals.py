@@ -28,6 +28,7 @@ import numpy as np
 
 from proprio_logs.analyze.physical.body_model import AXES, BodyModel
 from proprio_logs.analyze.physical.signals import BaseSignals
+from proprio_logs.fusion.filters import running_median
 
 
 @dataclass(frozen=True)
@@ -123,8 +124,6 @@ def friction(force: np.ndarray, drag: np.ndarray, ok: np.ndarray) -> float:
 def slow_baseline(x: np.ndarray, rate_hz: float, window_s: float) -> np.ndarray:
     """float64[n]: ``x``'s running median over ``window_s``, from the medians of 1 s blocks (a
     sensor's drifting bias; cheap on hours of steps), interpolated back onto every step."""
-    from proprio_logs.fusion.filters import running_median
-
     b = max(1, int(round(rate_hz)))
     n = len(x)
     m = -(-n // b)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from proprio_logs.analyze.physical.wheels import on_grid, rotate_into_body, wheel_currents, wheel_joints, wheels_from
+from proprio_logs.fusion.preprocess import quaternion_signs
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Predictions, Recording
 
@@ -73,8 +74,6 @@ def command_twist(pred: Predictions, twist: dict[str, tuple[float, float, float]
 def base_signals(recording: Recording, profile: Profile, pred: Predictions, *, imu: str = "imu") -> BaseSignals | None:
     """The `BaseSignals` of a recording on the grid of ``pred``; None without wheels, wheel
     velocities, an IMU with orientation, or a commanded activity."""
-    from proprio_logs.fusion.preprocess import quaternion_signs
-
     if pred.commanded is None or wheel_joints(profile) is None:
         return None
     wheels = wheels_from(recording)
