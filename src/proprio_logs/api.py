@@ -40,7 +40,8 @@ from proprio_logs.analyze.control import CheckedLabels, DiffResult, label_checke
 from proprio_logs.analyze.control import diff_control as diff_stage
 from proprio_logs.analyze.kinds import DEVIATION_KINDS, kind_of
 from proprio_logs.analyze.label import LabelResult, label_recording, summarize
-from proprio_logs.analyze.physical import BodyModel, load_body_model, wheel_sensors
+from proprio_logs.analyze.physical import BodyModel, joint_command_sensors, load_body_model, wheel_sensors
+from proprio_logs.analyze.physical.joint_model import joint_model_for
 from proprio_logs.analyze.physical.training import train_body_model  # registers the body model kind
 from proprio_logs.analyze.segments import SEGMENTS_SUFFIX, SegmentReport, segment_report
 from proprio_logs.errors import ModelError, ProfileError
@@ -60,6 +61,7 @@ from proprio_logs.export.tables import (
 from proprio_logs.fusion import fuse as fuse_stage
 from proprio_logs.fusion import read_frame, retrim, write_frame, write_frames
 from proprio_logs.fusion.labels import other_annotations
+from proprio_logs.ingest import inspect as inspect_recording
 from proprio_logs.ingest import open_recording as open_stage
 from proprio_logs.ingest import recording_profile
 from proprio_logs.ingest.bag.rosbag2 import split_bag_files
@@ -99,7 +101,7 @@ from proprio_logs.learn.train import train as train_stage
 from proprio_logs.learn.windows import window_steps
 from proprio_logs.limits import MAX_GAP_FACTOR, MAX_RATE_HZ, MAX_SECONDS, MIN_RATE_HZ
 from proprio_logs.profiles import Profile, available_profiles, load_profile
-from proprio_logs.profiles.model import AnnotationSpec
+from proprio_logs.profiles.model import AnnotationSpec, JointStateSensor
 from proprio_logs.sim import Realism, simulate
 from proprio_logs.sim.simulate import TRUTH_ACTIVITY_TOPIC, TRUTH_TWIST_TOPIC
 from proprio_logs.types import Deviation, FusedFrame, Predictions, Recording, TimeSource
@@ -231,6 +233,17 @@ def _profile_of(profile: Profile | str | Path | None) -> Profile | None:
     return load_profile(profile) if isinstance(profile, (str, Path)) else profile
 
 
+def _extra_sensors(prof: Profile, path: Path, settled: bool) -> tuple[JointStateSensor, ...]:
+    """The streams the physical checks read beside the profile's sensors: the wheels', and the
+    joint command where the profile has an arm model and the (settled) file has that topic (an
+    extra the file lacks would have it read again without any)."""
+    out = wheel_sensors(prof)
+    arm = joint_command_sensors(prof) if settled and joint_model_for(prof.name) is not None else ()
+    if arm and arm[0].topic in inspect_recording(path).topics:
+        out = (*out, *arm)
+    return out
+
+
 def open_recording(
     path: Path | str,
     profile: Profile | str | None = None,
@@ -250,7 +263,7 @@ def open_recording(
     return open_stage(
         path,
         prof,
-        extra_sensors=wheel_sensors(prof) if extras else (),
+        extra_sensors=_extra_sensors(prof, path, follow is None) if extras else (),
         time_source=time_source,
         progress=progress,
         follow=follow is not None,

@@ -28,6 +28,7 @@ from proprio_logs.analyze.physical.joints import fit_noise, joint_check, joint_r
 from proprio_logs.ingest import open_recording  # noqa: E402
 from proprio_logs.profiles import load_profile  # noqa: E402
 from proprio_logs.sim import simulate  # noqa: E402
+from proprio_logs.sim.arm_motions import MOTIONS  # noqa: E402
 from proprio_logs.sim.simulate import T0_NS, plan_scenario  # noqa: E402
 
 EXPECTED = {"arm-push": ARM_PUSHED, "arm-block": ARM_BLOCKED, "arm-payload": ARM_PAYLOAD}
@@ -97,3 +98,10 @@ def test_shipped_pepper_model_finds_the_loads(tmp_path, scenario: str) -> None:
         right += match[0].kind == EXPECTED[scenario]
     assert right >= 2
     assert len(devs) == len(plan.arm_events)
+    if scenario == "arm-block":  # diff-control reads the joint command and reports the same
+        from proprio_logs.api import diff_control_file
+
+        res = diff_control_file(rec)
+        arms = [d for d in res.deviations if d.kind in EXPECTED.values()]
+        assert [(d.start_ns, d.kind) for d in arms] == [(d.start_ns, d.kind) for d in devs]
+        assert all(d.commanded in MOTIONS for d in arms)  # the annotation at its onset

@@ -15,6 +15,7 @@ from proprio_logs.analyze.label import LabelResult
 from proprio_logs.analyze.physical import (
     BodyModel,
     PhysicalCheck,
+    arm_deviations,
     body_model_for,
     load_body_model,
     physical_check,
@@ -111,6 +112,15 @@ def diff_control(
     lc = label_checked(res, physical=physical, min_duration_s=min_duration_s, body=body, strict=True)
     devs, cls = weigh_deviations(lc.label, lc.check, min_duration_s=min_duration_s)
     check = None if lc.check is None else lc.check.deviations
+    pred = lc.label.predictions
+    arms = None
+    if physical:  # the arms' check (`physical.joints`): where an arm model and a joint command are
+        arms = arm_deviations(
+            lc.label.recording, lc.label.profile, pred.t_ns, commanded=pred.commanded, min_duration_s=min_duration_s
+        )
+    if arms is not None:
+        devs = merge_deviations(arms, devs)
+        check = sorted([*(check or []), *arms], key=lambda d: d.start_ns)
     return DiffResult(lc.label, devs, cls, check, drop_deviations(lc.label.frame, devs))
 
 
