@@ -1,7 +1,7 @@
 """``diff-control`` as a function: where, in a labelled recording, the body disagreed with the
 control, from the classifier and (for wheeled robots with a body model) the physical
-cross-check; a robot with neither wheels nor a body model gets the classifier's deviations alone,
-and a warning says so where it has wheels."""
+cross-check, and (for arms with an arm model and a joint command) the arms' check; a robot with
+neither gets the classifier's deviations alone, and a warning says so where it has wheels."""
 
 from __future__ import annotations
 
