@@ -22,6 +22,7 @@ from proprio_logs.analyze.physical import (
     wheel_joints,
 )
 from proprio_logs.errors import ProprioLogsError
+from proprio_logs.fusion.labels import is_class
 from proprio_logs.profiles import Profile
 from proprio_logs.types import Deviation, FusedFrame
 
@@ -84,8 +85,6 @@ class ClassifierHealth:
 
 def classifier_health(res: DiffResult) -> ClassifierHealth:
     """`ClassifierHealth` of a `diff_control` result."""
-    from proprio_logs.fusion.labels import is_class
-
     p = res.label.predictions
     annotated = disagree = 0
     if p.commanded is not None:
