@@ -9,6 +9,8 @@ lines: commands parse and delegate; library work lives in the stages).
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 SRC = Path(__file__).parents[1] / "src" / "proprio_logs"
@@ -86,6 +88,78 @@ def test_imports_form_no_circle() -> None:
         if m not in seen:
             visit(m, [m])
     assert circles == []
+
+
+LAZY = ("torch", "mujoco", "ray", "rerun", "matplotlib", "onnxruntime", "onnx", "sklearn", "scipy", "rosbags",
+        "mcap_ros1", "mcap_ros2", "mcap_protobuf", "google.protobuf", "ruamel")
+"""The libraries imported inside the functions that need them, the one exception to "imports at
+module top" and the one list of them: each is an optional extra or start-up time every command
+would pay, so `proprio-logs --help` and the commands that do not use them start fast. Measured
+against `import proprio_logs.cli` (~410 ms of CPU): torch ~1 s, scipy.signal ~1 s, onnx ~0.9 s,
+sklearn ~0.7 s, ray ~0.5 s, rerun ~0.3 s, matplotlib ~0.1 s; onnxruntime, rosbags, mujoco and
+the mcap decoders (ros1, ros2, protobuf) 10-60 ms each; ruamel ~10 ms, for rosbag2's
+metadata.yaml alone. mcap (~13 ms), lz4, zstandard, apsw and threadpoolctl are imported at the
+top. A module of the package that imports one of these at its top (`learn/models.py`: torch) is
+lazy too; `test_the_cli_starts_without_the_lazy_libraries` keeps them all off the CLI's start."""
+
+
+def _import_sites(p: Path) -> list[tuple[tuple[str, ...], bool, bool, int]]:
+    """``(what it imports, typing only, inside a function, line)`` of every import statement in
+    file ``p``; what it imports: the module, and for ``from m import a`` also ``m.a``."""
+    out: list[tuple[tuple[str, ...], bool, bool, int]] = []
+
+    def visit(node: ast.AST, typing_only: bool, in_def: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            guarded = typing_only or (
+                isinstance(child, ast.If) and isinstance(child.test, ast.Name) and child.test.id == "TYPE_CHECKING"
+            )
+            if isinstance(child, ast.ImportFrom) and child.module and not child.level:
+                names = (child.module, *(f"{child.module}.{a.name}" for a in child.names))
+                out.append((names, guarded, in_def, child.lineno))
+            elif isinstance(child, ast.Import):
+                out.extend(((a.name,), guarded, in_def, child.lineno) for a in child.names)
+            visit(child, guarded, in_def or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda))
+
+    visit(ast.parse(p.read_text()), False, False)
+    return out
+
+
+def _lazy(names: tuple[str, ...], lazy_modules: set[str]) -> bool:
+    return any(n in lazy_modules or n.startswith(tuple(f"{lib}." for lib in LAZY)) or n in LAZY for n in names)
+
+
+def _lazy_modules() -> set[str]:
+    """The package's modules that import a `LAZY` library (or such a module) when imported."""
+    top = {
+        _module_name(p): [names for names, typing_only, in_def, _ in _import_sites(p) if not typing_only and not in_def]
+        for p in SRC.rglob("*.py")
+    }
+    lazy: set[str] = set()
+    while grown := {m for m, sites in top.items() if m not in lazy and any(_lazy(n, lazy) for n in sites)}:
+        lazy |= grown
+    return lazy
+
+
+def test_imports_are_at_module_top() -> None:
+    """Only a `LAZY` library, or a module of the package that imports one at its top, is imported
+    inside a function; everything else at the top, where the dependency graph (and the tests
+    above) see it."""
+    lazy = _lazy_modules()
+    inside = sorted(
+        (f"{p.relative_to(SRC)}:{line}", names[0])
+        for p in SRC.rglob("*.py")
+        for names, _, in_def, line in _import_sites(p)
+        if in_def and not _lazy(names, lazy)
+    )
+    assert inside == []
+
+
+def test_the_cli_starts_without_the_lazy_libraries() -> None:
+    """``proprio-logs --help`` imports the CLI and no `LAZY` library: a module-top import of one,
+    or of a module of the package that imports one, on the commands' path fails here."""
+    code = "import sys, proprio_logs.cli; print(' '.join(sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert sorted(m for m in loaded if _lazy((m,), set())) == []
 
 
 def test_cli_modules_are_thin() -> None:

@@ -1,7 +1,8 @@
 """The ``proprio-logs`` command line: thin commands that parse, call the stages and print.
 
-Each command group lives in its own module with a ``register(app)`` function; heavy libraries
-(rerun, onnxruntime, torch, mujoco) are imported inside the commands, so ``--help`` is fast.
+Each command group lives in its own module with a ``register(app)`` function; the heavy
+libraries (rerun, onnxruntime, torch, mujoco, ...: ``LAZY`` in tests/test_layers.py, the one list)
+are imported inside the functions that use them, so ``--help`` is fast.
 """
 
 from __future__ import annotations
