@@ -18,7 +18,7 @@ from proprio_logs.analyze.physical.signals import base_signals
 from proprio_logs.errors import ModelError
 from proprio_logs.profiles import load_profile
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_cusum_is_pages_recursion() -> None:

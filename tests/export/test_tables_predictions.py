@@ -13,7 +13,7 @@ from proprio_logs.export.mcap_annotate import copy_with_predictions
 from proprio_logs.export.tables import read_predictions, write_predictions
 from proprio_logs.writers import RecordingWriter
 
-from ._synth import T0, make_predictions
+from analyze._synth import T0, make_predictions
 
 
 @pytest.fixture()

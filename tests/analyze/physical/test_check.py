@@ -14,7 +14,7 @@ from proprio_logs.ingest import open_recording, read_labels
 from proprio_logs.profiles import load_profile
 from proprio_logs.types import Predictions
 
-from .conftest import force_onset
+from ..conftest import force_onset
 
 pytestmark = pytest.mark.slow
 
