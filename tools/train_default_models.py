@@ -343,9 +343,9 @@ def lofo_section(rows: list[dict] | None) -> list[str]:
 
 
 REAL_DATA = "## Real data"
-KEPT = ("## Experiment 1", "## Training time", REAL_DATA)
+KEPT = ("## Experiment 1", "## Training time", REAL_DATA, "## Body and arm models")
 """Sections of models/README.md other tools' figures fill (experiment1.py, bench_train.py, the
-real-data section `write_real_data` writes): kept on rewrite."""
+real-data section `write_real_data` writes, train_body_model.py's models): kept on rewrite."""
 
 
 def _pct(x) -> str:
