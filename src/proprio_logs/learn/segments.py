@@ -1,33 +1,14 @@
 """Segment classifiers: which motion is it, after the first n readings? (the method's experiment 1)
 
 A *segment* is a run of one annotation (``commanded``) in a fused frame, other than the
-profile's standing class; its readings from the segment's first grid step on, up to the first
-invalid step, form one sequence float[len, d]. A segment model maps the first ``n`` readings of
-segments, ``x: float32[B, n, d]`` (raw fused values, 1 <= n <= ``window``), to ``proba:
-float32[B, C]``; its classes are the annotations it was trained on. Kinds (`kinds.SEGMENT_KINDS`,
-each naming its fitting function in `segment_models`):
-
-- ``hausdorff-nn``: the method's nearest neighbour to per-class centroids (element-wise mean of
-  the class's training sequences) under the Hausdorff distance between the query's n readings
-  and the centroid's first n; ``proba`` is ``softmax(-distance / HAUSDORFF_TAU)``.
-- ``lstm-mixed``: the method's mixed-length LSTM (its LSTM(32)-BN-LSTM(32)-BN-Dense), one network
-  for every n; a prefix is padded in front with zero vectors (scaled units) to ``window`` steps,
-  as Keras' ``pad_sequences`` does by default.
-- ``lstm-per-n``: the method's length-dependent family, one such LSTM per n in ``lengths``; a
-  query of n readings goes to the network of the largest trained length <= n.
-- ``gru-prefix``: this project's mixed-length model, a causal GRU read over the n readings only
-  (no padding), trained with a loss at every step so that every prefix length is trained at once.
-- ``lda-prefix``: this project's time-aligned classifier, one linear discriminant per n over the
-  n readings as one vector (the query's i-th reading against the classes' i-th), its pooled
-  covariance shrunk per n by the one of `LDA_SHRINKAGES` most accurate on the training
-  recordings held out in turn, at n - 5 .. n + 5 (`LDA_WINDOW`; the largest if none is above
-  chance at n); the covariance carries how a repetition's speed, start and posture move its
-  readings, which a distance to the centroid (Hausdorff or Euclidean) cannot discount. Fitted in
-  closed form (no epochs); torch only exports it.
-
-Every kind is stored as one ONNX file like the per-step models (the nearest-centroid's
-centroids are the graph's constants), with `ModelMetadata` (``window`` = the longest prefix,
-``training["segment"]`` True). Torch is needed to train and export, onnxruntime to predict.
+profile's standing class; its readings from its first grid step up to the first invalid one
+form one sequence float[len, d]. A segment model maps the first ``n`` readings, ``x:
+float32[B, n, d]`` (raw fused values, 1 <= n <= ``window``), to ``proba: float32[B, C]``, and is
+one ONNX file with `ModelMetadata` (``window`` = the longest prefix, ``training["segment"]``
+True) like the per-step models. The kinds (`kinds.SEGMENT_KINDS`: the method's ``hausdorff-nn``,
+``lstm-mixed``, ``lstm-per-n``; this project's ``gru-prefix``, ``lda-prefix``) are fitted in
+`segment_models`; torch trains and exports them, onnxruntime predicts. What each kind does and
+why: docs/calibration.md ("learn/segments.py").
 """
 
 from __future__ import annotations
