@@ -71,6 +71,7 @@ from proprio_logs.ingest.profile_draft import draft as draft_profile
 from proprio_logs.ingest.recording import Progress
 from proprio_logs.ingest.summary import summarize as recording_summary
 from proprio_logs.learn.artifact import save_model
+from proprio_logs.learn.augment import named_augmentation
 from proprio_logs.learn.data import attributes_of, near_transition, other_annotations_of
 from proprio_logs.learn.defaults import default_model_path
 from proprio_logs.learn.early import (
@@ -180,6 +181,7 @@ __all__ = [
     "load_view",
     "mark_ours",
     "model_kind",
+    "named_augmentation",
     "near_transition",
     "needs_torch",
     "one_thread_each",

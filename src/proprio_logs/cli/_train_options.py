@@ -116,6 +116,24 @@ PatienceOpt = Annotated[
         min=0,
     ),
 ]
+
+
+class Augment(str, Enum):
+    """``train --augment``: `learn.augment.AUGMENTATIONS`."""
+
+    plain = "plain"
+    robust = "robust"
+
+
+AugmentOpt = Annotated[
+    Augment | None,
+    typer.Option(
+        "--augment",
+        help="Training augmentation: plain (noise and offset) or robust (plus gain and sensor drop-out); "
+        "default the kind's.",
+        show_default=False,
+    ),
+]
 ThreadsOpt = Annotated[
     int,
     typer.Option(metavar="N", help="torch compute threads.", min=1),

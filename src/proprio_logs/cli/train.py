@@ -20,6 +20,7 @@ from proprio_logs.api import (
     fit_hook,
     load_profile,
     model_kind,
+    named_augmentation,
     needs_torch,
     save_model,
     train,
@@ -36,6 +37,7 @@ from proprio_logs.cli._outputs import check_suffix
 from proprio_logs.cli._train_data import CliTrainData
 from proprio_logs.cli._train_options import (
     BODY_HOLDOUT,
+    AugmentOpt,
     ClassWeights,
     ClassWeightsOpt,
     EpochsOpt,
@@ -108,6 +110,7 @@ def train_cmd(
     holdout: HoldoutOpt = None,
     patience: PatienceOpt = 6,
     class_weights: ClassWeightsOpt = ClassWeights.auto,
+    augment: AugmentOpt = None,
     threads: ThreadsOpt = 1,
     from_list: FromListOpt = None,
     force: ForceOpt = False,
@@ -128,6 +131,8 @@ def train_cmd(
                 f"--kind {kind.value} reads no window of steps; drop --window/--window-s.",
                 param="window" if window is not None else "window_s",
             )
+        if augment is not None:
+            raise ModelError(f"--kind {kind.value} trains without augmentation; drop --augment.", param="augment")
         check_output(output, inputs=[*recordings, *val], force=force)
         held = BODY_HOLDOUT if holdout is None else holdout
         request = FitRequest(kind.value, prof, recordings, val, attributes_of(prof, sensors), epochs, seed, held)
@@ -170,6 +175,7 @@ def train_cmd(
             patience=patience,
             threads=threads,
             class_weights_mode=class_weights.value,
+            augment=None if augment is None else named_augmentation(augment.value, spec.augment),
         )
     t_save = time.perf_counter()
     save_model(res.model, res.metadata, output, res.stats)

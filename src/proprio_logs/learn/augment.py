@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from proprio_logs.errors import ModelError
+
 GROUPS = ("orientation", "angular_velocity", "acceleration", "joint", "current")
 """Drop-out groups, finest first: an attribute belongs to the first profile group that holds it
 (an IMU's parts drop apart: a mis-mounted accelerometer leaves the gyro)."""
@@ -79,6 +81,28 @@ def group_index(profile: Any, attributes: Sequence[str]) -> np.ndarray:
     return np.asarray(out, dtype=np.int64)
 
 
+def as_augmentation(value: tuple[float, float] | Augmentation) -> Augmentation:
+    """A model kind's ``augment`` (a (noise, offset) pair or an `Augmentation`) as an `Augmentation`."""
+    return value if isinstance(value, Augmentation) else Augmentation(*value)
+
+
+def plain(value: tuple[float, float] | Augmentation) -> Augmentation:
+    """Only the noise and offset of ``value``: ``train --augment plain``, the TCNs' recipe before
+    `ROBUST`."""
+    a = as_augmentation(value)
+    return Augmentation(noise=a.noise, offset=a.offset)
+
+
 ROBUST = Augmentation(noise=0.1, offset=0.3, gain=0.2, attribute_drop=0.05, group_drop=0.1)
 """The shipped models' recipe (tools/train_default_models.py): the TCNs' noise and offset plus
 gain and drop-out."""
+
+AUGMENTATIONS = ("plain", "robust")
+"""``train --augment``'s names."""
+
+
+def named_augmentation(name: str, kind_default: tuple[float, float] | Augmentation) -> Augmentation:
+    """``train --augment NAME``: "plain", the kind's noise and offset alone; "robust", `ROBUST`."""
+    if name not in AUGMENTATIONS:
+        raise ModelError(f"unknown augmentation {name!r}: use one of {', '.join(AUGMENTATIONS)}.", param="augment")
+    return ROBUST if name == "robust" else plain(kind_default)
