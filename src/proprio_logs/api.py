@@ -61,7 +61,6 @@ from proprio_logs.export.tables import (
 from proprio_logs.fusion import fuse as fuse_stage
 from proprio_logs.fusion import read_frame, retrim, write_frame, write_frames
 from proprio_logs.fusion.labels import other_annotations
-from proprio_logs.ingest import inspect as inspect_recording
 from proprio_logs.ingest import open_recording as open_stage
 from proprio_logs.ingest import recording_profile
 from proprio_logs.ingest.bag.rosbag2 import split_bag_files
@@ -235,15 +234,12 @@ def _profile_of(profile: Profile | str | Path | None) -> Profile | None:
     return load_profile(profile) if isinstance(profile, (str, Path)) else profile
 
 
-def _extra_sensors(prof: Profile, path: Path, settled: bool) -> tuple[JointStateSensor, ...]:
+def _extra_sensors(prof: Profile, settled: bool) -> tuple[JointStateSensor, ...]:
     """The streams the physical checks read beside the profile's sensors: the wheels', and the
-    joint command where the profile has an arm model and the (settled) file has that topic (an
-    extra the file lacks would have it read again without any)."""
-    out = wheel_sensors(prof)
+    joint command where the profile has an arm model and the file is settled (the reader drops
+    an extra whose topic a settled file lacks, from the summary it reads anyway)."""
     arm = joint_command_sensors(prof) if settled and joint_model_for(prof.name) is not None else ()
-    if arm and arm[0].topic in inspect_recording(path).topics:
-        out = (*out, *arm)
-    return out
+    return (*wheel_sensors(prof), *arm)
 
 
 def open_recording(
@@ -265,7 +261,7 @@ def open_recording(
     return open_stage(
         path,
         prof,
-        extra_sensors=_extra_sensors(prof, path, follow is None) if extras else (),
+        extra_sensors=_extra_sensors(prof, follow is None) if extras else (),
         time_source=time_source,
         progress=progress,
         follow=follow is not None,

@@ -163,6 +163,19 @@ def open_recording(
         return _with_extras(path, profile, tuple(extra_sensors), time_source, progress, fast_path, follow, idle_s)
     if follow:
         return _follow(path, profile, time_source, progress, fast_path, idle_s)
+    return _read_file(path, profile, time_source, progress, fast_path)
+
+
+def _read_file(
+    path: Path,
+    profile: Profile | str | None,
+    time_source: TimeSource | str | None,
+    progress: Progress | None,
+    fast_path: bool,
+    optional: tuple[Sensor, ...] = (),
+) -> Recording:
+    """`open_recording` of a settled file, plus the ``optional`` sensors whose topics it has
+    (found in the summary this open reads anyway, so an absent one costs no second open)."""
     src = open_source(path)
     try:
         topics = _topic_types(src)
@@ -176,6 +189,9 @@ def open_recording(
                     f"or fix the sensor's topic.",
                     param="profile",
                 )
+        present = tuple(s for s in optional if s.topic in topics)
+        if present:
+            prof = replace(prof, sensors=(*prof.sensors, *present))
         return read_source(src, prof, path=path, time_source=ts, progress=progress, fast_path=fast_path)
     finally:
         src.close()
@@ -195,9 +211,13 @@ def _with_extras(
     into `Recording.extras`."""
     prof = resolve_profile(profile, {}, path) if profile is not None else recording_profile(path)
     how: dict[str, Any] = {"time_source": time_source, "progress": progress, "fast_path": fast_path}
-    both = replace(prof, sensors=(*prof.sensors, *extra))
     try:
-        rec = open_recording(path, both, follow=follow, idle_s=idle_s, **how)
+        if follow:
+            rec = open_recording(
+                path, replace(prof, sensors=(*prof.sensors, *extra)), follow=True, idle_s=idle_s, **how
+            )
+        else:
+            rec = _read_file(path, prof, time_source, progress, fast_path, optional=extra)
     except ProprioLogsError:
         if follow:
             raise

@@ -108,3 +108,32 @@ def test_shipped_pepper_model_finds_the_loads(tmp_path, scenario: str) -> None:
         arms = [d for d in res.deviations if d.kind in EXPECTED.values()]
         assert [d.kind for d in arms] == [d.kind for d in devs]  # on the classifier's grid: onsets within 0.3 s
         assert all(abs(a.start_ns - d.start_ns) <= 300_000_000 for a, d in zip(arms, devs))
+
+
+def test_the_joint_command_is_read_in_the_one_open_and_costs_nothing_when_absent(tmp_path, monkeypatch) -> None:
+    """`api.open_recording` asks for the joint command beside the wheels; the reader keeps it
+    where the file has its topic and drops it where not, from the summary of its one open (no
+    second open to look the topic up, none to read again without it), and the arm check then
+    returns before building any signal."""
+    import proprio_logs.ingest.recording as reading
+    from proprio_logs import api
+    from proprio_logs.analyze.physical import WHEEL_STREAMS
+    from proprio_logs.analyze.physical.joint_model import JOINT_COMMAND, joint_model_for
+    from proprio_logs.analyze.physical.joints import arm_deviations
+
+    opened: list[Path] = []
+    real = reading.open_source
+    monkeypatch.setattr(reading, "open_source", lambda p, *a, **k: opened.append(Path(p)) or real(p, *a, **k))
+    if joint_model_for("pepper") is None:
+        pytest.skip("no shipped pepper arm model (tools/train_body_model.py --arms pepper)")
+    sample = Path(__file__).parents[3] / "sample_logs" / "pepper_interference.mcap"
+    bare = api.open_recording(sample, "pepper")
+    assert opened == [sample]
+    assert set(bare.extras) == set(WHEEL_STREAMS)
+    assert arm_deviations(bare, load_profile("pepper"), np.arange(100, dtype=np.int64) * 10**8) is None
+    arms = tmp_path / "arms.mcap"
+    simulate("pepper", "arm-motions", 7333, arms, duration_s=20.0)
+    opened.clear()
+    rec = api.open_recording(arms, "pepper")
+    assert opened == [arms]
+    assert len(rec.extras[JOINT_COMMAND]) >= 10

@@ -26,6 +26,7 @@ import numpy as np
 from proprio_logs.analyze.kinds import ARM_BLOCKED, ARM_PAYLOAD, ARM_PUSHED
 from proprio_logs.analyze.physical.detector import Episode, alarms, calibrate, change_point, merged, peak_values
 from proprio_logs.analyze.physical.joint_model import (
+    JOINT_COMMAND,
     JointModel,
     JointSignals,
     arm_of,
@@ -311,8 +312,8 @@ def arm_deviations(
     None where the check cannot run (no arm model, no arm joints and currents, or a model of a
     joint command the recording lacks: `joint_model.joint_command_sensors` reads it)."""
     model = model or joint_model_for(profile.name)
-    if model is None:
-        return None
+    if model is None or (model.metadata.command and JOINT_COMMAND not in recording.extras):
+        return None  # a model of a command the recording lacks: nothing to build the signals for
     sig = joint_signals(recording, profile, t_ns)
     if sig is None or sig.names != model.names or (model.metadata.command and sig.target is None):
         return None
