@@ -59,7 +59,7 @@ def test_profile_init_drafts_a_profile_that_reads_the_recording(tmp_path: Path, 
     assert r.exit_code == 0, r.output
     prof = load_profile(out)
     # wheel angles are no attribute, and these wheels' velocities are all zero: no wheel sensor (a turning
-    # wheel's is drafted, tests/profiles/test_profile_init.py)
+    # wheel's is drafted, tests/cli/test_profile.py)
     assert prof.name == "robot" and [s.name for s in prof.sensors] == ["joint", "imu", "current"]
     assert not any("Wheel" in n for n in prof.sensor("joint").names)
     assert prof.annotation is not None and prof.annotation.topic == "/activity/commanded"

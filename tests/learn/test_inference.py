@@ -18,7 +18,7 @@ from proprio_logs.profiles import load_profile
 def test_predict_marks_steps_without_a_full_window(model_files, frames, pepper):
     f = frames[2]
     m = load_model(model_files["tcn"], pepper)
-    pred = m.predict(f, edges=False)  # the recording's edges from padded windows: test_edges.py
+    pred = m.predict(f, edges=False)  # the recording's edges from padded windows: test_inference_edges.py
     assert len(pred) == len(f) and pred.classes == pepper.classes
     _, idx = windows.windows(f, pepper.attributes, 31, "centred")
     assert np.array_equal(np.flatnonzero(pred.valid), idx)

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fusion.synth import pepper_like, script_annotations  # tests/fusion (tests/ is on sys.path)
 
 from proprio_logs.errors import FusionError, ModelError
 from proprio_logs.fusion import fuse
 from proprio_logs.learn.windows import fit_scaler, labels_at, split_by_recording, windows
 from proprio_logs.profiles import load_profile
-
-from .synth import pepper_like, script_annotations
 
 
 @pytest.fixture(scope="module")
