@@ -7,13 +7,12 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 import pytest
+from analyze._synth import T0, make_predictions
 
 from proprio_logs.errors import OutputError, RecordingError
 from proprio_logs.export.mcap_annotate import copy_with_predictions
 from proprio_logs.export.tables import read_predictions, write_predictions
 from proprio_logs.writers import RecordingWriter
-
-from analyze._synth import T0, make_predictions
 
 
 @pytest.fixture()
