@@ -137,3 +137,36 @@ def test_the_joint_command_is_read_in_the_one_open_and_costs_nothing_when_absent
     rec = api.open_recording(arms, "pepper")
     assert opened == [arms]
     assert len(rec.extras[JOINT_COMMAND]) >= 10
+
+
+@pytest.mark.slow
+def test_a_joint_commanded_onto_its_stop_is_no_evidence(tmp_path) -> None:
+    """A randomised Pepper (dev seed 7406, unit 1) rests its right elbow on its 0.0087 rad stop
+    from 111.9 s: the stop, not the motor, holds the forearm, its current drops to a fifth of
+    the model's and, counted as evidence, read as a push (a false alarm at 111.6 s). On the stop
+    its current residual is no evidence (NaN) and nothing is reported there; the loads are still
+    found."""
+    from proprio_logs.analyze.physical.joints import STOP_MARGIN_RAD, on_stop
+    from proprio_logs.sim.params import Realism
+
+    path = default_joint_path("pepper")
+    if path is None:
+        pytest.skip("no shipped pepper arm model (tools/train_body_model.py --arms pepper)")
+    model = load_joint_model(path)
+    seed, rec = 7406, tmp_path / "push.mcap"
+    simulate("pepper", "arm-push", seed, rec, realism=Realism(randomise=True, unit=seed % 7 + 1))
+    sig = _signals(rec, "pepper")
+    stop = on_stop(sig)
+    assert stop is not None
+    j = sig.names.index("RElbowRoll")
+    assert sig.limits is not None and abs(sig.limits[0, j] - 0.0087) < 1e-9
+    assert stop[:, j].sum() > 20 and (sig.target[stop[:, j], j] - sig.limits[0, j] < STOP_MARGIN_RAD).all()
+    r = joint_residuals(model, sig)
+    assert np.isnan(r.z[stop[:, j], j]).all() and np.isfinite(r.z[~stop[:, j] & r.valid, j]).all()
+    t0 = T0_NS + seed * 3_600_000_000_000
+    devs = joint_check(model, sig)
+    _, plan = plan_scenario("pepper", "arm-push", seed, realism=Realism(randomise=True, unit=seed % 7 + 1))
+    loads = [(t0 + int(e.t_s * 1e9), t0 + int((e.t_s + e.duration_s + 1.0) * 1e9)) for e in plan.arm_events]
+    hits = [[d for d in devs if a - 1_000_000_000 <= d.start_ns < b] for a, b in loads]  # the scorer's "found"
+    assert all(hits), (loads, devs)
+    assert len(devs) == sum(map(len, hits)), devs  # nothing on the stop, nor anywhere else

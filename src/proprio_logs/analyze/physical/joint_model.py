@@ -85,6 +85,8 @@ class JointSignals:
     current: np.ndarray
     target: np.ndarray | None
     """[n, J] the joint command's positions; None without a command."""
+    limits: np.ndarray | None = None
+    """[2, J] the joints' lower and upper limits (rad: the profile's position range); None unknown."""
 
     @property
     def rate_hz(self) -> float:
@@ -140,7 +142,15 @@ def joint_signals(recording: Recording, profile: Profile, t_ns: np.ndarray | Non
     cmd = recording.extras.get(JOINT_COMMAND)
     if cmd is not None and len(cmd) >= 10 and all(n in cmd.fields for n in names):
         target = on_grid(t, cmd.t_ns, np.stack([cmd.column(n) for n in names], 1))
-    return JointSignals(t, names, pos, vel, c, target)
+    return JointSignals(t, names, pos, vel, c, target, _limits(profile, names))
+
+
+def _limits(profile: Profile, names: tuple[str, ...]) -> np.ndarray | None:
+    for s in profile.sensors:
+        if isinstance(s, JointStateSensor) and s.field == "position" and all(n in s.names for n in names):
+            at = [s.names.index(n) for n in names]
+            return np.array([[s.lo[i] for i in at], [s.hi[i] for i in at]], dtype=np.float64)
+    return None
 
 
 def _lagged(x: np.ndarray, k: int) -> np.ndarray:

@@ -52,6 +52,10 @@ POSITION_FLOOR_RAD = 0.005
 """The least noise floor of a position residual (rad): the servos' sag at held poses is modelled
 to 0.002-0.004 rad (dev seeds 7311-7318), below which a recording's own MAD (its joints at
 rest: the 12-bit encoders' 0.0015 rad steps) would read model error as a deviation."""
+STOP_MARGIN_RAD = 0.01
+"""A joint commanded this close to a limit rests on its stop, which carries an unknown share of
+the load: its current is no evidence there (dev seeds 7404-7406, Pepper's ElbowRoll on its
+0.0087 rad stop: |z| median 3.1 today, 4.6-5.8 randomised, 0.7 elsewhere; 3 false alarms)."""
 OWN_STEPS = 300
 """A recording of fewer valid steps is scaled by the training recordings' typical noise floor
 instead of its own (30 s of a UR arm's 1 Hz log cannot measure its own)."""
@@ -137,7 +141,21 @@ def joint_residuals(model: JointModel, sig: JointSignals) -> JointResiduals:
         sigma = shape[:, j] * (_robust(u[ok, j]) if own else scale[j])
         least = POSITION_FLOOR_RAD if names[j].startswith("position.") else 0.0
         z[:, j] = raw[:, j] / np.maximum(sigma, least)
+    stop = on_stop(sig)
+    if stop is not None:
+        j_n = len(sig.names)
+        z[:, :j_n][stop] = np.nan  # no evidence: the stop, not the motor, holds what the model expects
     return JointResiduals(sig.t_ns, tuple(names), z, ok, sig, expected)
+
+
+def on_stop(sig: JointSignals) -> np.ndarray | None:
+    """bool[n, J]: where a joint is commanded within `STOP_MARGIN_RAD` of a limit; None without
+    a command or limits."""
+    if sig.target is None or sig.limits is None:
+        return None
+    lo, hi = sig.limits
+    with np.errstate(invalid="ignore"):
+        return (sig.target - lo < STOP_MARGIN_RAD) | (hi - sig.target < STOP_MARGIN_RAD)
 
 
 def fit_noise(model: JointModel, sigs: list[JointSignals]) -> JointModel:
