@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs._io import atomic_path
+from proprio_logs.analyze.physical.linear_onnx import open_linear, save_linear
 from proprio_logs.analyze.physical.params import CheckParameters
 from proprio_logs.analyze.physical.signals import BaseSignals
-from proprio_logs.errors import ModelError, one_line
+from proprio_logs.errors import ModelError
 from proprio_logs.learn.defaults import models_dir
 from proprio_logs.limits import MAX_NAME_CHARS, SHIPPED_NAME, short_repr, text_problem
 
@@ -235,53 +235,21 @@ class BodyModel:
 
     def save(self, path: Path) -> Path:
         """One ONNX file: ``y = x @ W + b`` (float32), the metadata as JSON."""
-        import onnx
-        from onnx import TensorProto, helper, numpy_helper
-
-        n_in, n_out = self.weights.shape
-        graph = helper.make_graph(
-            [
-                helper.make_node("MatMul", ["x", "W"], ["xw"]),
-                helper.make_node("Add", ["xw", "b"], ["y"]),
-            ],
-            "body_model",
-            [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["steps", n_in])],
-            [helper.make_tensor_value_info("y", TensorProto.FLOAT, ["steps", n_out])],
-            [
-                numpy_helper.from_array(self.weights.astype(np.float32), "W"),
-                numpy_helper.from_array(self.bias.astype(np.float32), "b"),
-            ],
+        return save_linear(
+            path,
+            self.weights,
+            self.bias,
+            graph="body_model",
+            doc="proprio-logs body model: expected base motion and wheel currents per grid step",
+            key=BODY_KEY,
+            metadata=self.metadata.to_json(),
         )
-        model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], producer_name="proprio-logs")
-        model.doc_string = "proprio-logs body model: expected base motion and wheel currents per grid step"
-        helper.set_model_props(model, {BODY_KEY: self.metadata.to_json()})
-        onnx.checker.check_model(model)
-        with atomic_path(path) as tmp:
-            tmp.write_bytes(model.SerializeToString())
-        return path
 
 
 def load_body_model(path: Path | str) -> BodyModel:
     """Open a body model file; `ModelError` for a file that is none (one line, no traceback)."""
-    import onnxruntime as ort
-
-    path = Path(path)
-    name = path.name
-    try:
-        blob = path.read_bytes()
-    except OSError as err:
-        raise ModelError(f"{name}: cannot read the body model ({err.strerror}).", param="body") from err
-    opts = ort.SessionOptions()
-    opts.intra_op_num_threads = 1
-    opts.inter_op_num_threads = 1
-    try:
-        session = ort.InferenceSession(blob, opts, providers=["CPUExecutionProvider"])
-    except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
-        raise ModelError(f"{name}: not an ONNX model ({one_line(err)[:120]}).", param="body") from err
-    props = session.get_modelmeta().custom_metadata_map
-    if BODY_KEY not in props:
-        raise ModelError(f"{name}: not a body model (no {BODY_KEY!r} metadata; classifiers go to -m).", param="body")
-    md = BodyMetadata.from_json(props[BODY_KEY], name)
+    session, meta, name = open_linear(path, key=BODY_KEY, what="body model", hint="; classifiers go to -m")
+    md = BodyMetadata.from_json(meta, name)
     n_in = len(feature_names(md.n_wheels, md.check_parameters().command_taus_s))
     shapes = [tuple(i.shape) for i in session.get_inputs()] + [tuple(o.shape) for o in session.get_outputs()]
     n_out = len(output_names(md.n_wheels, md.currents))

@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs._io import atomic_path
 from proprio_logs.analyze.physical.fit import BodyFitError
+from proprio_logs.analyze.physical.linear_onnx import open_linear, save_linear
 from proprio_logs.analyze.physical.wheels import on_grid
 from proprio_logs.errors import ModelError
 from proprio_logs.learn.defaults import models_dir
@@ -296,47 +296,21 @@ class JointModel:
 
     def save(self, path: Path) -> Path:
         """One ONNX file: ``y = x @ W`` (float32), the metadata as JSON."""
-        import onnx
-        from onnx import TensorProto, helper, numpy_helper
-
-        n_in, n_out = self.weights.shape
-        graph = helper.make_graph(
-            [helper.make_node("MatMul", ["x", "W"], ["y"])],
-            "arm_model",
-            [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["steps", n_in])],
-            [helper.make_tensor_value_info("y", TensorProto.FLOAT, ["steps", n_out])],
-            [numpy_helper.from_array(self.weights.astype(np.float32), "W")],
+        return save_linear(
+            path,
+            self.weights,
+            None,
+            graph="arm_model",
+            doc="proprio-logs arm model: expected joint currents (and positions) per grid step",
+            key=JOINT_KEY,
+            metadata=self.metadata.to_json(),
         )
-        model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], producer_name="proprio-logs")
-        model.doc_string = "proprio-logs arm model: expected joint currents (and positions) per grid step"
-        helper.set_model_props(model, {JOINT_KEY: self.metadata.to_json()})
-        onnx.checker.check_model(model)
-        with atomic_path(path) as tmp:
-            tmp.write_bytes(model.SerializeToString())
-        return path
 
 
 def load_joint_model(path: Path | str) -> JointModel:
     """Open an arm model file; `ModelError` for a file that is none (one line, no traceback)."""
-    import onnxruntime as ort
-
-    path = Path(path)
-    name = path.name
-    try:
-        blob = path.read_bytes()
-    except OSError as err:
-        raise ModelError(f"{name}: cannot read the arm model ({err.strerror}).", param="body") from err
-    opts = ort.SessionOptions()
-    opts.intra_op_num_threads = 1
-    opts.inter_op_num_threads = 1
-    try:
-        session = ort.InferenceSession(blob, opts, providers=["CPUExecutionProvider"])
-    except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
-        raise ModelError(f"{name}: not an ONNX model ({str(err).splitlines()[0][:120]}).", param="body") from err
-    props = session.get_modelmeta().custom_metadata_map
-    if JOINT_KEY not in props:
-        raise ModelError(f"{name}: not an arm model (no {JOINT_KEY!r} metadata).", param="body")
-    md = JointMetadata.from_json(props[JOINT_KEY], name)
+    session, meta, name = open_linear(path, key=JOINT_KEY, what="arm model")
+    md = JointMetadata.from_json(meta, name)
     n_in = session.get_inputs()[0].shape[-1]
     probe = np.eye(int(n_in), dtype=np.float32)
     w = session.run(None, {"x": probe})[0].astype(np.float64)
