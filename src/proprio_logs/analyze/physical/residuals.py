@@ -22,6 +22,7 @@ covers a minority of them).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,7 +130,9 @@ def slow_baseline(x: np.ndarray, rate_hz: float, window_s: float) -> np.ndarray:
     m = -(-n // b)
     blocks = np.full(m * b, np.nan)
     blocks[:n] = x
-    med = np.nanmedian(blocks.reshape(m, b), axis=1) if n else np.zeros(0)
+    with warnings.catch_warnings():  # a block inside a gap is all NaN: filled on the next line
+        warnings.simplefilter("ignore", RuntimeWarning)
+        med = np.nanmedian(blocks.reshape(m, b), axis=1) if n else np.zeros(0)
     med = np.where(np.isfinite(med), med, np.nanmedian(med) if np.isfinite(med).any() else 0.0)
     size = max(1, int(round(window_s)) | 1)
     smooth = running_median(med, size) if m >= 1 else med
