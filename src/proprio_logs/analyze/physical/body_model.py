@@ -27,12 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from proprio_logs.analyze.physical.linear_onnx import open_linear, save_linear
+from proprio_logs.analyze.physical.linear_onnx import metadata_fields, open_linear, save_linear
 from proprio_logs.analyze.physical.params import CheckParameters
 from proprio_logs.analyze.physical.signals import BaseSignals
 from proprio_logs.errors import ModelError
 from proprio_logs.learn.defaults import models_dir
-from proprio_logs.limits import MAX_NAME_CHARS, SHIPPED_NAME, short_repr, text_problem
+from proprio_logs.limits import MAX_NAME_CHARS, SHIPPED_NAME, short_repr
 
 BODY_KEY = "proprio_logs_body"
 """ONNX metadata property holding `BodyMetadata` as JSON."""
@@ -124,15 +124,7 @@ class BodyMetadata:
     @classmethod
     def from_json(cls, text: str, source: str) -> BodyMetadata:
         """Parse and bound-check; `ModelError` naming the first bad key."""
-        problem = text_problem(text, "json")
-        if problem is not None:
-            raise ModelError(f"{source}: metadata property {BODY_KEY!r} {problem}.")
-        try:
-            d = json.loads(text)
-        except ValueError as err:
-            raise ModelError(f"{source}: metadata property {BODY_KEY!r} is not JSON.") from err
-        if not isinstance(d, dict) or d.get("format_version") != BODY_FORMAT:
-            raise ModelError(f"{source}: not a body model of format {BODY_FORMAT} (retrain it with this version).")
+        d = metadata_fields(text, source, key=BODY_KEY, what="body model", version=BODY_FORMAT)
 
         def bad(key: str, expected: str) -> ModelError:
             return ModelError(f"{source}: body model {key!r} must be {expected}, got {short_repr(d.get(key))}.")

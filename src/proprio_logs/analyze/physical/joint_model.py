@@ -27,11 +27,11 @@ from typing import Any
 import numpy as np
 
 from proprio_logs.analyze.physical.fit import BodyFitError
-from proprio_logs.analyze.physical.linear_onnx import open_linear, save_linear
+from proprio_logs.analyze.physical.linear_onnx import metadata_fields, open_linear, save_linear
 from proprio_logs.analyze.physical.wheels import on_grid
 from proprio_logs.errors import ModelError
 from proprio_logs.learn.defaults import models_dir
-from proprio_logs.limits import SHIPPED_NAME, text_problem
+from proprio_logs.limits import SHIPPED_NAME
 from proprio_logs.profiles import JointStateSensor, Profile
 from proprio_logs.types import Recording
 
@@ -239,15 +239,7 @@ class JointMetadata:
 
     @classmethod
     def from_json(cls, text: str, source: str) -> JointMetadata:
-        problem = text_problem(text, "json")
-        if problem is not None:
-            raise ModelError(f"{source}: metadata property {JOINT_KEY!r} {problem}.")
-        try:
-            d = json.loads(text)
-        except ValueError as err:
-            raise ModelError(f"{source}: metadata property {JOINT_KEY!r} is not JSON.") from err
-        if not isinstance(d, dict) or d.get("format_version") != JOINT_FORMAT:
-            raise ModelError(f"{source}: not an arm model of format {JOINT_FORMAT} (retrain it with this version).")
+        d = metadata_fields(text, source, key=JOINT_KEY, what="arm model", version=JOINT_FORMAT)
         names, h = d.get("names"), d.get("thresholds")
         if not isinstance(names, list) or not 0 < len(names) <= 64 or not all(isinstance(n, str) for n in names):
             raise ModelError(f"{source}: arm model 'names' must be a list of 1 to 64 joint names.")

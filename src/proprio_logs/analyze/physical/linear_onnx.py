@@ -4,6 +4,7 @@ on a file that is none (one line, naming the ``--body`` flag)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,7 @@ import numpy as np
 
 from proprio_logs._io import atomic_path
 from proprio_logs.errors import ModelError, one_line
+from proprio_logs.limits import text_problem
 
 
 def save_linear(
@@ -63,5 +65,25 @@ def open_linear(path: Path | str, *, key: str, what: str, hint: str = "") -> tup
         raise ModelError(f"{name}: not an ONNX model ({one_line(err)[:120]}).", param="body") from err
     props = session.get_modelmeta().custom_metadata_map
     if key not in props:
-        raise ModelError(f"{name}: not a {what} (no {key!r} metadata{hint}).", param="body")
+        raise ModelError(f"{name}: not {_a(what)} (no {key!r} metadata{hint}).", param="body")
     return session, props[key], name
+
+
+def metadata_fields(text: str, source: str, *, key: str, what: str, version: int) -> dict[str, Any]:
+    """The metadata JSON under ``key`` as a dict, bounded before parsing and of format ``version``;
+    `ModelError` otherwise (``what``: "body model", "arm model"). Each kind checks its keys next."""
+    problem = text_problem(text, "json")
+    if problem is not None:
+        raise ModelError(f"{source}: metadata property {key!r} {problem}.")
+    try:
+        d = json.loads(text)
+    except ValueError as err:
+        raise ModelError(f"{source}: metadata property {key!r} is not JSON.") from err
+    if not isinstance(d, dict) or d.get("format_version") != version:
+        raise ModelError(f"{source}: not {_a(what)} of format {version} (retrain it with this version).")
+    return d
+
+
+def _a(what: str) -> str:
+    """``what`` with its article: "a body model", "an arm model"."""
+    return f"{'an' if what[:1] in 'aeiou' else 'a'} {what}"
