@@ -56,6 +56,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent / "datasets"))
+from ur3_cobotops import JOINTS as UR3_JOINTS  # noqa: E402  the names the converter wrote the runs with
+
 ROOT = Path(__file__).resolve().parents[1]
 
 EVENT_SETS = [  # (scenario, floor, seed): 10 held-out recordings with events
@@ -448,14 +451,6 @@ def score_arms(args: argparse.Namespace) -> int:
     return 0 if all(e["found"] for e in ev) and not any(r["false_alarms"] for r in results) else 1
 
 
-UR3_JOINTS = (
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "elbow_joint",
-    "wrist_1_joint",
-    "wrist_2_joint",
-    "wrist_3_joint",
-)
 UR3_PROFILE = f"""
 name = "ur3_cobotops"
 description = "UR3 CobotOps (UCI 963): joint speeds and currents at ~1 Hz, fault flags as the annotation"
