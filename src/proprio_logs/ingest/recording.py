@@ -269,12 +269,11 @@ def _follow(
             fast_path=fast_path,
             annotations=prof.annotation is not None,
         )
-        stopped = src.stop.is_set()
     finally:
         restore()
         src.close()
     if not src.finished:
-        how = (stopped_by or ["Ctrl-C"])[0] if stopped else f"it had not grown for {idle_s:g} s"
+        how = stopped_by[0] if stopped_by else f"it had not grown for {idle_s:g} s"
         rec.meta.warnings.append(
             f"{path} was still being written when following ended ({how}): what had arrived was read, the rest "
             f"is not in this result."
