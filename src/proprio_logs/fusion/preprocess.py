@@ -293,8 +293,9 @@ class Preprocessor:
             return raw
         x = np.subtract(raw, self._lo, out=raw)
         x /= self._span
-        self.clipped += np.count_nonzero(x < 0.0, axis=0) + np.count_nonzero(x > 1.0, axis=0)
-        if len(x):
+        outside = np.count_nonzero(x < 0.0, axis=0) + np.count_nonzero(x > 1.0, axis=0)
+        self.clipped += outside
+        if outside.any():  # how far beyond: only where something was
             with np.errstate(invalid="ignore"):
                 beyond = np.fmax(np.nanmax(x, axis=0, initial=-np.inf) - 1.0, -np.nanmin(x, axis=0, initial=np.inf))
             np.fmax(self.excess, beyond, out=self.excess)
