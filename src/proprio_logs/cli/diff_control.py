@@ -71,8 +71,7 @@ def diff_control_command(
     """Find where the body disagreed with the commanded activity (its help: `DIFF_HELP`)."""
     paths = expand_inputs(recordings or [], from_list=from_list)
     check_model(model)
-    if body is not None:
-        load_body_model(body)  # a file that is no body model: one line before any work
+    checker = load_body_model(body) if body is not None else None  # one line before any work if it is none
     ts = time_source.value if time_source else None
     if out_arg is not None:
         if clean is not None:
@@ -112,7 +111,7 @@ def diff_control_command(
                     model=model,
                     min_duration_s=min_duration,
                     physical=physical,
-                    body=body,
+                    body=checker,
                     profile=profile,
                     time_source=ts,
                     progress=track.reading(rec.name),
